@@ -1,0 +1,13 @@
+"""grasp-affordance: learn which grasps let a manipulation skill succeed.
+
+Importing the top-level package is cheap; the layers live in subpackages that each re-export their API:
+``models`` (the world as data), ``grasps`` and ``kinematics`` (the candidate pipeline), ``envs`` (robosuite
+tasks), ``learning`` and ``initiation`` (TD3, replay, initiation learners), ``runs`` (training, evaluation,
+sweeps) and ``cli`` (the command line, plots, rerun views, benchmarks).
+"""
+
+from grasp_affordance.errors import GraspAffordanceError, InputError, UnreachableError
+
+__version__ = "0.1.0"
+
+__all__ = ["GraspAffordanceError", "InputError", "UnreachableError", "__version__"]

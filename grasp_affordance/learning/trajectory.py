@@ -1,0 +1,96 @@
+"""The trajectory record: what a runner produces and what agents, replay buffers and learners consume."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+
+import numpy as np
+from numpy.typing import NDArray
+
+from grasp_affordance.errors import InputError
+
+
+@dataclass(frozen=True)
+class Trajectory:
+    """One execution of an option (a skill) from one start state.
+
+    ``T`` is the number of transitions. Observations may be vectors ``(T, D)`` or images ``(T, C, H, W)``;
+    actions are ``(T, A)`` floats for continuous skills or ``(T,)`` ints for discrete ones.
+    """
+
+    observations: NDArray[np.generic]
+    """States ``s_0 .. s_{T-1}``, shape ``(T, *obs_shape)``."""
+    actions: NDArray[np.generic]
+    """Actions ``a_0 .. a_{T-1}``, shape ``(T, A)`` or ``(T,)``."""
+    rewards: NDArray[np.float32]
+    """Task reward ``r_t`` the skill is trained on, shape ``(T,)``."""
+    next_observations: NDArray[np.generic]
+    """States ``s_1 .. s_T``, shape ``(T, *obs_shape)``."""
+    terminals: NDArray[np.bool_]
+    """True where ``s_{t+1}`` is terminal for bootstrapping (success, or a failure that ends the task)."""
+    successes: NDArray[np.bool_]
+    """The initiation cumulant ``c(s_{t+1})``: true where the option's subgoal holds at ``s_{t+1}``."""
+    goal: NDArray[np.float32] | None = None
+    """The option's subgoal for goal-conditioned skills, shape ``(G,)``; ``None`` otherwise."""
+    start_index: int = -1
+    """Index of the start state in the runner's start set (``-1`` when not from a start set)."""
+    info: dict[str, float] = field(default_factory=dict)
+    """Free-form per-episode scalars (object joint position, return, ...)."""
+
+    def __post_init__(self) -> None:
+        T = len(self.rewards)
+        arrays = {
+            "observations": self.observations,
+            "actions": self.actions,
+            "next_observations": self.next_observations,
+            "terminals": self.terminals,
+            "successes": self.successes,
+        }
+        for name, value in arrays.items():
+            if len(value) != T:
+                raise InputError(f"Trajectory.{name} has {len(value)} rows, expected {T} (one per reward)")
+        if self.observations.shape[1:] != self.next_observations.shape[1:]:
+            raise InputError(
+                f"observations {self.observations.shape} and next_observations "
+                f"{self.next_observations.shape} must have the same per-step shape"
+            )
+
+    def __len__(self) -> int:
+        return len(self.rewards)
+
+    @property
+    def success(self) -> bool:
+        """True when the option reached its subgoal at some step."""
+        return bool(np.any(self.successes))
+
+    @property
+    def start_observation(self) -> NDArray[np.generic]:
+        """``s_0``, the state the option was initiated from."""
+        return self.observations[0]
+
+    def relabelled_with_cumulant(self) -> Trajectory:
+        """The trajectory as the Initiation Value Function sees it.
+
+        The reward becomes the 0/1 success cumulant, the first success step is terminal and everything after
+        it is cut off: with timescale 1 the value of a state is then the probability of success from it.
+        """
+        hits = np.flatnonzero(self.successes)
+        end = int(hits[0]) + 1 if len(hits) else len(self)
+        successes = self.successes[:end].copy()
+        terminals = successes.copy()
+        return replace(
+            self,
+            observations=self.observations[:end],
+            actions=self.actions[:end],
+            rewards=successes.astype(np.float32),
+            next_observations=self.next_observations[:end],
+            terminals=terminals,
+            successes=successes,
+        )
+
+    def with_goal(self, goal: NDArray[np.float32], successes: NDArray[np.bool_]) -> Trajectory:
+        """The same transitions relabelled with another goal (hindsight), given where that goal holds."""
+        return replace(self, goal=np.asarray(goal, dtype=np.float32), successes=np.asarray(successes, dtype=bool))
+
+
+__all__ = ["Trajectory"]

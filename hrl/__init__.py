@@ -1,0 +1,1 @@
+"""Hierarchical-RL experiments (FourRooms, Montezuma, AntMaze) built on grasp_affordance's learners."""
