@@ -82,7 +82,8 @@ class CandidateSet:
             raise InputError(f"candidate files end in .npz, got {str(target)!r}")
         meta = dict(self.metadata, format_version=FORMAT_VERSION)
         with atomic_path(target) as tmp:
-            np.savez_compressed(tmp, metadata=np.array(json.dumps(meta, sort_keys=True)), **self.arrays())
+            payload: dict[str, Any] = dict(self.arrays(), metadata=np.array(json.dumps(meta, sort_keys=True)))
+            np.savez_compressed(tmp, **payload)
         return target
 
     @classmethod
@@ -97,7 +98,9 @@ class CandidateSet:
         except (zipfile.BadZipFile, OSError, ValueError, EOFError) as exc:
             raise InputError(f"{str(p)!r} is not a readable candidate .npz file ({exc})") from None
         if "metadata" not in contents:
-            raise InputError(f"{str(p)!r} has no 'metadata' record; expected a file written by CandidateSet.save")
+            raise InputError(
+                f"{str(p)!r} has no 'metadata' record; expected a file written by CandidateSet.save"
+            )
         try:
             meta = json.loads(str(contents.pop("metadata")))
         except json.JSONDecodeError as exc:
@@ -106,7 +109,9 @@ class CandidateSet:
             raise InputError(f"{str(p)!r}: metadata must be a JSON object")
         version = meta.get("format_version")
         if version != FORMAT_VERSION:
-            raise InputError(f"{str(p)!r}: format_version {version!r} is not supported (expected {FORMAT_VERSION})")
+            raise InputError(
+                f"{str(p)!r}: format_version {version!r} is not supported (expected {FORMAT_VERSION})"
+            )
         missing = sorted(set(_SPEC) - set(contents))
         if missing:
             raise InputError(f"{str(p)!r} lacks the arrays {missing}; a candidate file holds {sorted(_SPEC)}")
@@ -133,7 +138,7 @@ def _validate(arrays: dict[str, NDArray[Any]], source: str) -> None:
     for name, (dtype, row_shape) in _SPEC.items():
         a = np.asarray(arrays[name])
         if a.ndim != 1 + len(row_shape) or a.shape[1:] != row_shape:
-            want = ("N",) + row_shape
+            want = ("N", *row_shape)
             raise InputError(f"{source}: array {name!r} has shape {a.shape}, expected {want}")
         if n is None:
             n = a.shape[0]
@@ -146,7 +151,9 @@ def _validate(arrays: dict[str, NDArray[Any]], source: str) -> None:
             if a.dtype.kind != "b":
                 raise InputError(f"{source}: array {name!r} must be boolean, got dtype {a.dtype}")
         elif a.dtype.kind not in "iuf" or (dtype is np.int64 and a.dtype.kind == "f"):
-            raise InputError(f"{source}: array {name!r} must be numeric ({np.dtype(dtype).name}), got {a.dtype}")
+            raise InputError(
+                f"{source}: array {name!r} must be numeric ({np.dtype(dtype).name}), got {a.dtype}"
+            )
         elif not np.all(np.isfinite(a)):
             raise InputError(f"{source}: array {name!r} holds non-finite values")
     if not n:
@@ -155,7 +162,9 @@ def _validate(arrays: dict[str, NDArray[Any]], source: str) -> None:
     R = T[:, :3, :3]
     ortho = np.abs(np.swapaxes(R, 1, 2) @ R - np.eye(3)).max()
     if ortho > 1e-6 or np.abs(T[:, 3] - [0, 0, 0, 1]).max() > 1e-9:
-        raise InputError(f"{source}: 'T_world_grasp' rows are not rigid transforms (rotation error {ortho:.2e})")
+        raise InputError(
+            f"{source}: 'T_world_grasp' rows are not rigid transforms (rotation error {ortho:.2e})"
+        )
     if np.any(np.asarray(arrays["grasp_index"]) < 0):
         raise InputError(f"{source}: 'grasp_index' must be non-negative")
 

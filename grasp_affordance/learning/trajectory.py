@@ -90,7 +90,9 @@ class Trajectory:
 
     def with_goal(self, goal: NDArray[np.float32], successes: NDArray[np.bool_]) -> Trajectory:
         """The same transitions relabelled with another goal (hindsight), given where that goal holds."""
-        return replace(self, goal=np.asarray(goal, dtype=np.float32), successes=np.asarray(successes, dtype=bool))
+        return replace(
+            self, goal=np.asarray(goal, dtype=np.float32), successes=np.asarray(successes, dtype=bool)
+        )
 
 
 __all__ = ["Trajectory"]
