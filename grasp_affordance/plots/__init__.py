@@ -1,0 +1,27 @@
+"""The paper's figures drawn from run directories (matplotlib, Agg canvas)."""
+
+from grasp_affordance.plots.figures import (
+    Curve,
+    RunData,
+    figure_grid,
+    figure_initiation,
+    figure_optimism,
+    figure_success,
+    group_runs,
+    load_runs,
+    mean_curve,
+    write_figures,
+)
+
+__all__ = [
+    "Curve",
+    "RunData",
+    "figure_grid",
+    "figure_initiation",
+    "figure_optimism",
+    "figure_success",
+    "group_runs",
+    "load_runs",
+    "mean_curve",
+    "write_figures",
+]

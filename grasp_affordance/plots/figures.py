@@ -1,0 +1,211 @@
+"""The paper's figures from run directories: success rate (Fig. 3), initiation accuracy and size (Fig. 8), the
+optimism ablation (Fig. 10).
+
+Reading and grouping are generic: runs are grouped by keys of their ``config.json`` (dotted for nested
+configs) and any column of ``metrics.csv`` or ``eval.csv`` can be drawn as mean ± standard error over the
+runs of a group, so ``hrl`` draws its figures with the same functions. Matplotlib is used through ``Figure``
+objects with the Agg canvas, never pyplot, so nothing global changes and no display is needed.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any, Literal
+
+import numpy as np
+from matplotlib.axes import Axes
+from matplotlib.figure import Figure
+from numpy.typing import NDArray
+
+from grasp_affordance.atomic import atomic_path
+from grasp_affordance.errors import InputError
+from grasp_affordance.runs.rundir import find_runs, flatten
+
+Table = Literal["metrics", "evals"]
+
+
+@dataclass(frozen=True)
+class RunData:
+    """What a figure needs from one run directory."""
+
+    path: Path
+    """The run directory."""
+    config: dict[str, Any]
+    """The flattened configuration (``task``, ``learner``, ``td3.batch_size``, ...)."""
+    metrics: dict[str, NDArray[np.float64]]
+    """Numeric columns of ``metrics.csv``."""
+    evals: dict[str, NDArray[np.float64]]
+    """Numeric columns of ``eval.csv``."""
+
+
+@dataclass(frozen=True)
+class Curve:
+    """Mean ± standard error of one column over a group of runs, on the x values they all share."""
+
+    x: NDArray[np.float64]
+    """Shared x values (episodes), ``(K,)``."""
+    mean: NDArray[np.float64]
+    """Mean over runs, ``(K,)``."""
+    se: NDArray[np.float64]
+    """Standard error of the mean over runs (0 for a single run), ``(K,)``."""
+    n_runs: int
+    """How many runs went into it."""
+
+
+def load_runs(paths: Iterable[str | os.PathLike[str]]) -> list[RunData]:
+    """Every run at or below ``paths`` (sweep folders expand to their runs)."""
+    runs = []
+    for run in find_runs(paths):
+        config = flatten(run.config())
+        runs.append(RunData(run.path, config, run.metrics.read_columns(), run.evals.read_columns()))
+    if not runs:
+        raise InputError("no run directories found (a run directory holds config.json)")
+    return runs
+
+
+def group_runs(runs: Sequence[RunData], keys: Sequence[str]) -> dict[tuple[Any, ...], list[RunData]]:
+    """Runs grouped by the values of ``keys`` (a missing key groups as ``None``), groups in sorted order."""
+    groups: dict[tuple[Any, ...], list[RunData]] = {}
+    for run in runs:
+        groups.setdefault(tuple(run.config.get(k) for k in keys), []).append(run)
+    return dict(sorted(groups.items(), key=lambda kv: tuple(str(v) for v in kv[0])))
+
+
+def _trailing_mean(y: NDArray[np.float64], window: int) -> NDArray[np.float64]:
+    # The mean over the last `window` values (fewer at the start), so early episodes are not dropped.
+    csum = np.concatenate([[0.0], np.cumsum(y)])
+    idx = np.arange(1, len(y) + 1)
+    lo = np.maximum(0, idx - window)
+    return (csum[idx] - csum[lo]) / (idx - lo)
+
+
+def mean_curve(
+    runs: Sequence[RunData], table: Table, column: str, x: str = "episode", window: int = 1
+) -> Curve:
+    """``column`` of ``table`` averaged over ``runs`` after a trailing mean over ``window`` rows per run."""
+    if window < 1:
+        raise InputError(f"window must be at least 1 row, got {window}")
+    series = []
+    for run in runs:
+        cols = getattr(run, table)
+        if column not in cols or x not in cols:
+            raise InputError(f"run {str(run.path)!r} has no {column!r} / {x!r} columns in its {table} table")
+        keep = ~np.isnan(cols[column])
+        series.append((cols[x][keep], _trailing_mean(cols[column][keep], window)))
+    shared = series[0][0]
+    for xs, _ in series[1:]:
+        shared = np.intersect1d(shared, xs)
+    ys = np.stack([y[np.searchsorted(xs, shared)] for xs, y in series]) if len(shared) else np.zeros((0, 0))
+    n = len(runs)
+    mean = ys.mean(axis=0) if len(shared) else np.zeros(0)
+    se = ys.std(axis=0, ddof=1) / np.sqrt(n) if n > 1 and len(shared) else np.zeros_like(mean)
+    return Curve(shared.astype(np.float64), mean, se, n)
+
+
+def _label(values: tuple[Any, ...]) -> str:
+    return ", ".join(str(v) for v in values)
+
+
+def _draw(ax: Axes, curve: Curve, label: str) -> None:
+    (line,) = ax.plot(curve.x, curve.mean, label=f"{label} (n={curve.n_runs})")
+    ax.fill_between(curve.x, curve.mean - curve.se, curve.mean + curve.se, color=line.get_color(), alpha=0.2)
+
+
+def _save(fig: Figure, path: Path) -> Path:
+    fig.tight_layout()
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, format="png", dpi=110)
+    return path
+
+
+def figure_grid(
+    runs: Sequence[RunData],
+    out: str | os.PathLike[str],
+    panels: Sequence[tuple[Table, str, str]],
+    col_key: str,
+    line_keys: Sequence[str],
+    row_key: str | None = None,
+    window: int = 1,
+    title: str = "",
+    ylim: tuple[float, float] | None = (-0.02, 1.02),
+) -> Path:
+    """A grid of axes written as a PNG to ``out``: one column per value of ``col_key``; one row per
+    ``(table, column, y label)`` of ``panels`` (for each value of ``row_key`` when given); one line, mean ±
+    standard error, per value of ``line_keys``. ``window`` smooths ``metrics`` columns (trailing mean); ``ylim``
+    fixes the y range (rates by default; ``None`` lets matplotlib choose)."""
+    rows = group_runs(runs, [row_key]) if row_key else {(): list(runs)}
+    cols = sorted({r.config.get(col_key) for r in runs}, key=str)
+    fig = Figure(figsize=(4.2 * len(cols), 3.2 * len(panels) * len(rows)))
+    axes = fig.subplots(len(panels) * len(rows), len(cols), squeeze=False)
+    for r, (row_values, row_runs) in enumerate(rows.items()):
+        for p, (table, column, ylabel) in enumerate(panels):
+            for c, col_value in enumerate(cols):
+                ax = axes[r * len(panels) + p][c]
+                group = [run for run in row_runs if run.config.get(col_key) == col_value]
+                smooth = window if table == "metrics" else 1
+                for values, lines in group_runs(group, line_keys).items():
+                    _draw(ax, mean_curve(lines, table, column, window=smooth), _label(values))
+                where = [f"{row_key} = {row_values[0]}"] if row_key else []
+                ax.set_title(", ".join([*where, f"{col_key} = {col_value}"]), fontsize="medium")
+                ax.set_ylabel(ylabel)
+                ax.set_xlabel("episode")
+                if ylim is not None:
+                    ax.set_ylim(*ylim)
+                ax.grid(alpha=0.3)
+                if group:
+                    ax.legend(fontsize="small")
+    if title:
+        fig.suptitle(title)
+    return _save(fig, Path(out))
+
+
+def figure_success(runs: Sequence[RunData], out: str | os.PathLike[str], window: int = 50) -> Path:
+    """Figure 3: training success rate vs episodes, one panel per task, one line per learner (and bonus)."""
+    panels: list[tuple[Table, str, str]] = [("metrics", "success", f"success rate (last {window} episodes)")]
+    return figure_grid(
+        runs, out, panels, "task", ["learner", "optimism"], window=window, title="Task success rate"
+    )
+
+
+def figure_initiation(runs: Sequence[RunData], out: str | os.PathLike[str]) -> Path:
+    """Figure 8: initiation-set accuracy (top) and true initiation-set size (bottom) from ``eval.csv``."""
+    panels: list[tuple[Table, str, str]] = [
+        ("evals", "accuracy", "initiation accuracy"),
+        ("evals", "true_size", "true initiation-set size (fraction)"),
+    ]
+    return figure_grid(runs, out, panels, "task", ["learner", "optimism"], title="Initiation sets")
+
+
+def figure_optimism(runs: Sequence[RunData], out: str | os.PathLike[str], window: int = 50) -> Path:
+    """Figure 10: success rate with vs without the optimism bonus, one row per task, one panel per learner."""
+    panels: list[tuple[Table, str, str]] = [("metrics", "success", "success rate")]
+    return figure_grid(
+        runs, out, panels, "learner", ["optimism"], row_key="task", window=window, title="Optimism ablation"
+    )
+
+
+def write_figures(runs: Sequence[RunData], out_dir: str | os.PathLike[str], window: int = 50) -> list[Path]:
+    """Figures 3, 8 and 10 as ``fig3_success.png``, ``fig8_initiation.png``, ``fig10_optimism.png``."""
+    d = Path(out_dir)
+    written = [figure_success(runs, d / "fig3_success.png", window)]
+    if all("accuracy" in r.evals for r in runs):
+        written.append(figure_initiation(runs, d / "fig8_initiation.png"))
+    written.append(figure_optimism(runs, d / "fig10_optimism.png", window))
+    return written
+
+
+__all__ = [
+    "Curve",
+    "RunData",
+    "figure_grid",
+    "figure_initiation",
+    "figure_optimism",
+    "figure_success",
+    "group_runs",
+    "load_runs",
+    "mean_curve",
+    "write_figures",
+]

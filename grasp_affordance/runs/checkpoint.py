@@ -1,0 +1,109 @@
+"""Checkpoints: everything a runner needs to continue exactly, one ``torch.save`` file per checkpoint.
+
+A checkpoint is a plain dict (networks, optimisers, replay buffers, learner state, counters, RNG states)
+written atomically to ``checkpoints/ckpt_<episode>.pt``. Older ones are removed only after the new one is on
+disk, so a crash at any moment leaves at least one complete checkpoint. The files are our own, so they are
+loaded with ``weights_only=False`` (they hold numpy arrays and RNG state dicts, not only tensors).
+"""
+
+from __future__ import annotations
+
+import os
+import random
+import re
+from collections.abc import Mapping
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+
+from grasp_affordance.atomic import atomic_path
+from grasp_affordance.errors import InputError
+
+_NAME = re.compile(r"^ckpt_(\d+)\.pt$")
+
+
+def checkpoint_path(directory: str | os.PathLike[str], episode: int) -> Path:
+    """Where the checkpoint taken after ``episode`` episodes lives."""
+    return Path(directory) / f"ckpt_{episode:07d}.pt"
+
+
+def list_checkpoints(directory: str | os.PathLike[str]) -> list[tuple[int, Path]]:
+    """``(episode, path)`` of every checkpoint in ``directory``, oldest first."""
+    d = Path(directory)
+    if not d.is_dir():
+        return []
+    found = [(int(m.group(1)), p) for p in d.iterdir() if (m := _NAME.match(p.name))]
+    return sorted(found)
+
+
+def latest_checkpoint(directory: str | os.PathLike[str]) -> tuple[int, Path] | None:
+    """The newest checkpoint, or ``None`` when there is none."""
+    found = list_checkpoints(directory)
+    return found[-1] if found else None
+
+
+def save_checkpoint(
+    directory: str | os.PathLike[str], episode: int, state: Mapping[str, Any], keep: int = 1
+) -> Path:
+    """Write ``state`` as the checkpoint after ``episode`` episodes; keep the newest ``keep`` checkpoints."""
+    if keep < 1:
+        raise InputError(f"keep must be at least 1 checkpoint, got {keep}")
+    target = checkpoint_path(directory, episode)
+    with atomic_path(target) as tmp:
+        torch.save(dict(state, episode=episode), tmp)
+    for _, old in list_checkpoints(directory)[:-keep]:
+        old.unlink(missing_ok=True)
+    return target
+
+
+def load_checkpoint(path: str | os.PathLike[str]) -> dict[str, Any]:
+    """Read a checkpoint written by ``save_checkpoint``."""
+    p = Path(path)
+    try:
+        state = torch.load(p, map_location="cpu", weights_only=False)
+    except (OSError, RuntimeError, EOFError) as exc:
+        raise InputError(f"{str(p)!r} is not a readable checkpoint ({exc})") from None
+    if not isinstance(state, dict) or "episode" not in state:
+        raise InputError(f"{str(p)!r} is not a checkpoint written by save_checkpoint")
+    return state
+
+
+def capture_rng(generators: Mapping[str, np.random.Generator]) -> dict[str, Any]:
+    """The state of the given generators and of the process-wide ones (python, numpy legacy, torch)."""
+    state: dict[str, Any] = {
+        "generators": {name: g.bit_generator.state for name, g in generators.items()},
+        "python": random.getstate(),
+        "numpy_global": np.random.get_state(),
+        "torch": torch.get_rng_state(),
+    }
+    if torch.cuda.is_available():
+        state["torch_cuda"] = torch.cuda.get_rng_state_all()
+    return state
+
+
+def restore_rng(state: Mapping[str, Any], generators: Mapping[str, np.random.Generator]) -> None:
+    """Put every generator back where ``capture_rng`` found it."""
+    saved = state["generators"]
+    missing = sorted(set(generators) - set(saved))
+    if missing:
+        raise InputError(f"checkpoint has no RNG state for {missing}; it holds {sorted(saved)}")
+    for name, g in generators.items():
+        g.bit_generator.state = saved[name]
+    random.setstate(state["python"])
+    np.random.set_state(state["numpy_global"])
+    torch.set_rng_state(state["torch"])
+    if "torch_cuda" in state and torch.cuda.is_available():
+        torch.cuda.set_rng_state_all(state["torch_cuda"])
+
+
+__all__ = [
+    "capture_rng",
+    "checkpoint_path",
+    "latest_checkpoint",
+    "list_checkpoints",
+    "load_checkpoint",
+    "restore_rng",
+    "save_checkpoint",
+]

@@ -1,0 +1,102 @@
+"""Callbacks through which a face (the CLI's rerun live view, a test) watches a run without the runner knowing it.
+
+The runner calls ``on_rollout`` after every training episode, then ``on_episode`` once its metrics row is on
+disk, and ``on_evaluation`` after each evaluation. Hooks only observe: the runner's state and RNGs are the same
+with or without them, so a run with hooks equals a run without. A hook may raise ``KeyboardInterrupt`` to stop
+the run (the runner checkpoints first, as for Ctrl-C).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+
+import numpy as np
+from numpy.typing import NDArray
+
+from grasp_affordance.learning.trajectory import Trajectory
+from grasp_affordance.runs.metrics import Value
+
+
+@dataclass(frozen=True)
+class EpisodeEvent:
+    """A training episode has been recorded."""
+
+    episode: int
+    """Episodes done so far, this one included (1-based)."""
+    row: Mapping[str, Value]
+    """The metrics row written for it."""
+    scores: NDArray[np.float64]
+    """Initiation scores (probability plus bonus) of every start when this episode's start was drawn, ``(N,)``."""
+
+
+@dataclass(frozen=True)
+class RolloutEvent:
+    """The trajectory of a training episode, for views that draw whole rollouts."""
+
+    episode: int
+    """Episodes done so far, this one included (1-based)."""
+    trajectory: Trajectory
+    """What the policy did; ``trajectory.start_index`` is the start it was run from."""
+    object_qpos: NDArray[np.float64]
+    """Object joint position after each step, ``(T,)`` [rad] or [m]."""
+
+
+@dataclass(frozen=True)
+class EvaluationEvent:
+    """An evaluation (one greedy rollout per evaluated start) has been recorded."""
+
+    episode: int
+    """Training episodes done when it was taken."""
+    row: Mapping[str, Value]
+    """The eval row written for it."""
+    starts: NDArray[np.int64]
+    """The evaluated starts, ``(M,)``."""
+    decisions: NDArray[np.bool_]
+    """The learner's initiation decision at each evaluated start, ``(M,)``."""
+    successes: NDArray[np.bool_]
+    """Whether the greedy rollout from each evaluated start succeeded, ``(M,)``."""
+    probabilities: NDArray[np.float64]
+    """The learner's scores at every start at evaluation time, ``(N,)``."""
+
+
+class TrainHooks:
+    """Base class: every callback does nothing. Subclass and override the ones you need."""
+
+    def on_rollout(self, event: RolloutEvent) -> None:
+        """After each training episode, before its metrics row is written."""
+
+    def on_episode(self, event: EpisodeEvent) -> None:
+        """After each training episode's metrics row (and any evaluation or checkpoint) is written."""
+
+    def on_evaluation(self, event: EvaluationEvent) -> None:
+        """After each evaluation row is written."""
+
+    def close(self) -> None:
+        """At the end of the run (also after an interrupt)."""
+
+
+class HookList(TrainHooks):
+    """Several hooks called in order."""
+
+    def __init__(self, hooks: Sequence[TrainHooks]) -> None:
+        self.hooks = list(hooks)
+
+    def on_rollout(self, event: RolloutEvent) -> None:
+        for h in self.hooks:
+            h.on_rollout(event)
+
+    def on_episode(self, event: EpisodeEvent) -> None:
+        for h in self.hooks:
+            h.on_episode(event)
+
+    def on_evaluation(self, event: EvaluationEvent) -> None:
+        for h in self.hooks:
+            h.on_evaluation(event)
+
+    def close(self) -> None:
+        for h in self.hooks:
+            h.close()
+
+
+__all__ = ["EpisodeEvent", "EvaluationEvent", "HookList", "RolloutEvent", "TrainHooks"]

@@ -1,0 +1,196 @@
+"""``RunDir``: the one on-disk shape every runner (manipulation, accuracy, DSC) writes.
+
+::
+
+    RUN/config.json       {"format_version", "runner", "config": {...}}: the full configuration
+    RUN/metrics.csv       one row per training episode
+    RUN/eval.csv          one row per evaluation
+    RUN/checkpoints/      the latest checkpoint(s), see ``checkpoint.py``
+    RUN/summary.json      written last: its presence means the run finished
+    RUN/<cache files>     anything a runner computes once per run (start observations, ...)
+
+Sweeps, plots, ``eval`` and ``--resume`` only rely on this layout, never on which runner wrote it.
+"""
+
+from __future__ import annotations
+
+import json
+import os
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from grasp_affordance.atomic import write_text_atomic
+from grasp_affordance.errors import InputError
+from grasp_affordance.runs.metrics import MetricsTable
+
+FORMAT_VERSION = 1
+"""Bumped when a file of the run directory changes meaning."""
+
+CONFIG_FILE = "config.json"
+METRICS_FILE = "metrics.csv"
+EVAL_FILE = "eval.csv"
+SUMMARY_FILE = "summary.json"
+CHECKPOINT_DIR = "checkpoints"
+
+
+def _dump(obj: Mapping[str, Any]) -> str:
+    return json.dumps(obj, indent=2, sort_keys=True, allow_nan=True) + "\n"
+
+
+def _load_json(path: Path) -> dict[str, Any]:
+    try:
+        data = json.loads(path.read_text())
+    except (OSError, json.JSONDecodeError) as exc:
+        raise InputError(f"{str(path)!r} is not readable JSON ({exc})") from None
+    if not isinstance(data, dict):
+        raise InputError(f"{str(path)!r} must hold a JSON object")
+    return data
+
+
+def flatten(config: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
+    """Nested config dicts as one level with dotted keys (``td3.batch_size``), for grouping and diffs."""
+    flat: dict[str, Any] = {}
+    for key, value in config.items():
+        name = f"{prefix}{key}"
+        if isinstance(value, Mapping):
+            flat.update(flatten(value, prefix=f"{name}."))
+        else:
+            flat[name] = value
+    return flat
+
+
+@dataclass(frozen=True)
+class RunDir:
+    """A run directory on disk (it may not exist yet)."""
+
+    path: Path
+    """The directory itself."""
+
+    @classmethod
+    def create(cls, path: str | os.PathLike[str], runner: str, config: Mapping[str, Any]) -> RunDir:
+        """Start a new run at ``path``; refuse to overwrite an existing run."""
+        run = cls(Path(path))
+        if run.config_path.exists():
+            raise InputError(
+                f"{str(run.path)!r} already holds a run; pass --resume to continue it or choose another --out"
+            )
+        run.path.mkdir(parents=True, exist_ok=True)
+        run.checkpoints.mkdir(exist_ok=True)
+        run.write_config(runner, config)
+        return run
+
+    @classmethod
+    def open(cls, path: str | os.PathLike[str]) -> RunDir:
+        """An existing run; ``InputError`` when ``path`` holds none."""
+        run = cls(Path(path))
+        if not run.config_path.is_file():
+            raise InputError(f"{str(run.path)!r} is not a run directory (it has no {CONFIG_FILE})")
+        return run
+
+    @property
+    def config_path(self) -> Path:
+        """``config.json``."""
+        return self.path / CONFIG_FILE
+
+    @property
+    def summary_path(self) -> Path:
+        """``summary.json``."""
+        return self.path / SUMMARY_FILE
+
+    @property
+    def checkpoints(self) -> Path:
+        """The checkpoint folder."""
+        return self.path / CHECKPOINT_DIR
+
+    @property
+    def metrics(self) -> MetricsTable:
+        """Per-episode training rows."""
+        return MetricsTable(self.path / METRICS_FILE, index="episode")
+
+    @property
+    def evals(self) -> MetricsTable:
+        """Per-evaluation rows, indexed by the training episode they were taken after."""
+        return MetricsTable(self.path / EVAL_FILE, index="episode")
+
+    def cache(self, name: str) -> Path:
+        """Path of a per-run cache file (computed once, reused on resume)."""
+        return self.path / name
+
+    def write_config(self, runner: str, config: Mapping[str, Any]) -> None:
+        """Write ``config.json`` atomically."""
+        write_text_atomic(
+            self.config_path, _dump({"format_version": FORMAT_VERSION, "runner": runner, "config": config})
+        )
+
+    def _record(self) -> dict[str, Any]:
+        record = _load_json(self.config_path)
+        if record.get("format_version") != FORMAT_VERSION or not isinstance(record.get("config"), dict):
+            raise InputError(
+                f"{str(self.config_path)!r} is not a run config of format {FORMAT_VERSION} "
+                "(expected keys format_version, runner, config)"
+            )
+        return record
+
+    @property
+    def runner(self) -> str:
+        """Which runner wrote the run (``"manipulation"``, ...)."""
+        return str(self._record().get("runner", ""))
+
+    def config(self) -> dict[str, Any]:
+        """The stored configuration as a (nested) dict."""
+        config: dict[str, Any] = self._record()["config"]
+        return config
+
+    def differences(self, config: Mapping[str, Any], ignore: Iterable[str] = ()) -> list[str]:
+        """Dotted keys whose value differs between the stored config and ``config`` (except ``ignore``)."""
+        stored, given = flatten(self.config()), flatten(config)
+        skip = set(ignore)
+        keys = sorted((set(stored) | set(given)) - skip)
+        return [k for k in keys if stored.get(k) != given.get(k)]
+
+    @property
+    def finished(self) -> bool:
+        """True once ``summary.json`` exists."""
+        return self.summary_path.is_file()
+
+    def write_summary(self, summary: Mapping[str, Any]) -> None:
+        """Write ``summary.json`` atomically (this marks the run finished)."""
+        write_text_atomic(self.summary_path, _dump(summary))
+
+    def read_summary(self) -> dict[str, Any]:
+        """The summary of a finished run."""
+        if not self.finished:
+            raise InputError(f"run {str(self.path)!r} has not finished (no {SUMMARY_FILE})")
+        return _load_json(self.summary_path)
+
+    def clear_summary(self) -> None:
+        """Mark the run unfinished again (it is being continued)."""
+        self.summary_path.unlink(missing_ok=True)
+
+
+def find_runs(paths: Iterable[str | os.PathLike[str]]) -> list[RunDir]:
+    """Every run directory at or below ``paths`` (a sweep folder expands to its runs), sorted by path."""
+    found: set[Path] = set()
+    for p in map(Path, paths):
+        if (p / CONFIG_FILE).is_file():
+            found.add(p)
+        elif p.is_dir():
+            found.update(c.parent for c in p.rglob(CONFIG_FILE))
+        else:
+            raise InputError(f"{str(p)!r} is neither a run directory nor a folder of runs")
+    return [RunDir(p) for p in sorted(found)]
+
+
+__all__ = [
+    "CHECKPOINT_DIR",
+    "CONFIG_FILE",
+    "EVAL_FILE",
+    "FORMAT_VERSION",
+    "METRICS_FILE",
+    "SUMMARY_FILE",
+    "RunDir",
+    "find_runs",
+    "flatten",
+]

@@ -1,0 +1,106 @@
+"""Figures from synthetic run directories: grouping, mean ± standard error, PNG files."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from grasp_affordance.errors import InputError
+from grasp_affordance.plots import group_runs, load_runs, mean_curve, write_figures
+from grasp_affordance.runs import RunDir
+
+
+def _fake_run(root, task, learner, optimism, seed, n_episodes=30, eval_every=10):
+    rng = np.random.default_rng(seed)
+    run = RunDir.create(
+        root / f"{task}_{learner}_{optimism}_s{seed}",
+        "manipulation",
+        {"task": task, "learner": learner, "optimism": optimism, "seed": seed, "td3": {"batch_size": 8}},
+    )
+    p = 0.2 if learner == "random" else 0.6
+    run.metrics.append(
+        [
+            {"episode": e, "start": int(rng.integers(250)), "success": bool(rng.random() < p), "return": 0.1}
+            for e in range(1, n_episodes + 1)
+        ]
+    )
+    run.evals.append(
+        [
+            {"episode": e, "accuracy": float(rng.random()), "true_size": float(rng.random())}
+            for e in range(eval_every, n_episodes + 1, eval_every)
+        ]
+    )
+    return run
+
+
+@pytest.fixture
+def sweep_dir(tmp_path):
+    for task in ("door", "lever"):
+        for learner in ("random", "weighted"):
+            for optimism in ("none", "count"):
+                for seed in (0, 1):
+                    _fake_run(tmp_path, task, learner, optimism, seed)
+    return tmp_path
+
+
+def test_load_and_group(sweep_dir):
+    runs = load_runs([sweep_dir])
+    assert len(runs) == 16
+    groups = group_runs(runs, ["task", "learner"])
+    assert list(groups) == [
+        ("door", "random"),
+        ("door", "weighted"),
+        ("lever", "random"),
+        ("lever", "weighted"),
+    ]
+    assert all(len(g) == 4 for g in groups.values())
+    assert runs[0].config["td3.batch_size"] == 8
+
+
+def test_mean_curve_is_mean_and_standard_error(tmp_path):
+    runs = []
+    for seed, values in enumerate(([0.0, 1.0, 1.0], [1.0, 1.0, 0.0])):
+        run = RunDir.create(tmp_path / f"r{seed}", "manipulation", {"task": "door", "seed": seed})
+        run.metrics.append([{"episode": i + 1, "success": v} for i, v in enumerate(values)])
+        runs.append(run.path)
+    data = load_runs(runs)
+    curve = mean_curve(data, "metrics", "success")
+    np.testing.assert_allclose(curve.x, [1, 2, 3])
+    np.testing.assert_allclose(curve.mean, [0.5, 1.0, 0.5])
+    np.testing.assert_allclose(
+        curve.se, [np.std([0, 1], ddof=1) / np.sqrt(2), 0.0, np.std([0, 1], ddof=1) / np.sqrt(2)]
+    )
+    smooth = mean_curve(data, "metrics", "success", window=2)
+    # trailing means per run: [0, .5, 1] and [1, 1, .5]
+    np.testing.assert_allclose(smooth.mean, [0.5, 0.75, 0.75])
+
+
+def test_mean_curve_uses_shared_episodes(tmp_path):
+    paths = []
+    for seed, n in enumerate((5, 3)):
+        run = RunDir.create(tmp_path / f"r{seed}", "manipulation", {"seed": seed})
+        run.metrics.append([{"episode": i + 1, "success": 1} for i in range(n)])
+        paths.append(run.path)
+    curve = mean_curve(load_runs(paths), "metrics", "success")
+    np.testing.assert_allclose(curve.x, [1, 2, 3])
+
+
+def test_write_figures_makes_pngs(sweep_dir, tmp_path):
+    out = tmp_path / "figs"
+    written = write_figures(load_runs([sweep_dir]), out, window=5)
+    assert [p.name for p in written] == ["fig3_success.png", "fig8_initiation.png", "fig10_optimism.png"]
+    for p in written:
+        assert p.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+        assert p.stat().st_size > 10_000
+
+
+def test_no_runs_is_an_input_error(tmp_path):
+    with pytest.raises(InputError, match="no run directories"):
+        load_runs([tmp_path])
+    with pytest.raises(InputError, match="neither a run directory"):
+        load_runs([tmp_path / "missing"])
+
+
+def test_missing_column_is_an_input_error(sweep_dir):
+    with pytest.raises(InputError, match="no 'loss'"):
+        mean_curve(load_runs([sweep_dir]), "metrics", "loss")
