@@ -1,1 +1,25 @@
-"""(filled by its module owner)"""
+"""Kinematics of the robosuite Panda on Pinocchio: forward kinematics, IK with restarts, collision checks."""
+
+from grasp_affordance.kinematics.collision import CollisionChecker
+from grasp_affordance.kinematics.ik import IKConfig, IKResult, diverse_solutions, joint_distance_rad, solve_ik
+from grasp_affordance.kinematics.model import (
+    MAX_FINGER_OPEN_M,
+    N_ARM_JOINTS,
+    PandaKinematics,
+    as_config,
+    as_pose,
+)
+
+__all__ = [
+    "MAX_FINGER_OPEN_M",
+    "N_ARM_JOINTS",
+    "CollisionChecker",
+    "IKConfig",
+    "IKResult",
+    "PandaKinematics",
+    "as_config",
+    "as_pose",
+    "diverse_solutions",
+    "joint_distance_rad",
+    "solve_ik",
+]
