@@ -9,6 +9,7 @@ loaded with ``weights_only=False`` (they hold numpy arrays and RNG state dicts, 
 from __future__ import annotations
 
 import os
+import pickle
 import random
 import re
 from collections.abc import Mapping
@@ -63,7 +64,7 @@ def load_checkpoint(path: str | os.PathLike[str]) -> dict[str, Any]:
     p = Path(path)
     try:
         state = torch.load(p, map_location="cpu", weights_only=False)
-    except (OSError, RuntimeError, EOFError) as exc:
+    except (OSError, RuntimeError, EOFError, pickle.UnpicklingError) as exc:
         raise InputError(f"{str(p)!r} is not a readable checkpoint ({exc})") from None
     if not isinstance(state, dict) or "episode" not in state:
         raise InputError(f"{str(p)!r} is not a checkpoint written by save_checkpoint")

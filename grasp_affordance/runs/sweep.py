@@ -87,8 +87,11 @@ def _call(run_fn: RunFunction, job: SweepJob) -> dict[str, Any]:
 
 
 def _one_line(exc: BaseException) -> str:
-    text = f"{type(exc).__name__}: {exc}".strip()
-    return text.splitlines()[-1] if text else type(exc).__name__
+    # Ray wraps the run's exception (its message then holds the remote traceback): report the original.
+    cause = getattr(exc, "cause", None)
+    err = cause if isinstance(cause, BaseException) else exc
+    lines = str(err).strip().splitlines()
+    return f"{type(err).__name__}: {lines[0]}" if lines else type(err).__name__
 
 
 def run_sweep(
