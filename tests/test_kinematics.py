@@ -136,14 +136,18 @@ def test_ik_solves_random_reachable_targets(kin: PandaKinematics) -> None:
     # Targets and solver seeds come from independent generators, so no solve can start at its answer.
     targets = kin.fk_batch(kin.random_q(np.random.default_rng(10), 50, margin_rad=cfg.margin_rad))
     rng = np.random.default_rng(20)
+    pos_errors = []
     for T in targets:
         res = solve_ik(kin, T, rng, cfg)
+        pos_errors.append(res.pos_err_m)
         assert res.success
         assert res.pos_err_m < cfg.pos_tol_m and res.rot_err_rad < cfg.rot_tol_rad
         assert kin.within_limits(res.q, cfg.margin_rad)
         pos_err, rot_err = _errors(kin.fk(res.q), T)
         assert pos_err < cfg.pos_tol_m and rot_err < cfg.rot_tol_rad
         assert pos_err == pytest.approx(res.pos_err_m, abs=1e-12)
+    # The polishing steps after convergence take typical residuals far below the tolerance.
+    assert np.median(pos_errors) < 1e-8
 
 
 def test_fk_of_ik_matches_target_in_mujoco(kin: PandaKinematics, mj: MjPair) -> None:
@@ -158,7 +162,7 @@ def test_fk_of_ik_matches_target_in_mujoco(kin: PandaKinematics, mj: MjPair) -> 
 
 def test_ik_from_the_answer_needs_no_iteration(kin: PandaKinematics) -> None:
     q = kin.random_q(np.random.default_rng(12), 1, margin_rad=0.1)[0]
-    res = solve_ik(kin, kin.fk(q), np.random.default_rng(0), q_init=q)
+    res = solve_ik(kin, kin.fk(q), np.random.default_rng(0), IKConfig(polish_iters=0), q_init=q)
     assert res.success and res.iters == 0 and res.attempts == 1
     np.testing.assert_allclose(res.q, q)
 

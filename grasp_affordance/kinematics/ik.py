@@ -45,6 +45,9 @@ class IKConfig:
     """Cap on the joint-space step norm ‖v‖ [rad] of one iteration."""
     margin_rad: float = 0.1
     """Every joint of an accepted solution stays at least this far [rad] inside its limits."""
+    polish_iters: int = 2
+    """Extra iterations once within tolerance: near a solution LM converges quadratically, so two more
+    steps cut the residual from ~1e-4 to ~1e-9 for the cost of two iterations."""
 
     def __post_init__(self) -> None:
         if not self.damping > 0:
@@ -61,6 +64,8 @@ class IKConfig:
             )
         if not self.max_step_rad > 0:
             raise InputError(f"IKConfig.max_step_rad must be > 0, got {self.max_step_rad}")
+        if self.polish_iters < 0:
+            raise InputError(f"IKConfig.polish_iters must be >= 0, got {self.polish_iters}")
         if not 0 <= self.margin_rad < 0.5:
             raise InputError(f"IKConfig.margin_rad must be in [0, 0.5) rad, got {self.margin_rad}")
 
@@ -102,18 +107,26 @@ class _Attempt:
         lam0, lam_err = cfg.damping, cfg.err_damping
         q = q0.clip(lo, hi)
         best = (q, np.inf, np.inf)
-        for it in range(cfg.max_iters + 1):
+        converged = False
+        polish_left = cfg.polish_iters
+        it = 0
+        while True:
             pin.computeJointJacobians(model, data, q)
             iMd = pin.updateFramePlacement(model, data, fid).actInv(oMdes)
             err = pin.log6(iMd).vector
             p = iMd.translation
             pos_err = math.sqrt(p.dot(p))
             rot_err = math.sqrt(err[3:].dot(err[3:]))
-            if pos_err < pos_tol and rot_err < rot_tol:
-                return q, True, pos_err, rot_err, it
-            if pos_err + rot_err < best[1] + best[2]:
+            ok = pos_err < pos_tol and rot_err < rot_tol
+            # Once converged, only converged iterates may replace the best one.
+            if (ok and not converged) or ((ok or not converged) and pos_err + rot_err < best[1] + best[2]):
                 best = (q, pos_err, rot_err)
-            if it == cfg.max_iters:
+            if ok:
+                converged = True
+                if polish_left == 0:
+                    break
+                polish_left -= 1
+            elif converged or it >= cfg.max_iters:
                 break
             J = pin.Jlog6(iMd.inverse()).dot(pin.getFrameJacobian(model, data, fid, pin.LOCAL))
             # J here is the negated task Jacobian, so the LM step is +Jᵀ(JJᵀ + λI)⁻¹ err; dposv (Cholesky)
@@ -123,7 +136,8 @@ class _Attempt:
             if vn > cap:
                 v *= cap / vn
             q = (q + v).clip(lo, hi)
-        return best[0], False, best[1], best[2], cfg.max_iters
+            it += 1
+        return best[0], converged, best[1], best[2], it
 
 
 def _check_target(T_world_target: ArrayLike) -> FloatArray:
