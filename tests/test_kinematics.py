@@ -301,3 +301,34 @@ def test_bad_model_and_checker_arguments_raise(kin: PandaKinematics) -> None:
         CollisionChecker(kin, _obstacles(), margin_m=-0.01)
     with pytest.raises(InputError):
         kin.random_q(np.random.default_rng(0), 3, margin_rad=2.0)
+
+
+# --- IK benchmark ------------------------------------------------------------------------------------------
+
+
+def test_ikpy_chain_fk_matches_pinocchio(kin: PandaKinematics) -> None:
+    pytest.importorskip("ikpy")
+    from grasp_affordance.bench.ik import chain_bounds, ikpy_chain
+
+    chain = ikpy_chain(kin, margin_rad=0.1)
+    lo, hi = chain_bounds(chain)
+    np.testing.assert_allclose(lo, kin.lower_rad + 0.1)
+    np.testing.assert_allclose(hi, kin.upper_rad - 0.1)
+    for q in kin.random_q(np.random.default_rng(8), 10):
+        np.testing.assert_allclose(chain.forward_kinematics(np.r_[0.0, q, 0.0]), kin.fk_base(q), atol=1e-12)
+
+
+def test_ik_benchmark_smoke() -> None:
+    pytest.importorskip("ikpy")
+    from grasp_affordance.bench.ik import run_ik_benchmark
+
+    result = run_ik_benchmark(n_targets=6, seed=1, n_ikpy=2)
+    assert (
+        result.ours.n_targets == 6
+        and result.ikpy.n_targets == 2
+        and result.ours_on_ikpy_subset.n_targets == 2
+    )
+    assert result.ours.success_rate == 1.0 and result.ours.max_pos_err_solved_m < result.pos_tol_m
+    assert len(result.format()) == 5 and result.as_dict()["speedup"] == result.speedup
+    with pytest.raises(InputError):
+        run_ik_benchmark(n_targets=3, n_ikpy=4)

@@ -1,0 +1,1 @@
+"""Speed benchmarks of the pipeline stages; each module returns a typed result with a ``format()`` method."""
