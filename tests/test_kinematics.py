@@ -115,6 +115,9 @@ def test_fk_batch_equals_fk_and_base_frame(kin: PandaKinematics) -> None:
 def test_constants_match_the_models(kin: PandaKinematics, mj: MjPair) -> None:
     np.testing.assert_allclose(kin.limits_rad, ARM_JOINT_LIMITS_RAD)
     np.testing.assert_allclose(mj[0].jnt_range[:7], ARM_JOINT_LIMITS_RAD)
+    from robosuite.models.robots import Panda
+
+    np.testing.assert_allclose(INIT_QPOS, Panda(idn=0).init_qpos)
     # robosuite's init pose: grip site 0.457 m ahead of the base, pointing down, closing along base y.
     T = kin.fk_base(INIT_QPOS)
     np.testing.assert_allclose(T[:3, 3], [0.457, 0.0, 0.099], atol=2e-3)

@@ -140,10 +140,6 @@ class _Attempt:
         return best[0], converged, best[1], best[2], it
 
 
-def _check_target(T_world_target: ArrayLike) -> FloatArray:
-    return as_pose(T_world_target, "T_world_target")
-
-
 def solve_ik(
     kin: PandaKinematics,
     T_world_target: ArrayLike,
@@ -157,7 +153,7 @@ def solve_ik(
     shrunk limits; each failure restarts from a new random seed, up to ``cfg.max_restarts`` times. Not
     converging is a result (``success=False``), not an exception.
     """
-    attempt = _Attempt(kin, _check_target(T_world_target), cfg)
+    attempt = _Attempt(kin, as_pose(T_world_target, "T_world_target"), cfg)
     seed = as_config(q_init, "q_init") if q_init is not None else rng.uniform(attempt.lo, attempt.hi)
     best_q, best_pos, best_rot = seed, np.inf, np.inf
     total_iters = 0
@@ -200,7 +196,7 @@ def diverse_solutions(
         raise InputError(f"min_separation_rad must be >= 0, got {min_separation_rad}")
     if max_attempts < 1:
         raise InputError(f"max_attempts must be >= 1, got {max_attempts}")
-    attempt = _Attempt(kin, _check_target(T_world_target), cfg)
+    attempt = _Attempt(kin, as_pose(T_world_target, "T_world_target"), cfg)
     kept: list[IKResult] = []
     for n in range(1, max_attempts + 1):
         q, ok, pos_err, rot_err, iters = attempt.run(rng.uniform(attempt.lo, attempt.hi))
