@@ -1,1 +1,66 @@
-"""(filled by its module owner)"""
+"""Grasp pipeline, layer 2: surface clouds, GPG local frames and hand search, the exact Panda-hand check."""
+
+from grasp_affordance.grasps.candidates import FORMAT_VERSION, CandidateSet
+from grasp_affordance.grasps.hand import (
+    JAW_FLIP,
+    OPEN_FINGER_Q_M,
+    HandCollisionChecker,
+    HandPart,
+    PandaHand,
+    gpg_to_site,
+    load_panda_hand,
+)
+from grasp_affordance.grasps.local_frame import LocalFrames, estimate_local_frames, hand_orientations
+from grasp_affordance.grasps.pointcloud import (
+    MISSING_OPEN3D,
+    POINT_CLOUD_SUFFIXES,
+    PointCloud,
+    load_point_cloud,
+    orient_outward,
+    sample_grasps_from_points,
+)
+from grasp_affordance.grasps.sampler import (
+    Grasps,
+    GraspSamplerConfig,
+    GraspStats,
+    sample_grasps,
+    search_grasps,
+)
+from grasp_affordance.grasps.surface import (
+    GEOM_KINDS,
+    SurfaceCloud,
+    object_meshes,
+    sample_surface,
+    voxel_downsample,
+)
+
+__all__ = [
+    "FORMAT_VERSION",
+    "GEOM_KINDS",
+    "JAW_FLIP",
+    "MISSING_OPEN3D",
+    "OPEN_FINGER_Q_M",
+    "POINT_CLOUD_SUFFIXES",
+    "CandidateSet",
+    "GraspSamplerConfig",
+    "GraspStats",
+    "Grasps",
+    "HandCollisionChecker",
+    "HandPart",
+    "LocalFrames",
+    "PandaHand",
+    "PointCloud",
+    "SurfaceCloud",
+    "estimate_local_frames",
+    "gpg_to_site",
+    "hand_orientations",
+    "load_panda_hand",
+    "load_point_cloud",
+    "object_meshes",
+    "orient_outward",
+    "sample_grasps",
+    "sample_grasps_from_points",
+    "sample_surface",
+    "search_grasps",
+    "voxel_downsample",
+]
