@@ -176,6 +176,9 @@ def test_surface_samples_are_uniform_by_area_with_face_normals() -> None:
     on_small = cloud.geom_index == 0
     p, n = cloud.points[on_small], cloud.normals[on_small]
     assert np.allclose(np.einsum("pi,pi->p", p, n), 0.05, atol=1e-9)
+    inside_out = trimesh.Trimesh(small.vertices, small.faces[:, ::-1])
+    flipped = sample_surface([GeomMesh("inv", "i", False, inside_out)], 0.01, np.random.default_rng(0))
+    assert np.allclose(np.einsum("pi,pi->p", flipped.points, flipped.normals), 0.05, atol=1e-9)
     thin = voxel_downsample(cloud, 0.02)
     keys = np.floor(thin.points / 0.02).astype(int)
     assert len(np.unique(keys, axis=0)) == len(thin) < len(cloud)
@@ -191,6 +194,10 @@ def test_local_frame_recovers_a_bar_axis() -> None:
     radial = cloud.points[seeds] - np.outer(along[seeds], axis)
     radial /= np.linalg.norm(radial, axis=1, keepdims=True)
     assert np.min(np.einsum("si,si->s", frames.normal, radial)) > 0.95  # outward; averaged over 1 cm
+    with pytest.raises(InputError):
+        estimate_local_frames(cloud.points, cloud.normals, np.zeros(0, dtype=np.int64), 0.01)
+    with pytest.raises(InputError):
+        estimate_local_frames(cloud.points, cloud.normals, np.array([len(cloud)]), 0.01)
     R = frames.rotation
     assert np.allclose(np.swapaxes(R, 1, 2) @ R, np.eye(3), atol=1e-9)
     assert np.allclose(np.linalg.det(R), 1.0)

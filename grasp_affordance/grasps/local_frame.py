@@ -53,18 +53,13 @@ def estimate_local_frames(
         raise InputError(f"radius_m must be > 0 m, got {radius_m}")
     if points.ndim != 2 or points.shape[1] != 3 or normals.shape != points.shape:
         raise InputError(f"points and normals must both be (P, 3), got {points.shape} and {normals.shape}")
-    centres = np.asarray(centres, dtype=np.int64)
-    if centres.size and (centres.min() < 0 or centres.max() >= len(points)):
-        raise InputError(f"centres must index the {len(points)} cloud points")
+    centres = np.asarray(centres, dtype=np.int64).reshape(-1)
+    if centres.size == 0 or centres.min() < 0 or centres.max() >= len(points):
+        raise InputError(f"centres must be at least one index into the {len(points)} cloud points")
     tree = cKDTree(points) if tree is None else tree
     neighbours = tree.query_ball_point(points[centres], r=radius_m)
     counts = np.array([len(nb) for nb in neighbours], dtype=np.int64)
-    flat = (
-        np.concatenate([np.asarray(nb, dtype=np.int64) for nb in neighbours])
-        if len(centres)
-        else np.zeros(0, int)
-    )
-    n = normals[flat]
+    n = normals[np.concatenate([np.asarray(nb, dtype=np.int64) for nb in neighbours])]
     starts = np.concatenate([[0], np.cumsum(counts)[:-1]]).astype(np.int64)
     # Each centre is its own neighbour, so no segment is empty and reduceat sums exactly one segment per centre.
     M = np.add.reduceat((n[:, :, None] * n[:, None, :]).reshape(-1, 9), starts, axis=0).reshape(-1, 3, 3)
