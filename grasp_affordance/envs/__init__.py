@@ -1,1 +1,69 @@
-"""(filled by its module owner)"""
+"""Layer 3, the tasks: robosuite 1.5 environments DOOR, LEVER and SLIDE and their gymnasium ids
+(``grasp_affordance/Door-v0``, ``…/Lever-v0``, ``…/Slide-v0``), registered on import."""
+
+from grasp_affordance.envs.articulated import REWARDS, ArticulatedEnv, EnvConfig, StepOutcome, TaskSpec
+from grasp_affordance.envs.controller import (
+    ACTION_DIM,
+    DELTA_POSE,
+    GRIPPER,
+    STIFFNESS,
+    ControllerConfig,
+    pregrasp_action,
+)
+from grasp_affordance.envs.door import DOOR_TASK, DoorEnv
+from grasp_affordance.envs.gym_env import ManipulationTaskEnv
+from grasp_affordance.envs.lever import LEVER_TASK, LeverEnv
+from grasp_affordance.envs.observation import (
+    OBS_DIM,
+    OBSERVATION_LAYOUT,
+    PROPRIO_DIM,
+    TIP_FORCE_SENSORS,
+    ObservationReader,
+    arm_qpos_from_obs,
+)
+from grasp_affordance.envs.registration import (
+    ENV_IDS,
+    TASK_ENVS,
+    TASK_NAMES,
+    TaskEnvFactory,
+    default_candidates_path,
+    register_envs,
+    task_env_class,
+)
+from grasp_affordance.envs.slide import SLIDE_TASK, SlideEnv
+
+register_envs()
+
+__all__ = [
+    "ACTION_DIM",
+    "DELTA_POSE",
+    "DOOR_TASK",
+    "ENV_IDS",
+    "GRIPPER",
+    "LEVER_TASK",
+    "OBSERVATION_LAYOUT",
+    "OBS_DIM",
+    "PROPRIO_DIM",
+    "REWARDS",
+    "SLIDE_TASK",
+    "STIFFNESS",
+    "TASK_ENVS",
+    "TASK_NAMES",
+    "TIP_FORCE_SENSORS",
+    "ArticulatedEnv",
+    "ControllerConfig",
+    "DoorEnv",
+    "EnvConfig",
+    "LeverEnv",
+    "ManipulationTaskEnv",
+    "ObservationReader",
+    "SlideEnv",
+    "StepOutcome",
+    "TaskEnvFactory",
+    "TaskSpec",
+    "arm_qpos_from_obs",
+    "default_candidates_path",
+    "pregrasp_action",
+    "register_envs",
+    "task_env_class",
+]

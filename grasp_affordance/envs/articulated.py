@@ -1,0 +1,232 @@
+"""``ArticulatedEnv``: the robosuite 1.5 environment shared by DOOR, LEVER and SLIDE.
+
+One Panda (``TactilePandaGripper``, OSC pose with variable kp) and one jointed object at its fixed pose, built
+by ``compose_task``. The XML is compiled once: resets only call ``sim.reset`` (``hard_reset=False``) and write
+the start configuration. An episode is started with ``start_episode(arm_qpos)``: reset, write the arm joints
+and open fingers, re-target the controller (goal = current pose, nullspace target = ``arm_qpos``), then run
+the pregrasp steps, which count toward the horizon. Rewards, success and termination follow the paper's code.
+"""
+
+from __future__ import annotations
+
+from collections import OrderedDict
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any
+
+import mujoco
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from robosuite.environments.manipulation.manipulation_env import ManipulationEnv
+
+from grasp_affordance.envs.controller import ControllerConfig, pregrasp_action
+from grasp_affordance.envs.observation import ObservationReader
+from grasp_affordance.errors import InputError
+from grasp_affordance.models import (
+    FINGER_OPEN_QPOS,
+    ROBOT_NAME,
+    TACTILE_GRIPPER_NAME,
+    TaskArena,
+    compose_task,
+)
+from grasp_affordance.models.scene_object import SceneObject
+
+REWARDS = ("progress", "dense")
+"""Reward variants: the submission's progress reward, or the final code's ``-|goal - q|``."""
+
+
+@dataclass(frozen=True)
+class TaskSpec:
+    """What makes a task: its object, when it is solved, and the dense reward's goal."""
+
+    name: str
+    """Task name (``"door"``, ``"lever"``, ``"slide"``)."""
+    make_object: Callable[[], SceneObject]
+    """Builds the task's object at its fixed pose."""
+    success_threshold: float
+    """Success when the object joint position exceeds this ([rad] hinge, [m] slide)."""
+    dense_goal: float
+    """Joint position the dense reward ``-|goal - q|`` aims at (same unit)."""
+
+
+@dataclass(frozen=True)
+class EnvConfig:
+    """Episode settings of the tasks (the paper's values by default)."""
+
+    reward: str = "progress"
+    """``"progress"`` (1 on success steps, else the clipped gain over the episode's running max of q) or
+    ``"dense"`` (``-|goal - q|``)."""
+    horizon: int = 250
+    """Env steps per episode, the pregrasp steps included."""
+    pregrasp_steps: int = 10
+    """Steps at the start of each episode that close the gripper while holding the pose."""
+    joint_limit_margin_rad: float = 0.1
+    """The episode fails when an arm joint comes this close to one of its limits [rad]."""
+    progress_clip: float = 0.5
+    """Upper clip of the per-step progress reward."""
+    control_freq: int = 20
+    """Env steps per second [Hz]; the physics runs at 500 Hz."""
+    controller: ControllerConfig = field(default_factory=ControllerConfig)
+    """Arm controller and action scaling."""
+
+    def __post_init__(self) -> None:
+        if self.reward not in REWARDS:
+            raise InputError(f"reward must be one of {REWARDS}, got {self.reward!r}")
+        if not 0 <= self.pregrasp_steps < self.horizon:
+            raise InputError(
+                f"need 0 <= pregrasp_steps < horizon, got {self.pregrasp_steps} and {self.horizon}"
+            )
+        if not self.joint_limit_margin_rad >= 0:
+            raise InputError(f"joint_limit_margin_rad must be >= 0, got {self.joint_limit_margin_rad!r}")
+        if not self.progress_clip > 0:
+            raise InputError(f"progress_clip must be > 0, got {self.progress_clip!r}")
+        if self.control_freq <= 0 or 500 % self.control_freq:
+            raise InputError(f"control_freq must divide the 500 Hz physics rate, got {self.control_freq!r}")
+
+
+@dataclass(frozen=True)
+class StepOutcome:
+    """What one env step did to the task."""
+
+    reward: float
+    """Reward of the step."""
+    success: bool
+    """Object joint beyond the task's threshold."""
+    joint_limit_hit: bool
+    """An arm joint within the margin of its limit (a failure)."""
+    object_qpos: float
+    """Object joint position after the step."""
+    horizon_reached: bool
+    """The episode used all its steps."""
+
+
+class ArticulatedEnv(ManipulationEnv):  # type: ignore[misc]
+    """robosuite task env for one jointed object; see the module docstring for the episode protocol."""
+
+    def __init__(self, spec: TaskSpec, config: EnvConfig | None = None) -> None:
+        self.task_spec = spec
+        self.config = config or EnvConfig()
+        self.obj = spec.make_object()
+        lo, hi = self.obj.joint_range or (np.nan, np.nan)
+        if not lo < spec.success_threshold < hi:
+            raise InputError(
+                f"success threshold {spec.success_threshold} lies outside the joint range ({lo}, {hi})"
+            )
+        self._q_max = 0.0
+        self.last_outcome: StepOutcome | None = None
+        super().__init__(
+            robots=ROBOT_NAME,
+            gripper_types=TACTILE_GRIPPER_NAME,
+            controller_configs=self.config.controller.robosuite_config(),
+            initialization_noise=None,
+            use_camera_obs=False,
+            has_renderer=False,
+            has_offscreen_renderer=False,
+            control_freq=self.config.control_freq,
+            horizon=self.config.horizon,
+            ignore_done=False,
+            hard_reset=False,
+        )
+        # As in the paper's runs: resets never randomise (robosuite would otherwise draw zero-magnitude
+        # joint noise from NumPy's global generator on every reset).
+        self.deterministic_reset = True
+
+    # robosuite hooks
+    def _load_model(self) -> None:
+        super()._load_model()
+        self.model = compose_task(TaskArena(self.obj.table), self.robots[0].robot_model, self.obj)
+
+    def _setup_references(self) -> None:
+        super()._setup_references()
+        raw = self.sim.model._model
+        self.reader = ObservationReader(raw, self.obj)
+        arm = self.robots[0]
+        self.arm_qpos_adr = np.asarray(arm._ref_joint_pos_indexes, dtype=np.int64)
+        self.arm_limits_rad = np.array([raw.jnt_range[j] for j in arm._ref_joint_indexes], dtype=np.float64)
+        self.finger_qpos_adr = np.asarray(arm._ref_gripper_joint_pos_indexes["right"], dtype=np.int64)
+
+    def _setup_observables(self) -> OrderedDict[str, Any]:
+        # The observation is read directly from MuJoCo's arrays (``observation``); robosuite's observables
+        # would be refreshed every physics substep for nothing.
+        return OrderedDict()
+
+    def reward(self, action: ArrayLike | None = None) -> float:
+        """Reward of the current state against the running max of the object joint (not updated here)."""
+        q = self.object_qpos
+        if self.config.reward == "dense":
+            return -abs(self.task_spec.dense_goal - q)
+        if self._check_success():
+            return 1.0
+        return float(np.clip(max(0.0, q - self._q_max), 0.0, self.config.progress_clip))
+
+    def _check_success(self) -> bool:
+        return self.object_qpos > self.task_spec.success_threshold
+
+    def _post_action(self, action: ArrayLike) -> tuple[float, bool, dict[str, Any]]:
+        reward, done, info = super()._post_action(action)
+        q = self.object_qpos
+        self._q_max = max(self._q_max, q)
+        self.last_outcome = StepOutcome(
+            reward=float(reward),
+            success=self._check_success(),
+            joint_limit_hit=self.joint_limit_hit(),
+            object_qpos=q,
+            horizon_reached=bool(done),
+        )
+        return reward, done, info
+
+    # task API
+    @property
+    def object_qpos(self) -> float:
+        """Object joint position ([rad] hinge, [m] slide)."""
+        return float(self.sim.data._data.qpos[self.reader.object_qpos_adr])
+
+    @property
+    def running_max_qpos(self) -> float:
+        """Largest object joint position of the episode so far (the progress reward's reference)."""
+        return self._q_max
+
+    def joint_limit_hit(self) -> bool:
+        """Whether an arm joint is within ``joint_limit_margin_rad`` of a limit."""
+        q = self.sim.data._data.qpos[self.arm_qpos_adr]
+        m = self.config.joint_limit_margin_rad
+        return bool(np.any(q < self.arm_limits_rad[:, 0] + m) or np.any(q > self.arm_limits_rad[:, 1] - m))
+
+    def observation(self) -> NDArray[np.float32]:
+        """The 51-D observation (see ``grasp_affordance.envs.observation``)."""
+        return self.reader.read(self.sim.data._data)
+
+    def place(self, arm_qpos: ArrayLike) -> None:
+        """Reset the sim and put the arm at ``arm_qpos`` [rad] with open fingers, at rest, controller re-targeted."""
+        q = np.asarray(arm_qpos, dtype=np.float64)
+        if q.shape != (7,) or not np.all(np.isfinite(q)):
+            raise InputError(f"arm_qpos must be 7 finite joint angles [rad], got shape {q.shape}")
+        self.reset()
+        model, data = self.sim.model._model, self.sim.data._data
+        data.qpos[self.arm_qpos_adr] = q
+        data.qpos[self.finger_qpos_adr] = FINGER_OPEN_QPOS
+        data.qvel[:] = 0.0
+        mujoco.mj_forward(model, data)
+        arm = self.robots[0]
+        arm.part_controllers["right"].update_initial_joints(q)
+        arm.gripper["right"].current_action = np.zeros(arm.gripper["right"].dof)
+        self._q_max = self.object_qpos
+        self.last_outcome = None
+
+    def start_episode(self, arm_qpos: ArrayLike) -> None:
+        """``place`` the arm, then run the pregrasp steps (their rewards and outcomes are discarded)."""
+        self.place(arm_qpos)
+        grip = self.config.controller.to_robosuite(pregrasp_action())
+        for _ in range(self.config.pregrasp_steps):
+            self.step(grip)
+
+    def act(self, agent_action: ArrayLike) -> StepOutcome:
+        """One env step from an agent action in [-1, 1]^13."""
+        self.last_outcome = None
+        self.step(self.config.controller.to_robosuite(agent_action))
+        if self.last_outcome is None:
+            raise RuntimeError("robosuite stepped without calling _post_action")
+        return self.last_outcome
+
+
+__all__ = ["REWARDS", "ArticulatedEnv", "EnvConfig", "StepOutcome", "TaskSpec"]

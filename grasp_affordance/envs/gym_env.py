@@ -1,0 +1,116 @@
+"""``ManipulationTaskEnv``: a gymnasium env over one task and its candidate start configurations.
+
+``reset(options={"start": i})`` starts from candidate ``i`` (sampled uniformly with the env's RNG when no start
+is given): the arm is put at ``candidates.qpos[i]`` with open fingers and the 10 pregrasp steps close the
+gripper. Observations are the 51-D vectors of ``grasp_affordance.envs.observation``; actions are 13-D in
+[-1, 1] (``grasp_affordance.envs.controller``). An episode terminates on success or when an arm joint comes
+within 0.1 rad of a limit (a failure), and is truncated at the 250-step horizon (pregrasp steps included).
+``info`` carries ``start``, ``success``, ``object_qpos`` and ``joint_limit_hit``.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any, SupportsFloat
+
+import gymnasium
+import numpy as np
+from gymnasium import spaces
+from numpy.typing import NDArray
+
+from grasp_affordance.envs.articulated import ArticulatedEnv, EnvConfig, StepOutcome
+from grasp_affordance.envs.controller import ACTION_DIM
+from grasp_affordance.envs.observation import OBS_DIM
+from grasp_affordance.envs.registration import default_candidates_path, task_env_class
+from grasp_affordance.errors import InputError
+from grasp_affordance.grasps.candidates import CandidateSet
+
+
+class ManipulationTaskEnv(gymnasium.Env[NDArray[np.float32], NDArray[np.float32]]):
+    """gymnasium face of a DOOR / LEVER / SLIDE robosuite env."""
+
+    metadata: dict[str, Any] = {"render_modes": []}  # noqa: RUF012 (gymnasium's class attribute)
+
+    def __init__(
+        self,
+        task: str,
+        candidates: CandidateSet | str | Path | None = None,
+        reward: str = "progress",
+        config: EnvConfig | None = None,
+    ) -> None:
+        """``candidates``: a set or a ``.npz`` path (default: the shipped ``candidates/<task>.npz``);
+        ``reward``: ``"progress"`` or ``"dense"``, used when ``config`` is not given."""
+        env_class = task_env_class(task)
+        self.candidates = _load_candidates(task, candidates)
+        self.task = task
+        self.robosuite_env: ArticulatedEnv = env_class(config or EnvConfig(reward=reward))
+        self.observation_space = spaces.Box(-np.inf, np.inf, shape=(OBS_DIM,), dtype=np.float32)
+        self.action_space = spaces.Box(-1.0, 1.0, shape=(ACTION_DIM,), dtype=np.float32)
+        self.start_index: int | None = None
+        self._done = True
+
+    @property
+    def sim(self) -> Any:
+        """robosuite's ``MjSim`` of the task (``.model._model`` / ``.data._data`` are the raw MuJoCo ones)."""
+        return self.robosuite_env.sim
+
+    def reset(
+        self, *, seed: int | None = None, options: dict[str, Any] | None = None
+    ) -> tuple[NDArray[np.float32], dict[str, Any]]:
+        super().reset(seed=seed)
+        opts = dict(options or {})
+        unknown = sorted(set(opts) - {"start"})
+        if unknown:
+            raise InputError(f"unknown reset options {unknown}; the only option is 'start'")
+        start = opts.get("start")
+        if start is None:
+            start = int(self.np_random.integers(len(self.candidates)))
+        elif (
+            isinstance(start, bool)
+            or not isinstance(start, int | np.integer)
+            or not 0 <= start < len(self.candidates)
+        ):
+            raise InputError(f"start must be an integer in [0, {len(self.candidates)}), got {start!r}")
+        self.start_index = int(start)
+        self.robosuite_env.start_episode(self.candidates.qpos[self.start_index])
+        self._done = False
+        env = self.robosuite_env
+        info = self._info(env._check_success(), env.joint_limit_hit(), env.object_qpos)
+        return env.observation(), info
+
+    def step(
+        self, action: NDArray[np.float32]
+    ) -> tuple[NDArray[np.float32], SupportsFloat, bool, bool, dict[str, Any]]:
+        if self._done:
+            raise InputError("the episode is over (or never started); call reset() before step()")
+        outcome: StepOutcome = self.robosuite_env.act(action)
+        terminated = outcome.success or outcome.joint_limit_hit
+        truncated = outcome.horizon_reached and not terminated
+        self._done = terminated or truncated
+        info = self._info(outcome.success, outcome.joint_limit_hit, outcome.object_qpos)
+        return self.robosuite_env.observation(), outcome.reward, terminated, truncated, info
+
+    def close(self) -> None:
+        self.robosuite_env.close()
+
+    def _info(self, success: bool, joint_limit_hit: bool, object_qpos: float) -> dict[str, Any]:
+        return {
+            "start": self.start_index,
+            "success": bool(success),
+            "object_qpos": float(object_qpos),
+            "joint_limit_hit": bool(joint_limit_hit),
+        }
+
+
+def _load_candidates(task: str, candidates: CandidateSet | str | Path | None) -> CandidateSet:
+    if isinstance(candidates, CandidateSet):
+        return candidates
+    path = Path(candidates) if candidates is not None else default_candidates_path(task)
+    if candidates is None and not path.is_file():
+        raise InputError(
+            f"no candidate set for task {task!r} at {str(path)!r}; generate it or pass candidates=PATH"
+        )
+    return CandidateSet.load(path)
+
+
+__all__ = ["ManipulationTaskEnv"]

@@ -1,0 +1,137 @@
+"""The tasks' 51-D observation, read straight from MuJoCo's arrays.
+
+Order (the paper's fork: proprio-state then object-state):
+
+===========================  =====  ============================================================
+entry                        size   meaning
+===========================  =====  ============================================================
+``joint_pos_cos``            7      cos of the arm joint angles
+``joint_pos_sin``            7      sin of the arm joint angles
+``joint_vel``                7      arm joint velocities [rad/s]
+``eef_pos``                  3      grip site position, world frame [m]
+``eef_quat_xyzw``            4      hand body orientation (x, y, z, w), world frame
+``gripper_qpos``             2      finger joint positions [m]
+``gripper_qvel``             2      finger joint velocities [m/s]
+``left_tip_force``           3      left fingertip force sensor, site frame [N]
+``right_tip_force``          3      right fingertip force sensor, site frame [N]
+``object_pos``               3      origin of the object's moving body, world frame [m]
+``handle_pos``               3      handle site position, world frame [m]
+``object_minus_eef_pos``     3      ``object_pos - eef_pos`` [m]
+``handle_minus_eef_pos``     3      ``handle_pos - eef_pos`` [m]
+``object_joint_pos``         1      object joint position ([rad] hinge, [m] slide)
+===========================  =====  ============================================================
+
+38 + 13 = 51 entries. The paper states 52 dimensions, but its code builds exactly these 51 for all three
+tasks; no 52nd component exists, so this vector is the code's, not the text's. Raw arm joint angles are not
+included (``arm_qpos_from_obs`` recovers them from the cos/sin entries).
+"""
+
+from __future__ import annotations
+
+from types import MappingProxyType
+
+import mujoco
+import numpy as np
+from numpy.typing import NDArray
+
+from grasp_affordance.errors import InputError
+from grasp_affordance.models import ARM_JOINT_NAMES, FINGER_JOINT_NAMES, GRIP_SITE_NAME, HAND_BODY_NAME
+from grasp_affordance.models.scene_object import SceneObject
+
+_SIZES = (
+    ("joint_pos_cos", 7),
+    ("joint_pos_sin", 7),
+    ("joint_vel", 7),
+    ("eef_pos", 3),
+    ("eef_quat_xyzw", 4),
+    ("gripper_qpos", 2),
+    ("gripper_qvel", 2),
+    ("left_tip_force", 3),
+    ("right_tip_force", 3),
+    ("object_pos", 3),
+    ("handle_pos", 3),
+    ("object_minus_eef_pos", 3),
+    ("handle_minus_eef_pos", 3),
+    ("object_joint_pos", 1),
+)
+
+
+def _layout() -> MappingProxyType[str, slice]:
+    out, start = {}, 0
+    for name, size in _SIZES:
+        out[name] = slice(start, start + size)
+        start += size
+    return MappingProxyType(out)
+
+
+OBSERVATION_LAYOUT = _layout()
+"""Entry name -> slice of the observation vector, in order (read-only)."""
+OBS_DIM = sum(size for _, size in _SIZES)
+"""Length of the observation: 51."""
+PROPRIO_DIM = 38
+"""Length of the proprio-state part (the first entries)."""
+TIP_FORCE_SENSORS = ("gripper0_right_left_tip_force", "gripper0_right_right_tip_force")
+"""MuJoCo names of the (left, right) fingertip force sensors of ``TactilePandaGripper``."""
+
+
+def arm_qpos_from_obs(obs: NDArray[np.floating]) -> NDArray[np.float64]:
+    """Arm joint angles [rad] in (-pi, pi], shape (..., 7), from observations of shape (..., 51)."""
+    o = np.asarray(obs, dtype=np.float64)
+    return np.arctan2(
+        o[..., OBSERVATION_LAYOUT["joint_pos_sin"]], o[..., OBSERVATION_LAYOUT["joint_pos_cos"]]
+    )
+
+
+class ObservationReader:
+    """Addresses of everything the observation reads in one compiled task model, and the read itself."""
+
+    def __init__(self, model: mujoco.MjModel, obj: SceneObject) -> None:
+        if obj.joint_name is None or obj.moving_body_name is None or obj.handle_site_name is None:
+            raise InputError(
+                f"object {obj.name!r} needs a joint, a moving body and a handle site for the task"
+            )
+        self._arm_q = np.array([model.jnt_qposadr[model.joint(n).id] for n in ARM_JOINT_NAMES])
+        self._arm_v = np.array([model.jnt_dofadr[model.joint(n).id] for n in ARM_JOINT_NAMES])
+        self._finger_q = np.array([model.jnt_qposadr[model.joint(n).id] for n in FINGER_JOINT_NAMES])
+        self._finger_v = np.array([model.jnt_dofadr[model.joint(n).id] for n in FINGER_JOINT_NAMES])
+        self._tips = np.concatenate(
+            [np.arange(3) + model.sensor_adr[model.sensor(n).id] for n in TIP_FORCE_SENSORS]
+        )
+        self._grip = model.site(GRIP_SITE_NAME).id
+        self._hand = model.body(HAND_BODY_NAME).id
+        self._moving = model.body(obj.moving_body_name).id
+        self._handle = model.site(obj.handle_site_name).id
+        self.object_qpos_adr = int(model.jnt_qposadr[model.joint(obj.joint_name).id])
+        """``qpos`` address of the object joint."""
+
+    def read(self, data: mujoco.MjData) -> NDArray[np.float32]:
+        """The observation (51,) at ``data``'s current state."""
+        out = np.empty(OBS_DIM, dtype=np.float64)
+        q = data.qpos[self._arm_q]
+        out[0:7] = np.cos(q)
+        out[7:14] = np.sin(q)
+        out[14:21] = data.qvel[self._arm_v]
+        eef = data.site_xpos[self._grip]
+        out[21:24] = eef
+        quat = data.xquat[self._hand]
+        out[24:27] = quat[1:]
+        out[27] = quat[0]
+        out[28:30] = data.qpos[self._finger_q]
+        out[30:32] = data.qvel[self._finger_v]
+        out[32:38] = data.sensordata[self._tips]
+        out[38:41] = data.xpos[self._moving]
+        out[41:44] = data.site_xpos[self._handle]
+        out[44:47] = out[38:41] - eef
+        out[47:50] = out[41:44] - eef
+        out[50] = data.qpos[self.object_qpos_adr]
+        return out.astype(np.float32)
+
+
+__all__ = [
+    "OBSERVATION_LAYOUT",
+    "OBS_DIM",
+    "PROPRIO_DIM",
+    "TIP_FORCE_SENSORS",
+    "ObservationReader",
+    "arm_qpos_from_obs",
+]

@@ -1,0 +1,60 @@
+"""The tasks by name and their gymnasium ids (registered when ``grasp_affordance.envs`` is imported)."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
+
+import gymnasium
+
+import grasp_affordance
+from grasp_affordance.envs.articulated import ArticulatedEnv, EnvConfig
+from grasp_affordance.envs.door import DoorEnv
+from grasp_affordance.envs.lever import LeverEnv
+from grasp_affordance.envs.slide import SlideEnv
+from grasp_affordance.errors import InputError
+
+TaskEnvFactory = Callable[[EnvConfig | None], ArticulatedEnv]
+"""Builds a task's robosuite env from its episode settings (None: the paper's)."""
+
+TASK_ENVS: dict[str, TaskEnvFactory] = {"door": DoorEnv, "lever": LeverEnv, "slide": SlideEnv}
+"""robosuite env class of each task."""
+TASK_NAMES = tuple(TASK_ENVS)
+"""The paper's three tasks."""
+ENV_IDS = {task: f"grasp_affordance/{task.capitalize()}-v0" for task in TASK_NAMES}
+"""gymnasium id of each task, e.g. ``"grasp_affordance/Door-v0"``."""
+
+_ENTRY_POINT = "grasp_affordance.envs.gym_env:ManipulationTaskEnv"
+
+
+def task_env_class(task: str) -> TaskEnvFactory:
+    """robosuite env class of ``task``; ``InputError`` listing the known tasks otherwise."""
+    try:
+        return TASK_ENVS[task]
+    except KeyError:
+        raise InputError(f"unknown task {task!r}; known tasks are {', '.join(TASK_NAMES)}") from None
+
+
+def default_candidates_path(task: str) -> Path:
+    """Where the shipped candidate set of ``task`` lives: ``candidates/<task>.npz`` at the repository root."""
+    task_env_class(task)
+    return Path(grasp_affordance.__file__).resolve().parents[1] / "candidates" / f"{task}.npz"
+
+
+def register_envs() -> None:
+    """Register the three gymnasium ids (idempotent)."""
+    for task, env_id in ENV_IDS.items():
+        if env_id not in gymnasium.registry:
+            # No TimeLimit wrapper: the env truncates at its own horizon, which counts the pregrasp steps.
+            gymnasium.register(id=env_id, entry_point=_ENTRY_POINT, kwargs={"task": task})
+
+
+__all__ = [
+    "ENV_IDS",
+    "TASK_ENVS",
+    "TASK_NAMES",
+    "TaskEnvFactory",
+    "default_candidates_path",
+    "register_envs",
+    "task_env_class",
+]
