@@ -1,4 +1,8 @@
-"""Runs: the training loop, evaluation, checkpoints and exact resume, run directories, sweeps."""
+"""Runs: the training loop, evaluation, checkpoints and exact resume, run directories, sweeps.
+
+Importing this package loads neither robosuite nor the grasp pipeline (the ``hrl`` runners use it too): the
+manipulation runner imports them when it builds an env.
+"""
 
 from grasp_affordance.runs.checkpoint import (
     capture_rng,
@@ -9,44 +13,92 @@ from grasp_affordance.runs.checkpoint import (
     restore_rng,
     save_checkpoint,
 )
+from grasp_affordance.runs.config import (
+    COUNT_KEYS,
+    DEVICES,
+    REWARDS,
+    TASKS,
+    TrainConfig,
+    config_from_dict,
+    config_to_dict,
+)
+from grasp_affordance.runs.evaluation import Episode, Evaluation, Policy, StepCallback, evaluate, run_episode
 from grasp_affordance.runs.hooks import EpisodeEvent, EvaluationEvent, HookList, RolloutEvent, TrainHooks
-from grasp_affordance.runs.metrics import MetricsTable, format_table
+from grasp_affordance.runs.metrics import MetricsTable, Value, format_table
 from grasp_affordance.runs.ranking import (
     RANKING_FILE,
     RankedStart,
+    initiation_probability,
     moving_precision,
     rank_starts,
     write_ranking,
 )
 from grasp_affordance.runs.rundir import RunDir, find_runs, flatten
+from grasp_affordance.runs.runner import (
+    RUNNER,
+    START_OBSERVATIONS_FILE,
+    Trainer,
+    TrainResult,
+    load_trainer,
+    make_env,
+    open_run,
+    stored_config,
+    train,
+    train_job,
+)
 from grasp_affordance.runs.sweep import RunFunction, SweepConfig, SweepJob, SweepOutcome, run_sweep
 
 __all__ = [
+    "COUNT_KEYS",
+    "DEVICES",
     "RANKING_FILE",
+    "REWARDS",
+    "RUNNER",
+    "START_OBSERVATIONS_FILE",
+    "TASKS",
+    "Episode",
     "EpisodeEvent",
+    "Evaluation",
     "EvaluationEvent",
     "HookList",
     "MetricsTable",
+    "Policy",
     "RankedStart",
     "RolloutEvent",
     "RunDir",
     "RunFunction",
+    "StepCallback",
     "SweepConfig",
     "SweepJob",
     "SweepOutcome",
+    "TrainConfig",
     "TrainHooks",
+    "TrainResult",
+    "Trainer",
+    "Value",
     "capture_rng",
     "checkpoint_path",
+    "config_from_dict",
+    "config_to_dict",
+    "evaluate",
     "find_runs",
     "flatten",
     "format_table",
+    "initiation_probability",
     "latest_checkpoint",
     "list_checkpoints",
     "load_checkpoint",
+    "load_trainer",
+    "make_env",
     "moving_precision",
+    "open_run",
     "rank_starts",
     "restore_rng",
+    "run_episode",
     "run_sweep",
     "save_checkpoint",
+    "stored_config",
+    "train",
+    "train_job",
     "write_ranking",
 ]

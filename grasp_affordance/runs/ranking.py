@@ -9,7 +9,7 @@ from __future__ import annotations
 import os
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
@@ -20,6 +20,7 @@ from grasp_affordance.runs.metrics import MetricsTable
 if TYPE_CHECKING:
     # Only for annotations: hrl imports this package and must not load the grasp pipeline.
     from grasp_affordance.grasps.candidates import CandidateSet
+    from grasp_affordance.initiation import InitiationLearner
 
 RANKING_FILE = "ranking.csv"
 
@@ -42,6 +43,22 @@ class RankedStart:
     """The geom the grasp closes on."""
     on_moving_part: bool
     """Whether that geom moves with the object joint (only such grasps can succeed)."""
+
+
+def initiation_probability(learner: InitiationLearner, states: NDArray[Any]) -> NDArray[np.float64]:
+    """The learner's initiation probability at ``states`` without optimism bonus, ``(N,)`` in ``[0, 1]``.
+
+    The learner protocol only offers ``scores`` (probability plus bonus), and a count bonus would rank
+    never-tried starts first; so the bonus-free estimate is read from the learner itself: a classifier's
+    ``probability``, an IVF's ``value``, through a gestation wrapper's ``learner``. A learner with neither
+    (the uniform one) has no bonus, and its scores are its probabilities.
+    """
+    inner = getattr(learner, "learner", learner)
+    for name in ("probability", "value"):
+        estimate = getattr(inner, name, None)
+        if callable(estimate):
+            return np.clip(np.asarray(estimate(states), dtype=np.float64), 0.0, 1.0)
+    return np.clip(np.asarray(learner.scores(states), dtype=np.float64), 0.0, 1.0)
 
 
 def rank_starts(
@@ -80,4 +97,11 @@ def write_ranking(path: str | os.PathLike[str], ranked: Sequence[RankedStart]) -
     MetricsTable(path, index="rank").replace([asdict(r) for r in ranked])
 
 
-__all__ = ["RANKING_FILE", "RankedStart", "moving_precision", "rank_starts", "write_ranking"]
+__all__ = [
+    "RANKING_FILE",
+    "RankedStart",
+    "initiation_probability",
+    "moving_precision",
+    "rank_starts",
+    "write_ranking",
+]

@@ -1,0 +1,164 @@
+"""``TrainConfig``: everything one manipulation training run depends on, and its JSON round trip.
+
+``config_to_dict`` / ``config_from_dict`` work for any frozen dataclass config (nested dataclasses, tuples,
+optional values), so the ``hrl`` runners store their configs in ``config.json`` the same way.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import types
+import typing
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from typing import Any, TypeVar
+
+import torch
+
+from grasp_affordance.errors import InputError
+from grasp_affordance.initiation import LEARNER_NAMES, OPTIMISM_NAMES, LearnerConfig
+from grasp_affordance.learning import TD3Config
+
+# The task and reward names of grasp_affordance.envs, repeated here because importing envs loads robosuite,
+# and configs are built (and validated) by sweeps and the CLI long before any env exists.
+TASKS = ("door", "lever", "slide")
+REWARDS = ("progress", "dense")
+COUNT_KEYS = ("start", "grasp")
+DEVICES = ("cpu", "cuda")
+
+
+def _one_of(name: str, value: str, valid: tuple[str, ...]) -> None:
+    if value not in valid:
+        raise InputError(f"{name} {value!r} is not known; valid: {', '.join(valid)}")
+
+
+@dataclass(frozen=True)
+class TrainConfig:
+    """One run: a task's skill trained with TD3 while an initiation learner picks its start states."""
+
+    task: str = "door"
+    """Which task: ``door``, ``lever`` or ``slide``."""
+    learner: str = "weighted"
+    """Initiation learner: ``random`` (uniform starts), ``binary`` classifier, ``ivf``, ``weighted`` classifier."""
+    optimism: str = "count"
+    """Optimism bonus added to the initiation probability: ``none``, ``count`` or ``competence``."""
+    seed: int = 0
+    """Seeds the networks, every random stream of the runner and the environment."""
+    episodes: int = 5000
+    """Training episodes (the paper: 5000 for door and lever, 10000 for slide). A resumed run may raise it."""
+    eval_every: int = 250
+    """Evaluate (initiation accuracy, true size, success) every this many episodes, and after the last one."""
+    eval_starts: int | None = None
+    """How many start states each evaluation rolls out from: ``None`` for all of them (the paper: 250), or a
+    fixed random subset of this size drawn once per run from the seed, to keep evaluation affordable on a CPU
+    (one greedy rollout is up to 240 steps per start)."""
+    candidates: str = ""
+    """Candidate file (``.npz``) of the start states; empty for the shipped ``candidates/<task>.npz``."""
+    reward: str = "progress"
+    """Reward the skill is trained on: ``progress`` (the paper's max-progress reward with success bonus) or
+    ``dense`` (the authors' later ``-|goal - q|``)."""
+    td3: TD3Config = field(default_factory=TD3Config)
+    """TD3 hyper-parameters (the paper's Table 2)."""
+    initiation: LearnerConfig = field(default_factory=LearnerConfig)
+    """Settings of the initiation learner (thresholds, classifier and IVF sizes, bonus scale, gestation)."""
+    count_key: str = "start"
+    """What the count bonus counts: executions per ``start`` configuration, or per ``grasp`` (its 5 IK
+    solutions share one count)."""
+    checkpoint_every: int = 250
+    """Write a checkpoint every this many episodes (and at the end and on Ctrl-C)."""
+    keep_checkpoints: int = 1
+    """How many of the newest checkpoints to keep on disk (each holds the whole replay buffer)."""
+    device: str = "cpu"
+    """Torch device of the networks: ``cpu``, or ``cuda`` where a GPU is available."""
+    torch_threads: int = 1
+    """Torch intra-op threads (the networks are small: 1 is fastest, and lets sweeps run one run per core)."""
+    max_episode_steps: int | None = None
+    """Horizon override in env steps, pregrasp included (``None``: the task's 250). For tests and smoke runs."""
+
+    def __post_init__(self) -> None:
+        _one_of("task", self.task, TASKS)
+        _one_of("learner", self.learner, LEARNER_NAMES)
+        _one_of("optimism", self.optimism, OPTIMISM_NAMES)
+        if self.learner == "random" and self.optimism != "none":
+            raise InputError("the random learner takes no optimism bonus: use optimism 'none'")
+        if self.learner == "binary" and self.optimism == "competence":
+            raise InputError(
+                "competence progress needs an IVF: use it with 'ivf' or 'weighted', or use 'count'"
+            )
+        _one_of("reward", self.reward, REWARDS)
+        _one_of("count_key", self.count_key, COUNT_KEYS)
+        _one_of("device", self.device, DEVICES)
+        if self.device == "cuda" and not torch.cuda.is_available():
+            raise InputError("device 'cuda' asked for, but torch sees no GPU here; use device 'cpu'")
+        for name in ("episodes", "eval_every", "checkpoint_every", "keep_checkpoints", "torch_threads"):
+            if getattr(self, name) < 1:
+                raise InputError(f"{name} must be at least 1, got {getattr(self, name)}")
+        if self.seed < 0:
+            raise InputError(f"seed must be non-negative, got {self.seed}")
+        if self.eval_starts is not None and self.eval_starts < 1:
+            raise InputError(f"eval_starts must be None (all starts) or at least 1, got {self.eval_starts}")
+        if self.max_episode_steps is not None and self.max_episode_steps < 1:
+            raise InputError(f"max_episode_steps must be None or at least 1, got {self.max_episode_steps}")
+
+    @property
+    def name(self) -> str:
+        """A short run name: ``<task>_<learner>_<optimism>_s<seed>``."""
+        return f"{self.task}_{self.learner}_{self.optimism}_s{self.seed}"
+
+
+C = TypeVar("C")
+
+
+def config_to_dict(config: Any) -> dict[str, Any]:
+    """A dataclass config as JSON-ready nested dicts (tuples become lists)."""
+    if not dataclasses.is_dataclass(config) or isinstance(config, type):
+        raise InputError(f"expected a dataclass config, got {type(config).__name__}")
+    out: dict[str, Any] = {}
+    for f in dataclasses.fields(config):
+        value = getattr(config, f.name)
+        if dataclasses.is_dataclass(value) and not isinstance(value, type):
+            out[f.name] = config_to_dict(value)
+        elif isinstance(value, tuple):
+            out[f.name] = [list(v) if isinstance(v, tuple) else v for v in value]
+        else:
+            out[f.name] = value
+    return out
+
+
+def _convert(hint: Any, value: Any) -> Any:
+    origin = typing.get_origin(hint)
+    if origin in (typing.Union, types.UnionType):
+        options = [a for a in typing.get_args(hint) if a is not type(None)]
+        return None if value is None else _convert(options[0], value) if len(options) == 1 else value
+    if dataclasses.is_dataclass(hint) and isinstance(hint, type):
+        if not isinstance(value, Mapping):
+            raise InputError(f"{hint.__name__} must be given as a JSON object, got {value!r}")
+        return config_from_dict(hint, value)
+    if origin is tuple and isinstance(value, list):
+        args = typing.get_args(hint)
+        inner = args[0] if args else Any
+        return tuple(_convert(inner, v) for v in value)
+    return value
+
+
+def config_from_dict(cls: type[C], data: Mapping[str, Any]) -> C:
+    """Rebuild a dataclass config from ``config_to_dict``'s output; unknown keys are an ``InputError``."""
+    if not dataclasses.is_dataclass(cls):
+        raise InputError(f"{cls!r} is not a dataclass config")
+    hints = typing.get_type_hints(cls)
+    names = {f.name for f in dataclasses.fields(cls)}
+    unknown = sorted(set(data) - names)
+    if unknown:
+        raise InputError(f"{cls.__name__} has no settings {unknown}; valid: {', '.join(sorted(names))}")
+    return cls(**{k: _convert(hints[k], v) for k, v in data.items()})
+
+
+__all__ = [
+    "COUNT_KEYS",
+    "DEVICES",
+    "REWARDS",
+    "TASKS",
+    "TrainConfig",
+    "config_from_dict",
+    "config_to_dict",
+]

@@ -1,0 +1,144 @@
+"""Rolling a policy out from a start state, and the evaluation of Appendix D built on it.
+
+Evaluation resets the task to each evaluated start, records the learner's initiation decision there, runs the
+greedy policy once and compares: accuracy is the agreement of decision and outcome, the true initiation-set
+size the fraction of starts the policy succeeds from. Evaluation never changes the agent, the learner or any
+random stream of the runner, so a run evaluated more often trains exactly the same.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+from numpy.typing import NDArray
+
+from grasp_affordance.errors import InputError
+from grasp_affordance.initiation import InitiationLearner
+from grasp_affordance.learning import Trajectory
+
+Policy = Callable[[NDArray[np.float32]], NDArray[np.float32]]
+"""Observation ``(D,)`` → action ``(A,)`` in ``[-1, 1]``."""
+
+StepCallback = Callable[[NDArray[np.float32], NDArray[np.float32], float, NDArray[np.float32], bool], None]
+"""Called after every step with ``(obs, action, reward, next_obs, terminated)``, e.g. to train on the fly."""
+
+
+@dataclass(frozen=True)
+class Episode:
+    """One rollout from one start."""
+
+    trajectory: Trajectory
+    """The transitions; ``successes`` is the task's success test after each step."""
+    object_qpos: NDArray[np.float64]
+    """Object joint position after each step, ``(T,)`` [rad] for door and lever, [m] for slide."""
+
+    @property
+    def ret(self) -> float:
+        """Undiscounted return of the episode."""
+        return float(self.trajectory.rewards.sum())
+
+
+def run_episode(
+    env: gym.Env[Any, Any], start: int, policy: Policy, on_step: StepCallback | None = None
+) -> Episode:
+    """Reset ``env`` to ``start`` and act with ``policy`` until the episode terminates or is truncated."""
+    obs, _ = env.reset(options={"start": start})
+    observations, actions, rewards, next_obs, terminals, successes, qpos = [], [], [], [], [], [], []
+    done = False
+    while not done:
+        action = policy(obs)
+        nxt, reward, terminated, truncated, info = env.step(action)
+        if on_step is not None:
+            on_step(obs, action, float(reward), nxt, bool(terminated))
+        observations.append(obs)
+        actions.append(action)
+        rewards.append(reward)
+        next_obs.append(nxt)
+        terminals.append(terminated)
+        successes.append(bool(info["success"]))
+        qpos.append(float(info["object_qpos"]))
+        obs = nxt
+        done = bool(terminated or truncated)
+    trajectory = Trajectory(
+        observations=np.asarray(observations, dtype=np.float32),
+        actions=np.asarray(actions, dtype=np.float32),
+        rewards=np.asarray(rewards, dtype=np.float32),
+        next_observations=np.asarray(next_obs, dtype=np.float32),
+        terminals=np.asarray(terminals, dtype=bool),
+        successes=np.asarray(successes, dtype=bool),
+        start_index=start,
+    )
+    return Episode(trajectory, np.asarray(qpos, dtype=np.float64))
+
+
+@dataclass(frozen=True)
+class Evaluation:
+    """Initiation decisions against greedy outcomes over the evaluated starts."""
+
+    starts: NDArray[np.int64]
+    """Evaluated starts, ``(M,)``."""
+    decisions: NDArray[np.bool_]
+    """The learner's membership decision at each, ``(M,)``."""
+    successes: NDArray[np.bool_]
+    """Whether the greedy rollout from each succeeded, ``(M,)``."""
+    scores: NDArray[np.float64]
+    """The learner's scores (probability plus bonus) at every start, ``(N,)``."""
+
+    @property
+    def accuracy(self) -> float:
+        """Fraction of evaluated starts where decision and outcome agree."""
+        return float(np.mean(self.decisions == self.successes))
+
+    @property
+    def true_size(self) -> float:
+        """Fraction of evaluated starts from which the greedy policy succeeds (the true initiation set)."""
+        return float(np.mean(self.successes))
+
+    @property
+    def predicted_size(self) -> float:
+        """Fraction of evaluated starts the learner puts in the initiation set."""
+        return float(np.mean(self.decisions))
+
+    @property
+    def success_rate(self) -> float:
+        """Success probability of the greedy policy when starts are drawn as in training (∝ score)."""
+        p = self.scores[self.starts]
+        total = float(p.sum())
+        weights = p / total if total > 0 else np.full(len(p), 1.0 / len(p))
+        return float(np.dot(weights, self.successes))
+
+    def row(self, episode: int) -> dict[str, float | int]:
+        """The ``eval.csv`` row for an evaluation taken after ``episode`` training episodes."""
+        return {
+            "episode": episode,
+            "accuracy": self.accuracy,
+            "true_size": self.true_size,
+            "predicted_size": self.predicted_size,
+            "success_rate": self.success_rate,
+            "n_starts": len(self.starts),
+        }
+
+
+def evaluate(
+    env: gym.Env[Any, Any],
+    policy: Policy,
+    learner: InitiationLearner,
+    start_observations: NDArray[np.float32],
+    starts: NDArray[np.int64],
+    keys: NDArray[np.int64],
+) -> Evaluation:
+    """Decide, roll out greedily and compare at each of ``starts`` (rows of ``start_observations``)."""
+    starts = np.asarray(starts, dtype=np.int64)
+    if starts.size == 0 or starts.min() < 0 or starts.max() >= len(start_observations):
+        raise InputError(f"evaluated starts must be non-empty indices below {len(start_observations)}")
+    scores = np.asarray(learner.scores(start_observations, keys=keys), dtype=np.float64)
+    decisions = np.asarray(learner.decide(start_observations[starts], keys=keys[starts]), dtype=bool)
+    successes = np.array([run_episode(env, int(s), policy).trajectory.success for s in starts], dtype=bool)
+    return Evaluation(starts, decisions, successes, scores)
+
+
+__all__ = ["Episode", "Evaluation", "Policy", "StepCallback", "evaluate", "run_episode"]

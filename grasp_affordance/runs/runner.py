@@ -1,0 +1,417 @@
+"""The manipulation training loop: TD3 learns the skill while an initiation learner picks its start states.
+
+One episode: the learner scores every start (the observation each start produces right after its reset and
+pregrasp, computed once per run and cached as ``start_observations.npy``) → a start is drawn ∝ score → TD3
+acts (uniform random actions until ``learning_starts``) and takes one update per env step → the trajectory
+goes to the learner (``observe`` + ``update``) → one ``metrics.csv`` row. Every ``eval_every`` episodes the
+run is evaluated (``eval.csv``) and every ``checkpoint_every`` episodes checkpointed.
+
+Resume is exact: a checkpoint holds the networks, optimisers, replay buffer, learner state, counters and every
+random stream (the runner's, the env's, numpy's, python's and torch's), and episodes are independent of each
+other in the env, so N episodes equal N/2 episodes plus a resume to N, metric for metric. The first Ctrl-C
+lets the current episode finish, writes a checkpoint and then raises ``KeyboardInterrupt``; a second one
+stops at once (the last checkpoint stands).
+"""
+
+from __future__ import annotations
+
+import signal
+import sys
+import threading
+import time
+from collections.abc import Iterator
+from contextlib import contextmanager
+from dataclasses import dataclass
+from pathlib import Path
+from types import FrameType
+from typing import TYPE_CHECKING, Any
+
+import gymnasium as gym
+import numpy as np
+from numpy.typing import NDArray
+from tqdm import tqdm
+
+from grasp_affordance.atomic import atomic_path
+from grasp_affordance.errors import InputError
+from grasp_affordance.initiation import ActionSpec, make_learner, sample_start
+from grasp_affordance.learning import TD3, set_torch_threads
+from grasp_affordance.runs.checkpoint import (
+    capture_rng,
+    latest_checkpoint,
+    load_checkpoint,
+    restore_rng,
+    save_checkpoint,
+)
+from grasp_affordance.runs.config import TrainConfig, config_from_dict, config_to_dict
+from grasp_affordance.runs.evaluation import Evaluation, evaluate, run_episode
+from grasp_affordance.runs.hooks import EpisodeEvent, EvaluationEvent, RolloutEvent, TrainHooks
+from grasp_affordance.runs.rundir import CONFIG_FILE, RunDir
+
+if TYPE_CHECKING:
+    from grasp_affordance.grasps.candidates import CandidateSet
+
+RUNNER = "manipulation"
+"""The ``runner`` name this loop writes into ``config.json``."""
+START_OBSERVATIONS_FILE = "start_observations.npy"
+
+
+def make_env(config: TrainConfig) -> gym.Env[Any, Any]:
+    """The task env of ``config`` with its candidate set, reward and horizon."""
+    # Imported here, not at the top: robosuite and the grasp pipeline are slow to load, and the hrl runners
+    # import this package without ever building a manipulation env.
+    from grasp_affordance.envs import ENV_IDS, EnvConfig, default_candidates_path
+    from grasp_affordance.grasps.candidates import CandidateSet
+
+    path = Path(config.candidates) if config.candidates else default_candidates_path(config.task)
+    candidates = CandidateSet.load(path)
+    horizon = config.max_episode_steps if config.max_episode_steps is not None else EnvConfig().horizon
+    try:
+        env_config = EnvConfig(reward=config.reward, horizon=horizon)
+    except InputError as exc:
+        raise InputError(f"max_episode_steps {horizon} does not fit the task: {exc}") from None
+    return gym.make(ENV_IDS[config.task], candidates=candidates, config=env_config)
+
+
+class Trainer:
+    """Env, agent, replay, learner and counters of one run, with the episode loop and their checkpoints."""
+
+    def __init__(self, config: TrainConfig, run: RunDir, hooks: TrainHooks | None = None) -> None:
+        set_torch_threads(config.torch_threads)
+        self.config = config
+        self.run = run
+        self.hooks = hooks or TrainHooks()
+        self.env = make_env(config)
+        self.candidates: CandidateSet = self.env.unwrapped.candidates  # type: ignore[attr-defined]
+        n = len(self.candidates)
+        obs_dim = int(np.prod(self.env.observation_space.shape or (1,)))
+        act_dim = int(np.prod(self.env.action_space.shape or (1,)))
+        per_grasp = config.count_key == "grasp"
+        self.keys = self.candidates.grasp_index if per_grasp else np.arange(n, dtype=np.int64)
+        """Count-bonus key of every start (the start itself, or its grasp)."""
+        starts, actions, replay, evals = np.random.SeedSequence(config.seed).spawn(4)
+        self.rngs = {
+            name: np.random.default_rng(s)
+            for name, s in (("starts", starts), ("actions", actions), ("replay", replay))
+        }
+        subset = n if config.eval_starts is None else min(config.eval_starts, n)
+        self.eval_starts = np.sort(np.random.default_rng(evals).choice(n, size=subset, replace=False))
+        """The starts every evaluation rolls out from (fixed for the run)."""
+        self.agent = TD3(obs_dim, act_dim, config.td3, seed=config.seed, device=config.device)
+        self.replay = self.agent.make_replay()
+        self.learner = make_learner(
+            config.learner,
+            config.optimism,
+            (obs_dim,),
+            self.agent.actor,
+            action=ActionSpec(act_dim),
+            seed=config.seed,
+            cfg=config.initiation,
+            count_keys=self.candidates.grasp_index if per_grasp else None,
+            device=config.device,
+        )
+        self.start_observations = self._start_observations()
+        self.episode = 0
+        self.total_steps = 0
+        self.wall_before_s = 0.0
+        self.successes: list[bool] = []
+        self.last_eval: dict[str, float | int] | None = None
+        self._segment_start = time.perf_counter()
+        self._at_boundary = True
+        self._stop_requested = False
+
+    # -- set-up -------------------------------------------------------------------------------------------
+    def _start_observations(self) -> NDArray[np.float32]:
+        path = self.run.cache(START_OBSERVATIONS_FILE)
+        n = len(self.candidates)
+        if path.is_file():
+            cached = np.load(path)
+            if cached.shape == (n, *self.env.observation_space.shape):  # type: ignore[misc]
+                return cached.astype(np.float32)
+        self.env.reset(seed=self.config.seed)
+        obs = np.stack([self.env.reset(options={"start": i})[0] for i in range(n)]).astype(np.float32)
+        with atomic_path(path) as tmp:
+            np.save(tmp, obs)
+        return obs
+
+    @property
+    def wall_s(self) -> float:
+        """Training wall time over all sessions of the run [s]."""
+        return self.wall_before_s + time.perf_counter() - self._segment_start
+
+    def state_dict(self) -> dict[str, Any]:
+        """Everything needed to continue exactly."""
+        return {
+            "agent": self.agent.state_dict(),
+            "replay": self.replay.state_dict(),
+            "learner": self.learner.state_dict(),
+            "rng": capture_rng(self._generators()),
+            "total_steps": self.total_steps,
+            "wall_s": self.wall_s,
+            "successes": list(self.successes),
+            "last_eval": self.last_eval,
+        }
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        """Restore a checkpoint written by :meth:`save`."""
+        self.agent.load_state_dict(state["agent"])
+        self.replay.load_state_dict(state["replay"])
+        self.learner.load_state_dict(state["learner"])
+        restore_rng(state["rng"], self._generators())
+        self.episode = int(state["episode"])
+        self.total_steps = int(state["total_steps"])
+        self.wall_before_s = float(state["wall_s"])
+        self._segment_start = time.perf_counter()
+        self.successes = [bool(s) for s in state["successes"]]
+        self.last_eval = state["last_eval"]
+
+    def _generators(self) -> dict[str, np.random.Generator]:
+        return {**self.rngs, "env": self.env.unwrapped.np_random}
+
+    def save(self) -> Path:
+        """Checkpoint the run after ``self.episode`` episodes."""
+        return save_checkpoint(
+            self.run.checkpoints, self.episode, self.state_dict(), self.config.keep_checkpoints
+        )
+
+    def restore_latest(self) -> None:
+        """Continue from the newest checkpoint (if any) and drop table rows written after it."""
+        latest = latest_checkpoint(self.run.checkpoints)
+        if latest is not None:
+            self.load_state_dict(load_checkpoint(latest[1]))
+        self.run.metrics.truncate(self.episode)
+        self.run.evals.truncate(self.episode)
+
+    # -- acting -------------------------------------------------------------------------------------------
+    def greedy(self, obs: NDArray[np.float32]) -> NDArray[np.float32]:
+        """The current policy without exploration noise."""
+        return self.agent.act(obs, explore=False, rng=self.rngs["actions"])
+
+    def _explore(self, obs: NDArray[np.float32]) -> NDArray[np.float32]:
+        if len(self.replay) < self.config.td3.learning_starts:
+            shape = self.env.action_space.shape or (1,)
+            return self.rngs["actions"].uniform(-1.0, 1.0, size=shape).astype(np.float32)
+        return self.agent.act(obs, explore=True, rng=self.rngs["actions"])
+
+    def train_episode(self) -> EpisodeEvent:
+        """Run one training episode and learn from it; returns its metrics row and the scores it used."""
+        cfg = self.config.td3
+        scores = np.asarray(self.learner.scores(self.start_observations, keys=self.keys), dtype=np.float64)
+        start = sample_start(scores, self.rngs["starts"])
+        losses: dict[str, list[float]] = {"critic_loss": [], "actor_loss": []}
+
+        def learn(
+            obs: NDArray[Any], action: NDArray[Any], reward: float, nxt: NDArray[Any], term: bool
+        ) -> None:
+            self.replay.add_batch(
+                obs[None], action[None], np.array([reward], np.float32), nxt[None], np.array([term])
+            )
+            self.total_steps += 1
+            if len(self.replay) >= cfg.learning_starts:
+                for _ in range(cfg.updates_per_step):
+                    batch = self.replay.sample(cfg.batch_size, self.rngs["replay"], self.agent.device)
+                    for k, v in self.agent.update(batch).items():
+                        losses[k].append(v)
+
+        episode = run_episode(self.env, start, self._explore, learn)
+        trajectory = episode.trajectory
+        self.learner.observe(trajectory)
+        learner_metrics = self.learner.update()
+        self.episode += 1
+        self.successes.append(trajectory.success)
+        self.hooks.on_rollout(RolloutEvent(self.episode, trajectory, episode.object_qpos))
+        row: dict[str, Any] = {
+            "episode": self.episode,
+            "start": start,
+            "grasp": int(self.candidates.grasp_index[start]),
+            "success": trajectory.success,
+            "return": episode.ret,
+            "length": len(trajectory),
+            "score": float(scores[start]),
+            "object_qpos_max": float(episode.object_qpos.max()),
+            "total_steps": self.total_steps,
+        }
+        row.update({f"td3_{k}": float(np.mean(v)) if v else float("nan") for k, v in losses.items()})
+        row.update({f"learner_{k}": float(v) for k, v in learner_metrics.items()})
+        row["wall_s"] = self.wall_s
+        return EpisodeEvent(self.episode, row, scores)
+
+    def evaluate(self, starts: NDArray[np.int64] | None = None) -> Evaluation:
+        """Appendix D's evaluation over ``starts`` (default: the run's evaluation starts); changes nothing."""
+        chosen = self.eval_starts if starts is None else starts
+        return evaluate(self.env, self.greedy, self.learner, self.start_observations, chosen, self.keys)
+
+    def _record_evaluation(self) -> None:
+        ev = self.evaluate()
+        row: dict[str, Any] = ev.row(self.episode)
+        row["train_success_rate"] = float(np.mean(self.successes[-self.config.eval_every :]))
+        row["wall_s"] = self.wall_s
+        self.run.evals.append([row])
+        self.last_eval = row
+        self.hooks.on_evaluation(
+            EvaluationEvent(self.episode, row, ev.starts, ev.decisions, ev.successes, ev.scores)
+        )
+
+    # -- the loop -----------------------------------------------------------------------------------------
+    def train(self, progress: bool = False) -> dict[str, Any]:
+        """Train until ``config.episodes``; returns the summary (also written to ``summary.json``)."""
+        total = self.config.episodes
+        bar = tqdm(total=total, initial=self.episode, unit="ep", disable=not progress, dynamic_ncols=True)
+        try:
+            with self._deferred_interrupt():
+                while self.episode < total:
+                    if self._stop_requested:
+                        raise KeyboardInterrupt
+                    self._at_boundary = False
+                    event = self.train_episode()
+                    self.run.metrics.append([event.row])
+                    if self.episode % self.config.eval_every == 0 or self.episode == total:
+                        self._record_evaluation()
+                    self._at_boundary = True
+                    if self.episode % self.config.checkpoint_every == 0 or self.episode == total:
+                        self.save()
+                    self.hooks.on_episode(event)
+                    recent = self.successes[-100:]
+                    bar.set_postfix(success=f"{np.mean(recent):.2f}", steps=self.total_steps, refresh=False)
+                    bar.update(1)
+        except KeyboardInterrupt:
+            latest = latest_checkpoint(self.run.checkpoints)
+            if self._at_boundary and (latest is None or latest[0] != self.episode):
+                self.save()
+            raise
+        finally:
+            bar.close()
+        summary = self.summary()
+        self.run.write_summary(summary)
+        return summary
+
+    @contextmanager
+    def _deferred_interrupt(self) -> Iterator[None]:
+        if threading.current_thread() is not threading.main_thread():
+            yield
+            return
+
+        def handler(signum: int, frame: FrameType | None) -> None:
+            if self._stop_requested:
+                raise KeyboardInterrupt
+            self._stop_requested = True
+            print("\nfinishing this episode, then a checkpoint (Ctrl-C again stops at once)", file=sys.stderr)
+
+        previous = signal.signal(signal.SIGINT, handler)
+        try:
+            yield
+        finally:
+            signal.signal(signal.SIGINT, previous)
+
+    def summary(self) -> dict[str, Any]:
+        """Headline numbers of the run so far."""
+        c = self.config
+        s = np.asarray(self.successes, dtype=float)
+        wall = self.wall_s
+        out: dict[str, Any] = {
+            "runner": RUNNER,
+            "name": c.name,
+            "task": c.task,
+            "learner": c.learner,
+            "optimism": c.optimism,
+            "seed": c.seed,
+            "episodes": self.episode,
+            "total_steps": self.total_steps,
+            "wall_s": wall,
+            "steps_per_s": self.total_steps / wall if wall > 0 else 0.0,
+            "success_rate": float(s.mean()) if len(s) else 0.0,
+            "success_rate_last_100": float(s[-100:].mean()) if len(s) else 0.0,
+        }
+        if self.last_eval is not None:
+            for key in ("accuracy", "true_size", "predicted_size", "success_rate"):
+                out[f"eval_{key}"] = self.last_eval[key]
+            out["eval_episode"] = self.last_eval["episode"]
+        return out
+
+    def close(self) -> None:
+        """Close the env and the hooks."""
+        self.hooks.close()
+        self.env.close()
+
+
+@dataclass(frozen=True)
+class TrainResult:
+    """What ``train`` returns."""
+
+    run: RunDir
+    """The run directory."""
+    summary: dict[str, Any]
+    """The summary written to ``summary.json``."""
+
+
+def open_run(out: str | Path, config: TrainConfig, resume: bool) -> RunDir:
+    """Create the run directory, or check that ``config`` continues the run found there."""
+    if not resume:
+        return RunDir.create(out, RUNNER, config_to_dict(config))
+    run = RunDir.open(out)
+    if run.runner != RUNNER:
+        raise InputError(f"{str(run.path)!r} holds a {run.runner!r} run, not a {RUNNER!r} one")
+    diffs = run.differences(config_to_dict(config), ignore=["episodes"])
+    if diffs:
+        raise InputError(
+            f"cannot resume with other settings than the run's (only episodes may change): {diffs}"
+        )
+    run.write_config(RUNNER, config_to_dict(config))
+    run.clear_summary()
+    return run
+
+
+def stored_config(path: str | Path) -> TrainConfig:
+    """The configuration of the manipulation run at ``path``."""
+    run = RunDir.open(path)
+    if run.runner != RUNNER:
+        raise InputError(f"{str(run.path)!r} holds a {run.runner!r} run, not a {RUNNER!r} one")
+    return config_from_dict(TrainConfig, run.config())
+
+
+def train(
+    config: TrainConfig,
+    out: str | Path,
+    resume: bool = False,
+    hooks: TrainHooks | None = None,
+    progress: bool = False,
+) -> TrainResult:
+    """Train a run into ``out`` (a new run directory, or the one to continue with ``resume``)."""
+    run = open_run(out, config, resume)
+    trainer = Trainer(config, run, hooks)
+    try:
+        trainer.restore_latest()
+        summary = trainer.train(progress=progress)
+    finally:
+        trainer.close()
+    return TrainResult(run, summary)
+
+
+def load_trainer(path: str | Path) -> Trainer:
+    """A run's trainer restored from its newest checkpoint, for evaluating or ranking it now."""
+    config = stored_config(path)
+    trainer = Trainer(config, RunDir.open(path))
+    latest = latest_checkpoint(trainer.run.checkpoints)
+    if latest is None:
+        trainer.close()
+        raise InputError(f"run {str(path)!r} has no checkpoint yet")
+    trainer.load_state_dict(load_checkpoint(latest[1]))
+    return trainer
+
+
+def train_job(config: TrainConfig, out: Path) -> dict[str, Any]:
+    """Sweep run function: start the run at ``out``, or resume it when it exists."""
+    return train(config, out, resume=(out / CONFIG_FILE).is_file()).summary
+
+
+__all__ = [
+    "RUNNER",
+    "START_OBSERVATIONS_FILE",
+    "TrainResult",
+    "Trainer",
+    "load_trainer",
+    "make_env",
+    "open_run",
+    "stored_config",
+    "train",
+    "train_job",
+]
