@@ -1,1 +1,50 @@
-"""(filled by its module owner)"""
+"""Layer 4, learning: TD3, replay buffers, network building blocks and the trajectory record (numpy + torch only)."""
+
+from grasp_affordance.learning.networks import (
+    ENCODER_KINDS,
+    Actor,
+    Encoder,
+    EncoderConfig,
+    EncoderKind,
+    FlattenEncoder,
+    MLPEncoder,
+    NatureCNNEncoder,
+    StackedMLP,
+    TwinCritic,
+    as_tensor,
+    make_encoder,
+    mlp,
+    seeded_torch,
+    set_torch_threads,
+)
+from grasp_affordance.learning.prioritized import PrioritizedConfig, PrioritizedReplayBuffer, SumTree
+from grasp_affordance.learning.replay import Batch, ReplayBuffer
+from grasp_affordance.learning.td3 import TD3, TD3Config, make_adam
+from grasp_affordance.learning.trajectory import Trajectory
+
+__all__ = [
+    "ENCODER_KINDS",
+    "TD3",
+    "Actor",
+    "Batch",
+    "Encoder",
+    "EncoderConfig",
+    "EncoderKind",
+    "FlattenEncoder",
+    "MLPEncoder",
+    "NatureCNNEncoder",
+    "PrioritizedConfig",
+    "PrioritizedReplayBuffer",
+    "ReplayBuffer",
+    "StackedMLP",
+    "SumTree",
+    "TD3Config",
+    "Trajectory",
+    "TwinCritic",
+    "as_tensor",
+    "make_adam",
+    "make_encoder",
+    "mlp",
+    "seeded_torch",
+    "set_torch_threads",
+]

@@ -1,0 +1,135 @@
+"""Time our TD3 update against Stable-Baselines3's TD3 on the same network sizes, batch and replay size.
+
+Both sides sample from a filled replay buffer inside the timed loop, as they do in training. Each side is
+timed ``repeats`` times, alternating, and the median rate is reported (the machine may be shared).
+"""
+
+from __future__ import annotations
+
+import statistics
+import time
+from dataclasses import asdict, dataclass
+from typing import Any
+
+import gymnasium as gym
+import numpy as np
+import torch
+
+from grasp_affordance.errors import InputError
+from grasp_affordance.learning.td3 import TD3, TD3Config
+
+
+@dataclass(frozen=True)
+class TD3BenchmarkResult:
+    """Gradient-update throughput of our TD3 and of SB3's."""
+
+    obs_dim: int
+    """Observation size."""
+    act_dim: int
+    """Action size."""
+    batch: int
+    """Transitions per update."""
+    n_updates: int
+    """Updates per timed repeat."""
+    repeats: int
+    """Timed repeats per side (the median is reported)."""
+    torch_threads: int
+    """``torch.get_num_threads()`` during the run."""
+    ours_updates_per_s: float
+    """Median updates per second of :class:`TD3` (replay sampling included)."""
+    sb3_updates_per_s: float
+    """Median updates per second of ``stable_baselines3.TD3.train`` (replay sampling included)."""
+    ratio: float
+    """``ours / sb3``."""
+
+    def as_dict(self) -> dict[str, Any]:
+        """The record as a plain dict (for JSON)."""
+        return asdict(self)
+
+
+class _BoxEnv(gym.Env[np.ndarray, np.ndarray]):
+    """Only the spaces SB3 needs to build its networks; the benchmark never steps it."""
+
+    def __init__(self, obs_dim: int, act_dim: int) -> None:
+        self.observation_space = gym.spaces.Box(-np.inf, np.inf, (obs_dim,), np.float32)
+        self.action_space = gym.spaces.Box(-1.0, 1.0, (act_dim,), np.float32)
+
+
+def run_td3_update_benchmark(
+    obs_dim: int = 51,
+    act_dim: int = 13,
+    batch: int = 256,
+    n_updates: int = 200,
+    seed: int = 0,
+    repeats: int = 3,
+    replay_size: int = 20_000,
+) -> TD3BenchmarkResult:
+    """Updates per second of our TD3 and SB3's TD3 (net_arch [256, 256], policy delay 2, same batch)."""
+    from stable_baselines3 import TD3 as SB3TD3
+    from stable_baselines3.common.logger import configure
+
+    if min(obs_dim, act_dim, batch, n_updates, repeats, replay_size) < 1:
+        raise InputError("obs_dim, act_dim, batch, n_updates, repeats and replay_size must all be >= 1")
+    rng = np.random.default_rng(seed)
+    obs = rng.normal(size=(replay_size, obs_dim)).astype(np.float32)
+    next_obs = rng.normal(size=(replay_size, obs_dim)).astype(np.float32)
+    actions = rng.uniform(-1, 1, size=(replay_size, act_dim)).astype(np.float32)
+    rewards = rng.normal(size=replay_size).astype(np.float32)
+    terminals = rng.random(replay_size) < 0.01
+
+    ours = TD3(obs_dim, act_dim, TD3Config(batch_size=batch, buffer_size=replay_size), seed=seed)
+    replay = ours.make_replay()
+    replay.add_batch(obs, actions, rewards, next_obs, terminals)
+
+    sb3 = SB3TD3(
+        "MlpPolicy",
+        _BoxEnv(obs_dim, act_dim),
+        buffer_size=replay_size,
+        batch_size=batch,
+        policy_kwargs={"net_arch": [256, 256]},
+        seed=seed,
+        device="cpu",
+    )
+    sb3.set_logger(configure(folder=None, format_strings=[]))
+    buf = sb3.replay_buffer
+    assert buf is not None
+    buf.observations[:, 0] = obs
+    buf.next_observations[:, 0] = next_obs
+    buf.actions[:, 0] = actions
+    buf.rewards[:, 0] = rewards
+    buf.dones[:, 0] = terminals
+    buf.full = True
+
+    def time_ours() -> float:
+        start = time.perf_counter()
+        for _ in range(n_updates):
+            ours.update(replay.sample(batch, rng))
+        return n_updates / (time.perf_counter() - start)
+
+    def time_sb3() -> float:
+        start = time.perf_counter()
+        sb3.train(gradient_steps=n_updates, batch_size=batch)
+        return n_updates / (time.perf_counter() - start)
+
+    time_ours()
+    time_sb3()
+    ours_rates, sb3_rates = [], []
+    for _ in range(repeats):
+        ours_rates.append(time_ours())
+        sb3_rates.append(time_sb3())
+    ours_rate = statistics.median(ours_rates)
+    sb3_rate = statistics.median(sb3_rates)
+    return TD3BenchmarkResult(
+        obs_dim=obs_dim,
+        act_dim=act_dim,
+        batch=batch,
+        n_updates=n_updates,
+        repeats=repeats,
+        torch_threads=torch.get_num_threads(),
+        ours_updates_per_s=ours_rate,
+        sb3_updates_per_s=sb3_rate,
+        ratio=ours_rate / sb3_rate,
+    )
+
+
+__all__ = ["TD3BenchmarkResult", "run_td3_update_benchmark"]

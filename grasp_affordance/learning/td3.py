@@ -1,0 +1,236 @@
+"""TD3 (Fujimoto et al., 2018) for vector observations, optionally goal-conditioned (a UVFA on ``s ⊕ g``).
+
+Written for CPU speed: both critics run as one stacked module, Adam is fused where torch supports it, the
+target networks move with one ``_foreach_lerp_`` and the actor's backward pass stops at the actor's weights.
+"""
+
+from __future__ import annotations
+
+import copy
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import torch
+from numpy.typing import NDArray
+from torch import Tensor
+
+from grasp_affordance.errors import InputError
+from grasp_affordance.learning.networks import Actor, FlattenEncoder, TwinCritic, seeded_torch
+from grasp_affordance.learning.replay import Batch, ReplayBuffer
+
+
+@dataclass(frozen=True)
+class TD3Config:
+    """TD3 settings; defaults are Table 2 of the paper plus Fujimoto's TD3 defaults it does not list."""
+
+    buffer_size: int = 1_000_000
+    """Replay capacity [transitions]."""
+    actor_lr: float = 3e-4
+    """Adam learning rate of the actor."""
+    critic_lr: float = 3e-4
+    """Adam learning rate of the twin critics."""
+    tau: float = 5e-3
+    """Polyak rate of the target networks: ``θ' ← (1 − τ) θ' + τ θ``."""
+    batch_size: int = 256
+    """Transitions per gradient step."""
+    updates_per_step: int = 1
+    """Gradient steps per environment step (the runner reads this)."""
+    gamma: float = 0.99
+    """Discount factor."""
+    policy_noise: float = 0.2
+    """Std of the target-policy smoothing noise, in units of ``max_action``."""
+    noise_clip: float = 0.5
+    """Target smoothing noise is clipped to ``±noise_clip · max_action``."""
+    policy_delay: int = 2
+    """The actor and the targets are updated once every this many critic updates."""
+    exploration_sigma: float = 0.05
+    """Std of the Gaussian exploration noise in units of ``max_action`` (the robot runs used 0.05; the DSC
+    AntMaze runs 0.1)."""
+    learning_starts: int = 1024
+    """The runner starts gradient steps once the replay holds this many transitions."""
+    hidden: tuple[int, ...] = (256, 256)
+    """Hidden widths of the actor and of each critic."""
+    max_action: float = 1.0
+    """Actions lie in ``[-max_action, max_action]``."""
+
+    def __post_init__(self) -> None:
+        positive = {
+            "buffer_size": self.buffer_size,
+            "actor_lr": self.actor_lr,
+            "critic_lr": self.critic_lr,
+            "batch_size": self.batch_size,
+            "updates_per_step": self.updates_per_step,
+            "policy_delay": self.policy_delay,
+            "max_action": self.max_action,
+        }
+        for name, value in positive.items():
+            if not value > 0:
+                raise InputError(f"TD3Config.{name} must be > 0, got {value}")
+        if not 0 < self.tau <= 1:
+            raise InputError(f"TD3Config.tau must be in (0, 1], got {self.tau}")
+        if not 0 <= self.gamma <= 1:
+            raise InputError(f"TD3Config.gamma must be in [0, 1], got {self.gamma}")
+        for name, value in (
+            ("policy_noise", self.policy_noise),
+            ("noise_clip", self.noise_clip),
+            ("exploration_sigma", self.exploration_sigma),
+            ("learning_starts", self.learning_starts),
+        ):
+            if value < 0:
+                raise InputError(f"TD3Config.{name} must be >= 0, got {value}")
+        if not self.hidden or min(self.hidden) < 1:
+            raise InputError(f"TD3Config.hidden must be non-empty positive widths, got {self.hidden}")
+
+
+def make_adam(params: list[Tensor], lr: float) -> torch.optim.Adam:
+    """Adam with the fastest implementation this torch offers (fused, else foreach)."""
+    try:
+        return torch.optim.Adam(params, lr=lr, fused=True)
+    except (RuntimeError, TypeError):
+        return torch.optim.Adam(params, lr=lr, foreach=True)
+
+
+class TD3:
+    """Twin-delayed DDPG agent with ``obs_dim``-D observations (plus ``goal_dim``-D goals) and ``act_dim``-D actions.
+
+    ``actor`` is usable directly as a policy for the IVF: ``actor(obs (B, obs_dim), goals (B, goal_dim) | None)``.
+    """
+
+    def __init__(
+        self,
+        obs_dim: int,
+        act_dim: int,
+        cfg: TD3Config | None = None,
+        seed: int = 0,
+        goal_dim: int = 0,
+        device: torch.device | str = "cpu",
+    ) -> None:
+        if obs_dim < 1 or act_dim < 1 or goal_dim < 0:
+            raise InputError(
+                f"need obs_dim >= 1, act_dim >= 1, goal_dim >= 0; got {obs_dim}, {act_dim}, {goal_dim}"
+            )
+        self.cfg = cfg or TD3Config()
+        self.obs_dim = obs_dim
+        self.act_dim = act_dim
+        self.goal_dim = goal_dim
+        self.device = torch.device(device)
+        goal_shape = (goal_dim,) if goal_dim else None
+        with seeded_torch(seed):
+            self.actor = Actor(
+                FlattenEncoder((obs_dim,), goal_shape), act_dim, self.cfg.hidden, self.cfg.max_action
+            )
+            self.critic = TwinCritic(
+                FlattenEncoder((obs_dim,), goal_shape), act_dim, self.cfg.hidden, n_critics=2
+            )
+        self.actor.to(self.device)
+        self.critic.to(self.device)
+        self.actor_target = copy.deepcopy(self.actor).requires_grad_(False)
+        self.critic_target = copy.deepcopy(self.critic).requires_grad_(False)
+        self._actor_params: list[Tensor] = list(self.actor.parameters())
+        self._critic_params: list[Tensor] = list(self.critic.parameters())
+        self._online = self._actor_params + self._critic_params
+        self._targets: list[Tensor] = [*self.actor_target.parameters(), *self.critic_target.parameters()]
+        self.actor_optimizer = make_adam(self._actor_params, self.cfg.actor_lr)
+        self.critic_optimizer = make_adam(self._critic_params, self.cfg.critic_lr)
+        self._noise = torch.Generator(device=self.device)
+        self._noise.manual_seed(seed + 1)
+        self.n_updates = 0
+        """Critic updates done so far (the actor is updated when this is a multiple of ``policy_delay``)."""
+
+    def make_replay(self) -> ReplayBuffer:
+        """An empty replay buffer with this agent's shapes and ``cfg.buffer_size``."""
+        return ReplayBuffer(
+            self.cfg.buffer_size,
+            (self.obs_dim,),
+            (self.act_dim,),
+            goal_shape=(self.goal_dim,) if self.goal_dim else None,
+        )
+
+    def act(
+        self,
+        obs: NDArray[Any],
+        explore: bool,
+        rng: np.random.Generator,
+        goal: NDArray[Any] | None = None,
+    ) -> NDArray[np.float32]:
+        """Action(s) for ``obs`` ``(obs_dim,)`` or ``(N, obs_dim)``; with ``explore`` Gaussian noise is added."""
+        single = np.ndim(obs) == 1
+        obs_t = torch.as_tensor(np.atleast_2d(obs), dtype=torch.float32, device=self.device)
+        goal_t = None
+        if goal is not None:
+            goal_t = torch.as_tensor(np.atleast_2d(goal), dtype=torch.float32, device=self.device)
+            goal_t = goal_t.expand(obs_t.shape[0], -1)
+        with torch.no_grad():
+            action = self.actor(obs_t, goal_t).cpu().numpy()
+        if explore:
+            m = self.cfg.max_action
+            action = np.clip(action + rng.normal(0.0, self.cfg.exploration_sigma * m, action.shape), -m, m)
+        action = action.astype(np.float32, copy=False)
+        return action[0] if single else action
+
+    def update(self, batch: Batch) -> dict[str, float]:
+        """One critic step (and, every ``policy_delay`` steps, an actor step and target update)."""
+        cfg = self.cfg
+        self.n_updates += 1
+        with torch.no_grad():
+            noise = torch.randn(batch.actions.shape, generator=self._noise, device=self.device)
+            noise = (noise * (cfg.policy_noise * cfg.max_action)).clamp_(
+                -cfg.noise_clip * cfg.max_action, cfg.noise_clip * cfg.max_action
+            )
+            next_actions = (self.actor_target(batch.next_observations, batch.goals) + noise).clamp_(
+                -cfg.max_action, cfg.max_action
+            )
+            next_q = self.critic_target(batch.next_observations, next_actions, batch.goals).amin(dim=0)[:, 0]
+            target = batch.rewards + cfg.gamma * (1.0 - batch.terminals) * next_q
+        q = self.critic(batch.observations, batch.actions, batch.goals)[:, :, 0]
+        critic_loss = (q - target).square().mean(dim=1).sum()
+        self.critic_optimizer.zero_grad(set_to_none=True)
+        critic_loss.backward()
+        self.critic_optimizer.step()
+        metrics = {"critic_loss": float(critic_loss.detach())}
+        if self.n_updates % cfg.policy_delay == 0:
+            metrics["actor_loss"] = float(self._actor_step(batch.observations, batch.goals))
+            with torch.no_grad():
+                torch._foreach_lerp_(self._targets, self._online, cfg.tau)
+        return metrics
+
+    def _actor_step(self, obs: Tensor, goals: Tensor | None) -> Tensor:
+        actor_loss = -self.critic(obs, self.actor(obs, goals), goals, members=1).mean()
+        self.actor_optimizer.zero_grad(set_to_none=True)
+        # Only the actor's gradients are needed; skipping the critic's weight gradients saves a third of the pass.
+        actor_loss.backward(inputs=self._actor_params)
+        self.actor_optimizer.step()
+        return actor_loss.detach()
+
+    def state_dict(self) -> dict[str, Any]:
+        """Networks, target networks, optimisers, the update counter and the smoothing-noise generator."""
+        return {
+            "actor": self.actor.state_dict(),
+            "critic": self.critic.state_dict(),
+            "actor_target": self.actor_target.state_dict(),
+            "critic_target": self.critic_target.state_dict(),
+            "actor_optimizer": self.actor_optimizer.state_dict(),
+            "critic_optimizer": self.critic_optimizer.state_dict(),
+            "n_updates": self.n_updates,
+            "noise_generator": self._noise.get_state(),
+        }
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        """Restore what :meth:`state_dict` returned; training then continues with identical numbers."""
+        try:
+            self.actor.load_state_dict(state["actor"])
+            self.critic.load_state_dict(state["critic"])
+            self.actor_target.load_state_dict(state["actor_target"])
+            self.critic_target.load_state_dict(state["critic_target"])
+        except RuntimeError as exc:
+            raise InputError(
+                f"TD3 state does not fit this agent's network sizes: {str(exc).splitlines()[0]}"
+            ) from exc
+        self.actor_optimizer.load_state_dict(state["actor_optimizer"])
+        self.critic_optimizer.load_state_dict(state["critic_optimizer"])
+        self.n_updates = int(state["n_updates"])
+        self._noise.set_state(state["noise_generator"])
+
+
+__all__ = ["TD3", "TD3Config", "make_adam"]
