@@ -102,8 +102,12 @@ def test_replay_state_round_trip_is_exact() -> None:
     assert len(copy) == len(buf) == 6
     for b in (buf, copy):
         b.add_trajectory(_trajectory(2, offset=99.0, goal=True))
-    a, b = buf.sample(16, np.random.default_rng(3)), copy.sample(16, np.random.default_rng(3))
-    for x, y in ((a.observations, b.observations), (a.rewards, b.rewards), (a.goals, b.goals)):
+    x_batch, y_batch = buf.sample(16, np.random.default_rng(3)), copy.sample(16, np.random.default_rng(3))
+    for x, y in (
+        (x_batch.observations, y_batch.observations),
+        (x_batch.rewards, y_batch.rewards),
+        (x_batch.goals, y_batch.goals),
+    ):
         assert x is not None and y is not None and torch.equal(x, y)
     with pytest.raises(InputError, match="capacity"):
         ReplayBuffer(7, (3,), (2,), goal_shape=(2,)).load_state_dict(state)
