@@ -35,7 +35,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from grasp_affordance.errors import InputError
-from grasp_affordance.models import ARM_JOINT_NAMES, FINGER_JOINT_NAMES, GRIP_SITE_NAME, HAND_BODY_NAME
+from grasp_affordance.models import ARM_JOINT_NAMES, GRIP_SITE_NAME, HAND_BODY_NAME, SCENE_FINGER_JOINT_NAMES
 from grasp_affordance.models.scene_object import SceneObject
 
 _SIZES = (
@@ -92,8 +92,8 @@ class ObservationReader:
             )
         self._arm_q = np.array([model.jnt_qposadr[model.joint(n).id] for n in ARM_JOINT_NAMES])
         self._arm_v = np.array([model.jnt_dofadr[model.joint(n).id] for n in ARM_JOINT_NAMES])
-        self._finger_q = np.array([model.jnt_qposadr[model.joint(n).id] for n in FINGER_JOINT_NAMES])
-        self._finger_v = np.array([model.jnt_dofadr[model.joint(n).id] for n in FINGER_JOINT_NAMES])
+        self._finger_q = np.array([model.jnt_qposadr[model.joint(n).id] for n in SCENE_FINGER_JOINT_NAMES])
+        self._finger_v = np.array([model.jnt_dofadr[model.joint(n).id] for n in SCENE_FINGER_JOINT_NAMES])
         self._tips = np.concatenate(
             [np.arange(3) + model.sensor_adr[model.sensor(n).id] for n in TIP_FORCE_SENSORS]
         )

@@ -1,4 +1,4 @@
-"""Layer 1, the world as data: SE(3) helpers, the task objects and their collision geometry, the table, the arena,
+"""Layer 1, the world as data: SE(3) helpers, the Panda's MJCF and constants, the task objects and their collision geometry, the table, the arena,
 the tactile Panda gripper and the offline MuJoCo scene."""
 
 from grasp_affordance.models.arena import ROBOT_MOUNT_XPOS_WORLD, TaskArena, compose_task
@@ -15,13 +15,26 @@ from grasp_affordance.models.mesh_object import (
 )
 from grasp_affordance.models.mjcf_object import MJCFObject
 from grasp_affordance.models.registry import OBJECT_NAMES, get_object
-from grasp_affordance.models.scene import (
+from grasp_affordance.models.robot import (
+    ARM_JOINT_LIMITS_RAD,
     ARM_JOINT_NAMES,
+    BASE_BODY,
+    BASE_POS_WORLD,
     FINGER_JOINT_NAMES,
+    FINGER_OPEN_M,
+    GRIP_FRAME,
+    GRIP_SITE,
+    INIT_QPOS,
+    T_WORLD_BASE,
+    panda_mjcf,
+    write_panda_mjcf,
+)
+from grasp_affordance.models.scene import (
     FINGER_OPEN_QPOS,
     GRIP_SITE_NAME,
     HAND_BODY_NAME,
     ROBOT_NAME,
+    SCENE_FINGER_JOINT_NAMES,
     Contact,
     Scene,
     build_scene,
@@ -56,12 +69,19 @@ from grasp_affordance.models.table import (
 )
 
 __all__ = [
+    "ARM_JOINT_LIMITS_RAD",
     "ARM_JOINT_NAMES",
+    "BASE_BODY",
+    "BASE_POS_WORLD",
     "DOOR_TABLE",
     "FINGER_JOINT_NAMES",
+    "FINGER_OPEN_M",
     "FINGER_OPEN_QPOS",
+    "GRIP_FRAME",
+    "GRIP_SITE",
     "GRIP_SITE_NAME",
     "HAND_BODY_NAME",
+    "INIT_QPOS",
     "JOINT_KINDS",
     "LEVER_TABLE",
     "LEVER_XML",
@@ -70,11 +90,13 @@ __all__ = [
     "OBJECT_QUAT_WXYZ",
     "ROBOT_MOUNT_XPOS_WORLD",
     "ROBOT_NAME",
+    "SCENE_FINGER_JOINT_NAMES",
     "SLIDE_TABLE",
     "SLIDE_XML",
     "TABLE_BODY_NAME",
     "TABLE_GEOM_NAME",
     "TACTILE_GRIPPER_NAME",
+    "T_WORLD_BASE",
     "Contact",
     "ConvexDecompositionConfig",
     "DoorObject",
@@ -99,10 +121,12 @@ __all__ = [
     "make_pose",
     "matrix_to_quat",
     "object_geom_meshes",
+    "panda_mjcf",
     "pose_error",
     "quat_to_matrix",
     "robot_contacts",
     "rotation_about",
     "rotation_angle",
     "set_configuration",
+    "write_panda_mjcf",
 ]

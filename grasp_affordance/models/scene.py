@@ -16,19 +16,20 @@ from robosuite.robots import ROBOT_CLASS_MAPPING
 from grasp_affordance.errors import InputError
 from grasp_affordance.models.arena import TaskArena, compose_task
 from grasp_affordance.models.gripper import TACTILE_GRIPPER_NAME
+from grasp_affordance.models.robot import ARM_JOINT_NAMES
 from grasp_affordance.models.scene_object import SceneObject
 from grasp_affordance.models.table import TABLE_BODY_NAME
 
 ROBOT_NAME = "Panda"
 """robosuite robot used by every task."""
 GRIP_SITE_NAME = "gripper0_right_grip_site"
-"""MuJoCo name of the grip site (the frame grasps are expressed in)."""
+"""MuJoCo name of the grip site (the frame grasps are expressed in) in task scenes (``robot.GRIP_SITE`` is the
+standalone robot model's)."""
 HAND_BODY_NAME = "robot0_right_hand"
 """MuJoCo name of the hand body."""
-ARM_JOINT_NAMES = tuple(f"robot0_joint{i}" for i in range(1, 8))
-"""MuJoCo names of the 7 arm joints, in order."""
-FINGER_JOINT_NAMES = ("gripper0_right_finger_joint1", "gripper0_right_finger_joint2")
-"""MuJoCo names of the (left, right) finger slide joints."""
+SCENE_FINGER_JOINT_NAMES = ("gripper0_right_finger_joint1", "gripper0_right_finger_joint2")
+"""MuJoCo names of the (left, right) finger slide joints in task scenes (``robot.FINGER_JOINT_NAMES`` are the
+standalone robot model's)."""
 FINGER_OPEN_QPOS = (0.04, -0.04)
 """Finger joint positions [m] with the gripper fully open (the joint limits)."""
 
@@ -114,7 +115,7 @@ def build_scene(obj: SceneObject, arm_qpos: ArrayLike | None = None, finger_open
         arm_dof_adr=np.array([model.jnt_dofadr[j.id] for j in joints], dtype=np.int64),
         arm_limits_rad=np.array([model.jnt_range[j.id] for j in joints], dtype=np.float64),
         finger_qpos_adr=np.array(
-            [model.jnt_qposadr[model.joint(n).id] for n in FINGER_JOINT_NAMES], dtype=np.int64
+            [model.jnt_qposadr[model.joint(n).id] for n in SCENE_FINGER_JOINT_NAMES], dtype=np.int64
         ),
         object_qpos_adr=int(model.jnt_qposadr[model.joint(obj.joint_name).id]) if obj.joint_name else None,
         grip_site_id=int(model.site(GRIP_SITE_NAME).id),
@@ -167,12 +168,11 @@ def robot_contacts(scene: Scene, arm_qpos: ArrayLike, max_depth_m: float = 1e-3)
 
 
 __all__ = [
-    "ARM_JOINT_NAMES",
-    "FINGER_JOINT_NAMES",
     "FINGER_OPEN_QPOS",
     "GRIP_SITE_NAME",
     "HAND_BODY_NAME",
     "ROBOT_NAME",
+    "SCENE_FINGER_JOINT_NAMES",
     "Contact",
     "Scene",
     "build_scene",
