@@ -16,6 +16,7 @@ from robosuite.models.objects import MujocoObject
 from robosuite.utils.mjcf_utils import array_to_string
 
 from grasp_affordance.errors import InputError
+from grasp_affordance.models.arena import TaskArena, compose_task
 from grasp_affordance.models.geometry import GeomMesh
 from grasp_affordance.models.se3 import FloatArray, make_pose
 from grasp_affordance.models.table import TABLE_GEOM_NAME, Table
@@ -106,8 +107,6 @@ class SceneObject(abc.ABC):
 
     def compile(self) -> tuple[mujoco.MjModel, mujoco.MjData]:
         """The object (and its table) alone in the task arena, compiled, at joint position 0."""
-        from grasp_affordance.models.arena import TaskArena, compose_task
-
         task = compose_task(TaskArena(self.table), None, self)
         model = mujoco.MjModel.from_xml_string(task.get_xml())
         data = mujoco.MjData(model)
