@@ -1,0 +1,208 @@
+"""TD3 and its networks: stacked-critic maths, encoders, learning a 1-D reach task, exact resume, benchmark smoke."""
+
+from __future__ import annotations
+
+import copy
+from collections.abc import Iterator
+
+import numpy as np
+import pytest
+import torch
+
+from grasp_affordance.bench.td3 import run_td3_update_benchmark
+from grasp_affordance.errors import InputError
+from grasp_affordance.learning import (
+    TD3,
+    EncoderConfig,
+    FlattenEncoder,
+    ReplayBuffer,
+    StackedMLP,
+    TD3Config,
+    TwinCritic,
+    make_encoder,
+    seeded_torch,
+    set_torch_threads,
+)
+
+
+@pytest.fixture(autouse=True, scope="module")
+def _one_thread() -> Iterator[None]:
+    # Small networks run fastest on one thread; a second one only contends with the other test workers.
+    before = torch.get_num_threads()
+    set_torch_threads(1)
+    yield
+    set_torch_threads(before)
+
+
+def test_stacked_mlp_member_equals_its_own_mlp() -> None:
+    with seeded_torch(0):
+        net = StackedMLP(3, 5, (7, 4), 2)
+    x = torch.randn(6, 5)
+    out = net(x)
+    assert out.shape == (3, 6, 2)
+    for k in range(3):
+        h = x
+        for i, (w, b) in enumerate(zip(net.weights, net.biases, strict=True)):
+            h = h @ w[k] + b[k, 0]
+            if i < len(net.weights) - 1:
+                h = torch.relu(h)
+        torch.testing.assert_close(out[k], h)
+    torch.testing.assert_close(net(x, members=1)[0], out[0])
+
+
+def test_twin_critics_are_independent_and_take_actions() -> None:
+    with seeded_torch(1):
+        critic = TwinCritic(FlattenEncoder((4,)), act_dim=2, hidden=(8,), n_critics=2)
+    obs, act = torch.randn(5, 4), torch.randn(5, 2)
+    q = critic(obs, act)
+    assert q.shape == (2, 5, 1)
+    assert not torch.allclose(q[0], q[1])
+    with pytest.raises(InputError, match="actions"):
+        critic(obs)
+
+
+def test_encoders_concatenate_goals_and_shape_features() -> None:
+    flat = make_encoder(EncoderConfig(), (2, 3), goal_shape=(4,))
+    assert flat.out_dim == 10
+    assert flat(torch.zeros(5, 2, 3), torch.ones(5, 4)).shape == (5, 10)
+    mlp_enc = make_encoder(EncoderConfig(kind="mlp", hidden=(16, 8)), (6,))
+    assert mlp_enc(torch.zeros(3, 6)).shape == (3, 8)
+    cnn_cfg = EncoderConfig(
+        kind="cnn", cnn_layers=((8, 8, 4), (16, 4, 2)), cnn_features=32, goal_as_channels=True
+    )
+    cnn = make_encoder(cnn_cfg, (2, 84, 84), goal_shape=(1, 84, 84))
+    pixels = torch.randint(0, 255, (3, 2, 84, 84), dtype=torch.uint8)
+    assert cnn(pixels, torch.zeros(3, 1, 84, 84, dtype=torch.uint8)).shape == (3, 32)
+    with pytest.raises(InputError):
+        EncoderConfig(kind="transformer")  # type: ignore[arg-type]
+    with pytest.raises(InputError):
+        make_encoder(EncoderConfig(kind="cnn"), (10,))
+
+
+@pytest.mark.parametrize(
+    "kwargs",
+    [
+        {"tau": 0.0},
+        {"gamma": 1.5},
+        {"batch_size": 0},
+        {"policy_delay": 0},
+        {"hidden": ()},
+        {"exploration_sigma": -1},
+    ],
+)
+def test_td3_config_rejects_bad_values(kwargs: dict[str, object]) -> None:
+    with pytest.raises(InputError):
+        TD3Config(**kwargs)  # type: ignore[arg-type]
+
+
+def test_act_is_deterministic_without_exploration_and_bounded() -> None:
+    agent = TD3(3, 2, TD3Config(hidden=(16,), exploration_sigma=5.0), seed=0)
+    rng = np.random.default_rng(0)
+    obs = np.array([0.1, -0.2, 0.3], dtype=np.float32)
+    a = agent.act(obs, explore=False, rng=rng)
+    assert a.shape == (2,) and a.dtype == np.float32
+    np.testing.assert_array_equal(a, agent.act(obs, explore=False, rng=rng))
+    noisy = agent.act(np.tile(obs, (50, 1)), explore=True, rng=rng)
+    assert noisy.shape == (50, 2) and np.all(np.abs(noisy) <= 1.0) and noisy.std() > 0.1
+
+
+def test_goal_conditioned_actor_takes_goals() -> None:
+    agent = TD3(3, 2, TD3Config(hidden=(16,)), seed=0, goal_dim=2)
+    rng = np.random.default_rng(0)
+    a0 = agent.act(np.zeros(3), False, rng, goal=np.array([1.0, 0.0]))
+    a1 = agent.act(np.zeros(3), False, rng, goal=np.array([0.0, 1.0]))
+    assert not np.allclose(a0, a1)
+    assert agent.make_replay().goal_shape == (2,)
+
+
+def _reach_episode(agent: TD3, rng: np.random.Generator, explore: bool, x0: float) -> tuple[np.ndarray, ...]:
+    """Move a point on [-1, 1] by 0.25·a per step; the reward is minus the distance to 0.5."""
+    x = np.array([x0], dtype=np.float32)
+    rows: list[tuple[np.ndarray, np.ndarray, float, np.ndarray]] = []
+    for _ in range(10):
+        a = agent.act(x, explore, rng)
+        x_next = np.clip(x + 0.25 * a, -1.0, 1.0).astype(np.float32)
+        rows.append((x, a, -abs(float(x_next[0]) - 0.5), x_next))
+        x = x_next
+    obs, act, rew, nxt = zip(*rows, strict=True)
+    return np.array(obs), np.array(act), np.array(rew, dtype=np.float32), np.array(nxt)
+
+
+def test_td3_learns_to_reach_a_point() -> None:
+    cfg = TD3Config(hidden=(64, 64), batch_size=64, learning_starts=200, exploration_sigma=0.3, gamma=0.9)
+    rng = np.random.default_rng(0)
+    agent = TD3(1, 1, cfg, seed=0)
+    replay = ReplayBuffer(10_000, (1,), (1,))
+    for _ in range(120):
+        obs, act, rew, nxt = _reach_episode(agent, rng, True, rng.uniform(-1, 1))
+        replay.add_batch(obs, act, rew, nxt, np.zeros(len(rew), dtype=bool))
+        if len(replay) >= cfg.learning_starts:
+            for _ in range(len(rew)):
+                agent.update(replay.sample(cfg.batch_size, rng))
+    for x0 in (-0.9, 0.0, 0.9):
+        final = _reach_episode(agent, rng, False, x0)[3][-1, 0]
+        assert abs(final - 0.5) < 0.05
+
+
+def _filled_replay(rng: np.random.Generator) -> ReplayBuffer:
+    replay = ReplayBuffer(500, (4,), (2,))
+    n = 300
+    replay.add_batch(
+        rng.normal(size=(n, 4)).astype(np.float32),
+        rng.uniform(-1, 1, (n, 2)).astype(np.float32),
+        rng.normal(size=n).astype(np.float32),
+        rng.normal(size=(n, 4)).astype(np.float32),
+        rng.random(n) < 0.1,
+    )
+    return replay
+
+
+def test_resume_continues_with_identical_numbers() -> None:
+    cfg = TD3Config(hidden=(32, 32), batch_size=16)
+    rng = np.random.default_rng(0)
+    replay = _filled_replay(rng)
+    agent = TD3(4, 2, cfg, seed=3)
+    for _ in range(7):
+        agent.update(replay.sample(16, rng))
+    snapshot = copy.deepcopy(agent.state_dict())
+    rng_state = copy.deepcopy(rng.bit_generator.state)
+    first = [agent.update(replay.sample(16, rng)) for _ in range(9)]
+
+    resumed = TD3(4, 2, cfg, seed=99)
+    resumed.load_state_dict(snapshot)
+    rng.bit_generator.state = rng_state
+    second = [resumed.update(replay.sample(16, rng)) for _ in range(9)]
+    assert first == second
+    assert resumed.n_updates == agent.n_updates == 16
+    for name in ("actor", "critic", "actor_target", "critic_target"):
+        for p, q in zip(getattr(agent, name).parameters(), getattr(resumed, name).parameters(), strict=True):
+            assert torch.equal(p, q)
+
+
+def test_policy_delay_and_targets() -> None:
+    agent = TD3(4, 2, TD3Config(hidden=(16,), batch_size=8, policy_delay=2), seed=0)
+    replay = _filled_replay(np.random.default_rng(1))
+    target_before = [p.clone() for p in agent.critic_target.parameters()]
+    m1 = agent.update(replay.sample(8, np.random.default_rng(2)))
+    assert "actor_loss" not in m1
+    assert all(
+        torch.equal(a, b) for a, b in zip(target_before, agent.critic_target.parameters(), strict=True)
+    )
+    m2 = agent.update(replay.sample(8, np.random.default_rng(3)))
+    assert "actor_loss" in m2
+    assert not all(
+        torch.equal(a, b) for a, b in zip(target_before, agent.critic_target.parameters(), strict=True)
+    )
+
+
+def test_loading_a_different_size_raises_input_error() -> None:
+    state = TD3(4, 2, TD3Config(hidden=(16,))).state_dict()
+    with pytest.raises(InputError, match="network sizes"):
+        TD3(4, 2, TD3Config(hidden=(32,))).load_state_dict(state)
+
+
+def test_benchmark_smoke() -> None:
+    result = run_td3_update_benchmark(obs_dim=5, act_dim=2, batch=16, n_updates=3, repeats=1, replay_size=64)
+    assert result.ours_updates_per_s > 0 and result.sb3_updates_per_s > 0
+    assert result.ratio == pytest.approx(result.ours_updates_per_s / result.sb3_updates_per_s)
+    assert result.as_dict()["batch"] == 16
