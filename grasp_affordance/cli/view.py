@@ -1,0 +1,152 @@
+"""``grasp-affordance view``: a rerun recording of a candidate set, one step of the "start" timeline per start.
+
+Static: the object and table meshes (rebuilt from the command stored in the file), and one gripper marker per
+grasp, green on the moving part and red on fixed geoms, or coloured by a run's learned initiation probability
+(red 0 → green 1, averaged over the grasp's starts) with ``--run``. On the timeline: the arm's link meshes at
+each start's configuration and that start's marker, labelled, so scrubbing walks through the starts.
+"""
+
+from __future__ import annotations
+
+import argparse
+import shlex
+import sys
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+import numpy as np
+from numpy.typing import NDArray
+
+from grasp_affordance.errors import GraspAffordanceError, InputError
+
+if TYPE_CHECKING:
+    import rerun as rr
+
+    from grasp_affordance.grasps.candidates import CandidateSet
+
+DEFAULT_OUT_DIR = Path("runs") / "views"
+"""Where the recording goes without ``--out``."""
+TIMELINE = "start"
+"""Sequence timeline indexed by start (row of the candidate set)."""
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Options of ``view``."""
+    parser.add_argument("file", type=Path, help="candidate set (.npz)")
+    sink = parser.add_mutually_exclusive_group()
+    sink.add_argument(
+        "--out", type=Path, help=f"recording to write (.rrd; default {DEFAULT_OUT_DIR}/<name>.rrd)"
+    )
+    sink.add_argument("--spawn", action="store_true", help="stream to a newly spawned rerun viewer instead")
+    parser.add_argument("--run", type=Path, help="colour grasps by this run's learned initiation probability")
+
+
+def start_probabilities(run: Path, n_starts: int) -> NDArray[np.float64]:
+    """Learned initiation probability of each start (n_starts,) from the run's ranking (NaN where unranked)."""
+    from grasp_affordance.runs import RANKING_FILE, MetricsTable, RunDir
+
+    path = RunDir.open(run).path / RANKING_FILE
+    if not path.is_file():
+        raise InputError(f"{str(run)!r} has no {RANKING_FILE}; run 'grasp-affordance rank {run}' first")
+    columns = MetricsTable(path, index="rank").read_columns()
+    if "start" not in columns or "probability" not in columns:
+        raise InputError(f"{str(path)!r} lacks the 'start' and 'probability' columns of a ranking")
+    starts = columns["start"]
+    if np.any(np.isnan(starts)) or np.any(starts < 0) or np.any(starts >= n_starts):
+        raise InputError(
+            f"{str(path)!r} ranks starts outside 0..{n_starts - 1}: it belongs to another candidate set"
+        )
+    p = np.full(n_starts, np.nan)
+    p[starts.astype(np.int64)] = columns["probability"]
+    return p
+
+
+def draw_object(rec: rr.RecordingStream, metadata: dict[str, object]) -> str | None:
+    """Log the object and table the set was made for; return why not, when they cannot be rebuilt."""
+    from grasp_affordance.cli import candidates
+    from grasp_affordance.grasps.generate import PointCloudObject
+    from grasp_affordance.viz import log_meshes, log_points
+
+    command = metadata.get("command")
+    if not isinstance(command, str):
+        return "the file stores no command to rebuild the object from"
+    parser = argparse.ArgumentParser(exit_on_error=False)
+    candidates.add_arguments(parser)
+    try:
+        args = parser.parse_args(shlex.split(command)[2:])
+        obj = candidates.build_object(args)
+    except (argparse.ArgumentError, GraspAffordanceError, ValueError) as exc:
+        return f"could not rebuild it from the stored command ({exc})"
+    if isinstance(obj, PointCloudObject):
+        log_points(rec, obj.points_world)
+        if obj.table is not None:
+            from grasp_affordance.models import GeomMesh
+
+            log_meshes(rec, [GeomMesh("table_collision", "table", False, obj.table.mesh(), kind="table")])
+    else:
+        log_meshes(rec, obj.collision_meshes())
+    return None
+
+
+def log_candidates(
+    rec: rr.RecordingStream, cs: CandidateSet, probability: NDArray[np.float64] | None
+) -> None:
+    """Grasp markers (static) and, per start on the timeline, the arm and that start's labelled marker."""
+    import rerun as rr
+
+    from grasp_affordance.viz import WORLD, ArmLogger, log_grasps, moving_colors, probability_colors
+
+    grasps, first = np.unique(cs.grasp_index, return_index=True)
+    if probability is None:
+        colors = moving_colors(cs.on_moving_part)
+        grasp_colors = colors[first]
+    else:
+        colors = probability_colors(probability)
+        finite = [probability[(cs.grasp_index == g) & np.isfinite(probability)] for g in grasps]
+        mean = [float(p.mean()) if p.size else np.nan for p in finite]
+        grasp_colors = probability_colors(np.array(mean))
+    log_grasps(rec, cs.T_world_grasp[first], grasp_colors, labels=[f"grasp {g}" for g in grasps])
+    arm = ArmLogger(rec)
+    arm.log_timeline(cs.qpos, TIMELINE)
+    for i in range(len(cs)):
+        rec.set_time(TIMELINE, sequence=i)
+        part = "moving" if cs.on_moving_part[i] else "fixed"
+        label = f"start {i}: grasp {cs.grasp_index[i]} on {cs.grasp_geom[i] or 'cloud'} ({part})"
+        if probability is not None:
+            label += f", p = {probability[i]:.2f}"
+        log_grasps(
+            rec, cs.T_world_grasp[i : i + 1], colors[i : i + 1], f"{WORLD}/current_start", False, [label]
+        )
+        rec.log(f"{WORLD}/current_start/info", rr.TextDocument(label))
+
+
+def run(args: argparse.Namespace) -> int:
+    """Load and check everything first, then write the recording (atomically) or stream it to a viewer."""
+    from grasp_affordance.atomic import atomic_path
+    from grasp_affordance.grasps.candidates import CandidateSet
+    from grasp_affordance.viz import open_recording
+
+    cs = CandidateSet.load(args.file)
+    probability = start_probabilities(args.run, len(cs)) if args.run is not None else None
+    if args.spawn:
+        rec = open_recording("grasp_affordance_view", spawn=True)
+        note = draw_object(rec, cs.metadata)
+        log_candidates(rec, cs, probability)
+        rec.flush()
+        out_text = "a spawned viewer"
+    else:
+        out = args.out if args.out is not None else DEFAULT_OUT_DIR / f"{args.file.stem}.rrd"
+        if out.suffix != ".rrd":
+            raise InputError(f"--out must end in .rrd, got {str(out)!r}")
+        with atomic_path(out) as tmp:
+            rec = open_recording("grasp_affordance_view", out=tmp)
+            note = draw_object(rec, cs.metadata)
+            log_candidates(rec, cs, probability)
+            rec.flush()
+            rec.disconnect()
+        out_text = str(out)
+    if note is not None:
+        print(f"grasp-affordance view: object not drawn: {note}", file=sys.stderr)
+    colour = "learned initiation probability" if probability is not None else "moving (green) / fixed (red)"
+    print(f"{len(cs)} starts, {cs.n_grasps} grasps, coloured by {colour} -> {out_text}")
+    return 0

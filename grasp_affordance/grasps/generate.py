@@ -1,0 +1,423 @@
+"""The candidate-set pipeline: grasps on an object, each realised by k diverse collision-free arm configurations.
+
+Grasps are sampled on the object's whole collision surface, fixed and moving geoms alike (as the paper did),
+shuffled, and taken in turn. A grasp is kept only when ``ik_per_grasp`` IK solutions, pairwise at least
+``min_separation_rad`` apart, pass two checks with the fingers at the legal 0.04 m opening (the opening the
+tasks reset to, so a start never begins with a squeeze): Pinocchio/coal (self, object and table, as convex
+hulls the way MuJoCo collides them), where merely touching counts as a collision, and then MuJoCo's own
+contacts in the full task scene (none deeper than ``max_contact_depth_m``). Touching is rejected in the first
+check because a pad resting on the handle at reset already pushes the object before the agent acts.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import importlib.metadata
+import time
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+from numpy.typing import NDArray
+from scipy.spatial import ConvexHull, cKDTree
+
+from grasp_affordance.errors import InputError, UnreachableError
+from grasp_affordance.grasps.candidates import FORMAT_VERSION, CandidateSet
+from grasp_affordance.grasps.hand import HandCollisionChecker, load_panda_hand
+from grasp_affordance.grasps.pointcloud import sample_grasps_from_points
+from grasp_affordance.grasps.sampler import Grasps, GraspSamplerConfig, sample_grasps
+from grasp_affordance.kinematics import (
+    CollisionChecker,
+    IKConfig,
+    IKResult,
+    PandaKinematics,
+    diverse_solutions,
+)
+from grasp_affordance.models import (
+    OBJECT_NAMES,
+    TABLE_BODY_NAME,
+    TABLE_GEOM_NAME,
+    GeomMesh,
+    SceneObject,
+    Table,
+    build_scene,
+    get_object,
+    make_pose,
+    object_geom_meshes,
+    robot_contacts,
+)
+from grasp_affordance.models.robot import BASE_POS_WORLD, FINGER_OPEN_M
+from grasp_affordance.models.se3 import FloatArray
+
+Progress = Callable[[int, int], None]
+"""Called after each grasp tried with (grasps kept so far, grasps tried so far)."""
+
+
+@dataclass(frozen=True)
+class CandidateConfig:
+    """Settings of :func:`generate_candidates`; the defaults make the paper's 50 grasps x 5 IK solutions."""
+
+    n_grasps: int = 50
+    """Grasps to keep; the set holds ``n_grasps * ik_per_grasp`` configurations."""
+    ik_per_grasp: int = 5
+    """Arm configurations per grasp; a grasp with fewer collision-free solutions is dropped."""
+    min_separation_rad: float = 0.3
+    """Solutions of one grasp differ by at least this in some joint (max-abs joint distance) [rad]."""
+    ik_attempts_per_grasp: int = 100
+    """Random IK seeds tried per grasp before it is given up."""
+    clearance_m: float = 0.0
+    """Arm-to-object/table distance [m] below which the coal check rejects (0: touching rejects)."""
+    max_contact_depth_m: float = 1e-3
+    """Deepest robot contact with the object or table MuJoCo may report at a kept start [m]."""
+    pregrasp_offset_m: float = 0.0
+    """If > 0, the open hand must also be collision-free this far back along −approach [m] (0: no check)."""
+    one_grasp_per_hand: bool = True
+    """Keep at most one of the two jaw orders of a sampled hand (they are the same grasp, turned 180°)."""
+    max_sampling_rounds: int = 4
+    """Most sampler runs (fresh seeds each) while grasps run out before ``n_grasps`` are kept; a run that adds
+    no grasp ends the search."""
+    sampler: GraspSamplerConfig = field(default_factory=GraspSamplerConfig)
+    """Grasp sampler settings."""
+    ik: IKConfig = field(default_factory=IKConfig)
+    """IK solver settings (tolerances, joint margin to the limits)."""
+
+    def __post_init__(self) -> None:
+        for name in ("n_grasps", "ik_per_grasp", "max_sampling_rounds"):
+            if not (isinstance(getattr(self, name), int) and getattr(self, name) >= 1):
+                raise InputError(f"{name} must be an integer >= 1, got {getattr(self, name)!r}")
+        if not (
+            isinstance(self.ik_attempts_per_grasp, int) and self.ik_attempts_per_grasp >= self.ik_per_grasp
+        ):
+            raise InputError(
+                f"ik_attempts_per_grasp must be an integer >= ik_per_grasp ({self.ik_per_grasp}), "
+                f"got {self.ik_attempts_per_grasp!r}"
+            )
+        for name in ("min_separation_rad", "clearance_m", "max_contact_depth_m", "pregrasp_offset_m"):
+            value = getattr(self, name)
+            if not (isinstance(value, int | float) and np.isfinite(value) and value >= 0):
+                raise InputError(f"{name} must be a finite number >= 0, got {value!r}")
+        if not isinstance(self.sampler, GraspSamplerConfig) or not isinstance(self.ik, IKConfig):
+            raise InputError("sampler must be a GraspSamplerConfig and ik an IKConfig")
+
+
+@dataclass(frozen=True)
+class PointCloudObject:
+    """A bare point cloud of an object placed in the world; its grasps record no geom or body."""
+
+    name: str
+    """Name for the output (e.g. the file stem)."""
+    points_world: FloatArray
+    """Cloud points in the world frame [m], shape ``(P, 3)``."""
+    normals_world: FloatArray
+    """Outward unit normals in the world frame, shape ``(P, 3)``."""
+    position: tuple[float, float, float]
+    """World position [m] the cloud's own frame was placed at (provenance)."""
+    quat_wxyz: tuple[float, float, float, float]
+    """World orientation the cloud's own frame was placed at (provenance)."""
+    table: Table | None
+    """The slab under the object, or None."""
+    source: Path | None = None
+    """The file the cloud was read from."""
+
+    def __post_init__(self) -> None:
+        pts, nrm = np.asarray(self.points_world), np.asarray(self.normals_world)
+        if pts.ndim != 2 or pts.shape[1] != 3 or nrm.shape != pts.shape or len(pts) == 0:
+            raise InputError(
+                f"a point cloud needs points and normals of one shape (P, 3), got {pts.shape}, {nrm.shape}"
+            )
+
+
+@dataclass
+class GenerationStats:
+    """Counts of one pipeline run: what was sampled, tried, kept and why the rest was rejected."""
+
+    grasps_sampled: int = 0
+    """Collision-free open-hand grasps the sampler returned, over all rounds."""
+    sampling_rounds: int = 0
+    """Sampler calls made."""
+    grasps_tried: int = 0
+    """Grasps that went through IK."""
+    grasps_kept: int = 0
+    """Grasps with ``ik_per_grasp`` accepted solutions."""
+    rejected_out_of_reach: int = 0
+    """Grasps farther from the shoulder than the arm's reach (no IK tried)."""
+    rejected_pregrasp: int = 0
+    """Grasps whose pre-grasp hand pose collides."""
+    rejected_few_solutions: int = 0
+    """Grasps that got fewer than ``ik_per_grasp`` accepted IK solutions."""
+    skipped_twin: int = 0
+    """Grasps skipped because the other jaw order of their hand was already kept."""
+    ik_rejected_arm_collision: int = 0
+    """Converged IK solutions rejected by the coal check (self, object, table)."""
+    ik_rejected_mujoco_contact: int = 0
+    """Converged IK solutions rejected by MuJoCo (contact deeper than the limit)."""
+    ik_rejected_cloud_points: int = 0
+    """Converged IK solutions with cloud points inside an arm link (point-cloud input only)."""
+
+
+class _ArmPointCheck:
+    """Cloud points inside the arm's convex collision parts (moving links only), for point-cloud objects."""
+
+    def __init__(self, kin: PandaKinematics, points_world: FloatArray) -> None:
+        self.kin, self.data = kin, kin.model.createData()
+        self.geom_data = kin.collision_model.createData()
+        pts = points_world @ kin.T_base_world[:3, :3].T + kin.T_base_world[:3, 3]
+        self.points, self.tree = pts, cKDTree(pts)
+        self.parts: list[tuple[int, FloatArray, FloatArray, float]] = []
+        for i, obj in enumerate(kin.collision_model.geometryObjects):
+            if obj.parentJoint == 0:
+                continue  # base and mount cannot move into the cloud
+            g = obj.geometry
+            if hasattr(g, "halfSide"):
+                v = np.array(np.meshgrid(*[[-1, 1]] * 3, indexing="ij")).reshape(3, -1).T * g.halfSide
+            else:
+                v = np.asarray(g.vertices(), dtype=np.float64)
+            centre = v.mean(axis=0)
+            self.parts.append(
+                (i, ConvexHull(v).equations, centre, float(np.linalg.norm(v - centre, axis=1).max()))
+            )
+
+    def hits(self, q: FloatArray) -> bool:
+        model, cm = self.kin.model, self.kin.collision_model
+        pin.updateGeometryPlacements(model, self.data, cm, self.geom_data, q)
+        for i, planes, centre, radius in self.parts:
+            M = self.geom_data.oMg[i]
+            near = self.tree.query_ball_point(M.act(centre), r=radius)
+            if near:
+                local = (self.points[near] - M.translation) @ M.rotation
+                if np.any(np.all(local @ planes[:, :3].T + planes[:, 3] < 0, axis=1)):
+                    return True
+        return False
+
+
+def _reach_m(kin: PandaKinematics) -> tuple[FloatArray, float]:
+    """Shoulder position in the base frame (3,) and an upper bound [m] on its distance to the grip frame."""
+    placements = kin.model.jointPlacements
+    links = sum(float(np.linalg.norm(placements[j].translation)) for j in range(2, kin.model.njoints))
+    grip = float(np.linalg.norm(kin.model.frames[kin.grip_frame_id].placement.translation))
+    return np.array(placements[1].translation), links + grip
+
+
+@dataclass(frozen=True)
+class _Kept:
+    """A kept grasp: the sampler output it came from, its row there, its row over all rounds, its IK solutions."""
+
+    grasps: Grasps
+    row: int
+    index: int
+    solutions: list[IKResult]
+
+
+@dataclass
+class _Setup:
+    """What the search needs from one kind of input."""
+
+    sample: Callable[[np.random.Generator], Grasps]
+    arm_checks: list[tuple[str, Callable[[FloatArray], bool]]]
+    hand_blocked: Callable[[FloatArray], NDArray[np.bool_]] | None
+
+
+def _search(
+    kin: PandaKinematics, setup: _Setup, cfg: CandidateConfig, seed: int, progress: Progress | None
+) -> tuple[list[_Kept], GenerationStats]:
+    """The kept grasps, in the order found, and the run's counts."""
+    sample_rng, order_rng, ik_rng = (np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(3))
+    stats = GenerationStats()
+    shoulder, reach = _reach_m(kin)
+
+    def accept(q: FloatArray) -> bool:
+        for reason, collides in setup.arm_checks:
+            if collides(q):
+                setattr(stats, reason, getattr(stats, reason) + 1)
+                return False
+        return True
+
+    kept: list[_Kept] = []
+    offset, before = 0, -1
+    # A round that adds no grasp means fresh seeds on the same surface will not either (e.g. out of reach).
+    while len(kept) < cfg.n_grasps and stats.sampling_rounds < cfg.max_sampling_rounds and len(kept) > before:
+        before = len(kept)
+        grasps = setup.sample(sample_rng)
+        stats.sampling_rounds += 1
+        stats.grasps_sampled += len(grasps)
+        T = grasps.T_world_grasp
+        far = np.linalg.norm(
+            (kin.T_base_world[:3, :3] @ T[:, :3, 3].T).T + kin.T_base_world[:3, 3] - shoulder, axis=1
+        )
+        blocked = np.zeros(len(T), dtype=bool)
+        if setup.hand_blocked is not None and len(T):
+            blocked = setup.hand_blocked(T @ make_pose([0.0, 0.0, -cfg.pregrasp_offset_m]))
+        kept_hands: set[int] = set()
+        for row in order_rng.permutation(len(T)):
+            if cfg.one_grasp_per_hand and int(grasps.hand_index[row]) in kept_hands:
+                stats.skipped_twin += 1
+                continue
+            if far[row] > reach:
+                stats.rejected_out_of_reach += 1
+                continue
+            if blocked[row]:
+                stats.rejected_pregrasp += 1
+                continue
+            stats.grasps_tried += 1
+            sols = diverse_solutions(
+                kin,
+                T[row],
+                cfg.ik_per_grasp,
+                ik_rng,
+                cfg.ik,
+                cfg.min_separation_rad,
+                accept,
+                cfg.ik_attempts_per_grasp,
+            )
+            if len(sols) == cfg.ik_per_grasp:
+                kept.append(_Kept(grasps, int(row), offset + int(row), sols))
+                kept_hands.add(int(grasps.hand_index[row]))
+            else:
+                stats.rejected_few_solutions += 1
+            if progress is not None:
+                progress(len(kept), stats.grasps_tried)
+            if len(kept) == cfg.n_grasps:
+                break
+        offset += len(T)
+    stats.grasps_kept = len(kept)
+    return kept, stats
+
+
+def _sha256(path: Path | None) -> str | None:
+    return hashlib.sha256(path.read_bytes()).hexdigest() if path is not None and path.is_file() else None
+
+
+def _versions() -> dict[str, str]:
+    out = {}
+    for dist in ("grasp-affordance", "mujoco", "pin", "robosuite", "numpy", "trimesh", "python-fcl"):
+        try:
+            out[dist] = importlib.metadata.version(dist)
+        except importlib.metadata.PackageNotFoundError:
+            out[dist] = "not installed"
+    return out
+
+
+def _object_metadata(obj: SceneObject | PointCloudObject, source: Path | None) -> dict[str, Any]:
+    meta: dict[str, Any] = {"name": obj.name, "class": type(obj).__name__}
+    if isinstance(obj, SceneObject):
+        builtin = [n for n in OBJECT_NAMES if type(get_object(n)) is type(obj) and get_object(n) == obj]
+        meta |= {
+            "builtin": builtin[0] if builtin else None,
+            "joint": obj.joint_name,
+            "moving_body": obj.moving_body_name,
+            "handle_site": obj.handle_site_name,
+        }
+        if source is None:
+            file = getattr(obj.mujoco_object(), "file", None)
+            source = Path(file) if file else None
+    else:
+        meta["n_points"] = len(obj.points_world)
+    meta |= {"source": str(source) if source is not None else None, "source_sha256": _sha256(source)}
+    return meta
+
+
+def generate_candidates(
+    obj: SceneObject | PointCloudObject,
+    cfg: CandidateConfig = CandidateConfig(),
+    seed: int = 0,
+    progress: Progress | None = None,
+    command: str | None = None,
+    source: str | Path | None = None,
+) -> CandidateSet:
+    """The candidate set of ``obj``: ``cfg.n_grasps`` grasps x ``cfg.ik_per_grasp`` arm configurations.
+
+    ``command`` (the command line that asked for the set) and ``source`` (the file the object was read
+    from; by default the object's own MJCF file) go into the metadata. Deterministic in ``seed``. Fewer
+    grasps than asked are a result (``metadata["counts"]`` says why); none at all raises ``UnreachableError``.
+    For a :class:`PointCloudObject` the arm is checked against the table (coal) and the cloud points (inside
+    the arm's convex parts); there is no object model for MuJoCo to verify against.
+    """
+    start = time.perf_counter()
+    kin = PandaKinematics(finger_open_m=FINGER_OPEN_M)
+    hand = load_panda_hand()
+    if isinstance(obj, SceneObject):
+        meshes = obj.collision_meshes()
+        # The arm check uses the geoms MuJoCo collides (a user mesh's convex parts, not its exact surface).
+        coal = CollisionChecker(kin, object_geom_meshes(*obj.compile(), obj), margin_m=cfg.clearance_m)
+        scene = build_scene(obj)
+        hand_check = HandCollisionChecker(hand, [g.mesh for g in meshes])
+        setup = _Setup(
+            sample=lambda rng: sample_grasps(meshes, cfg.sampler, rng),
+            arm_checks=[
+                ("ik_rejected_arm_collision", coal.in_collision),
+                (
+                    "ik_rejected_mujoco_contact",
+                    lambda q: bool(robot_contacts(scene, q, cfg.max_contact_depth_m)),
+                ),
+            ],
+            hand_blocked=hand_check.collides,
+        )
+    else:
+        table = (
+            GeomMesh(TABLE_GEOM_NAME, TABLE_BODY_NAME, False, obj.table.mesh(), "table")
+            if obj.table
+            else None
+        )
+        coal = CollisionChecker(kin, [table] if table else [], margin_m=cfg.clearance_m)
+        cloud = _ArmPointCheck(kin, obj.points_world)
+        tree = cKDTree(obj.points_world)
+        table_check = HandCollisionChecker(hand, [table.mesh]) if table else None
+
+        def hand_blocked(T: FloatArray) -> NDArray[np.bool_]:
+            hit = hand.touches_points(T, obj.points_world, tree)
+            return hit | table_check.collides(T) if table_check is not None else hit
+
+        setup = _Setup(
+            sample=lambda rng: sample_grasps_from_points(
+                obj.points_world, obj.normals_world, cfg.sampler, rng, table
+            ),
+            arm_checks=[
+                ("ik_rejected_arm_collision", coal.in_collision),
+                ("ik_rejected_cloud_points", cloud.hits),
+            ],
+            hand_blocked=hand_blocked,
+        )
+    if cfg.pregrasp_offset_m == 0:
+        setup.hand_blocked = None
+    kept, stats = _search(kin, setup, cfg, seed, progress)
+    if not kept:
+        raise UnreachableError(
+            f"no grasp on {obj.name!r} has {cfg.ik_per_grasp} collision-free arm configurations "
+            f"({stats.grasps_sampled} grasps sampled, {stats.rejected_out_of_reach} out of reach, "
+            f"{stats.grasps_tried} tried): the object is out of the arm's reach or blocked; move it closer "
+            f"to the robot base at world ({BASE_POS_WORLD[0]:g}, {BASE_POS_WORLD[1]:g}, {BASE_POS_WORLD[2]:g})"
+        )
+    sols = [r for g in kept for r in g.solutions]
+    qpos = np.array([r.q for r in sols])
+    rows = np.repeat(np.arange(len(kept)), cfg.ik_per_grasp)
+    metadata = {
+        "format_version": FORMAT_VERSION,
+        "object": _object_metadata(obj, Path(source) if source is not None else None),
+        "object_pose": {"position": list(obj.position), "quat_wxyz": list(obj.quat_wxyz)},
+        "table": asdict(obj.table) if obj.table is not None else None,
+        "robot": {"name": "panda", "gripper": "PandaGripper (tactile)", "finger_open_m": FINGER_OPEN_M},
+        "seed": int(seed),
+        "generator": {"candidates": asdict(cfg)},
+        "n_grasps_requested": cfg.n_grasps,
+        "command": command,
+        "versions": _versions(),
+        "counts": asdict(stats),
+        "wall_time_s": time.perf_counter() - start,
+    }
+    return CandidateSet(
+        qpos=qpos,
+        T_world_grasp=kin.fk_batch(qpos),
+        grasp_index=np.array([g.index for g in kept], dtype=np.int64)[rows],
+        on_moving_part=np.array([bool(g.grasps.on_moving_part[g.row]) for g in kept], dtype=bool)[rows],
+        grasp_geom=np.array([str(g.grasps.geom[g.row]) for g in kept], dtype=np.str_)[rows],
+        grasp_body=np.array([str(g.grasps.body[g.row]) for g in kept], dtype=np.str_)[rows],
+        ik_pos_err_m=np.array([r.pos_err_m for r in sols]),
+        ik_rot_err_rad=np.array([r.rot_err_rad for r in sols]),
+        metadata=metadata,
+    )
+
+
+__all__ = ["CandidateConfig", "GenerationStats", "PointCloudObject", "Progress", "generate_candidates"]
