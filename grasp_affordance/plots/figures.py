@@ -187,6 +187,17 @@ def figure_optimism(runs: Sequence[RunData], out: str | os.PathLike[str], window
     )
 
 
+def figure_run(run_dir: str | os.PathLike[str], out: str | os.PathLike[str], window: int = 10) -> Path:
+    """One run's curves in one PNG: training success rate, initiation accuracy and true size."""
+    panels: list[tuple[Table, str, str]] = [
+        ("metrics", "success", f"success rate (last {window} episodes)"),
+        ("evals", "accuracy", "initiation accuracy"),
+        ("evals", "true_size", "true initiation-set size (fraction)"),
+    ]
+    runs = load_runs([run_dir])
+    return figure_grid(runs, out, panels, "task", ["learner", "optimism"], window=window, title=str(run_dir))
+
+
 def write_figures(runs: Sequence[RunData], out_dir: str | os.PathLike[str], window: int = 50) -> list[Path]:
     """Figures 3, 8 and 10 as ``fig3_success.png``, ``fig8_initiation.png``, ``fig10_optimism.png``."""
     d = Path(out_dir)
@@ -203,6 +214,7 @@ __all__ = [
     "figure_grid",
     "figure_initiation",
     "figure_optimism",
+    "figure_run",
     "figure_success",
     "group_runs",
     "load_runs",

@@ -21,6 +21,7 @@ from grasp_affordance.runs.config import (
     TrainConfig,
     config_from_dict,
     config_to_dict,
+    train_grid,
 )
 from grasp_affordance.runs.evaluation import Episode, Evaluation, Policy, StepCallback, evaluate, run_episode
 from grasp_affordance.runs.hooks import EpisodeEvent, EvaluationEvent, HookList, RolloutEvent, TrainHooks
@@ -33,12 +34,22 @@ from grasp_affordance.runs.ranking import (
     rank_starts,
     write_ranking,
 )
-from grasp_affordance.runs.rundir import RunDir, find_runs, flatten
+from grasp_affordance.runs.rundir import (
+    CHECKPOINT_DIR,
+    CONFIG_FILE,
+    EVAL_FILE,
+    METRICS_FILE,
+    SUMMARY_FILE,
+    RunDir,
+    find_runs,
+    flatten,
+)
 from grasp_affordance.runs.runner import (
     RUNNER,
     START_OBSERVATIONS_FILE,
     Trainer,
     TrainResult,
+    load_candidates,
     load_trainer,
     make_env,
     open_run,
@@ -49,12 +60,17 @@ from grasp_affordance.runs.runner import (
 from grasp_affordance.runs.sweep import RunFunction, SweepConfig, SweepJob, SweepOutcome, run_sweep
 
 __all__ = [
+    "CHECKPOINT_DIR",
+    "CONFIG_FILE",
     "COUNT_KEYS",
     "DEVICES",
+    "EVAL_FILE",
+    "METRICS_FILE",
     "RANKING_FILE",
     "REWARDS",
     "RUNNER",
     "START_OBSERVATIONS_FILE",
+    "SUMMARY_FILE",
     "TASKS",
     "Episode",
     "EpisodeEvent",
@@ -87,6 +103,7 @@ __all__ = [
     "initiation_probability",
     "latest_checkpoint",
     "list_checkpoints",
+    "load_candidates",
     "load_checkpoint",
     "load_trainer",
     "make_env",
@@ -99,6 +116,7 @@ __all__ = [
     "save_checkpoint",
     "stored_config",
     "train",
+    "train_grid",
     "train_job",
     "write_ranking",
 ]

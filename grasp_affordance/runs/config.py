@@ -9,7 +9,7 @@ from __future__ import annotations
 import dataclasses
 import types
 import typing
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any, TypeVar
 
@@ -106,6 +106,33 @@ class TrainConfig:
         return f"{self.task}_{self.learner}_{self.optimism}_s{self.seed}"
 
 
+def train_grid(
+    base: TrainConfig,
+    tasks: Sequence[str],
+    learners: Sequence[str],
+    optimisms: Sequence[str],
+    seeds: Sequence[int],
+) -> list[TrainConfig]:
+    """Every ``task × learner × optimism × seed`` variant of ``base`` that is a valid run.
+
+    The ``random`` baseline takes no bonus, so it runs once per task and seed with optimism ``none`` whatever
+    ``optimisms`` holds; ``binary`` has no IVF, so its ``competence`` variants are left out.
+    """
+    configs: dict[str, TrainConfig] = {}
+    for task in tasks:
+        for learner in learners:
+            for optimism in optimisms:
+                if learner == "binary" and optimism == "competence":
+                    continue
+                bonus = "none" if learner == "random" else optimism
+                for seed in seeds:
+                    c = dataclasses.replace(base, task=task, learner=learner, optimism=bonus, seed=seed)
+                    configs.setdefault(c.name, c)
+    if not configs:
+        raise InputError("the grid is empty: give at least one task, learner, optimism and seed")
+    return list(configs.values())
+
+
 C = TypeVar("C")
 
 
@@ -161,4 +188,5 @@ __all__ = [
     "TrainConfig",
     "config_from_dict",
     "config_to_dict",
+    "train_grid",
 ]

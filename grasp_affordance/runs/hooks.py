@@ -10,6 +10,7 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from typing import Protocol
 
 import numpy as np
 from numpy.typing import NDArray
@@ -28,6 +29,8 @@ class EpisodeEvent:
     """The metrics row written for it."""
     scores: NDArray[np.float64]
     """Initiation scores (probability plus bonus) of every start when this episode's start was drawn, ``(N,)``."""
+    probabilities: NDArray[np.float64]
+    """The learner's initiation probabilities (no bonus) of every start at the same moment, ``(N,)``."""
 
 
 @dataclass(frozen=True)
@@ -56,12 +59,13 @@ class EvaluationEvent:
     """The learner's initiation decision at each evaluated start, ``(M,)``."""
     successes: NDArray[np.bool_]
     """Whether the greedy rollout from each evaluated start succeeded, ``(M,)``."""
-    probabilities: NDArray[np.float64]
-    """The learner's scores at every start at evaluation time, ``(N,)``."""
+    scores: NDArray[np.float64]
+    """The learner's scores (probability plus bonus) at every start at evaluation time, ``(N,)``."""
 
 
-class TrainHooks:
-    """Base class: every callback does nothing. Subclass and override the ones you need."""
+class TrainHooks(Protocol):
+    """What the runner calls. Subclass it to inherit do-nothing callbacks and override the ones you need; any
+    object with these four methods will do (a face need not import this module)."""
 
     def on_rollout(self, event: RolloutEvent) -> None:
         """After each training episode, before its metrics row is written."""

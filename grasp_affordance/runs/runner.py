@@ -23,7 +23,7 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
-from types import FrameType
+from types import FrameType, ModuleType
 from typing import TYPE_CHECKING, Any
 
 import gymnasium as gym
@@ -44,7 +44,8 @@ from grasp_affordance.runs.checkpoint import (
 )
 from grasp_affordance.runs.config import TrainConfig, config_from_dict, config_to_dict
 from grasp_affordance.runs.evaluation import Evaluation, evaluate, run_episode
-from grasp_affordance.runs.hooks import EpisodeEvent, EvaluationEvent, RolloutEvent, TrainHooks
+from grasp_affordance.runs.hooks import EpisodeEvent, EvaluationEvent, HookList, RolloutEvent, TrainHooks
+from grasp_affordance.runs.ranking import initiation_probability
 from grasp_affordance.runs.rundir import CONFIG_FILE, RunDir
 
 if TYPE_CHECKING:
@@ -55,32 +56,53 @@ RUNNER = "manipulation"
 START_OBSERVATIONS_FILE = "start_observations.npy"
 
 
-def make_env(config: TrainConfig) -> gym.Env[Any, Any]:
-    """The task env of ``config`` with its candidate set, reward and horizon."""
-    # Imported here, not at the top: robosuite and the grasp pipeline are slow to load, and the hrl runners
-    # import this package without ever building a manipulation env.
-    from grasp_affordance.envs import ENV_IDS, EnvConfig, default_candidates_path
+def _envs() -> ModuleType:
+    # Imported on first use, not at the top: robosuite and the grasp pipeline are slow to load, and the hrl
+    # runners import this package without ever building a manipulation env. Sweep workers are fresh
+    # processes, so robosuite's import-time console noise is silenced here rather than by the CLI.
+    from grasp_affordance.quiet import quiet_robosuite
+
+    quiet_robosuite()
+    import grasp_affordance.envs
+
+    return grasp_affordance.envs
+
+
+def load_candidates(config: TrainConfig) -> CandidateSet:
+    """The start states of ``config``: its candidate file, or the task's shipped one."""
     from grasp_affordance.grasps.candidates import CandidateSet
 
-    path = Path(config.candidates) if config.candidates else default_candidates_path(config.task)
-    candidates = CandidateSet.load(path)
-    horizon = config.max_episode_steps if config.max_episode_steps is not None else EnvConfig().horizon
+    path = Path(config.candidates) if config.candidates else _envs().default_candidates_path(config.task)
+    return CandidateSet.load(path)
+
+
+def make_env(config: TrainConfig, candidates: CandidateSet | None = None) -> gym.Env[Any, Any]:
+    """The task env of ``config`` with its reward and horizon, on ``candidates`` (default: the config's)."""
+    envs = _envs()
+    candidates = candidates if candidates is not None else load_candidates(config)
+    horizon = config.max_episode_steps if config.max_episode_steps is not None else envs.EnvConfig().horizon
     try:
-        env_config = EnvConfig(reward=config.reward, horizon=horizon)
+        env_config = envs.EnvConfig(reward=config.reward, horizon=horizon)
     except InputError as exc:
         raise InputError(f"max_episode_steps {horizon} does not fit the task: {exc}") from None
-    return gym.make(ENV_IDS[config.task], candidates=candidates, config=env_config)
+    return gym.make(envs.ENV_IDS[config.task], candidates=candidates, config=env_config)
 
 
 class Trainer:
     """Env, agent, replay, learner and counters of one run, with the episode loop and their checkpoints."""
 
-    def __init__(self, config: TrainConfig, run: RunDir, hooks: TrainHooks | None = None) -> None:
+    def __init__(
+        self,
+        config: TrainConfig,
+        run: RunDir,
+        hooks: TrainHooks | None = None,
+        candidates: CandidateSet | None = None,
+    ) -> None:
         set_torch_threads(config.torch_threads)
         self.config = config
         self.run = run
-        self.hooks = hooks or TrainHooks()
-        self.env = make_env(config)
+        self.hooks: TrainHooks = hooks if hooks is not None else HookList([])
+        self.env = make_env(config, candidates)
         self.candidates: CandidateSet = self.env.unwrapped.candidates  # type: ignore[attr-defined]
         n = len(self.candidates)
         obs_dim = int(np.prod(self.env.observation_space.shape or (1,)))
@@ -196,6 +218,7 @@ class Trainer:
         """Run one training episode and learn from it; returns its metrics row and the scores it used."""
         cfg = self.config.td3
         scores = np.asarray(self.learner.scores(self.start_observations, keys=self.keys), dtype=np.float64)
+        probabilities = initiation_probability(self.learner, self.start_observations)
         start = sample_start(scores, self.rngs["starts"])
         losses: dict[str, list[float]] = {"critic_loss": [], "actor_loss": []}
 
@@ -227,13 +250,14 @@ class Trainer:
             "return": episode.ret,
             "length": len(trajectory),
             "score": float(scores[start]),
+            "probability": float(probabilities[start]),
             "object_qpos_max": float(episode.object_qpos.max()),
             "total_steps": self.total_steps,
         }
         row.update({f"td3_{k}": float(np.mean(v)) if v else float("nan") for k, v in losses.items()})
         row.update({f"learner_{k}": float(v) for k, v in learner_metrics.items()})
         row["wall_s"] = self.wall_s
-        return EpisodeEvent(self.episode, row, scores)
+        return EpisodeEvent(self.episode, row, scores, probabilities)
 
     def evaluate(self, starts: NDArray[np.int64] | None = None) -> Evaluation:
         """Appendix D's evaluation over ``starts`` (default: the run's evaluation starts); changes nothing."""
@@ -376,8 +400,10 @@ def train(
     progress: bool = False,
 ) -> TrainResult:
     """Train a run into ``out`` (a new run directory, or the one to continue with ``resume``)."""
+    # Loaded before the run directory is made, so that a missing or broken file leaves nothing behind.
+    candidates = load_candidates(config)
     run = open_run(out, config, resume)
-    trainer = Trainer(config, run, hooks)
+    trainer = Trainer(config, run, hooks, candidates)
     try:
         trainer.restore_latest()
         summary = trainer.train(progress=progress)
@@ -408,6 +434,7 @@ __all__ = [
     "START_OBSERVATIONS_FILE",
     "TrainResult",
     "Trainer",
+    "load_candidates",
     "load_trainer",
     "make_env",
     "open_run",
