@@ -74,6 +74,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--rerun", metavar="FILE.rrd", default=None, help="also record a rerun view of the run"
     )
+    parser.add_argument(
+        "--rerun-rollout-every",
+        type=int,
+        default=10,
+        metavar="N",
+        help="record every N-th rollout (default 10)",
+    )
     parser.add_argument("--no-progress", action="store_true", help="no progress bar")
 
 
@@ -105,7 +112,7 @@ def run(args: argparse.Namespace) -> int:
         raise InputError("--resume needs --out RUN_DIR, the run to continue")
     config = build_config(given, stored_config(out) if resume else None)
     out = out or f"runs/{config.name}"
-    hooks = RerunHook(args.rerun, load_candidates(config)) if args.rerun else None
+    hooks = RerunHook(args.rerun, load_candidates(config), args.rerun_rollout_every) if args.rerun else None
     result = train(config, out, resume=resume, hooks=hooks, progress=not args.no_progress)
     rows = [{"metric": k, "value": v} for k, v in result.summary.items()]
     print(format_table(rows))
@@ -119,75 +126,80 @@ def run(args: argparse.Namespace) -> int:
 
 
 class RerunHook:
-    """A ``TrainHooks`` that logs a run to a rerun ``.rrd`` file (written atomically when the run ends or is interrupted).
+    """A ``TrainHooks`` that logs a run to a rerun ``.rrd`` file (renamed into place when the run ends or is
+    interrupted, so a crash leaves no half-written recording).
 
-    Timeline ``episode``: ``initiation/grasps`` (points at every start's grasp position, coloured from red,
-    probability 0, to green, probability 1), ``episode/*`` scalars and ``eval/*`` scalars. Every
-    ``rollout_every`` episodes, ``rollout/eef_path`` (the grip site's path) and ``rollout/joints/j<i>`` (arm
-    joint angles over the timeline ``step``).
+    Static: the task's object and table (when the candidate file says how it was made) and the arm's link
+    meshes. Timeline ``episode``: ``world/initiation/starts`` (a point at every start's grasp position,
+    coloured red → green by its learned initiation probability), ``episode/*`` and ``eval/*`` scalars, and
+    every ``rollout_every`` episodes the rollout's grip-site path ``world/rollout/eef_path``. Timeline
+    ``env_step`` (run-wide): that rollout's arm poses and ``rollout/joints/j<i>`` joint angles [rad].
     """
 
     def __init__(
         self, path: str | os.PathLike[str], candidates: CandidateSet, rollout_every: int = 10
     ) -> None:
-        import rerun as rr
-
         from grasp_affordance.atomic import atomic_path
+        from grasp_affordance.cli.view import draw_object
+        from grasp_affordance.viz import open_recording
 
-        if not str(path).endswith(".rrd"):
+        if Path(path).suffix != ".rrd":
             raise InputError(f"--rerun expects a .rrd file name, got {str(path)!r}")
         if rollout_every < 1:
             raise InputError(f"rollout_every must be at least 1, got {rollout_every}")
-        self.rr = rr
         self.rollout_every = rollout_every
         self.positions = candidates.T_world_grasp[:, :3, 3]
         self._exit = contextlib.ExitStack()
-        tmp = self._exit.enter_context(atomic_path(path))
-        self.rec = rr.RecordingStream("grasp_affordance_train")
-        self.rec.save(tmp)
-        self.rec.log("initiation/grasp_index", rr.AnyValues(grasp_index=candidates.grasp_index), static=True)
-
-    def _colors(self, p: Any) -> Any:
-        import numpy as np
-
-        p = np.clip(np.asarray(p, dtype=np.float64), 0.0, 1.0)
-        return np.stack([255 * (1 - p), 255 * p, np.full_like(p, 40)], axis=1).astype(np.uint8)
+        self.rec = open_recording("grasp_affordance_train", out=self._exit.enter_context(atomic_path(path)))
+        draw_object(self.rec, candidates.metadata)
+        self.arm: Any = None
 
     def on_episode(self, event: EpisodeEvent) -> None:
-        rr, rec = self.rr, self.rec
-        rec.set_time("episode", sequence=event.episode)
-        rec.log(
-            "initiation/grasps",
-            rr.Points3D(self.positions, colors=self._colors(event.probabilities), radii=0.004),
-        )
+        import rerun as rr
+
+        from grasp_affordance.viz import WORLD, probability_colors
+
+        self.rec.set_time("episode", sequence=event.episode)
+        colors = probability_colors(event.probabilities)
+        self.rec.log(f"{WORLD}/initiation/starts", rr.Points3D(self.positions, colors=colors, radii=0.004))
         for key in ("success", "return", "length", "score", "probability", "object_qpos_max"):
-            rec.log(f"episode/{key}", rr.Scalars(float(event.row[key])))
+            self.rec.log(f"episode/{key}", rr.Scalars(float(event.row[key])))
 
     def on_evaluation(self, event: EvaluationEvent) -> None:
+        import rerun as rr
+
         self.rec.set_time("episode", sequence=event.episode)
         for key in ("accuracy", "true_size", "predicted_size", "success_rate"):
-            self.rec.log(f"eval/{key}", self.rr.Scalars(float(event.row[key])))
+            self.rec.log(f"eval/{key}", rr.Scalars(float(event.row[key])))
 
     def on_rollout(self, event: RolloutEvent) -> None:
         if event.episode % self.rollout_every:
             return
         import numpy as np
+        import rerun as rr
 
         from grasp_affordance.envs import OBSERVATION_LAYOUT, arm_qpos_from_obs
+        from grasp_affordance.viz import WORLD, ArmLogger
 
-        rr, rec = self.rr, self.rec
         traj = event.trajectory
         states = np.concatenate([traj.observations[:1], traj.next_observations])
-        rec.set_time("episode", sequence=event.episode)
+        self.rec.set_time("episode", sequence=event.episode)
+        color = (40, 180, 80) if traj.success else (200, 60, 50)
         eef = states[:, OBSERVATION_LAYOUT["eef_pos"]]
-        color = (40, 200, 40) if traj.success else (220, 60, 60)
-        rec.log("rollout/eef_path", rr.LineStrips3D([eef], colors=[color], radii=0.002))
+        self.rec.log(f"{WORLD}/rollout/eef_path", rr.LineStrips3D([eef], colors=[color], radii=0.002))
         q = arm_qpos_from_obs(states)
-        steps = rr.TimeColumn("step", sequence=np.arange(len(states)))
-        for j in range(q.shape[1]):
-            rec.send_columns(
-                f"rollout/joints/j{j + 1}", indexes=[steps], columns=rr.Scalars.columns(scalars=q[:, j])
+        steps = [rr.TimeColumn("env_step", sequence=event.first_step + np.arange(len(states)))]
+        if self.arm is None:
+            self.arm = ArmLogger(self.rec)
+        pos, rot = self.arm.body_poses(q)
+        for b, body in enumerate(self.arm.bodies):
+            self.rec.send_columns(
+                f"{self.arm.root}/{self.arm.model.body(body).name}",
+                steps,
+                rr.Transform3D.columns(translation=pos[:, b], mat3x3=rot[:, b]),
             )
+        for j in range(q.shape[1]):
+            self.rec.send_columns(f"rollout/joints/j{j + 1}", steps, rr.Scalars.columns(scalars=q[:, j]))
 
     def close(self) -> None:
         self.rec.flush()

@@ -43,6 +43,8 @@ class RolloutEvent:
     """What the policy did; ``trajectory.start_index`` is the start it was run from."""
     object_qpos: NDArray[np.float64]
     """Object joint position after each step, ``(T,)`` [rad] or [m]."""
+    first_step: int
+    """Env steps the run had taken before this episode's first step (a run-wide step timeline)."""
 
 
 @dataclass(frozen=True)

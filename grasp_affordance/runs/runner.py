@@ -221,6 +221,7 @@ class Trainer:
         probabilities = initiation_probability(self.learner, self.start_observations)
         start = sample_start(scores, self.rngs["starts"])
         losses: dict[str, list[float]] = {"critic_loss": [], "actor_loss": []}
+        first_step = self.total_steps
 
         def learn(
             obs: NDArray[Any], action: NDArray[Any], reward: float, nxt: NDArray[Any], term: bool
@@ -241,7 +242,7 @@ class Trainer:
         learner_metrics = self.learner.update()
         self.episode += 1
         self.successes.append(trajectory.success)
-        self.hooks.on_rollout(RolloutEvent(self.episode, trajectory, episode.object_qpos))
+        self.hooks.on_rollout(RolloutEvent(self.episode, trajectory, episode.object_qpos, first_step))
         row: dict[str, Any] = {
             "episode": self.episode,
             "start": start,
