@@ -10,12 +10,12 @@ import rerun as rr
 from rerun.chunk import RrdReader
 
 from grasp_affordance.cli.main import main
+from grasp_affordance.errors import InputError
 from grasp_affordance.grasps.candidates import CandidateSet
 from grasp_affordance.grasps.hand import load_panda_hand
 from grasp_affordance.kinematics import PandaKinematics
 from grasp_affordance.models import rotation_about
 from grasp_affordance.models.se3 import make_pose
-from grasp_affordance.runs import RunDir, rank_starts, write_ranking
 from grasp_affordance.viz import (
     FIXED_RGB,
     MOVING_RGB,
@@ -61,20 +61,40 @@ def test_view_records_scene_grasps_and_the_arm_per_start(
     assert not list(tmp_path.glob(".*tmp*"))
 
 
-def test_view_colours_by_a_runs_ranking(
-    small_set: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+@pytest.fixture(scope="module")
+def tiny_run(small_set: Path, tmp_path_factory: pytest.TempPathFactory) -> Path:
+    """One short training episode on the small set: a run directory with a checkpoint."""
+    from grasp_affordance.runs.config import TrainConfig
+    from grasp_affordance.runs.runner import train
+
+    out = tmp_path_factory.mktemp("runs") / "run"
+    cfg = TrainConfig(
+        task="lever",
+        candidates=str(small_set),
+        episodes=1,
+        eval_every=1,
+        eval_starts=1,
+        max_episode_steps=12,
+        checkpoint_every=1,
+    )
+    train(cfg, out)
+    return out
+
+
+def test_view_colours_by_the_runs_learned_probability(
+    small_set: Path, tiny_run: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    cs = CandidateSet.load(small_set)
-    run = RunDir.create(tmp_path / "run", "manipulation", {})
-    p = np.linspace(0.0, 1.0, len(cs))
-    write_ranking(run.path / "ranking.csv", rank_starts(p, p, cs))
-    out = tmp_path / "ranked.rrd"
-    assert main(["view", str(small_set), "--run", str(run.path), "--out", str(out)]) == 0
-    assert "learned initiation probability" in capsys.readouterr().out
-    assert "/world/grasps" in _chunks(out)
     from grasp_affordance.cli.view import start_probabilities
 
-    np.testing.assert_allclose(start_probabilities(run.path, len(cs)), p)
+    cs = CandidateSet.load(small_set)
+    p = start_probabilities(tiny_run, cs)
+    assert p.shape == (len(cs),) and np.all((p >= 0) & (p <= 1))
+    out = tmp_path / "ranked.rrd"
+    assert main(["view", str(small_set), "--run", str(tiny_run), "--out", str(out)]) == 0
+    assert "learned initiation probability" in capsys.readouterr().out
+    assert "/world/grasps" in _chunks(out)
+    with pytest.raises(InputError, match="another candidate set"):
+        start_probabilities(tiny_run, cs.subset([0, 1]))
 
 
 def test_arm_logger_poses_the_hand_at_the_grip_site() -> None:
@@ -118,10 +138,12 @@ def test_malformed_candidate_file_is_one_line_exit_2_and_writes_nothing(
     assert sorted(p.name for p in tmp_path.iterdir()) == ["bad.npz"]
 
 
-def test_run_without_ranking_says_to_rank_first(
+def test_run_that_is_not_a_run_is_one_line_exit_2_and_writes_nothing(
     small_set: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    run = RunDir.create(tmp_path / "run", "manipulation", {})
-    assert main(["view", str(small_set), "--run", str(run.path), "--out", str(tmp_path / "x.rrd")]) == 2
-    assert "grasp-affordance rank" in capsys.readouterr().err
+    assert (
+        main(["view", str(small_set), "--run", str(tmp_path / "nope"), "--out", str(tmp_path / "x.rrd")]) == 2
+    )
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "is not a run directory" in err[0]
     assert not (tmp_path / "x.rrd").exists()

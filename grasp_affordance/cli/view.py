@@ -2,7 +2,7 @@
 
 Static: the object and table meshes (rebuilt from the command stored in the file), and one gripper marker per
 grasp, green on the moving part and red on fixed geoms, or coloured by a run's learned initiation probability
-(red 0 → green 1, averaged over the grasp's starts) with ``--run``. On the timeline: the arm's link meshes at
+(red 0 → green 1, averaged over the grasp's starts; from the run's newest checkpoint) with ``--run``. On the timeline: the arm's link meshes at
 each start's configuration and that start's marker, labelled, so scrubbing walks through the starts.
 """
 
@@ -41,24 +41,21 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--run", type=Path, help="colour grasps by this run's learned initiation probability")
 
 
-def start_probabilities(run: Path, n_starts: int) -> NDArray[np.float64]:
-    """Learned initiation probability of each start (n_starts,) from the run's ranking (NaN where unranked)."""
-    from grasp_affordance.runs import RANKING_FILE, MetricsTable, RunDir
+def start_probabilities(run: Path, cs: CandidateSet) -> NDArray[np.float64]:
+    """Learned initiation probability (no optimism bonus) of each start of ``cs`` (N,), from the run's newest
+    checkpoint; ``InputError`` when the run was trained on another candidate set."""
+    from grasp_affordance.runs import initiation_probability, load_trainer
 
-    path = RunDir.open(run).path / RANKING_FILE
-    if not path.is_file():
-        raise InputError(f"{str(run)!r} has no {RANKING_FILE}; run 'grasp-affordance rank {run}' first")
-    columns = MetricsTable(path, index="rank").read_columns()
-    if "start" not in columns or "probability" not in columns:
-        raise InputError(f"{str(path)!r} lacks the 'start' and 'probability' columns of a ranking")
-    starts = columns["start"]
-    if np.any(np.isnan(starts)) or np.any(starts < 0) or np.any(starts >= n_starts):
-        raise InputError(
-            f"{str(path)!r} ranks starts outside 0..{n_starts - 1}: it belongs to another candidate set"
+    trainer = load_trainer(run)
+    try:
+        theirs = trainer.candidates
+        if len(theirs) != len(cs) or not np.array_equal(theirs.qpos, cs.qpos):
+            raise InputError(f"run {str(run)!r} was trained on another candidate set ({len(theirs)} starts)")
+        return np.asarray(
+            initiation_probability(trainer.learner, trainer.start_observations), dtype=np.float64
         )
-    p = np.full(n_starts, np.nan)
-    p[starts.astype(np.int64)] = columns["probability"]
-    return p
+    finally:
+        trainer.close()
 
 
 def draw_object(rec: rr.RecordingStream, metadata: dict[str, object]) -> str | None:
@@ -127,7 +124,7 @@ def run(args: argparse.Namespace) -> int:
     from grasp_affordance.viz import open_recording
 
     cs = CandidateSet.load(args.file)
-    probability = start_probabilities(args.run, len(cs)) if args.run is not None else None
+    probability = start_probabilities(args.run, cs) if args.run is not None else None
     if args.spawn:
         rec = open_recording("grasp_affordance_view", spawn=True)
         note = draw_object(rec, cs.metadata)
