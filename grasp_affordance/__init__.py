@@ -7,6 +7,10 @@ sweeps) and ``cli`` (the command line, plots, rerun views, benchmarks).
 """
 
 from grasp_affordance.errors import GraspAffordanceError, InputError, UnreachableError
+from grasp_affordance.quiet import quiet_robosuite
+
+# Before any subpackage imports robosuite, so its import-time notices stay out of the terminal.
+quiet_robosuite()
 
 __version__ = "0.1.0"
 
