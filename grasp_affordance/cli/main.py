@@ -64,9 +64,6 @@ def build_parser() -> tuple[argparse.ArgumentParser, dict[str, _Command]]:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the console script; returns the process exit code."""
-    from grasp_affordance.quiet import quiet_robosuite
-
-    quiet_robosuite()
     parser, commands = build_parser()
     args = parser.parse_args(argv)
     if args.command is None:
