@@ -82,6 +82,23 @@ def test_mesh_object_in_reach_gets_a_set(tmp_path: Path, capsys: pytest.CaptureF
     assert cs.metadata["table"]["top_center_world"] == [0.0, 0.0, 1.02]
 
 
+FLAP = """<mujoco><worldbody><body><body name="object"><geom name="base" type="box" size="0.05 0.05 0.05"/>
+<body name="flap" pos="0 0 0.1"><joint name="pin" type="hinge" axis="1 0 0" range="0 1"/>
+<geom name="leaf" type="box" size="0.05 0.01 0.05"/></body></body></body></worldbody></mujoco>"""
+
+
+def test_mjcf_object_gets_a_set_with_its_moving_part(tmp_path: Path) -> None:
+    path = tmp_path / "flap.xml"
+    path.write_text(FLAP)
+    out = tmp_path / "flap.npz"
+    argv = ["candidates", "--mjcf", str(path), "--position", "0", "-0.3", "1.0", *SMALL, "--out", str(out)]
+    assert main(argv) == 0
+    cs = CandidateSet.load(out)
+    assert set(cs.grasp_geom) <= {"flap_base", "flap_leaf"}
+    assert np.array_equal(cs.on_moving_part, cs.grasp_geom == "flap_leaf")
+    assert cs.metadata["object"]["joint"] == "flap_pin"
+
+
 def test_point_cloud_input_gets_a_set(tmp_path: Path) -> None:
     open3d = pytest.importorskip("open3d")
     box = trimesh.creation.box((0.04, 0.03, 0.06))
@@ -136,6 +153,7 @@ EMPTY_OBJ = "v 0 0 0\nv 1 0 0\nv 0 1 0\n"
         ),
         (["--object", "drawer"], "unknown object 'drawer'; known objects are door, lever, slide"),
         (["--object", "door", "--position", "0", "1"], "--position takes 3 finite numbers, got 2"),
+        (["--object", "door", "--position"], "--position takes 3 finite numbers, got 0"),
         (
             ["--mesh", "{tmp}/block.stl", "--position", "0", "0", "1", "--orientation", "1", "0", "0"],
             "--orientation takes 4",

@@ -39,19 +39,19 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     src.add_argument(
         "--point-cloud", metavar="FILE", help="point cloud (.ply, .pcd); needs the pointcloud extra"
     )
-    parser.add_argument("--position", nargs="+", type=float, metavar="X", help="object position X Y Z [m]")
+    parser.add_argument("--position", nargs="*", type=float, metavar="X", help="object position X Y Z [m]")
     parser.add_argument(
         "--orientation",
-        nargs="+",
+        nargs="*",
         type=float,
         metavar="Q",
         help="object orientation W X Y Z (unit quaternion)",
     )
     parser.add_argument(
-        "--table-position", nargs="+", type=float, metavar="X", help="table top centre X Y Z [m]"
+        "--table-position", nargs="*", type=float, metavar="X", help="table top centre X Y Z [m]"
     )
     parser.add_argument(
-        "--table-size", nargs="+", type=float, metavar="S", help="table full size SX SY SZ [m]"
+        "--table-size", nargs="*", type=float, metavar="S", help="table full size SX SY SZ [m]"
     )
     parser.add_argument("--scale", type=float, default=1.0, help="mesh units to metres (default 1)")
     parser.add_argument("--name", help="object name (default: the file name); letters, digits and _")
