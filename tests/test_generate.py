@@ -162,3 +162,14 @@ def test_bad_config_raises_input_error(kwargs: dict[str, Any]) -> None:
 def test_bad_point_cloud_raises_input_error() -> None:
     with pytest.raises(InputError, match=r"\(P, 3\)"):
         PointCloudObject("Box", np.zeros((4, 2)), np.zeros((4, 2)), (0, 0, 0), (1, 0, 0, 0), None)
+
+
+def test_candidates_benchmark_smoke() -> None:
+    from grasp_affordance.bench.candidates import run_candidates_benchmark
+
+    result = run_candidates_benchmark(seed=0, n_ik_targets=20, n_ikpy=4, objects=("lever",))
+    assert [s.name for s in result.sets] == ["lever"] and result.sets[0].n_configurations == 250
+    text = result.format()
+    assert "ikpy" in text and "full-set target" in text and "lever" in text
+    with pytest.raises(InputError, match=r"non-empty selection"):
+        run_candidates_benchmark(objects=("drawer",))
