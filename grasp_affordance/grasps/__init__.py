@@ -1,6 +1,14 @@
-"""Grasp pipeline, layer 2: surface clouds, GPG local frames and hand search, the exact Panda-hand check."""
+"""Grasp pipeline, layer 2: surface clouds, GPG local frames and hand search, the exact Panda-hand check, and
+the candidate-set generator (grasps x diverse collision-free IK solutions)."""
 
 from grasp_affordance.grasps.candidates import FORMAT_VERSION, CandidateSet
+from grasp_affordance.grasps.generate import (
+    CandidateConfig,
+    GenerationStats,
+    PointCloudObject,
+    Progress,
+    generate_candidates,
+)
 from grasp_affordance.grasps.hand import (
     JAW_FLIP,
     OPEN_FINGER_Q_M,
@@ -41,7 +49,9 @@ __all__ = [
     "MISSING_OPEN3D",
     "OPEN_FINGER_Q_M",
     "POINT_CLOUD_SUFFIXES",
+    "CandidateConfig",
     "CandidateSet",
+    "GenerationStats",
     "GraspSamplerConfig",
     "GraspStats",
     "Grasps",
@@ -50,8 +60,11 @@ __all__ = [
     "LocalFrames",
     "PandaHand",
     "PointCloud",
+    "PointCloudObject",
+    "Progress",
     "SurfaceCloud",
     "estimate_local_frames",
+    "generate_candidates",
     "gpg_to_site",
     "hand_orientations",
     "load_panda_hand",
