@@ -116,3 +116,262 @@ def test_rng_capture_restores_every_stream():
     torch.testing.assert_close(first[3], second[3])
     with pytest.raises(InputError, match="no RNG state"):
         restore_rng(state, {"env": np.random.default_rng(0)})
+
+
+# -- the training runner on a tiny task ------------------------------------------------------------------
+
+HOME_QPOS = np.array([0, np.pi / 16, 0, -np.pi / 2 - np.pi / 3, 0, np.pi - 0.2, np.pi / 4])
+
+
+def write_tiny_candidates(path):
+    """Four door starts around a free arm pose (two "grasps"); synthetic grasp poses, identity rotations."""
+    from grasp_affordance.grasps.candidates import CandidateSet
+
+    qpos = np.stack([HOME_QPOS, HOME_QPOS + 0.05, HOME_QPOS - 0.05, HOME_QPOS + np.eye(7)[0] * 0.1])
+    T = np.repeat(np.eye(4)[None], 4, axis=0)
+    T[:, :3, 3] = [[-0.15, -0.25, 1.07], [-0.15, -0.25, 1.07], [-0.45, -0.35, 1.0], [-0.45, -0.35, 1.0]]
+    return CandidateSet(
+        qpos=qpos,
+        T_world_grasp=T,
+        grasp_index=np.array([0, 0, 1, 1]),
+        on_moving_part=np.array([True, True, False, False]),
+        grasp_geom=np.array(["Door_handle", "Door_handle", "Door_frame", "Door_frame"]),
+        grasp_body=np.array(["door", "door", "frame", "frame"]),
+        ik_pos_err_m=np.zeros(4),
+        ik_rot_err_rad=np.zeros(4),
+    ).save(path)
+
+
+def tiny_config(candidates, **changes):
+    """A run small enough for a test: 25-step episodes, learning after 30 steps, batch 16."""
+    from grasp_affordance.learning import TD3Config
+    from grasp_affordance.runs import TrainConfig
+
+    base = {
+        "task": "door",
+        "learner": "weighted",
+        "optimism": "count",
+        "episodes": 4,
+        "eval_every": 2,
+        "eval_starts": 2,
+        "checkpoint_every": 2,
+        "candidates": str(candidates),
+        "max_episode_steps": 25,
+        "td3": TD3Config(batch_size=16, learning_starts=30, buffer_size=4000),
+    }
+    return TrainConfig(**{**base, **changes})
+
+
+def table(path):
+    """A CSV's rows without the wall-clock column (the only one allowed to differ between equal runs)."""
+    return [{k: v for k, v in row.items() if k != "wall_s"} for row in MetricsTable(path).read_rows()]
+
+
+@pytest.fixture(scope="module")
+def tiny(tmp_path_factory):
+    """A candidate file and a reference run of 4 episodes in one go."""
+    from grasp_affordance.runs import train
+
+    root = tmp_path_factory.mktemp("tiny")
+    candidates = write_tiny_candidates(root / "door_tiny.npz")
+    reference = train(tiny_config(candidates), root / "reference")
+    return candidates, reference
+
+
+def test_reference_run_writes_the_run_directory(tiny):
+    _, ref = tiny
+    run = ref.run
+    assert run.finished and run.runner == "manipulation"
+    rows = run.metrics.read_rows()
+    assert [r["episode"] for r in rows] == ["1", "2", "3", "4"]
+    for column in (
+        "start",
+        "grasp",
+        "success",
+        "return",
+        "length",
+        "score",
+        "probability",
+        "td3_critic_loss",
+    ):
+        assert column in rows[0]
+    assert any(c.startswith("learner_") for c in rows[0])
+    evals = run.evals.read_rows()
+    assert [r["episode"] for r in evals] == ["2", "4"]
+    assert {"accuracy", "true_size", "predicted_size", "success_rate", "train_success_rate"} <= set(evals[0])
+    assert [e for e, _ in list_checkpoints(run.checkpoints)] == [4]
+    assert np.load(run.path / "start_observations.npy").shape == (4, 51)
+    assert ref.summary["episodes"] == 4 and ref.summary["total_steps"] > 0
+    assert RunDir.open(run.path).read_summary() == ref.summary
+
+
+def test_resume_is_exact(tiny, tmp_path):
+    from grasp_affordance.runs import train
+
+    candidates, ref = tiny
+    half = train(tiny_config(candidates, episodes=2), tmp_path / "half")
+    assert half.summary["episodes"] == 2
+    resumed = train(tiny_config(candidates), tmp_path / "half", resume=True)
+    assert resumed.summary["episodes"] == 4
+    assert table(resumed.run.metrics.path) == table(ref.run.metrics.path)
+    assert table(resumed.run.evals.path) == table(ref.run.evals.path)
+
+
+class _InterruptAt:
+    def __init__(self, episode):
+        self.episode = episode
+
+    def on_rollout(self, event):
+        pass
+
+    def on_evaluation(self, event):
+        pass
+
+    def on_episode(self, event):
+        if event.episode == self.episode:
+            raise KeyboardInterrupt
+
+    def close(self):
+        pass
+
+
+def test_interrupt_checkpoints_and_resume_drops_rows_after_it(tiny, tmp_path):
+    from grasp_affordance.runs import train
+
+    candidates, ref = tiny
+    config = tiny_config(candidates, checkpoint_every=100)
+    with pytest.raises(KeyboardInterrupt):
+        train(config, tmp_path / "r", hooks=_InterruptAt(3))
+    run = RunDir.open(tmp_path / "r")
+    assert not run.finished
+    assert [e for e, _ in list_checkpoints(run.checkpoints)] == [3]
+    # A crash after the checkpoint leaves rows the checkpoint does not know about: resume must drop them.
+    run.metrics.append([{"episode": 4, "start": 0, "success": 1}])
+    resumed = train(config, tmp_path / "r", resume=True)
+    assert table(resumed.run.metrics.path) == table(ref.run.metrics.path)
+    assert table(resumed.run.evals.path) == table(ref.run.evals.path)
+
+
+def test_resume_contracts(tiny, tmp_path):
+    from grasp_affordance.runs import train
+
+    candidates, ref = tiny
+    with pytest.raises(InputError, match=r"only episodes may change.*'learner'"):
+        train(tiny_config(candidates, learner="ivf"), ref.run.path, resume=True)
+    with pytest.raises(InputError, match="already holds a run"):
+        train(tiny_config(candidates), ref.run.path)
+    with pytest.raises(InputError, match="not a run directory"):
+        train(tiny_config(candidates), tmp_path / "none", resume=True)
+    with pytest.raises(InputError, match="does not exist"):
+        train(tiny_config(tmp_path / "missing.npz"), tmp_path / "new")
+    assert not (tmp_path / "new").exists()
+
+
+def test_load_trainer_evaluates_and_ranks(tiny):
+    from grasp_affordance.runs import initiation_probability, load_trainer, rank_starts
+
+    _, ref = tiny
+    trainer = load_trainer(ref.run.path)
+    try:
+        assert trainer.episode == 4
+        ev = trainer.evaluate(np.arange(4))
+        p = initiation_probability(trainer.learner, trainer.start_observations)
+        scores = trainer.learner.scores(trainer.start_observations, keys=trainer.keys)
+    finally:
+        trainer.close()
+    assert ev.successes.shape == ev.decisions.shape == (4,)
+    assert 0.0 <= ev.accuracy <= 1.0 and ev.scores.shape == (4,)
+    assert np.all((p >= 0) & (p <= 1))
+    ranked = rank_starts(p, scores, trainer.candidates)
+    assert sorted(r.start for r in ranked) == [0, 1, 2, 3]
+    assert [r.rank for r in ranked] == [1, 2, 3, 4]
+
+
+# -- pure parts: configs, evaluation maths, ranking --------------------------------------------------------
+
+
+def test_train_config_validation_names_valid_values():
+    from grasp_affordance.runs import TrainConfig
+
+    with pytest.raises(InputError, match="task 'dor' is not known; valid: door, lever, slide"):
+        TrainConfig(task="dor")
+    with pytest.raises(InputError, match="random, binary, ivf, weighted"):
+        TrainConfig(learner="svm")
+    with pytest.raises(InputError, match="random learner takes no optimism"):
+        TrainConfig(learner="random", optimism="count")
+    with pytest.raises(InputError, match="eval_starts"):
+        TrainConfig(eval_starts=0)
+    with pytest.raises(InputError, match="episodes"):
+        TrainConfig(episodes=0)
+    if not torch.cuda.is_available():
+        with pytest.raises(InputError, match="no GPU"):
+            TrainConfig(device="cuda")
+
+
+def test_config_json_round_trip():
+    import json
+
+    from grasp_affordance.learning import TD3Config
+    from grasp_affordance.runs import TrainConfig, config_from_dict, config_to_dict
+
+    config = TrainConfig(task="slide", eval_starts=7, td3=TD3Config(hidden=(64, 32)), max_episode_steps=40)
+    data = json.loads(json.dumps(config_to_dict(config)))
+    assert data["td3"]["hidden"] == [64, 32]
+    assert config_from_dict(TrainConfig, data) == config
+    with pytest.raises(InputError, match="no settings \\['colour'\\]"):
+        config_from_dict(TrainConfig, {**data, "colour": "red"})
+
+
+def test_train_grid_keeps_valid_runs_once():
+    from grasp_affordance.runs import TrainConfig, train_grid
+
+    grid = train_grid(
+        TrainConfig(episodes=3), ["door"], ["random", "binary", "ivf"], ["none", "competence"], [0, 1]
+    )
+    names = [c.name for c in grid]
+    assert names == [
+        "door_random_none_s0",
+        "door_random_none_s1",
+        "door_binary_none_s0",
+        "door_binary_none_s1",
+        "door_ivf_none_s0",
+        "door_ivf_none_s1",
+        "door_ivf_competence_s0",
+        "door_ivf_competence_s1",
+    ]
+    assert all(c.episodes == 3 for c in grid)
+    with pytest.raises(InputError, match="empty"):
+        train_grid(TrainConfig(), [], ["ivf"], ["none"], [0])
+
+
+def test_evaluation_measures():
+    from grasp_affordance.runs import Evaluation
+
+    ev = Evaluation(
+        starts=np.array([0, 2, 3]),
+        decisions=np.array([True, False, True]),
+        successes=np.array([True, False, False]),
+        scores=np.array([3.0, 9.0, 1.0, 0.0]),
+    )
+    assert ev.accuracy == pytest.approx(2 / 3)
+    assert ev.true_size == pytest.approx(1 / 3)
+    assert ev.predicted_size == pytest.approx(2 / 3)
+    # Starts drawn ∝ score among the evaluated ones: p = (3, 1, 0) / 4, only start 0 succeeds.
+    assert ev.success_rate == pytest.approx(0.75)
+    assert ev.row(10)["episode"] == 10 and ev.row(10)["n_starts"] == 3
+
+
+def test_rank_starts_orders_and_writes(tmp_path):
+    from grasp_affordance.grasps.candidates import CandidateSet
+    from grasp_affordance.runs import moving_precision, rank_starts, write_ranking
+
+    cs = CandidateSet.load(write_tiny_candidates(tmp_path / "c.npz"))
+    ranked = rank_starts(np.array([0.2, 0.9, 0.9, 0.1]), np.array([0.2, 0.9, 1.4, 0.1]), cs)
+    assert [r.start for r in ranked] == [2, 1, 0, 3]
+    assert ranked[0].grasp_geom == "Door_frame" and not ranked[0].on_moving_part
+    assert moving_precision(ranked, 2) == 0.5
+    write_ranking(tmp_path / "ranking.csv", ranked)
+    rows = MetricsTable(tmp_path / "ranking.csv", index="rank").read_rows()
+    assert [r["start"] for r in rows] == ["2", "1", "0", "3"]
+    with pytest.raises(InputError, match="one probability and one score per start"):
+        rank_starts(np.zeros(3), np.zeros(3), cs)

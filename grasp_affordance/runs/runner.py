@@ -23,7 +23,7 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
-from types import FrameType, ModuleType
+from types import FrameType
 from typing import TYPE_CHECKING, Any
 
 import gymnasium as gym
@@ -56,29 +56,21 @@ RUNNER = "manipulation"
 START_OBSERVATIONS_FILE = "start_observations.npy"
 
 
-def _envs() -> ModuleType:
-    # Imported on first use, not at the top: robosuite and the grasp pipeline are slow to load, and the hrl
-    # runners import this package without ever building a manipulation env. Sweep workers are fresh
-    # processes, so robosuite's import-time console noise is silenced here rather than by the CLI.
-    from grasp_affordance.quiet import quiet_robosuite
-
-    quiet_robosuite()
-    import grasp_affordance.envs
-
-    return grasp_affordance.envs
-
-
 def load_candidates(config: TrainConfig) -> CandidateSet:
     """The start states of ``config``: its candidate file, or the task's shipped one."""
+    # Imported here, not at the top: robosuite and the grasp pipeline are slow to load, and the hrl runners
+    # import this package without ever building a manipulation env.
+    from grasp_affordance.envs import default_candidates_path
     from grasp_affordance.grasps.candidates import CandidateSet
 
-    path = Path(config.candidates) if config.candidates else _envs().default_candidates_path(config.task)
+    path = Path(config.candidates) if config.candidates else default_candidates_path(config.task)
     return CandidateSet.load(path)
 
 
 def make_env(config: TrainConfig, candidates: CandidateSet | None = None) -> gym.Env[Any, Any]:
     """The task env of ``config`` with its reward and horizon, on ``candidates`` (default: the config's)."""
-    envs = _envs()
+    import grasp_affordance.envs as envs
+
     candidates = candidates if candidates is not None else load_candidates(config)
     horizon = config.max_episode_steps if config.max_episode_steps is not None else envs.EnvConfig().horizon
     try:

@@ -1,0 +1,63 @@
+"""``grasp-affordance bench TARGET``: speed benchmarks; each prints its figures and target checks.
+
+Targets: ``train`` (env, TD3 update, training loop, SB3 TD3; ``--steps``, ``--task``, ``--candidates``),
+``candidates`` (IK, grasp sampler and full candidate sets), ``ik`` (our IK against ikpy), ``grasps`` (the
+grasp sampler), ``td3`` (our TD3 update against SB3's). Each target's module is imported only when it runs.
+"""
+
+from __future__ import annotations
+
+import argparse
+import importlib
+from typing import Any
+
+from grasp_affordance.errors import InputError
+
+# target -> (module, function)
+TARGETS: dict[str, tuple[str, str]] = {
+    "train": ("grasp_affordance.bench.train", "run_train_benchmark"),
+    "candidates": ("grasp_affordance.bench.candidates", "run_candidates_benchmark"),
+    "ik": ("grasp_affordance.bench.ik", "run_ik_benchmark"),
+    "grasps": ("grasp_affordance.bench.grasps", "run_grasp_benchmark"),
+    "td3": ("grasp_affordance.bench.td3", "run_td3_update_benchmark"),
+}
+
+
+def add_arguments(parser: argparse.ArgumentParser) -> None:
+    """Options of ``bench``."""
+    parser.add_argument("target", metavar="TARGET", help=", ".join(TARGETS))
+    parser.add_argument("--steps", type=int, default=None, help="train: agent steps per measurement (2000)")
+    parser.add_argument("--task", default=None, help="train: door, lever or slide (door)")
+    parser.add_argument("--candidates", default=None, help="train: candidate file (default: the shipped one)")
+    parser.add_argument("--seed", type=int, default=0, help="seed of the benchmark's random inputs")
+
+
+def _text(result: Any) -> str:
+    if hasattr(result, "format"):
+        text = result.format()
+        return "\n".join(text) if isinstance(text, list) else str(text)
+    values = result.as_dict() if hasattr(result, "as_dict") else vars(result)
+    width = max(len(k) for k in values)
+    return "\n".join(
+        f"  {k.ljust(width)}  {v:.4g}" if isinstance(v, float) else f"  {k.ljust(width)}  {v}"
+        for k, v in values.items()
+    )
+
+
+def run(args: argparse.Namespace) -> int:
+    if args.target not in TARGETS:
+        raise InputError(f"unknown benchmark {args.target!r}; valid: {', '.join(TARGETS)}")
+    train_only = {"steps": args.steps, "task": args.task, "candidates": args.candidates}
+    if args.target != "train" and any(v is not None for v in train_only.values()):
+        raise InputError("--steps, --task and --candidates belong to 'bench train'")
+    module_name, function_name = TARGETS[args.target]
+    try:
+        module = importlib.import_module(module_name)
+    except ModuleNotFoundError as exc:
+        if exc.name == module_name:
+            raise InputError(f"benchmark {args.target!r} is not part of this build") from None
+        raise
+    kwargs: dict[str, Any] = {"seed": args.seed}
+    kwargs.update({k: v for k, v in train_only.items() if v is not None})
+    print(_text(getattr(module, function_name)(**kwargs)))
+    return 0
