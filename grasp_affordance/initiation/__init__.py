@@ -1,1 +1,60 @@
-"""(filled by its module owner)"""
+"""Layer 4, initiation: learners of where an option can start (numpy + torch only)."""
+
+from grasp_affordance.initiation.base import InitiationLearner
+from grasp_affordance.initiation.bonus import Bonus, CompetenceProgressBonus, CountBonus, ValueEstimator
+from grasp_affordance.initiation.classifier import (
+    BinaryClassifier,
+    ClassifierConfig,
+    ExampleStates,
+    StateView,
+    WeightedClassifier,
+    WeightedConfig,
+    eq1_weights,
+)
+from grasp_affordance.initiation.factory import (
+    COUNT_BONUS_SCALES,
+    LEARNER_NAMES,
+    OPTIMISM_NAMES,
+    LearnerConfig,
+    make_learner,
+)
+from grasp_affordance.initiation.gestation import Gestation
+from grasp_affordance.initiation.ivf import (
+    ActionSpec,
+    InitiationValueFunction,
+    IVFConfig,
+    Policy,
+    batch_goals,
+)
+from grasp_affordance.initiation.sampling import SAMPLER_NAMES, SamplerName, sample_start
+from grasp_affordance.initiation.uniform import UniformInitiation
+
+__all__ = [
+    "COUNT_BONUS_SCALES",
+    "LEARNER_NAMES",
+    "OPTIMISM_NAMES",
+    "SAMPLER_NAMES",
+    "ActionSpec",
+    "BinaryClassifier",
+    "Bonus",
+    "ClassifierConfig",
+    "CompetenceProgressBonus",
+    "CountBonus",
+    "ExampleStates",
+    "Gestation",
+    "IVFConfig",
+    "InitiationLearner",
+    "InitiationValueFunction",
+    "LearnerConfig",
+    "Policy",
+    "SamplerName",
+    "StateView",
+    "UniformInitiation",
+    "ValueEstimator",
+    "WeightedClassifier",
+    "WeightedConfig",
+    "batch_goals",
+    "eq1_weights",
+    "make_learner",
+    "sample_start",
+]

@@ -1,0 +1,370 @@
+"""Initiation classifiers: the baseline binary classifier and the IVF-weighted classifier of Eq. 1.
+
+Examples are the states of executed trajectories labelled with the trajectory's outcome. Both classifiers keep
+the last ``max_positive_trajectories`` successful and ``max_negative_trajectories`` failed trajectories and
+minimise a cross-entropy in which the minority class of each batch is upweighted (``pos_weight = n_neg/n_pos``).
+The weighted classifier also weights every example by how much the current IVF still believes its label.
+"""
+
+from __future__ import annotations
+
+from collections import deque
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from typing import Any, Literal
+
+import numpy as np
+import torch
+import torch.nn.functional as F
+from numpy.typing import NDArray
+from torch import Tensor, nn
+
+from grasp_affordance.errors import InputError
+from grasp_affordance.initiation.bonus import Bonus
+from grasp_affordance.initiation.ivf import InitiationValueFunction, batch_goals
+from grasp_affordance.learning.networks import (
+    Encoder,
+    EncoderConfig,
+    as_tensor,
+    make_encoder,
+    mlp,
+    seeded_torch,
+)
+from grasp_affordance.learning.td3 import make_adam
+from grasp_affordance.learning.trajectory import Trajectory
+
+ExampleStates = Literal["next_states", "start"]
+
+StateView = Callable[[NDArray[Any]], NDArray[Any]]
+"""Maps states ``(N, *obs_shape)`` to what the classifier sees (e.g. the last frame of a frame stack)."""
+
+
+@dataclass(frozen=True)
+class ClassifierConfig:
+    """Classifier settings; defaults are the authors' robot code (DSC used 3 epochs, batch 128)."""
+
+    hidden: tuple[int, ...] = (256, 256)
+    """Hidden widths of the MLP after the encoder (the same shape as the TD3 critic)."""
+    encoder: EncoderConfig = field(default_factory=EncoderConfig)
+    """How (viewed) observations and goals become features."""
+    examples: ExampleStates = "next_states"
+    """Which states of a trajectory become examples: every ``next_states`` (authors) or only the ``start``."""
+    max_positive_trajectories: int = 100
+    """Successful trajectories kept (oldest dropped first)."""
+    max_negative_trajectories: int = 100
+    """Failed trajectories kept (oldest dropped first)."""
+    reinitialize: bool = True
+    """Re-create the network and optimiser from scratch at every refit (authors) instead of warm-starting."""
+    epochs: int = 1
+    """Passes over the examples per refit."""
+    batch_size: int = 32
+    """Examples per gradient step; a refit needs at least this many, of both classes."""
+    lr: float = 1e-3
+    """Adam learning rate."""
+    threshold: float = 0.5
+    """``decide`` is ``probability + bonus > threshold`` (0.5 optimistic, 0.75 pessimistic)."""
+
+    def __post_init__(self) -> None:
+        if self.examples not in ("next_states", "start"):
+            raise InputError(f"examples must be 'next_states' or 'start', got {self.examples!r}")
+        for name in ("max_positive_trajectories", "max_negative_trajectories", "epochs", "batch_size", "lr"):
+            if not getattr(self, name) > 0:
+                raise InputError(f"ClassifierConfig.{name} must be > 0, got {getattr(self, name)}")
+        if not self.hidden or min(self.hidden) < 1:
+            raise InputError(f"ClassifierConfig.hidden must be non-empty positive widths, got {self.hidden}")
+        if not 0 <= self.threshold <= 1:
+            raise InputError(f"ClassifierConfig.threshold must be in [0, 1], got {self.threshold}")
+
+
+@dataclass(frozen=True)
+class WeightedConfig:
+    """What the weighted classifier adds to the binary one."""
+
+    improvement_prior: bool = False
+    """Positives always get weight 1 (Sec. 3.2); Table 2: off for robosuite, on for the hrl experiments."""
+
+
+def eq1_weights(
+    labels: NDArray[np.bool_], values: NDArray[np.floating[Any]], improvement_prior: bool = False
+) -> NDArray[np.float64]:
+    """Eq. 1: ``w = Y·V(s) + (1 − Y)(1 − V(s))``; with the improvement prior positives get ``w = 1``."""
+    y = np.asarray(labels, dtype=bool)
+    v = np.asarray(values, dtype=np.float64)
+    if y.shape != v.shape:
+        raise InputError(f"labels {y.shape} and values {v.shape} must have the same shape")
+    positive = np.ones_like(v) if improvement_prior else v
+    return np.where(y, positive, 1.0 - v)
+
+
+class _ClassifierNet(nn.Module):
+    def __init__(self, encoder: Encoder, hidden: tuple[int, ...]) -> None:
+        super().__init__()
+        self.encoder = encoder
+        self.head = mlp(encoder.out_dim, hidden, 1)
+
+    def forward(self, obs: Tensor, goals: Tensor | None = None) -> Tensor:
+        return self.head(self.encoder(obs, goals))[:, 0]
+
+
+@dataclass(frozen=True)
+class _Examples:
+    states: NDArray[Any]
+    goal: NDArray[np.float32] | None
+
+
+class BinaryClassifier:
+    """Initiation probability = a classifier of trajectory outcomes (the baseline ``binary`` learner).
+
+    Before the first refit it predicts 1 if it has seen successes but no failures, else 0. With a ``goal_shape``
+    it is goal-conditioned; without one, trajectory goals are kept only for the weighted classifier's IVF.
+    """
+
+    def __init__(
+        self,
+        obs_shape: tuple[int, ...],
+        cfg: ClassifierConfig | None = None,
+        seed: int = 0,
+        goal_shape: tuple[int, ...] | None = None,
+        bonus: Bonus | None = None,
+        view: StateView | None = None,
+        device: torch.device | str = "cpu",
+    ) -> None:
+        self.cfg = cfg or ClassifierConfig()
+        self.obs_shape = tuple(obs_shape)
+        self.goal_shape = None if goal_shape is None else tuple(goal_shape)
+        self.bonus = bonus
+        """Optimism added to the probability in ``scores`` and ``decide``."""
+        self.view = view
+        self.device = torch.device(device)
+        self._input_shape = self.obs_shape if view is None else view(np.zeros((1, *self.obs_shape)))[0].shape
+        self._rng = np.random.default_rng(seed)
+        self.positives: deque[_Examples] = deque(maxlen=self.cfg.max_positive_trajectories)
+        self.negatives: deque[_Examples] = deque(maxlen=self.cfg.max_negative_trajectories)
+        self.net: _ClassifierNet | None = None
+        self._optimizer: torch.optim.Adam | None = None
+
+    @property
+    def fitted(self) -> bool:
+        """True once a refit has trained the network."""
+        return self.net is not None
+
+    def observe(self, trajectory: Trajectory) -> None:
+        """Keep the trajectory's example states under its outcome."""
+        states = (
+            trajectory.next_observations
+            if self.cfg.examples == "next_states"
+            else trajectory.observations[:1]
+        )
+        if states.shape[1:] != self.obs_shape:
+            raise InputError(f"trajectory states have shape {states.shape[1:]}, expected {self.obs_shape}")
+        if self.goal_shape is not None and (
+            trajectory.goal is None or trajectory.goal.shape != self.goal_shape
+        ):
+            raise InputError(
+                f"this classifier is goal-conditioned: trajectories need goals of shape {self.goal_shape}"
+            )
+        (self.positives if trajectory.success else self.negatives).append(
+            _Examples(states.copy(), trajectory.goal)
+        )
+        if self.bonus is not None:
+            self.bonus.observe(trajectory)
+
+    def _training_set(self) -> tuple[NDArray[Any], NDArray[Any] | None, NDArray[np.bool_]]:
+        """Example states, their trajectories' goals (``None`` unless every example has one) and labels."""
+        groups = [*self.positives, *self.negatives]
+        states = np.concatenate([g.states for g in groups])
+        labels = np.concatenate(
+            [np.full(len(g.states), i < len(self.positives)) for i, g in enumerate(groups)]
+        ).astype(bool)
+        pursued = [g.goal for g in groups]
+        goals = None
+        if all(goal is not None for goal in pursued):
+            rows = [
+                np.broadcast_to(np.asarray(goal), (len(g.states), *np.asarray(goal).shape))
+                for g, goal in zip(groups, pursued, strict=True)
+            ]
+            goals = np.concatenate(rows)
+        return states, goals, labels
+
+    def example_weights(
+        self, states: NDArray[Any], goals: NDArray[Any] | None, labels: NDArray[np.bool_]
+    ) -> NDArray[np.float64]:
+        """Per-example loss weights before minority upweighting: all 1 for the binary classifier.
+
+        ``goals`` are the goals the example trajectories pursued (even if the classifier is not goal-conditioned).
+        """
+        return np.ones(len(labels))
+
+    def _new_network(self) -> None:
+        with seeded_torch(int(self._rng.integers(2**62))):
+            encoder = make_encoder(self.cfg.encoder, self._input_shape, self.goal_shape)
+            self.net = _ClassifierNet(encoder, self.cfg.hidden).to(self.device)
+        self._optimizer = make_adam(list(self.net.parameters()), self.cfg.lr)
+
+    def update(self) -> dict[str, float]:
+        """Refit on the kept examples (needs ``batch_size`` examples of both classes)."""
+        if not self.positives or not self.negatives:
+            return {"classifier_trained": 0.0}
+        states, goals, labels = self._training_set()
+        m = len(labels)
+        if m < self.cfg.batch_size:
+            return {"classifier_trained": 0.0}
+        weights = self.example_weights(states, goals, labels)
+        if self.cfg.reinitialize or self.net is None:
+            self._new_network()
+        assert self.net is not None and self._optimizer is not None
+        x = as_tensor(states if self.view is None else self.view(states), self.device)
+        g = None if goals is None or self.goal_shape is None else as_tensor(goals, self.device)
+        y = torch.from_numpy(labels.astype(np.float32)).to(self.device)
+        w = torch.from_numpy(weights.astype(np.float32)).to(self.device)
+        total = torch.zeros((), device=self.device)
+        n_steps = 0
+        for _ in range(self.cfg.epochs):
+            order = torch.from_numpy(self._rng.permutation(m)).to(self.device)
+            for idx in order.split(self.cfg.batch_size):
+                yb = y[idx]
+                n_pos = yb.sum()
+                n_neg = len(idx) - n_pos
+                # Per-batch minority upweighting; a one-class batch keeps pos_weight 1.
+                pos_weight = torch.where((n_pos > 0) & (n_neg > 0), n_neg / n_pos.clamp(min=1), 1.0)
+                logits = self.net(x[idx], None if g is None else g[idx])
+                loss = F.binary_cross_entropy_with_logits(logits, yb, weight=w[idx], pos_weight=pos_weight)
+                self._optimizer.zero_grad(set_to_none=True)
+                loss.backward()
+                self._optimizer.step()
+                total += loss.detach()
+                n_steps += 1
+        return {
+            "classifier_trained": 1.0,
+            "classifier_loss": float(total) / n_steps,
+            "classifier_examples": float(m),
+            "classifier_positive_fraction": float(labels.mean()),
+            "classifier_mean_weight": float(weights.mean()),
+        }
+
+    def probability(self, states: NDArray[Any], goals: NDArray[Any] | None = None) -> NDArray[np.float64]:
+        """Predicted success probability, ``(N,)``."""
+        states = np.asarray(states)
+        if states.shape[1:] != self.obs_shape:
+            raise InputError(f"states have shape {states.shape}, expected (N, *{self.obs_shape})")
+        g = batch_goals(goals, len(states), self.goal_shape)
+        if self.net is None:
+            return np.full(len(states), 1.0 if self.positives and not self.negatives else 0.0)
+        with torch.no_grad():
+            x = as_tensor(states if self.view is None else self.view(states), self.device)
+            logits = self.net(x, None if g is None else as_tensor(g, self.device))
+        return torch.sigmoid(logits).cpu().numpy().astype(np.float64)
+
+    def scores(
+        self, states: NDArray[Any], goals: NDArray[Any] | None = None, keys: NDArray[np.int64] | None = None
+    ) -> NDArray[np.float64]:
+        """Probability plus bonus, ``(N,)``."""
+        p = self.probability(states, goals)
+        if self.bonus is not None:
+            p = p + self.bonus(states, goals, keys)
+        return p
+
+    def decide(
+        self, states: NDArray[Any], goals: NDArray[Any] | None = None, keys: NDArray[np.int64] | None = None
+    ) -> NDArray[np.bool_]:
+        """``probability + bonus > threshold``, ``(N,)``."""
+        return self.scores(states, goals, keys) > self.cfg.threshold
+
+    def state_dict(self) -> dict[str, Any]:
+        """Kept examples, network and optimiser (if fitted), random state and the bonus's state."""
+        return {
+            "positives": [(e.states.copy(), e.goal) for e in self.positives],
+            "negatives": [(e.states.copy(), e.goal) for e in self.negatives],
+            "net": None if self.net is None else self.net.state_dict(),
+            "optimizer": None if self._optimizer is None else self._optimizer.state_dict(),
+            "rng": self._rng.bit_generator.state,
+            "bonus": None if self.bonus is None else self.bonus.state_dict(),
+        }
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        """Restore what :meth:`state_dict` returned."""
+        if (state["bonus"] is None) != (self.bonus is None):
+            raise InputError(
+                "classifier state and this classifier disagree on whether there is an optimism bonus"
+            )
+        self.positives.clear()
+        self.negatives.clear()
+        self.positives.extend(_Examples(np.asarray(s), g) for s, g in state["positives"])
+        self.negatives.extend(_Examples(np.asarray(s), g) for s, g in state["negatives"])
+        self._rng.bit_generator.state = state["rng"]
+        if state["net"] is None:
+            self.net, self._optimizer = None, None
+        else:
+            self._new_network()
+            assert self.net is not None and self._optimizer is not None
+            self.net.load_state_dict(state["net"])
+            self._optimizer.load_state_dict(state["optimizer"])
+            # Building the network drew a seed; the saved stream must continue from where it was.
+            self._rng.bit_generator.state = state["rng"]
+        if self.bonus is not None:
+            self.bonus.load_state_dict(state["bonus"])
+
+
+class WeightedClassifier(BinaryClassifier):
+    """The classifier trained with Eq. 1 weights from an IVF it owns (the ``weighted`` learner).
+
+    Every trajectory also goes to the IVF; ``update`` first trains the IVF, then recomputes the weights of all
+    kept examples from it and refits. ``weight_bonus`` (e.g. competence progress) is added to ``V`` before the
+    weights are computed, clipped to ``[0, 1]``; ``bonus`` is added to the decision score as for the binary one.
+    """
+
+    def __init__(
+        self,
+        obs_shape: tuple[int, ...],
+        ivf: InitiationValueFunction,
+        cfg: ClassifierConfig | None = None,
+        weighted: WeightedConfig | None = None,
+        seed: int = 0,
+        goal_shape: tuple[int, ...] | None = None,
+        bonus: Bonus | None = None,
+        weight_bonus: Bonus | None = None,
+        view: StateView | None = None,
+        device: torch.device | str = "cpu",
+    ) -> None:
+        super().__init__(obs_shape, cfg, seed, goal_shape, bonus, view, device)
+        self.ivf = ivf
+        """The IVF whose values weight the examples (trained here on the same trajectories)."""
+        self.weighted = weighted or WeightedConfig()
+        self.weight_bonus = weight_bonus
+
+    def observe(self, trajectory: Trajectory) -> None:
+        self.ivf.observe(trajectory)
+        super().observe(trajectory)
+
+    def example_weights(
+        self, states: NDArray[Any], goals: NDArray[Any] | None, labels: NDArray[np.bool_]
+    ) -> NDArray[np.float64]:
+        """Eq. 1 weights from the current IVF (plus ``weight_bonus``) at each example's pursued goal."""
+        ivf_goals = None if self.ivf.goal_shape is None else goals
+        v = self.ivf.value(states, ivf_goals)
+        if self.weight_bonus is not None:
+            v = v + self.weight_bonus(states, ivf_goals, None)
+        return eq1_weights(labels, np.clip(v, 0.0, 1.0), self.weighted.improvement_prior)
+
+    def update(self) -> dict[str, float]:
+        metrics = self.ivf.update()
+        metrics.update(super().update())
+        return metrics
+
+    def state_dict(self) -> dict[str, Any]:
+        return {"classifier": super().state_dict(), "ivf": self.ivf.state_dict()}
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        super().load_state_dict(state["classifier"])
+        self.ivf.load_state_dict(state["ivf"])
+
+
+__all__ = [
+    "BinaryClassifier",
+    "ClassifierConfig",
+    "ExampleStates",
+    "StateView",
+    "WeightedClassifier",
+    "WeightedConfig",
+    "eq1_weights",
+]

@@ -1,0 +1,136 @@
+"""Build an initiation learner by name: ``random``, ``binary``, ``ivf`` or ``weighted``, with optional optimism."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+import torch
+from numpy.typing import DTypeLike, NDArray
+
+from grasp_affordance.errors import InputError
+from grasp_affordance.initiation.base import InitiationLearner
+from grasp_affordance.initiation.bonus import Bonus, CompetenceProgressBonus, CountBonus
+from grasp_affordance.initiation.classifier import (
+    BinaryClassifier,
+    ClassifierConfig,
+    StateView,
+    WeightedClassifier,
+    WeightedConfig,
+)
+from grasp_affordance.initiation.gestation import Gestation
+from grasp_affordance.initiation.ivf import ActionSpec, InitiationValueFunction, IVFConfig, Policy
+from grasp_affordance.initiation.uniform import UniformInitiation
+
+LEARNER_NAMES: tuple[str, ...] = ("random", "binary", "ivf", "weighted")
+OPTIMISM_NAMES: tuple[str, ...] = ("none", "count", "competence")
+COUNT_BONUS_SCALES: dict[str, float] = {"binary": 0.1, "ivf": 0.5, "weighted": 0.5}
+"""Table 3: count-bonus scales of the robosuite runs."""
+
+
+@dataclass(frozen=True)
+class LearnerConfig:
+    """Settings of every learner kind; ``make_learner`` uses the parts its learner needs."""
+
+    classifier: ClassifierConfig = field(default_factory=ClassifierConfig)
+    """Settings of the ``binary`` and ``weighted`` classifiers."""
+    ivf: IVFConfig = field(default_factory=IVFConfig)
+    """Settings of the IVF (the ``ivf`` learner, or the weight source of ``weighted``)."""
+    weighted: WeightedConfig = field(default_factory=WeightedConfig)
+    """What the ``weighted`` classifier adds."""
+    gestation_period: int = 5
+    """Successes before the learner's decisions are used (0: none); not applied to ``random``."""
+    bonus_scale: float | None = None
+    """Optimism scale ``c``; ``None`` is Table 3's for the count bonus and 1 for competence progress."""
+    count_offset: float = 1.0
+    """Count bonus ``c / sqrt(N + offset)``: 1 as the authors' code, 0 as the paper's formula."""
+
+    def __post_init__(self) -> None:
+        if self.gestation_period < 0:
+            raise InputError(f"gestation_period must be >= 0, got {self.gestation_period}")
+        if self.bonus_scale is not None and not self.bonus_scale >= 0:
+            raise InputError(f"bonus_scale must be >= 0 or None, got {self.bonus_scale}")
+        if not self.count_offset >= 0:
+            raise InputError(f"count_offset must be >= 0, got {self.count_offset}")
+
+
+def make_learner(
+    name: str,
+    optimism: str,
+    obs_shape: tuple[int, ...],
+    policy: Policy | None = None,
+    *,
+    action: ActionSpec | None = None,
+    seed: int = 0,
+    cfg: LearnerConfig | None = None,
+    goal_shape: tuple[int, ...] | None = None,
+    count_keys: NDArray[np.int64] | None = None,
+    classifier_view: StateView | None = None,
+    obs_dtype: DTypeLike = np.float32,
+    device: torch.device | str = "cpu",
+) -> InitiationLearner:
+    """The learner ``name`` with optimism ``optimism``, wrapped in a gestation period unless it is ``random``.
+
+    ``policy`` and ``action`` are required by ``ivf`` and ``weighted``. ``count_keys`` maps start indices to count
+    keys (e.g. grasp indices) for the count bonus. ``classifier_view`` selects what the classifier sees.
+    With ``weighted``, the count bonus is added to the decision score; competence progress enters through the
+    Eq. 1 weights only, as in the authors' code.
+    """
+    if name not in LEARNER_NAMES:
+        raise InputError(f"initiation learner {name!r} unknown; valid: {', '.join(LEARNER_NAMES)}")
+    if optimism not in OPTIMISM_NAMES:
+        raise InputError(f"optimism {optimism!r} unknown; valid: {', '.join(OPTIMISM_NAMES)}")
+    cfg = cfg or LearnerConfig()
+    if name == "random":
+        if optimism != "none":
+            raise InputError("the random learner takes no optimism: use optimism='none'")
+        return UniformInitiation()
+    if name == "binary" and optimism == "competence":
+        raise InputError("competence progress needs an IVF: use it with 'ivf' or 'weighted', or use 'count'")
+
+    scale = cfg.bonus_scale
+    if scale is None:
+        scale = COUNT_BONUS_SCALES[name] if optimism == "count" else 1.0
+    count = CountBonus(scale, cfg.count_offset, count_keys) if optimism == "count" else None
+
+    ivf = None
+    if name in ("ivf", "weighted"):
+        if policy is None or action is None:
+            raise InputError(f"the {name!r} learner evaluates a policy: pass policy and action")
+        ivf = InitiationValueFunction(
+            obs_shape, action, policy, cfg.ivf, seed + 1, goal_shape, obs_dtype=obs_dtype, device=device
+        )
+
+    learner: InitiationLearner
+    if name == "binary":
+        learner = BinaryClassifier(
+            obs_shape, cfg.classifier, seed, goal_shape, count, classifier_view, device
+        )
+    elif name == "ivf":
+        assert ivf is not None
+        bonus: Bonus | None = count
+        if optimism == "competence":
+            bonus = CompetenceProgressBonus(ivf, scale)
+        ivf.bonus = bonus
+        learner = ivf
+    else:
+        assert ivf is not None
+        weight_bonus = CompetenceProgressBonus(ivf, scale) if optimism == "competence" else None
+        learner = WeightedClassifier(
+            obs_shape,
+            ivf,
+            cfg.classifier,
+            cfg.weighted,
+            seed,
+            goal_shape,
+            count,
+            weight_bonus,
+            classifier_view,
+            device,
+        )
+    if cfg.gestation_period > 0:
+        return Gestation(learner, cfg.gestation_period)
+    return learner
+
+
+__all__ = ["COUNT_BONUS_SCALES", "LEARNER_NAMES", "OPTIMISM_NAMES", "LearnerConfig", "make_learner"]

@@ -1,0 +1,66 @@
+"""The gestation period (Konidaris & Barto, 2009): a young option may start anywhere."""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from grasp_affordance.errors import InputError
+from grasp_affordance.initiation.base import InitiationLearner
+from grasp_affordance.learning.trajectory import Trajectory
+
+
+class Gestation:
+    """Wraps a learner: until ``period`` successful executions have been observed, every state is in the
+    initiation set with score 1. The wrapped learner observes and updates all along, so it is ready when the
+    period ends.
+    """
+
+    def __init__(self, learner: InitiationLearner, period: int = 5) -> None:
+        if period < 0:
+            raise InputError(f"gestation period must be >= 0, got {period}")
+        self.learner = learner
+        """The learner that takes over after gestation."""
+        self.period = period
+        self.successes = 0
+        """Successful executions observed so far."""
+
+    @property
+    def gestating(self) -> bool:
+        """True while fewer than ``period`` successes have been observed."""
+        return self.successes < self.period
+
+    def observe(self, trajectory: Trajectory) -> None:
+        self.successes += int(trajectory.success)
+        self.learner.observe(trajectory)
+
+    def update(self) -> dict[str, float]:
+        metrics = self.learner.update()
+        metrics["gestating"] = float(self.gestating)
+        return metrics
+
+    def scores(
+        self, states: NDArray[Any], goals: NDArray[Any] | None = None, keys: NDArray[np.int64] | None = None
+    ) -> NDArray[np.float64]:
+        if self.gestating:
+            return np.ones(len(states))
+        return self.learner.scores(states, goals, keys)
+
+    def decide(
+        self, states: NDArray[Any], goals: NDArray[Any] | None = None, keys: NDArray[np.int64] | None = None
+    ) -> NDArray[np.bool_]:
+        if self.gestating:
+            return np.ones(len(states), dtype=bool)
+        return self.learner.decide(states, goals, keys)
+
+    def state_dict(self) -> dict[str, Any]:
+        return {"successes": self.successes, "learner": self.learner.state_dict()}
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        self.successes = int(state["successes"])
+        self.learner.load_state_dict(state["learner"])
+
+
+__all__ = ["Gestation"]

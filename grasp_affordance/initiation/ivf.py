@@ -1,0 +1,331 @@
+"""The Initiation Value Function (Section 3.1): Fitted Q-Evaluation of the option's current policy.
+
+``Q_φ(s, a[, g])`` ends in a sigmoid and is trained with TD(0) on trajectories relabelled with the 0/1 success
+cumulant: ``y = c + γ (1 − terminal) Q_target(s', π(s'))``, so that ``V(s) = Q(s, π(s))`` is the probability that
+the option succeeds from ``s``. The policy is passed in as a callable and always evaluated as it is now.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field, replace
+from typing import Any, Literal
+
+import numpy as np
+import torch
+from numpy.typing import DTypeLike, NDArray
+from torch import Tensor
+
+from grasp_affordance.errors import InputError
+from grasp_affordance.initiation.bonus import Bonus
+from grasp_affordance.learning.networks import (
+    EncoderConfig,
+    TwinCritic,
+    as_tensor,
+    make_encoder,
+    seeded_torch,
+)
+from grasp_affordance.learning.prioritized import PrioritizedConfig, PrioritizedReplayBuffer
+from grasp_affordance.learning.td3 import make_adam
+from grasp_affordance.learning.trajectory import Trajectory
+
+Policy = Callable[[Tensor, Tensor | None], Tensor]
+"""``policy(observations (B, *obs_shape), goals (B, *goal_shape) | None) -> actions``: ``(B, A)`` floats for
+continuous skills (e.g. a TD3 actor), ``(B,)`` integer actions for discrete ones."""
+
+
+@dataclass(frozen=True)
+class ActionSpec:
+    """The option's action space as the IVF sees it."""
+
+    dim: int
+    """Action size for continuous actions; number of actions for discrete ones."""
+    discrete: bool = False
+    """True for integer actions (Q has one output per action)."""
+
+    def __post_init__(self) -> None:
+        if self.dim < 1:
+            raise InputError(f"ActionSpec.dim must be >= 1, got {self.dim}")
+
+
+@dataclass(frozen=True)
+class IVFConfig:
+    """IVF settings; defaults are Table 5 of the paper (and pfrl's replay defaults the authors used)."""
+
+    hidden: tuple[int, ...] = (256, 256)
+    """Hidden widths of each Q head (the same shape as the TD3 critic)."""
+    encoder: EncoderConfig = field(default_factory=EncoderConfig)
+    """How observations (and goals) become features."""
+    n_critics: int = 1
+    """Number of Q heads; with 2 the value is their minimum (as the authors' AntMaze IVF)."""
+    lr: float = 1e-4
+    """Adam learning rate."""
+    batch_size: int = 32
+    """Transitions per gradient step."""
+    tau: float = 5e-3
+    """Polyak rate of the target network, applied after every gradient step."""
+    gamma: float = 1.0
+    """Timescale of the cumulant (the paper's 1; the authors' code used 0.99)."""
+    buffer_size: int = 100_000
+    """Prioritized replay capacity [transitions]."""
+    replay: PrioritizedConfig = field(default_factory=lambda: PrioritizedConfig(beta0=1.0))
+    """Prioritization settings. β = 1 from the start: when outcomes are stochastic given ``(s, a)``, replaying
+    high-error transitions more often pulls ``V`` toward the rarer outcome unless fully corrected (the authors used
+    pfrl's β0 = 0.4 annealed over 2e5 samples, and no weights at all)."""
+    importance_weights: bool = True
+    """Weight the TD loss by the PER importance weights (needed for calibrated probabilities; the authors' code
+    did not)."""
+    threshold: float = 0.5
+    """``decide`` is ``V(s) + bonus > threshold``."""
+    learning_starts: int = 64
+    """No gradient steps until the replay holds more than this many transitions."""
+    updates_per_transition: float = 1.0
+    """``update()`` takes this many gradient steps per transition observed since the last update..."""
+    min_updates: int = 0
+    """...but at least this many (once learning has started)..."""
+    max_updates: int = 1000
+    """...and at most this many."""
+    discrete_readout: Literal["policy", "max"] = "policy"
+    """Discrete actions: ``V(s) = Q(s, π(s))`` (``policy``) or ``max_a Q(s, a)`` (``max``, the authors' code)."""
+
+    def __post_init__(self) -> None:
+        for name in ("lr", "batch_size", "buffer_size", "n_critics", "max_updates"):
+            if not getattr(self, name) > 0:
+                raise InputError(f"IVFConfig.{name} must be > 0, got {getattr(self, name)}")
+        if not self.hidden or min(self.hidden) < 1:
+            raise InputError(f"IVFConfig.hidden must be non-empty positive widths, got {self.hidden}")
+        if not 0 < self.tau <= 1:
+            raise InputError(f"IVFConfig.tau must be in (0, 1], got {self.tau}")
+        if not 0 <= self.gamma <= 1:
+            raise InputError(f"IVFConfig.gamma must be in [0, 1], got {self.gamma}")
+        if not 0 <= self.threshold <= 1:
+            raise InputError(f"IVFConfig.threshold must be in [0, 1], got {self.threshold}")
+        if self.learning_starts < 0 or self.updates_per_transition < 0:
+            raise InputError("IVFConfig.learning_starts and updates_per_transition must be >= 0")
+        if not 0 <= self.min_updates <= self.max_updates:
+            raise InputError(
+                f"need 0 <= min_updates <= max_updates, got {self.min_updates}, {self.max_updates}"
+            )
+        if self.discrete_readout not in ("policy", "max"):
+            raise InputError(f"discrete_readout must be 'policy' or 'max', got {self.discrete_readout!r}")
+
+
+def batch_goals(
+    goals: NDArray[Any] | None, n: int, goal_shape: tuple[int, ...] | None
+) -> NDArray[Any] | None:
+    """Goals as ``(n, *goal_shape)``: one goal ``goal_shape`` is repeated; ``None`` only without goals."""
+    if goal_shape is None:
+        if goals is not None:
+            raise InputError("this learner is not goal-conditioned: pass goals=None")
+        return None
+    if goals is None:
+        raise InputError(f"this learner is goal-conditioned: pass goals of shape (N, *{goal_shape})")
+    goals = np.asarray(goals, dtype=np.float32)
+    if goals.shape == goal_shape:
+        return np.broadcast_to(goals, (n, *goal_shape))
+    if goals.shape != (n, *goal_shape):
+        raise InputError(f"goals have shape {goals.shape}, expected {(n, *goal_shape)} or {goal_shape}")
+    return goals
+
+
+class InitiationValueFunction:
+    """FQE of ``policy`` on the success cumulant, with prioritized replay and a Polyak target network.
+
+    ``scores`` is ``V(s)`` plus the optional ``bonus`` (which may be set after construction, e.g. a
+    :class:`~grasp_affordance.initiation.bonus.CompetenceProgressBonus` on this IVF).
+    """
+
+    def __init__(
+        self,
+        obs_shape: tuple[int, ...],
+        action: ActionSpec,
+        policy: Policy,
+        cfg: IVFConfig | None = None,
+        seed: int = 0,
+        goal_shape: tuple[int, ...] | None = None,
+        bonus: Bonus | None = None,
+        obs_dtype: DTypeLike = np.float32,
+        device: torch.device | str = "cpu",
+    ) -> None:
+        self.cfg = cfg or IVFConfig()
+        self.obs_shape = tuple(obs_shape)
+        self.action = action
+        self.policy = policy
+        """The option policy being evaluated (called on tensors, never trained here)."""
+        self.goal_shape = None if goal_shape is None else tuple(goal_shape)
+        self.bonus = bonus
+        """Optimism added to ``V`` in ``scores`` and ``decide``."""
+        self.device = torch.device(device)
+        self._rng = np.random.default_rng(seed)
+        act_in = 0 if action.discrete else action.dim
+        n_out = action.dim if action.discrete else 1
+        with seeded_torch(seed):
+            encoder = make_encoder(self.cfg.encoder, self.obs_shape, self.goal_shape)
+            self.q = TwinCritic(encoder, act_in, self.cfg.hidden, self.cfg.n_critics, n_out).to(self.device)
+            self.q_target = TwinCritic(
+                make_encoder(self.cfg.encoder, self.obs_shape, self.goal_shape),
+                act_in,
+                self.cfg.hidden,
+                self.cfg.n_critics,
+                n_out,
+            ).to(self.device)
+        self.q_target.load_state_dict(self.q.state_dict())
+        self.q_target.requires_grad_(False)
+        self._online: list[Tensor] = list(self.q.parameters())
+        self._targets: list[Tensor] = list(self.q_target.parameters())
+        self.optimizer = make_adam(self._online, self.cfg.lr)
+        self.replay = PrioritizedReplayBuffer(
+            self.cfg.buffer_size,
+            self.obs_shape,
+            () if action.discrete else (action.dim,),
+            self.cfg.replay,
+            obs_dtype=obs_dtype,
+            action_dtype=np.int64 if action.discrete else np.float32,
+            goal_shape=self.goal_shape,
+        )
+        self.pending = 0
+        """Transitions observed since the last ``update``."""
+        self.n_updates = 0
+        """Gradient steps taken so far."""
+
+    def observe(self, trajectory: Trajectory) -> None:
+        """Store the trajectory relabelled with the success cumulant (cut after its first success).
+
+        A failure that ends the task stays terminal: no success can follow it, so its value is 0 rather than
+        bootstrapped from the state it left the agent in. Horizon time-outs are not terminal.
+        """
+        relabelled = trajectory.relabelled_with_cumulant()
+        relabelled = replace(
+            relabelled, terminals=relabelled.terminals | trajectory.terminals[: len(relabelled)]
+        )
+        if len(relabelled):
+            self.replay.add_trajectory(relabelled)
+            self.pending += len(relabelled)
+        if self.bonus is not None:
+            self.bonus.observe(trajectory)
+
+    def n_updates_due(self) -> int:
+        """Gradient steps the next ``update()`` will take."""
+        if len(self.replay) <= self.cfg.learning_starts:
+            return 0
+        n = math.ceil(self.pending * self.cfg.updates_per_transition)
+        return int(min(self.cfg.max_updates, max(self.cfg.min_updates, n)))
+
+    def update(self) -> dict[str, float]:
+        """Take the gradient steps due (see :meth:`n_updates_due`); returns the mean TD loss."""
+        n = self.n_updates_due()
+        self.pending = 0
+        if n == 0:
+            return {"ivf_updates": 0.0}
+        total = torch.zeros((), device=self.device)
+        for _ in range(n):
+            total += self._step()
+        return {"ivf_updates": float(n), "ivf_loss": float(total) / n}
+
+    def _values(self, net: TwinCritic, obs: Tensor, goals: Tensor | None) -> Tensor:
+        """``min_k Q_k(s, π(s))`` ``(B,)`` from ``net``."""
+        if self.action.discrete:
+            q = torch.sigmoid(net(obs, None, goals))
+            if self.cfg.discrete_readout == "max":
+                return q.amax(dim=2).amin(dim=0)
+            a = self.policy(obs, goals).long().view(1, -1, 1).expand(q.shape[0], -1, 1)
+            return q.gather(2, a)[:, :, 0].amin(dim=0)
+        return torch.sigmoid(net(obs, self.policy(obs, goals), goals))[:, :, 0].amin(dim=0)
+
+    def _step(self) -> Tensor:
+        cfg = self.cfg
+        batch = self.replay.sample(cfg.batch_size, self._rng, self.device)
+        with torch.no_grad():
+            next_v = self._values(self.q_target, batch.next_observations, batch.goals)
+            target = batch.rewards + cfg.gamma * (1.0 - batch.terminals) * next_v
+        if self.action.discrete:
+            logits = self.q(batch.observations, None, batch.goals)
+            index = batch.actions.long().view(1, -1, 1).expand(logits.shape[0], -1, 1)
+            q = torch.sigmoid(logits.gather(2, index)[:, :, 0])
+        else:
+            q = torch.sigmoid(self.q(batch.observations, batch.actions, batch.goals)[:, :, 0])
+        errors = (q - target).square()
+        if cfg.importance_weights and batch.weights is not None:
+            errors = errors * batch.weights
+        loss = errors.mean(dim=1).sum()
+        self.optimizer.zero_grad(set_to_none=True)
+        loss.backward()
+        self.optimizer.step()
+        with torch.no_grad():
+            torch._foreach_lerp_(self._targets, self._online, cfg.tau)
+            td = (target - q.detach().amin(dim=0)).abs().cpu().numpy()
+        self.replay.update_priorities(batch.indices, td)
+        self.n_updates += 1
+        return loss.detach()
+
+    def _evaluate(
+        self, net: TwinCritic, states: NDArray[Any], goals: NDArray[Any] | None
+    ) -> NDArray[np.float64]:
+        states = np.asarray(states)
+        if states.shape[1:] != self.obs_shape:
+            raise InputError(f"states have shape {states.shape}, expected (N, *{self.obs_shape})")
+        g = batch_goals(goals, len(states), self.goal_shape)
+        with torch.no_grad():
+            v = self._values(
+                net,
+                as_tensor(states, self.device),
+                None if g is None else as_tensor(g, self.device),
+            )
+        return v.cpu().numpy().astype(np.float64)
+
+    def value(self, states: NDArray[Any], goals: NDArray[Any] | None = None) -> NDArray[np.float64]:
+        """``V(s) = Q(s, π(s))`` from the online network, ``(N,)`` in ``[0, 1]``."""
+        return self._evaluate(self.q, states, goals)
+
+    def target_value(self, states: NDArray[Any], goals: NDArray[Any] | None = None) -> NDArray[np.float64]:
+        """``V(s)`` from the target network (the slow average used by the competence bonus), ``(N,)``."""
+        return self._evaluate(self.q_target, states, goals)
+
+    def scores(
+        self, states: NDArray[Any], goals: NDArray[Any] | None = None, keys: NDArray[np.int64] | None = None
+    ) -> NDArray[np.float64]:
+        """``V(s)`` plus the bonus, ``(N,)``."""
+        v = self.value(states, goals)
+        if self.bonus is not None:
+            v = v + self.bonus(states, goals, keys)
+        return v
+
+    def decide(
+        self, states: NDArray[Any], goals: NDArray[Any] | None = None, keys: NDArray[np.int64] | None = None
+    ) -> NDArray[np.bool_]:
+        """``V(s) + bonus > threshold``, ``(N,)``."""
+        return self.scores(states, goals, keys) > self.cfg.threshold
+
+    def state_dict(self) -> dict[str, Any]:
+        """Networks, optimiser, replay, random state, counters and the bonus's state."""
+        return {
+            "q": self.q.state_dict(),
+            "q_target": self.q_target.state_dict(),
+            "optimizer": self.optimizer.state_dict(),
+            "replay": self.replay.state_dict(),
+            "rng": self._rng.bit_generator.state,
+            "pending": self.pending,
+            "n_updates": self.n_updates,
+            "bonus": None if self.bonus is None else self.bonus.state_dict(),
+        }
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        """Restore what :meth:`state_dict` returned."""
+        try:
+            self.q.load_state_dict(state["q"])
+            self.q_target.load_state_dict(state["q_target"])
+        except RuntimeError as exc:
+            raise InputError(f"IVF state does not fit this network: {str(exc).splitlines()[0]}") from exc
+        self.optimizer.load_state_dict(state["optimizer"])
+        self.replay.load_state_dict(state["replay"])
+        self._rng.bit_generator.state = state["rng"]
+        self.pending = int(state["pending"])
+        self.n_updates = int(state["n_updates"])
+        if (state["bonus"] is None) != (self.bonus is None):
+            raise InputError("IVF state and this IVF disagree on whether there is an optimism bonus")
+        if self.bonus is not None:
+            self.bonus.load_state_dict(state["bonus"])
+
+
+__all__ = ["ActionSpec", "IVFConfig", "InitiationValueFunction", "Policy", "batch_goals"]
