@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from pathlib import Path
+
 import numpy as np
 import pytest
 
@@ -10,7 +12,9 @@ from grasp_affordance.plots import group_runs, load_runs, mean_curve, write_figu
 from grasp_affordance.runs import RunDir
 
 
-def _fake_run(root, task, learner, optimism, seed, n_episodes=30, eval_every=10):
+def _fake_run(
+    root: Path, task: str, learner: str, optimism: str, seed: int, n_episodes: int = 30, eval_every: int = 10
+) -> RunDir:
     rng = np.random.default_rng(seed)
     run = RunDir.create(
         root / f"{task}_{learner}_{optimism}_s{seed}",
@@ -34,7 +38,7 @@ def _fake_run(root, task, learner, optimism, seed, n_episodes=30, eval_every=10)
 
 
 @pytest.fixture
-def sweep_dir(tmp_path):
+def sweep_dir(tmp_path: Path) -> Path:
     for task in ("door", "lever"):
         for learner in ("random", "weighted"):
             for optimism in ("none", "count"):
@@ -43,7 +47,7 @@ def sweep_dir(tmp_path):
     return tmp_path
 
 
-def test_load_and_group(sweep_dir):
+def test_load_and_group(sweep_dir: Path) -> None:
     runs = load_runs([sweep_dir])
     assert len(runs) == 16
     groups = group_runs(runs, ["task", "learner"])
@@ -57,7 +61,7 @@ def test_load_and_group(sweep_dir):
     assert runs[0].config["td3.batch_size"] == 8
 
 
-def test_mean_curve_is_mean_and_standard_error(tmp_path):
+def test_mean_curve_is_mean_and_standard_error(tmp_path: Path) -> None:
     runs = []
     for seed, values in enumerate(([0.0, 1.0, 1.0], [1.0, 1.0, 0.0])):
         run = RunDir.create(tmp_path / f"r{seed}", "manipulation", {"task": "door", "seed": seed})
@@ -75,7 +79,7 @@ def test_mean_curve_is_mean_and_standard_error(tmp_path):
     np.testing.assert_allclose(smooth.mean, [0.5, 0.75, 0.75])
 
 
-def test_mean_curve_uses_shared_episodes(tmp_path):
+def test_mean_curve_uses_shared_episodes(tmp_path: Path) -> None:
     paths = []
     for seed, n in enumerate((5, 3)):
         run = RunDir.create(tmp_path / f"r{seed}", "manipulation", {"seed": seed})
@@ -85,7 +89,7 @@ def test_mean_curve_uses_shared_episodes(tmp_path):
     np.testing.assert_allclose(curve.x, [1, 2, 3])
 
 
-def test_write_figures_makes_pngs(sweep_dir, tmp_path):
+def test_write_figures_makes_pngs(sweep_dir: Path, tmp_path: Path) -> None:
     out = tmp_path / "figs"
     written = write_figures(load_runs([sweep_dir]), out, window=5)
     assert [p.name for p in written] == ["fig3_success.png", "fig8_initiation.png", "fig10_optimism.png"]
@@ -94,13 +98,13 @@ def test_write_figures_makes_pngs(sweep_dir, tmp_path):
         assert p.stat().st_size > 10_000
 
 
-def test_no_runs_is_an_input_error(tmp_path):
+def test_no_runs_is_an_input_error(tmp_path: Path) -> None:
     with pytest.raises(InputError, match="no run directories"):
         load_runs([tmp_path])
     with pytest.raises(InputError, match="neither a run directory"):
         load_runs([tmp_path / "missing"])
 
 
-def test_missing_column_is_an_input_error(sweep_dir):
+def test_missing_column_is_an_input_error(sweep_dir: Path) -> None:
     with pytest.raises(InputError, match="no 'loss'"):
         mean_curve(load_runs([sweep_dir]), "metrics", "loss")

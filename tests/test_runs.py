@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import random
+from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pytest
@@ -10,8 +12,12 @@ import torch
 
 from grasp_affordance.errors import InputError
 from grasp_affordance.runs import (
+    EpisodeEvent,
     MetricsTable,
     RunDir,
+    TrainConfig,
+    TrainHooks,
+    TrainResult,
     capture_rng,
     find_runs,
     format_table,
@@ -23,7 +29,7 @@ from grasp_affordance.runs import (
 )
 
 
-def test_rundir_round_trip(tmp_path):
+def test_rundir_round_trip(tmp_path: Path) -> None:
     config = {"task": "door", "seed": 3, "td3": {"batch_size": 256, "hidden": [256, 256]}}
     RunDir.create(tmp_path / "r", "manipulation", config)
     again = RunDir.open(tmp_path / "r")
@@ -41,7 +47,7 @@ def test_rundir_round_trip(tmp_path):
     assert find_runs([tmp_path]) == [again]
 
 
-def test_rundir_contracts(tmp_path):
+def test_rundir_contracts(tmp_path: Path) -> None:
     RunDir.create(tmp_path / "r", "manipulation", {})
     with pytest.raises(InputError, match="already holds a run"):
         RunDir.create(tmp_path / "r", "manipulation", {})
@@ -55,7 +61,7 @@ def test_rundir_contracts(tmp_path):
         RunDir.open(tmp_path / "bad").config()
 
 
-def test_metrics_table_widens_and_reads_back(tmp_path):
+def test_metrics_table_widens_and_reads_back(tmp_path: Path) -> None:
     table = MetricsTable(tmp_path / "m.csv")
     table.append([{"episode": 1, "success": True, "return": 0.25}])
     table.append([{"episode": 2, "success": False, "return": 0.5, "loss": 1.5}])
@@ -70,7 +76,7 @@ def test_metrics_table_widens_and_reads_back(tmp_path):
         table.append([{"success": True}])
 
 
-def test_metrics_table_drops_a_torn_line_and_truncates(tmp_path):
+def test_metrics_table_drops_a_torn_line_and_truncates(tmp_path: Path) -> None:
     path = tmp_path / "m.csv"
     table = MetricsTable(path)
     table.append([{"episode": e, "x": e / 10} for e in range(1, 6)])
@@ -83,17 +89,19 @@ def test_metrics_table_drops_a_torn_line_and_truncates(tmp_path):
     assert [r["x"] for r in table.read_rows()] == ["0.1", "0.2", "0.3", "4.0"]
 
 
-def test_format_table_aligns():
+def test_format_table_aligns() -> None:
     text = format_table([{"a": 1, "b": 0.5}, {"a": 10, "b": float("nan")}])
     assert text.splitlines() == ["a   b    ", "--  -----", " 1  0.500", "10      -"]
 
 
-def test_checkpoint_round_trip_and_keep(tmp_path):
+def test_checkpoint_round_trip_and_keep(tmp_path: Path) -> None:
     d = tmp_path / "ckpt"
     for episode in (5, 10, 15):
         save_checkpoint(d, episode, {"weights": torch.arange(3.0) * episode, "buffer": np.ones(4)}, keep=2)
     assert [e for e, _ in list_checkpoints(d)] == [10, 15]
-    episode, path = latest_checkpoint(d)
+    latest = latest_checkpoint(d)
+    assert latest is not None
+    episode, path = latest
     state = load_checkpoint(path)
     assert episode == 15 and state["episode"] == 15
     torch.testing.assert_close(state["weights"], torch.tensor([0.0, 15.0, 30.0]))
@@ -105,7 +113,7 @@ def test_checkpoint_round_trip_and_keep(tmp_path):
         load_checkpoint(d / "ckpt_0000099.pt")
 
 
-def test_rng_capture_restores_every_stream():
+def test_rng_capture_restores_every_stream() -> None:
     rng = np.random.default_rng(7)
     state = capture_rng({"runner": rng})
     first = (rng.random(3), random.random(), np.random.random(), torch.rand(2))
@@ -123,7 +131,7 @@ def test_rng_capture_restores_every_stream():
 HOME_QPOS = np.array([0, np.pi / 16, 0, -np.pi / 2 - np.pi / 3, 0, np.pi - 0.2, np.pi / 4])
 
 
-def write_tiny_candidates(path):
+def write_tiny_candidates(path: Path) -> Path:
     """Four door starts around a free arm pose (two "grasps"); synthetic grasp poses, identity rotations."""
     from grasp_affordance.grasps.candidates import CandidateSet
 
@@ -142,12 +150,11 @@ def write_tiny_candidates(path):
     ).save(path)
 
 
-def tiny_config(candidates, **changes):
+def tiny_config(candidates: Path | str, **changes: Any) -> TrainConfig:
     """A run small enough for a test: 25-step episodes, learning after 30 steps, batch 16."""
     from grasp_affordance.learning import TD3Config
-    from grasp_affordance.runs import TrainConfig
 
-    base = {
+    base: dict[str, Any] = {
         "task": "door",
         "learner": "weighted",
         "optimism": "count",
@@ -162,13 +169,17 @@ def tiny_config(candidates, **changes):
     return TrainConfig(**{**base, **changes})
 
 
-def table(path):
+def table(path: Path) -> list[dict[str, str]]:
     """A CSV's rows without the wall-clock column (the only one allowed to differ between equal runs)."""
     return [{k: v for k, v in row.items() if k != "wall_s"} for row in MetricsTable(path).read_rows()]
 
 
+Tiny = tuple[Path, TrainResult]
+"""A tiny candidate file and a finished reference run on it."""
+
+
 @pytest.fixture(scope="module")
-def tiny(tmp_path_factory):
+def tiny(tmp_path_factory: pytest.TempPathFactory) -> Tiny:
     """A candidate file and a reference run of 4 episodes in one go."""
     from grasp_affordance.runs import train
 
@@ -178,7 +189,7 @@ def tiny(tmp_path_factory):
     return candidates, reference
 
 
-def test_reference_run_writes_the_run_directory(tiny):
+def test_reference_run_writes_the_run_directory(tiny: Tiny) -> None:
     _, ref = tiny
     run = ref.run
     assert run.finished and run.runner == "manipulation"
@@ -205,7 +216,7 @@ def test_reference_run_writes_the_run_directory(tiny):
     assert RunDir.open(run.path).read_summary() == ref.summary
 
 
-def test_resume_is_exact(tiny, tmp_path):
+def test_resume_is_exact(tiny: Tiny, tmp_path: Path) -> None:
     from grasp_affordance.runs import train
 
     candidates, ref = tiny
@@ -217,25 +228,18 @@ def test_resume_is_exact(tiny, tmp_path):
     assert table(resumed.run.evals.path) == table(ref.run.evals.path)
 
 
-class _InterruptAt:
-    def __init__(self, episode):
+class _InterruptAt(TrainHooks):
+    """Presses Ctrl-C right after episode ``episode``."""
+
+    def __init__(self, episode: int) -> None:
         self.episode = episode
 
-    def on_rollout(self, event):
-        pass
-
-    def on_evaluation(self, event):
-        pass
-
-    def on_episode(self, event):
+    def on_episode(self, event: EpisodeEvent) -> None:
         if event.episode == self.episode:
             raise KeyboardInterrupt
 
-    def close(self):
-        pass
 
-
-def test_interrupt_checkpoints_and_resume_drops_rows_after_it(tiny, tmp_path):
+def test_interrupt_checkpoints_and_resume_drops_rows_after_it(tiny: Tiny, tmp_path: Path) -> None:
     from grasp_affordance.runs import train
 
     candidates, ref = tiny
@@ -252,7 +256,7 @@ def test_interrupt_checkpoints_and_resume_drops_rows_after_it(tiny, tmp_path):
     assert table(resumed.run.evals.path) == table(ref.run.evals.path)
 
 
-def test_resume_contracts(tiny, tmp_path):
+def test_resume_contracts(tiny: Tiny, tmp_path: Path) -> None:
     from grasp_affordance.runs import train
 
     candidates, ref = tiny
@@ -267,7 +271,7 @@ def test_resume_contracts(tiny, tmp_path):
     assert not (tmp_path / "new").exists()
 
 
-def test_load_trainer_evaluates_and_ranks(tiny):
+def test_load_trainer_evaluates_and_ranks(tiny: Tiny) -> None:
     from grasp_affordance.runs import initiation_probability, load_trainer, rank_starts
 
     _, ref = tiny
@@ -290,9 +294,7 @@ def test_load_trainer_evaluates_and_ranks(tiny):
 # -- pure parts: configs, evaluation maths, ranking --------------------------------------------------------
 
 
-def test_train_config_validation_names_valid_values():
-    from grasp_affordance.runs import TrainConfig
-
+def test_train_config_validation_names_valid_values() -> None:
     with pytest.raises(InputError, match="task 'dor' is not known; valid: door, lever, slide"):
         TrainConfig(task="dor")
     with pytest.raises(InputError, match="random, binary, ivf, weighted"):
@@ -308,11 +310,11 @@ def test_train_config_validation_names_valid_values():
             TrainConfig(device="cuda")
 
 
-def test_config_json_round_trip():
+def test_config_json_round_trip() -> None:
     import json
 
     from grasp_affordance.learning import TD3Config
-    from grasp_affordance.runs import TrainConfig, config_from_dict, config_to_dict
+    from grasp_affordance.runs import config_from_dict, config_to_dict
 
     config = TrainConfig(task="slide", eval_starts=7, td3=TD3Config(hidden=(64, 32)), max_episode_steps=40)
     data = json.loads(json.dumps(config_to_dict(config)))
@@ -322,8 +324,8 @@ def test_config_json_round_trip():
         config_from_dict(TrainConfig, {**data, "colour": "red"})
 
 
-def test_train_grid_keeps_valid_runs_once():
-    from grasp_affordance.runs import TrainConfig, train_grid
+def test_train_grid_keeps_valid_runs_once() -> None:
+    from grasp_affordance.runs import train_grid
 
     grid = train_grid(
         TrainConfig(episodes=3), ["door"], ["random", "binary", "ivf"], ["none", "competence"], [0, 1]
@@ -344,7 +346,7 @@ def test_train_grid_keeps_valid_runs_once():
         train_grid(TrainConfig(), [], ["ivf"], ["none"], [0])
 
 
-def test_evaluation_measures():
+def test_evaluation_measures() -> None:
     from grasp_affordance.runs import Evaluation
 
     ev = Evaluation(
@@ -361,7 +363,7 @@ def test_evaluation_measures():
     assert ev.row(10)["episode"] == 10 and ev.row(10)["n_starts"] == 3
 
 
-def test_rank_starts_orders_and_writes(tmp_path):
+def test_rank_starts_orders_and_writes(tmp_path: Path) -> None:
     from grasp_affordance.grasps.candidates import CandidateSet
     from grasp_affordance.runs import moving_precision, rank_starts, write_ranking
 

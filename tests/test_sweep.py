@@ -2,15 +2,17 @@
 
 from __future__ import annotations
 
+from collections.abc import Iterator
 from pathlib import Path
+from typing import Any
 
 import pytest
 
 from grasp_affordance.errors import InputError
-from grasp_affordance.runs import RunDir, SweepConfig, SweepJob, run_sweep
+from grasp_affordance.runs import RunDir, SweepConfig, SweepJob, SweepOutcome, run_sweep
 
 
-def fake_run(config: dict, out: Path) -> dict:
+def fake_run(config: dict[str, Any], out: Path) -> dict[str, Any]:
     """A run function: fails ``config['fail']`` times (counted on disk, like a crash) before finishing."""
     run = RunDir(out) if (out / "config.json").exists() else RunDir.create(out, "fake", config)
     tries = out / "tries"
@@ -30,9 +32,9 @@ def _jobs(root: Path, fails: list[int]) -> list[SweepJob]:
     ]
 
 
-def test_pool_retries_then_reports(tmp_path):
+def test_pool_retries_then_reports(tmp_path: Path) -> None:
     jobs = _jobs(tmp_path, [0, 1, 5])
-    seen = []
+    seen: list[SweepOutcome] = []
     outcomes = run_sweep(fake_run, jobs, SweepConfig(workers=2, retries=1), on_outcome=seen.append)
     assert [o.job.name for o in outcomes] == ["job0", "job1", "job2"]
     assert [o.status for o in outcomes] == ["done", "done", "failed"]
@@ -43,7 +45,7 @@ def test_pool_retries_then_reports(tmp_path):
     assert sorted(o.job.name for o in seen) == ["job0", "job1", "job2"]
 
 
-def test_finished_runs_are_skipped(tmp_path):
+def test_finished_runs_are_skipped(tmp_path: Path) -> None:
     jobs = _jobs(tmp_path, [0, 0])
     fake_run(jobs[0].config, jobs[0].out)
     outcomes = run_sweep(fake_run, jobs, SweepConfig(workers=1))
@@ -53,7 +55,7 @@ def test_finished_runs_are_skipped(tmp_path):
     assert (tmp_path / "job0" / "tries").read_text() == "1"
 
 
-def test_sweep_config_is_validated(tmp_path):
+def test_sweep_config_is_validated(tmp_path: Path) -> None:
     with pytest.raises(InputError, match="workers"):
         SweepConfig(workers=0)
     with pytest.raises(InputError, match="retries"):
@@ -63,3 +65,49 @@ def test_sweep_config_is_validated(tmp_path):
     jobs = _jobs(tmp_path, [0]) * 2
     with pytest.raises(InputError, match="unique"):
         run_sweep(fake_run, jobs, SweepConfig())
+
+
+# -- the real training runner through both backends ----------------------------------------------------------
+
+
+def _tiny_jobs(root: Path) -> list[SweepJob]:
+    from test_runs import tiny_config, write_tiny_candidates
+
+    from grasp_affordance.runs import train_grid
+
+    candidates = write_tiny_candidates(root / "door.npz")
+    base = tiny_config(candidates, episodes=2, eval_every=2, eval_starts=1, max_episode_steps=15)
+    configs = train_grid(base, ["door"], ["random", "ivf"], ["count"], [0])
+    return [SweepJob(c.name, c, root / "sweep" / c.name, {"learner": c.learner}) for c in configs]
+
+
+def test_training_sweep_on_the_process_pool(tmp_path: Path) -> None:
+    from grasp_affordance.runs import train_job
+
+    jobs = _tiny_jobs(tmp_path)
+    assert [j.name for j in jobs] == ["door_random_none_s0", "door_ivf_count_s0"]
+    # One real run is enough here: the pool's scheduling and retries are tested above with a cheap run function.
+    outcomes = run_sweep(train_job, jobs[1:], SweepConfig(workers=1))
+    assert [o.status for o in outcomes] == ["done"]
+    assert outcomes[0].summary is not None and outcomes[0].summary["episodes"] == 2
+    assert RunDir(jobs[1].out).finished
+    again = run_sweep(train_job, jobs[1:], SweepConfig(workers=1))
+    assert [o.status for o in again] == ["skipped"]
+
+
+@pytest.fixture
+def local_ray() -> Iterator[Any]:
+    ray = pytest.importorskip("ray")
+    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+    yield ray
+    ray.shutdown()
+
+
+def test_training_sweep_on_a_local_ray(tmp_path: Path, local_ray: Any) -> None:
+    from grasp_affordance.runs import train_job
+
+    jobs = _tiny_jobs(tmp_path)
+    outcomes = run_sweep(train_job, jobs, SweepConfig(ray_address="auto"))
+    assert [o.status for o in outcomes] == ["done", "done"]
+    assert [(o.summary or {}).get("learner") for o in outcomes] == ["random", "ivf"]
+    assert all(RunDir(j.out).finished for j in jobs)

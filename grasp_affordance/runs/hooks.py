@@ -69,17 +69,23 @@ class TrainHooks(Protocol):
     """What the runner calls. Subclass it to inherit do-nothing callbacks and override the ones you need; any
     object with these four methods will do (a face need not import this module)."""
 
+    # The bodies say `return None` rather than nothing: a protocol method with an empty body is abstract, and
+    # subclasses are meant to inherit these do-nothing defaults.
     def on_rollout(self, event: RolloutEvent) -> None:
         """After each training episode, before its metrics row is written."""
+        return None
 
     def on_episode(self, event: EpisodeEvent) -> None:
         """After each training episode's metrics row (and any evaluation or checkpoint) is written."""
+        return None
 
     def on_evaluation(self, event: EvaluationEvent) -> None:
         """After each evaluation row is written."""
+        return None
 
     def close(self) -> None:
         """At the end of the run (also after an interrupt)."""
+        return None
 
 
 class HookList(TrainHooks):

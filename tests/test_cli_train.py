@@ -1,0 +1,132 @@
+"""The train, eval, rank, plot and bench commands: tiny smoke runs and one-line errors with exit code 2."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+from test_runs import write_tiny_candidates
+
+from grasp_affordance.cli.main import main
+from grasp_affordance.runs import RANKING_FILE, MetricsTable, RunDir
+
+TINY = [
+    "--episodes", "2",
+    "--eval-every", "1",
+    "--eval-starts", "2",
+    "--max-episode-steps", "15",
+    "--learning-starts", "10",
+    "--batch-size", "8",
+    "--buffer-size", "500",
+    "--no-progress",
+]  # fmt: skip
+
+
+Trained = tuple[int, Path, Path, Path]
+"""Exit code, candidate file, run directory and rerun recording of the CLI-made tiny run."""
+
+
+@pytest.fixture(scope="module")
+def trained(tmp_path_factory: pytest.TempPathFactory) -> Trained:
+    """A tiny run made through the CLI, with a rerun recording of every rollout."""
+    root = tmp_path_factory.mktemp("cli")
+    candidates = write_tiny_candidates(root / "door.npz")
+    out, rrd = root / "run", root / "view.rrd"
+    args = ["train", "--candidates", str(candidates), "--out", str(out), *TINY]
+    rc = main([*args, "--rerun", str(rrd), "--rerun-rollout-every", "1"])
+    return rc, candidates, out, rrd
+
+
+def test_train_writes_run_summary_plot_and_recording(
+    trained: Trained, capsys: pytest.CaptureFixture[str]
+) -> None:
+    rc, _, out, rrd = trained
+    assert rc == 0
+    run = RunDir.open(out)
+    assert run.finished and run.read_summary()["episodes"] == 2
+    assert (out / "training.png").read_bytes()[:4] == b"\x89PNG"
+    assert rrd.read_bytes()[:4] == b"RRF2" and rrd.stat().st_size > 10_000
+    assert not list(rrd.parent.glob(".view.rrd.*"))  # the temporary recording was renamed into place
+
+
+def test_train_resume_extends_the_run(
+    trained: Trained, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    _, candidates, _, _ = trained
+    out = tmp_path / "run"
+    assert main(["train", "--candidates", str(candidates), "--out", str(out), *TINY]) == 0
+    assert main(["train", "--out", str(out), "--resume", "--episodes", "3", "--no-progress"]) == 0
+    assert [r["episode"] for r in RunDir.open(out).metrics.read_rows()] == ["1", "2", "3"]
+    printed = capsys.readouterr().out
+    assert "success_rate" in printed and "training.png" in printed
+
+
+def test_eval_and_rank(trained: Trained, capsys: pytest.CaptureFixture[str]) -> None:
+    _, _, out, _ = trained
+    assert main(["eval", str(out), "--all"]) == 0
+    printed = capsys.readouterr().out
+    assert "accuracy" in printed and "true_size" in printed
+    assert main(["rank", str(out), "--top", "2"]) == 0
+    printed = capsys.readouterr().out
+    assert "on the moving part" in printed
+    ranking = MetricsTable(out / RANKING_FILE, index="rank").read_columns()
+    np.testing.assert_array_equal(np.sort(ranking["start"]), [0, 1, 2, 3])
+
+
+def test_plot_command(trained: Trained, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    _, _, out, _ = trained
+    assert main(["plot", str(out), "--out", str(tmp_path / "figs"), "--window", "1"]) == 0
+    assert sorted(p.name for p in (tmp_path / "figs").iterdir()) == [
+        "fig10_optimism.png",
+        "fig3_success.png",
+        "fig8_initiation.png",
+    ]
+
+
+def _one_line_error(capsys: pytest.CaptureFixture[str], argv: list[str], expected: str) -> None:
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1, err
+    assert expected in err
+
+
+def test_bad_inputs_are_one_line_errors(
+    trained: Trained, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    _, candidates, out, _ = trained
+    _one_line_error(capsys, ["train", "--task", "dor"], "valid: door, lever, slide")
+    _one_line_error(capsys, ["train", "--learner", "svm"], "valid: random, binary, ivf, weighted")
+    _one_line_error(
+        capsys,
+        ["train", "--candidates", str(tmp_path / "no.npz"), "--out", str(tmp_path / "r")],
+        "does not exist",
+    )
+    assert not (tmp_path / "r").exists()
+    _one_line_error(capsys, ["train", "--resume", "--out", str(tmp_path / "none")], "is not a run directory")
+    _one_line_error(capsys, ["train", "--resume"], "--resume needs --out")
+    _one_line_error(
+        capsys, ["train", "--resume", "--out", str(out), "--learner", "ivf"], "only episodes may change"
+    )
+    _one_line_error(capsys, ["train", "--candidates", str(candidates), "--rerun", "x.txt"], "expects a .rrd")
+    _one_line_error(capsys, ["eval", str(tmp_path)], "is not a run directory")
+    _one_line_error(capsys, ["rank", str(out), "--top", "0"], "--top must be at least 1")
+    _one_line_error(capsys, ["bench", "nothing"], "valid: train, candidates, ik, grasps, td3")
+    _one_line_error(capsys, ["bench", "td3", "--steps", "5"], "belong to 'bench train'")
+
+
+def test_bench_train_smoke(trained: Trained) -> None:
+    from grasp_affordance.bench.train import run_train_benchmark
+
+    _, candidates, _, _ = trained
+    result = run_train_benchmark(steps=20, candidates=str(candidates), batch=8)
+    values = result.as_dict()
+    for key in (
+        "env_per_s",
+        "td3_updates_per_s",
+        "sb3_updates_per_s",
+        "loop_steps_per_s",
+        "sb3_learn_steps_per_s",
+    ):
+        assert values[key] > 0
+    assert "loop >= 80%" in result.format()
