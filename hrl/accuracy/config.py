@@ -1,0 +1,141 @@
+"""``AccuracyConfig``: everything one run of Algorithm 1 depends on (stored in the run's ``config.json``)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field, replace
+from typing import Literal
+
+from grasp_affordance.errors import InputError
+from grasp_affordance.initiation import ClassifierConfig, IVFConfig, LearnerConfig, WeightedConfig
+from grasp_affordance.learning.networks import EncoderConfig
+from hrl.accuracy.initiation import METHODS, OPTIMISMS
+from hrl.fourrooms.domain import FourRoomsConfig
+from hrl.montezuma.config import MontezumaConfig
+from hrl.rainbow.agent import RainbowConfig
+
+EnvName = Literal["fourrooms", "montezuma"]
+ENVS: tuple[EnvName, ...] = ("fourrooms", "montezuma")
+
+
+def paper_initiation() -> LearnerConfig:
+    """Initiation settings of the accuracy experiments.
+
+    Paper: gestation 5, IVF threshold 0.5, ``V(s) = Q(s, π(s))``, policy-improvement prior on (Table 2).
+    The IVF's γ is the authors' 0.99, not the paper's timescale 1: the option horizon is not terminal (the
+    IVF does not see the time left), and with γ = 1 a failed rollout that times out bootstraps
+    ``V(s_T) = V(s_{T−1})``, so nothing ever pulls V towards 0 (measured: predicted size 1.0 against a true
+    size of 0.1 after 3 FourRooms sweeps). ``ivf.gamma = 1`` restores the paper's value.
+    Authors' code where the paper is silent: the IVF learns after 1024 transitions and takes
+    ``clamp(n, 500, 5000) // 4`` steps per sweep; classifiers keep the last 10 positive and 10 negative
+    trajectories, are re-created at every refit and train 1 epoch (batch 32, lr 1e-3) on ``s_1 .. s_T``;
+    the networks are the authors' small ones (FC 128 heads; for images the 16/32-channel DQN torso).
+    """
+    head = (128,)
+    return LearnerConfig(
+        classifier=ClassifierConfig(
+            hidden=head,
+            examples="next_states",
+            max_positive_trajectories=10,
+            max_negative_trajectories=10,
+            reinitialize=True,
+            epochs=1,
+            batch_size=32,
+            lr=1e-3,
+            threshold=0.5,
+        ),
+        ivf=IVFConfig(
+            hidden=head,
+            gamma=0.99,
+            threshold=0.5,
+            learning_starts=1024,
+            updates_per_transition=0.25,
+            min_updates=125,
+            max_updates=1250,
+            discrete_readout="policy",
+        ),
+        weighted=WeightedConfig(improvement_prior=True),
+        gestation_period=5,
+        bonus_scale=1.0,
+    )
+
+
+def encoders_for(initiation: LearnerConfig, images: bool) -> LearnerConfig:
+    """``initiation`` with the authors' encoders for the input kind: the small DQN torso for images, an MLP
+    (256) for vectors. Encoders already set to something other than the default are kept."""
+    default = EncoderConfig()
+    enc = (
+        EncoderConfig(kind="cnn", cnn_layers=((16, 8, 4), (32, 4, 2)), cnn_features=256)
+        if images
+        else EncoderConfig(kind="mlp", hidden=(256,))
+    )
+    ivf = initiation.ivf
+    clf = initiation.classifier
+    if ivf.encoder == default:
+        ivf = replace(ivf, encoder=enc)
+    if clf.encoder == default:
+        clf = replace(clf, encoder=enc)
+    return replace(initiation, ivf=ivf, classifier=clf)
+
+
+@dataclass(frozen=True)
+class AccuracyConfig:
+    """One accuracy/size run (Algorithm 1) of one initiation method on one domain."""
+
+    env: EnvName = "fourrooms"
+    """Domain: ``fourrooms`` or ``montezuma``."""
+    method: str = "ivf"
+    """Initiation learner: ``binary`` (baseline classifier), ``ivf`` (thresholded IVF), ``weighted`` (Eq. 1)."""
+    optimism: str = "none"
+    """``competence`` adds the competence-progress bonus (to the decision for ``ivf``, to the Eq. 1 values for
+    ``weighted``); the paper's Figure 2 used it for both, Figure 9 ablates it."""
+    seed: int = 0
+    """Seeds every network and random stream of the run."""
+    episodes: int = 1001
+    """Sweeps over all start states × options (the authors ran 1001). A resumed run may raise it."""
+    fourrooms: FourRoomsConfig = field(default_factory=FourRoomsConfig)
+    """FourRooms settings (used when ``env`` is ``fourrooms``)."""
+    montezuma: MontezumaConfig = field(default_factory=MontezumaConfig)
+    """Montezuma settings (used when ``env`` is ``montezuma``)."""
+    rainbow: RainbowConfig = field(default_factory=RainbowConfig)
+    """The shared goal-conditioned option policy."""
+    initiation: LearnerConfig = field(default_factory=paper_initiation)
+    """Initiation learner settings; encoders left at their default are replaced by the domain's."""
+    hindsight: bool = True
+    """Also give the policy and the IVF each executed trajectory relabelled with its final state as goal."""
+    rollout_batch: int = 2048
+    """Rollouts run in lock-step per policy call (a speed knob: results do not depend on it)."""
+    checkpoint_every: int = 10
+    """Write a checkpoint every this many episodes (and after the last)."""
+    keep_checkpoints: int = 1
+    """Newest checkpoints kept on disk."""
+    snapshot_every: int = 10
+    """Save every start's initiation decision, score and IVF value for each option after episode 1 and every
+    this many episodes (``initiation/ep_*.npz``, read by Figure 11)."""
+    torch_threads: int = 1
+    """Torch intra-op threads."""
+
+    def __post_init__(self) -> None:
+        if self.env not in ENVS:
+            raise InputError(f"env {self.env!r} unknown; valid: {', '.join(ENVS)}")
+        if self.method not in METHODS:
+            raise InputError(f"method {self.method!r} unknown; valid: {', '.join(METHODS)}")
+        if self.optimism not in OPTIMISMS:
+            raise InputError(f"optimism {self.optimism!r} unknown; valid: {', '.join(OPTIMISMS)}")
+        if self.method == "binary" and self.optimism != "none":
+            raise InputError("competence progress needs an IVF: use it with method 'ivf' or 'weighted'")
+        if self.seed < 0:
+            raise InputError(f"seed must be >= 0, got {self.seed}")
+        for name in ("episodes", "rollout_batch", "checkpoint_every", "keep_checkpoints", "snapshot_every"):
+            if getattr(self, name) < 1:
+                raise InputError(f"{name} must be >= 1, got {getattr(self, name)}")
+        if self.torch_threads < 1:
+            raise InputError(f"torch_threads must be >= 1, got {self.torch_threads}")
+
+    @property
+    def name(self) -> str:
+        """``<env>_<obs>_<method>_<optimism>_s<seed>``."""
+        obs = self.fourrooms.obs if self.env == "fourrooms" else self.montezuma.obs
+        return f"{self.env}_{obs}_{self.method}_{self.optimism}_s{self.seed}"
+
+
+__all__ = ["ENVS", "AccuracyConfig", "EnvName", "encoders_for", "paper_initiation"]

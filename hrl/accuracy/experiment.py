@@ -1,0 +1,173 @@
+"""One sweep of Algorithm 1 (App. C.1): every start × option is decided, rolled out and scored.
+
+Per episode: record each pair's initiation decision ``X = I_o(s_0)``, roll the shared policy out (with its
+exploration noise, as it acts when training) and record ``Y`` (subgoal reached within ``H``); only pairs with
+``X = 1`` feed the policy's replay, the IVF and the option's classifier. After the sweep the policy is
+updated, then the IVF, then the classifiers. All pairs of a sweep therefore face the same policy and
+initiation sets, so rolling them out in lock-step batches changes nothing.
+"""
+
+from __future__ import annotations
+
+import time
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from grasp_affordance.runs.checkpoint import capture_rng, restore_rng
+from hrl.accuracy.config import AccuracyConfig, encoders_for
+from hrl.accuracy.initiation import OptionInitiationSets
+from hrl.accuracy.relabel import hindsight_trajectory, option_trajectory, stack_goal
+from hrl.domain import OptionDomain
+from hrl.rainbow.agent import Rainbow
+
+
+def make_domain(cfg: AccuracyConfig) -> OptionDomain:
+    """The domain ``cfg.env`` names, with its settings."""
+    if cfg.env == "fourrooms":
+        from hrl.fourrooms.domain import FourRoomsDomain
+
+        return FourRoomsDomain(cfg.fourrooms)
+    from hrl.montezuma.domain import MontezumaDomain
+
+    return MontezumaDomain(cfg.montezuma, seed=cfg.seed)
+
+
+class AccuracyExperiment:
+    """The domain, the shared Rainbow policy and the initiation sets of one run, advanced one sweep at a time."""
+
+    def __init__(self, cfg: AccuracyConfig, domain: OptionDomain | None = None) -> None:
+        self.cfg = cfg
+        self.domain = domain or make_domain(cfg)
+        d = self.domain
+        self.goals = d.option_goals()
+        self.input_shape = (d.state_shape[0] + d.goal_shape[0], *d.state_shape[1:])
+        self.agent = Rainbow(
+            self.input_shape, d.n_actions, cfg.rainbow, seed=cfg.seed, input_dtype=d.state_dtype
+        )
+        images = len(d.state_shape) == 3
+        n_state = d.state_shape[0]
+        # The classifier sees the state without the goal: the newest frame of an image stack, or the vector.
+        view = (lambda x: x[:, n_state - 1 : n_state]) if images else (lambda x: x[:, :n_state])
+        self.initiation = OptionInitiationSets(
+            cfg.method,
+            cfg.optimism,
+            d.n_options,
+            self.input_shape,
+            d.n_actions,
+            self.agent.greedy,
+            encoders_for(cfg.initiation, images),
+            view,
+            seed=cfg.seed,
+            input_dtype=d.state_dtype,
+        )
+        self.rng = np.random.default_rng(cfg.seed)
+        starts = d.start_states()
+        self.start_inputs = [stack_goal(starts, self.goals[o]) for o in range(d.n_options)]
+        """Goal-stacked input of every start for each option, ``n_options × (n_starts, *input_shape)``."""
+        scored = ~d.start_satisfies()
+        self.pair_starts, self.pair_options = (a.astype(np.int64) for a in np.nonzero(scored))
+        """The scored (start, option) pairs, start-major as Algorithm 1 loops."""
+        self.last_decisions: NDArray[np.bool_] | None = None
+        """``X`` of the last sweep's pairs."""
+        self.last_outcomes: NDArray[np.bool_] | None = None
+        """``Y`` of the last sweep's pairs."""
+
+    def _act(self, states: NDArray[Any], goals: NDArray[Any]) -> NDArray[np.int64]:
+        return self.agent.act(stack_goal(states, goals))
+
+    def decisions(self) -> NDArray[np.bool_]:
+        """``X`` of every scored pair, ``(n_pairs,)``."""
+        x = np.zeros(len(self.pair_starts), dtype=bool)
+        for o in range(self.domain.n_options):
+            sel = self.pair_options == o
+            x[sel] = self.initiation.decide(o, self.start_inputs[o][self.pair_starts[sel]])
+        return x
+
+    def episode(self) -> dict[str, float]:
+        """Run one sweep and the updates after it; returns the metrics row (without the episode number)."""
+        t0 = time.perf_counter()
+        d, cfg = self.domain, self.cfg
+        x = self.decisions()
+        y = np.zeros_like(x)
+        steps = executed = 0
+        for lo in range(0, len(x), cfg.rollout_batch):
+            idx = np.arange(lo, min(lo + cfg.rollout_batch, len(x)))
+            rollouts = d.rollout(self.pair_starts[idx], self.pair_options[idx], self._act, self.rng)
+            for i, r in zip(idx, rollouts, strict=True):
+                y[i] = r.success
+                steps += len(r)
+                if not x[i]:
+                    continue
+                executed += 1
+                traj = option_trajectory(r, self.goals[r.option])
+                her = hindsight_trajectory(d, r) if cfg.hindsight else None
+                self.agent.observe(traj)
+                if her is not None:
+                    self.agent.observe(her)
+                self.initiation.observe(r.option, traj, her)
+        t1 = time.perf_counter()
+        row: dict[str, float] = {
+            "accuracy": float(np.mean(x == y)),
+            "true_size": float(np.mean(y)),
+            "predicted_size": float(np.mean(x)),
+            "executed": float(executed),
+            "env_steps": float(steps),
+        }
+        for o in range(d.n_options):
+            sel = self.pair_options == o
+            row[f"accuracy_o{o}"] = float(np.mean(x[sel] == y[sel]))
+            row[f"true_size_o{o}"] = float(np.mean(y[sel]))
+            row[f"predicted_size_o{o}"] = float(np.mean(x[sel]))
+            row[f"gestating_o{o}"] = float(self.initiation.gestating(o))
+        row.update(self.agent.update())
+        row.update(self.initiation.update())
+        t2 = time.perf_counter()
+        row["rollout_seconds"] = t1 - t0
+        row["update_seconds"] = t2 - t1
+        self.last_decisions, self.last_outcomes = x, y
+        return row
+
+    def snapshot(self) -> dict[str, NDArray[Any]]:
+        """Every start's initiation decision, score and IVF value per option now, plus the last sweep's ``X``
+        and ``Y`` (``-1`` for pairs never scored), all ``(n_starts, n_options)``."""
+        d = self.domain
+        shape = (d.n_starts, d.n_options)
+        decide = np.zeros(shape, dtype=bool)
+        scores = np.zeros(shape)
+        values = np.zeros(shape)
+        for o in range(d.n_options):
+            decide[:, o] = self.initiation.decide(o, self.start_inputs[o])
+            scores[:, o] = self.initiation.scores(o, self.start_inputs[o])
+            values[:, o] = self.initiation.values(self.start_inputs[o])
+        last_x = np.full(shape, -1, dtype=np.int8)
+        last_y = np.full(shape, -1, dtype=np.int8)
+        if self.last_decisions is not None and self.last_outcomes is not None:
+            last_x[self.pair_starts, self.pair_options] = self.last_decisions
+            last_y[self.pair_starts, self.pair_options] = self.last_outcomes
+        return {
+            "decisions": decide,
+            "scores": scores,
+            "values": values,
+            "sweep_decisions": last_x,
+            "sweep_outcomes": last_y,
+            "positions": d.start_positions(),
+        }
+
+    def state_dict(self) -> dict[str, Any]:
+        """Policy, initiation learners and random streams."""
+        return {
+            "agent": self.agent.state_dict(),
+            "initiation": self.initiation.state_dict(),
+            "rng": capture_rng({"run": self.rng}),
+        }
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        """Restore what :meth:`state_dict` returned."""
+        self.agent.load_state_dict(state["agent"])
+        self.initiation.load_state_dict(state["initiation"])
+        restore_rng(state["rng"], {"run": self.rng})
+
+
+__all__ = ["AccuracyExperiment", "make_domain"]

@@ -1,0 +1,221 @@
+"""The initiation sets of all options of a domain, built from ``grasp_affordance.initiation``'s learners.
+
+One goal-conditioned IVF is shared by every option (its input is the state with the option's goal stacked
+on), like the policy. Each option has its own learner behind its own gestation period:
+
+* ``binary``: a classifier of outcomes (the baseline);
+* ``ivf``: the shared IVF read at the option's goal, ``V(s, g_o) (+ bonus) > T``;
+* ``weighted``: a classifier trained with Eq. 1 weights from the shared IVF.
+
+The runner feeds the shared IVF (option and hindsight trajectories) and updates it once per sweep; the
+per-option learners see their option's trajectories only.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Literal
+
+import numpy as np
+from numpy.typing import DTypeLike, NDArray
+
+from grasp_affordance.errors import InputError
+from grasp_affordance.initiation import (
+    ActionSpec,
+    BinaryClassifier,
+    CompetenceProgressBonus,
+    Gestation,
+    InitiationLearner,
+    InitiationValueFunction,
+    LearnerConfig,
+    Policy,
+    StateView,
+    WeightedClassifier,
+)
+from grasp_affordance.learning.trajectory import Trajectory
+
+Method = Literal["binary", "ivf", "weighted"]
+METHODS: tuple[Method, ...] = ("binary", "ivf", "weighted")
+Optimism = Literal["none", "competence"]
+OPTIMISMS: tuple[Optimism, ...] = ("none", "competence")
+
+
+class OptionIVF:
+    """An option's initiation set read from the shared IVF; the IVF's training belongs to the runner."""
+
+    def __init__(self, ivf: InitiationValueFunction) -> None:
+        self.ivf = ivf
+
+    def observe(self, trajectory: Trajectory) -> None:
+        """Nothing: the runner gives every trajectory to the shared IVF once."""
+
+    def update(self) -> dict[str, float]:
+        """Nothing: the runner updates the shared IVF once per sweep."""
+        return {}
+
+    def scores(
+        self, states: NDArray[Any], goals: NDArray[Any] | None = None, keys: NDArray[np.int64] | None = None
+    ) -> NDArray[np.float64]:
+        return self.ivf.scores(states, goals, keys)
+
+    def decide(
+        self, states: NDArray[Any], goals: NDArray[Any] | None = None, keys: NDArray[np.int64] | None = None
+    ) -> NDArray[np.bool_]:
+        return self.ivf.decide(states, goals, keys)
+
+    def state_dict(self) -> dict[str, Any]:
+        return {}
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        """Nothing to restore: the shared IVF is saved once by :class:`OptionInitiationSets`."""
+
+
+class SharedIVFWeightedClassifier(WeightedClassifier):
+    """The Eq. 1 classifier of one option whose IVF is shared: it reads the IVF's values for its weights but
+    neither feeds, updates nor saves it (the runner does that once for all options)."""
+
+    def observe(self, trajectory: Trajectory) -> None:
+        BinaryClassifier.observe(self, trajectory)
+
+    def update(self) -> dict[str, float]:
+        return BinaryClassifier.update(self)
+
+    def state_dict(self) -> dict[str, Any]:
+        return BinaryClassifier.state_dict(self)
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        BinaryClassifier.load_state_dict(self, state)
+
+
+class OptionInitiationSets:
+    """Per-option initiation learners (each in a gestation period) plus the shared IVF they may read.
+
+    States passed in are goal-stacked inputs ``(N, *input_shape)`` for the option concerned.
+    """
+
+    def __init__(
+        self,
+        method: str,
+        optimism: str,
+        n_options: int,
+        input_shape: tuple[int, ...],
+        n_actions: int,
+        policy: Policy,
+        cfg: LearnerConfig,
+        classifier_view: StateView,
+        seed: int = 0,
+        input_dtype: DTypeLike = np.float32,
+    ) -> None:
+        if method not in METHODS:
+            raise InputError(f"method {method!r} unknown; valid: {', '.join(METHODS)}")
+        if optimism not in OPTIMISMS:
+            raise InputError(f"optimism {optimism!r} unknown; valid: {', '.join(OPTIMISMS)}")
+        if method == "binary" and optimism == "competence":
+            raise InputError("competence progress needs an IVF: use it with 'ivf' or 'weighted'")
+        if n_options < 1:
+            raise InputError(f"n_options must be >= 1, got {n_options}")
+        self.method = method
+        self.optimism = optimism
+        self.input_shape = tuple(input_shape)
+        self.ivf: InitiationValueFunction | None = None
+        """The IVF shared by all options (``None`` for the binary method)."""
+        if method != "binary":
+            self.ivf = InitiationValueFunction(
+                self.input_shape,
+                ActionSpec(n_actions, discrete=True),
+                policy,
+                cfg.ivf,
+                seed + 1000,
+                obs_dtype=input_dtype,
+            )
+        scale = 1.0 if cfg.bonus_scale is None else cfg.bonus_scale
+        bonus = (
+            CompetenceProgressBonus(self.ivf, scale)
+            if self.ivf is not None and optimism == "competence"
+            else None
+        )
+        learners: list[InitiationLearner] = []
+        for o in range(n_options):
+            inner: InitiationLearner
+            if method == "binary":
+                inner = BinaryClassifier(self.input_shape, cfg.classifier, seed + o, view=classifier_view)
+            elif method == "ivf":
+                assert self.ivf is not None
+                self.ivf.bonus = bonus
+                inner = OptionIVF(self.ivf)
+            else:
+                assert self.ivf is not None
+                inner = SharedIVFWeightedClassifier(
+                    self.input_shape,
+                    self.ivf,
+                    cfg.classifier,
+                    cfg.weighted,
+                    seed + o,
+                    weight_bonus=bonus,
+                    view=classifier_view,
+                )
+            learners.append(Gestation(inner, cfg.gestation_period) if cfg.gestation_period > 0 else inner)
+        self.learners = learners
+        """One learner per option."""
+
+    def decide(self, option: int, states: NDArray[Any]) -> NDArray[np.bool_]:
+        """Membership of each state in the option's initiation set, ``(N,)``."""
+        return self.learners[option].decide(states)
+
+    def scores(self, option: int, states: NDArray[Any]) -> NDArray[np.float64]:
+        """The option learner's score (probability or value, plus bonus; 1 while gestating), ``(N,)``."""
+        return self.learners[option].scores(states)
+
+    def values(self, states: NDArray[Any]) -> NDArray[np.float64]:
+        """The shared IVF's ``V`` at goal-stacked states ``(N,)``; NaN for the binary method."""
+        if self.ivf is None:
+            return np.full(len(states), np.nan)
+        return self.ivf.value(states)
+
+    def gestating(self, option: int) -> bool:
+        """True while the option is in its gestation period."""
+        learner = self.learners[option]
+        return isinstance(learner, Gestation) and learner.gestating
+
+    def observe(self, option: int, trajectory: Trajectory, hindsight: Trajectory | None) -> None:
+        """An execution the initiation set allowed: the option's learner and the shared IVF take it in."""
+        self.learners[option].observe(trajectory)
+        if self.ivf is not None:
+            self.ivf.observe(trajectory)
+            if hindsight is not None:
+                self.ivf.observe(hindsight)
+
+    def update(self) -> dict[str, float]:
+        """Update the shared IVF, then every option's learner; returns IVF metrics and per-option means."""
+        metrics: dict[str, float] = {} if self.ivf is None else self.ivf.update()
+        per_option = [learner.update() for learner in self.learners]
+        for key in sorted({k for m in per_option for k in m}):
+            values = [m[key] for m in per_option if key in m]
+            metrics[key] = float(np.mean(values))
+        return metrics
+
+    def state_dict(self) -> dict[str, Any]:
+        """The shared IVF and every option learner."""
+        return {
+            "ivf": None if self.ivf is None else self.ivf.state_dict(),
+            "learners": [learner.state_dict() for learner in self.learners],
+        }
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        """Restore what :meth:`state_dict` returned."""
+        if (state["ivf"] is None) != (self.ivf is None) or len(state["learners"]) != len(self.learners):
+            raise InputError("initiation state does not match this method and number of options")
+        if self.ivf is not None:
+            self.ivf.load_state_dict(state["ivf"])
+        for learner, s in zip(self.learners, state["learners"], strict=True):
+            learner.load_state_dict(s)
+
+
+__all__ = [
+    "METHODS",
+    "OPTIMISMS",
+    "Method",
+    "Optimism",
+    "OptionIVF",
+    "OptionInitiationSets",
+    "SharedIVFWeightedClassifier",
+]

@@ -1,0 +1,261 @@
+"""Rainbow (Hessel et al., 2018) for discrete actions: C51, dueling, double Q, noisy nets, n-step, PER.
+
+The agent sees one input array per state; goal conditioning (a UVFA) is the caller stacking the goal onto the
+state (extra image channels or extra features), so one agent serves every option.
+"""
+
+from __future__ import annotations
+
+import copy
+from dataclasses import dataclass, field
+from typing import Any
+
+import numpy as np
+import torch
+from numpy.typing import DTypeLike, NDArray
+from torch import Tensor
+
+from grasp_affordance.errors import InputError
+from grasp_affordance.learning.networks import EncoderConfig, as_tensor, make_encoder, seeded_torch
+from grasp_affordance.learning.prioritized import PrioritizedConfig, PrioritizedReplayBuffer
+from grasp_affordance.learning.trajectory import Trajectory
+from hrl.rainbow.network import DuelingDistributionalQ
+from hrl.rainbow.noisy import reset_all_noise
+from hrl.rainbow.nstep import nstep_targets
+from hrl.rainbow.projection import project_distribution
+
+
+def _rainbow_replay() -> PrioritizedConfig:
+    # pfrl's Rainbow: α 0.5, β 0.4 → 1; priorities are cross-entropy losses, which are not bounded by 1.
+    return PrioritizedConfig(alpha=0.5, beta0=0.4, beta_steps=125_000, epsilon=0.01, max_error=1e3)
+
+
+@dataclass(frozen=True)
+class RainbowConfig:
+    """Rainbow settings: Table 4 (replay 3e5, start 1024, lr 1e-4) and the authors' pfrl set-up otherwise."""
+
+    encoder: EncoderConfig | None = None
+    """Feature extractor; ``None`` picks an MLP (256) for vector inputs and the Nature CNN for images."""
+    hidden: int = 256
+    """Width of the hidden noisy layer of each dueling stream."""
+    n_atoms: int = 51
+    """Atoms of the return distribution."""
+    v_min: float = -10.0
+    """Lowest support atom."""
+    v_max: float = 10.0
+    """Highest support atom."""
+    noisy_sigma0: float = 0.5
+    """Initial noise scale σ0 of the factorised noisy layers (exploration; there is no ε-greedy)."""
+    n_step: int = 3
+    """Steps of the multi-step return."""
+    gamma: float = 0.99
+    """Discount."""
+    lr: float = 1e-4
+    """Adam learning rate (Table 4)."""
+    adam_eps: float = 1.5e-4
+    """Adam's ε."""
+    batch_size: int = 32
+    """Transitions per gradient step."""
+    buffer_size: int = 300_000
+    """Replay capacity [transitions] (Table 4)."""
+    learning_starts: int = 1024
+    """No gradient steps until the replay holds this many transitions (Table 4's replay start size)."""
+    update_every: int = 4
+    """One gradient step per this many transitions observed."""
+    max_updates: int | None = None
+    """Cap on the gradient steps one ``update()`` takes (``None``: no cap). A CPU budget knob."""
+    target_update_interval: int = 8_000
+    """Copy the online network to the target every this many gradient steps (pfrl's 32k agent steps / 4)."""
+    replay: PrioritizedConfig = field(default_factory=_rainbow_replay)
+    """Prioritized replay settings."""
+
+    def __post_init__(self) -> None:
+        for name in (
+            "hidden",
+            "n_step",
+            "batch_size",
+            "buffer_size",
+            "update_every",
+            "target_update_interval",
+        ):
+            if getattr(self, name) < 1:
+                raise InputError(f"RainbowConfig.{name} must be >= 1, got {getattr(self, name)}")
+        if self.n_atoms < 2 or not self.v_min < self.v_max:
+            raise InputError(
+                f"need n_atoms >= 2 and v_min < v_max, got {self.n_atoms}, {self.v_min}, {self.v_max}"
+            )
+        if not 0 <= self.gamma <= 1 or not self.lr > 0 or not self.adam_eps > 0 or self.noisy_sigma0 < 0:
+            raise InputError("RainbowConfig needs gamma in [0, 1], lr > 0, adam_eps > 0, noisy_sigma0 >= 0")
+        if self.learning_starts < 0 or (self.max_updates is not None and self.max_updates < 0):
+            raise InputError("RainbowConfig.learning_starts and max_updates must be >= 0")
+
+
+def _adam(params: list[Tensor], lr: float, eps: float) -> torch.optim.Adam:
+    try:
+        return torch.optim.Adam(params, lr=lr, eps=eps, fused=True)
+    except (RuntimeError, TypeError):
+        return torch.optim.Adam(params, lr=lr, eps=eps, foreach=True)
+
+
+def default_encoder(input_shape: tuple[int, ...]) -> EncoderConfig:
+    """An MLP for vectors, the Nature CNN (FC 512) for ``(C, H, W)`` images."""
+    if len(input_shape) == 3:
+        return EncoderConfig(kind="cnn", cnn_features=512)
+    return EncoderConfig(kind="mlp", hidden=(256,))
+
+
+class Rainbow:
+    """The agent: ``act`` explores with noisy weights, ``greedy`` uses the mean weights."""
+
+    def __init__(
+        self,
+        input_shape: tuple[int, ...],
+        n_actions: int,
+        cfg: RainbowConfig | None = None,
+        seed: int = 0,
+        input_dtype: DTypeLike = np.float32,
+        device: torch.device | str = "cpu",
+    ) -> None:
+        self.cfg = cfg or RainbowConfig()
+        self.input_shape = tuple(input_shape)
+        self.n_actions = n_actions
+        self.device = torch.device(device)
+        enc = self.cfg.encoder or default_encoder(self.input_shape)
+        c = self.cfg
+        with seeded_torch(seed):
+            self.online = DuelingDistributionalQ(
+                make_encoder(enc, self.input_shape), n_actions, c.n_atoms, c.hidden, c.noisy_sigma0
+            ).to(self.device)
+            self.target = DuelingDistributionalQ(
+                make_encoder(enc, self.input_shape), n_actions, c.n_atoms, c.hidden, c.noisy_sigma0
+            ).to(self.device)
+        self.target.load_state_dict(self.online.state_dict())
+        self.target.requires_grad_(False)
+        self.support = torch.linspace(c.v_min, c.v_max, c.n_atoms, device=self.device)
+        self.optimizer = _adam(list(self.online.parameters()), c.lr, c.adam_eps)
+        self.replay = PrioritizedReplayBuffer(
+            c.buffer_size, self.input_shape, (), c.replay, obs_dtype=input_dtype, action_dtype=np.int64
+        )
+        self._discounts = np.zeros(c.buffer_size, dtype=np.float32)
+        self._rng = np.random.default_rng(seed)
+        self._noise = torch.Generator(device=self.device)
+        self._noise.manual_seed(seed + 1)
+        self.pending = 0
+        """Transitions observed since the last ``update``."""
+        self.n_updates = 0
+        """Gradient steps taken so far."""
+
+    def _q(self, net: DuelingDistributionalQ, obs: Tensor) -> Tensor:
+        return (net(obs) * self.support).sum(dim=2)
+
+    def act(self, states: NDArray[Any]) -> NDArray[np.int64]:
+        """Exploring actions ``(B,)``: argmax of the expected return under freshly drawn noise."""
+        reset_all_noise(self.online, self._noise)
+        with torch.no_grad():
+            q = self._q(self.online, as_tensor(np.asarray(states), self.device))
+        return q.argmax(dim=1).cpu().numpy().astype(np.int64)
+
+    def greedy(self, states: Tensor, goals: Tensor | None = None) -> Tensor:
+        """Noise-free greedy actions ``(B,)`` on tensors (the policy the IVF evaluates; ``goals`` unused, they
+        are part of the input)."""
+        self.online.eval()
+        try:
+            with torch.no_grad():
+                return self._q(self.online, states.to(self.device)).argmax(dim=1)
+        finally:
+            self.online.train()
+
+    def observe(self, trajectory: Trajectory) -> None:
+        """Store the trajectory's n-step transitions (reward: ``trajectory.rewards``)."""
+        if len(trajectory) == 0:
+            return
+        c = self.cfg
+        nt = nstep_targets(trajectory.rewards, trajectory.terminals, c.n_step, c.gamma)
+        slots = self.replay.add_batch(
+            trajectory.observations,
+            np.asarray(trajectory.actions, dtype=np.int64),
+            nt.returns,
+            trajectory.next_observations[nt.bootstrap],
+            (nt.discounts == 0).astype(np.float32),
+        )
+        self._discounts[slots] = nt.discounts[len(nt.discounts) - len(slots) :]
+        self.pending += len(trajectory)
+
+    def n_updates_due(self) -> int:
+        """Gradient steps the next ``update()`` takes."""
+        if len(self.replay) < self.cfg.learning_starts:
+            return 0
+        n = self.pending // self.cfg.update_every
+        return n if self.cfg.max_updates is None else min(n, self.cfg.max_updates)
+
+    def update(self) -> dict[str, float]:
+        """Take the gradient steps due (transitions seen before learning starts earn none); returns the mean loss."""
+        n = self.n_updates_due()
+        self.pending = 0
+        if n == 0:
+            return {"policy_updates": 0.0}
+        total = 0.0
+        for _ in range(n):
+            total += self._step()
+        return {"policy_updates": float(n), "policy_loss": total / n}
+
+    def _step(self) -> float:
+        c = self.cfg
+        batch = self.replay.sample(c.batch_size, self._rng, self.device)
+        discounts = torch.from_numpy(self._discounts[batch.indices]).to(self.device)
+        reset_all_noise(self.online, self._noise)
+        reset_all_noise(self.target, self._noise)
+        rows = torch.arange(c.batch_size, device=self.device)
+        # One online pass over s and s' (same noise): s' rows pick the double-Q action, s rows are trained.
+        log_all = self.online.log_probs(torch.cat([batch.observations, batch.next_observations]))
+        with torch.no_grad():
+            best = (log_all[c.batch_size :].exp() * self.support).sum(dim=2).argmax(dim=1)
+            next_probs = self.target(batch.next_observations)[rows, best]
+            target = project_distribution(next_probs, batch.rewards, discounts, self.support)
+        log_p = log_all[: c.batch_size][rows, batch.actions.long()]
+        losses = -(target * log_p).sum(dim=1)
+        weights = batch.weights if batch.weights is not None else torch.ones_like(losses)
+        loss = (weights * losses).mean()
+        self.optimizer.zero_grad(set_to_none=True)
+        loss.backward()
+        self.optimizer.step()
+        self.replay.update_priorities(batch.indices, losses.detach().cpu().numpy())
+        self.n_updates += 1
+        if self.n_updates % c.target_update_interval == 0:
+            self.target.load_state_dict(self.online.state_dict())
+        return float(loss.detach())
+
+    def state_dict(self) -> dict[str, Any]:
+        """Networks, optimiser, replay (with per-slot discounts), random states and counters."""
+        n = len(self.replay)
+        return {
+            "online": self.online.state_dict(),
+            "target": self.target.state_dict(),
+            # A copy: Adam's load_state_dict keeps the given moment tensors, which would then be shared.
+            "optimizer": copy.deepcopy(self.optimizer.state_dict()),
+            "replay": self.replay.state_dict(),
+            "discounts": self._discounts[:n].copy(),
+            "rng": self._rng.bit_generator.state,
+            "noise": self._noise.get_state(),
+            "pending": self.pending,
+            "n_updates": self.n_updates,
+        }
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        """Restore what :meth:`state_dict` returned."""
+        try:
+            self.online.load_state_dict(state["online"])
+            self.target.load_state_dict(state["target"])
+        except RuntimeError as exc:
+            raise InputError(f"Rainbow state does not fit this network: {str(exc).splitlines()[0]}") from exc
+        self.optimizer.load_state_dict(state["optimizer"])
+        self.replay.load_state_dict(state["replay"])
+        d = np.asarray(state["discounts"], dtype=np.float32)
+        self._discounts[: len(d)] = d
+        self._rng.bit_generator.state = state["rng"]
+        self._noise.set_state(state["noise"])
+        self.pending = int(state["pending"])
+        self.n_updates = int(state["n_updates"])
+
+
+__all__ = ["Rainbow", "RainbowConfig", "default_encoder"]

@@ -1,0 +1,144 @@
+"""Rainbow's parts: categorical projection, noisy layers, n-step targets, and learning a tiny chain."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+
+from grasp_affordance.errors import InputError
+from grasp_affordance.learning.trajectory import Trajectory
+from hrl.rainbow import NoisyLinear, Rainbow, RainbowConfig, nstep_targets, project_distribution
+
+# Small networks: one thread is fastest, and several threads contend badly on a busy 2-core machine.
+torch.set_num_threads(1)
+
+
+def _random_probs(rng: np.random.Generator, b: int, k: int) -> torch.Tensor:
+    p = rng.random((b, k))
+    return torch.tensor(p / p.sum(axis=1, keepdims=True), dtype=torch.float64)
+
+
+def test_projection_preserves_mass_and_shifts_the_mean() -> None:
+    rng = np.random.default_rng(0)
+    support = torch.linspace(-10.0, 10.0, 51, dtype=torch.float64)
+    # Mass concentrated in the middle, so the shifted atoms stay inside the support (no clipping).
+    probs = torch.zeros(8, 51, dtype=torch.float64)
+    probs[:, 15:36] = _random_probs(rng, 8, 21)
+    rewards = torch.tensor(rng.uniform(-1, 1, 8))
+    discounts = torch.tensor(rng.uniform(0.5, 1.0, 8))
+    out = project_distribution(probs, rewards, discounts, support)
+    assert torch.allclose(out.sum(dim=1), torch.ones(8, dtype=torch.float64))
+    assert (out >= 0).all()
+    mean_in = (probs * support).sum(dim=1)
+    assert torch.allclose((out * support).sum(dim=1), rewards + discounts * mean_in, atol=1e-9)
+
+
+def test_projection_of_terminal_is_a_point_mass_at_the_reward_and_clips_outside() -> None:
+    support = torch.linspace(-10.0, 10.0, 21, dtype=torch.float64)  # atoms at the integers
+    probs = _random_probs(np.random.default_rng(1), 3, 21)
+    out = project_distribution(probs, torch.tensor([1.0, 0.25, 50.0]), torch.zeros(3), support)
+    assert out[0, 11].item() == pytest.approx(1.0)  # atom 11 is exactly 1.0
+    assert out[1, 10].item() == pytest.approx(0.75)  # 0.25 is a quarter of the way from atom 0.0 to 1.0
+    assert out[1, 11].item() == pytest.approx(0.25)
+    assert out[2, -1].item() == pytest.approx(1.0)  # beyond v_max: all mass on the last atom
+    with pytest.raises(InputError):
+        project_distribution(probs, torch.zeros(2), torch.zeros(3), support)
+
+
+def test_noisy_layer_is_deterministic_in_eval_mode_and_noisy_in_training() -> None:
+    torch.manual_seed(0)
+    layer = NoisyLinear(5, 3)
+    x = torch.randn(4, 5)
+    gen = torch.Generator().manual_seed(3)
+    layer.eval()
+    a = layer(x)
+    layer.reset_noise(gen)
+    assert torch.equal(a, layer(x))
+    assert torch.allclose(a, x @ layer.weight_mu.T + layer.bias_mu)
+    layer.train()
+    layer.reset_noise(gen)
+    b = layer(x)
+    assert torch.equal(b, layer(x))  # the same noise until it is reset
+    layer.reset_noise(gen)
+    assert not torch.allclose(b, layer(x))
+    with pytest.raises(InputError):
+        NoisyLinear(0, 3)
+
+
+def test_nstep_targets_truncate_at_terminals_and_at_the_end() -> None:
+    rewards = np.array([0.0, 1.0, 0.0, 0.0, 2.0])
+    terminals = np.array([False, True, False, False, False])
+    nt = nstep_targets(rewards, terminals, n=3, gamma=0.5)
+    # t=0: r0 + 0.5 r1 then terminal -> discount 0; t=1 terminal at once.
+    np.testing.assert_allclose(nt.returns[:2], [0.5, 1.0])
+    np.testing.assert_allclose(nt.discounts[:2], [0.0, 0.0])
+    # t=2: 3 steps r2 + .5 r3 + .25 r4, bootstrap from s_5 (next-state index 4) with 0.125.
+    assert nt.returns[2] == pytest.approx(0.5)
+    assert nt.bootstrap[2] == 4 and nt.discounts[2] == pytest.approx(0.125)
+    # t=4: only one step is left (time limit, not terminal): bootstrap with 0.5.
+    assert (
+        nt.bootstrap[4] == 4 and nt.discounts[4] == pytest.approx(0.5) and nt.returns[4] == pytest.approx(2.0)
+    )
+    with pytest.raises(InputError):
+        nstep_targets(rewards, terminals, n=0, gamma=0.5)
+
+
+def _chain_trajectory(rng: np.random.Generator, n: int, horizon: int) -> Trajectory:
+    eye = np.eye(n, dtype=np.float32)
+    s, obs, acts, nxt, rew, done = 0, [], [], [], [], []
+    for _ in range(horizon):
+        a = int(rng.integers(2))
+        s2 = min(s + 1, n - 1) if a == 1 else max(s - 1, 0)
+        obs.append(eye[s])
+        acts.append(a)
+        nxt.append(eye[s2])
+        rew.append(float(s2 == n - 1))
+        done.append(s2 == n - 1)
+        s = s2
+        if done[-1]:
+            break
+    d = np.array(done)
+    return Trajectory(np.stack(obs), np.array(acts), np.array(rew, np.float32), np.stack(nxt), d, d)
+
+
+def test_rainbow_learns_to_walk_right_on_a_chain() -> None:
+    n = 6
+    cfg = RainbowConfig(learning_starts=64, batch_size=32, lr=1e-3, update_every=1, target_update_interval=50)
+    agent = Rainbow((n,), 2, cfg, seed=0)
+    rng = np.random.default_rng(0)
+    for _ in range(60):
+        agent.observe(_chain_trajectory(rng, n, 12))
+    agent.pending = 400
+    metrics = agent.update()
+    assert metrics["policy_updates"] == 400
+    greedy = agent.greedy(torch.eye(n)[: n - 1]).numpy()
+    np.testing.assert_array_equal(greedy, np.ones(n - 1))
+    # Next to the goal "right" returns 1 at once; further away the value is discounted but still the best.
+    q = (agent.online.eval()(torch.eye(n)[: n - 1]) * agent.support).sum(dim=2)
+    assert q[n - 2, 1].item() == pytest.approx(1.0, abs=0.1)
+    assert (q[:, 1] > q[:, 0]).all()
+
+
+def test_rainbow_state_round_trip_continues_identically() -> None:
+    cfg = RainbowConfig(learning_starts=16, update_every=1)
+    a = Rainbow((4,), 2, cfg, seed=1)
+    rng = np.random.default_rng(2)
+    for _ in range(10):
+        a.observe(_chain_trajectory(rng, 4, 6))
+    a.update()
+    b = Rainbow((4,), 2, cfg, seed=9)
+    b.load_state_dict(a.state_dict())
+    x = np.eye(4, dtype=np.float32)
+    np.testing.assert_array_equal(a.act(x), b.act(x))
+    traj = _chain_trajectory(rng, 4, 6)
+    a.observe(traj)
+    b.observe(traj)
+    assert a.update()["policy_loss"] == b.update()["policy_loss"]
+
+
+def test_rainbow_config_rejects_bad_values() -> None:
+    with pytest.raises(InputError):
+        RainbowConfig(n_step=0)
+    with pytest.raises(InputError):
+        RainbowConfig(v_min=1.0, v_max=-1.0)
