@@ -1,10 +1,11 @@
 """``grasp-affordance train``: train a task's skill and its initiation learner into a run directory.
 
 With no arguments at all it runs the embedded default: a short real training of DOOR from the shipped
-candidates (weighted classifier with count bonus, 40 episodes, a 10-start evaluation subset; a few minutes
-on two CPU cores) into ``runs/default``, continued there if it exists. Every run ends with a summary table and
-a PNG of its curves (``training.png`` in the run directory). ``--rerun FILE.rrd`` records, while training,
-each start's initiation probability at its grasp position, the episode outcomes and now and then a rollout.
+candidates (weighted classifier with count bonus, 60 episodes, evaluated every 20 on a 10-start subset;
+one to three minutes on two CPU cores) into ``runs/default``, continued there if it exists. Every run ends
+with a summary table and a PNG of its curves (``training.png`` in the run directory). ``--rerun FILE.rrd``
+records, while training, each start's initiation probability at its grasp position, the episode outcomes
+and now and then a rollout.
 """
 
 from __future__ import annotations
@@ -26,7 +27,7 @@ DEFAULT_RUN: dict[str, Any] = {
     "task": "door",
     "learner": "weighted",
     "optimism": "count",
-    "episodes": 40,
+    "episodes": 60,
     "eval_every": 20,
     "eval_starts": 10,
     "checkpoint_every": 20,
