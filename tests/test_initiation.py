@@ -430,6 +430,22 @@ def test_state_dict_round_trip_and_resume_are_exact(name: str, optimism: str) ->
     np.testing.assert_array_equal(first[1], second[1])
 
 
+def test_weighted_classifier_can_share_an_ivf_it_does_not_own() -> None:
+    p = [0.0, 1.0, 1.0, 1.0, 1.0]
+    ivf = InitiationValueFunction((6,), DISCRETE, TabularPolicy(np.array(p)), SMALL_IVF)
+    learner = WeightedClassifier((6,), ivf, ClassifierConfig(hidden=(16,), batch_size=4), owns_ivf=False)
+    for t in _trajectories(p, 10, seed=0):
+        learner.observe(t)
+    assert len(ivf.replay) == 0 and len(learner.positives) + len(learner.negatives) == 10
+    assert learner.positives and learner.negatives
+    metrics = learner.update()
+    assert "ivf_updates" not in metrics and ivf.n_updates == 0 and metrics["classifier_trained"] == 1.0
+    state = learner.state_dict()
+    assert state["ivf"] is None
+    with pytest.raises(InputError, match="owns the IVF"):
+        WeightedClassifier((6,), ivf, SMALL_CLASSIFIER).load_state_dict(state)
+
+
 # ---------------------------------------------------------------- images and goals (as the hrl experiments use them)
 
 

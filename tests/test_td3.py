@@ -206,3 +206,4 @@ def test_benchmark_smoke() -> None:
     assert result.ours_updates_per_s > 0 and result.sb3_updates_per_s > 0
     assert result.ratio == pytest.approx(result.ours_updates_per_s / result.sb3_updates_per_s)
     assert result.as_dict()["batch"] == 16
+    assert "ratio" in result.format()[-1]

@@ -18,6 +18,9 @@ import torch
 from grasp_affordance.errors import InputError
 from grasp_affordance.learning.td3 import TD3, TD3Config
 
+TARGET_RATIO = 1.5
+"""Our updates/s over SB3's that the implementation aims for."""
+
 
 @dataclass(frozen=True)
 class TD3BenchmarkResult:
@@ -45,6 +48,17 @@ class TD3BenchmarkResult:
     def as_dict(self) -> dict[str, Any]:
         """The record as a plain dict (for JSON)."""
         return asdict(self)
+
+    def format(self) -> list[str]:
+        """Human-readable lines, with the ≥ 1.5× target check."""
+        verdict = "meets" if self.ratio >= TARGET_RATIO else "misses"
+        return [
+            f"TD3 update, obs {self.obs_dim}, act {self.act_dim}, batch {self.batch}, "
+            f"{self.n_updates} updates × {self.repeats} repeats, {self.torch_threads} torch thread(s)",
+            f"  ours  {self.ours_updates_per_s:8.1f} updates/s",
+            f"  SB3   {self.sb3_updates_per_s:8.1f} updates/s",
+            f"  ratio {self.ratio:8.2f}× ({verdict} the {TARGET_RATIO}× target)",
+        ]
 
 
 class _BoxEnv(gym.Env[np.ndarray, np.ndarray]):
@@ -132,4 +146,4 @@ def run_td3_update_benchmark(
     )
 
 
-__all__ = ["TD3BenchmarkResult", "run_td3_update_benchmark"]
+__all__ = ["TARGET_RATIO", "TD3BenchmarkResult", "run_td3_update_benchmark"]

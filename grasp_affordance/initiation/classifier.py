@@ -309,7 +309,8 @@ class WeightedClassifier(BinaryClassifier):
     """The classifier trained with Eq. 1 weights from an IVF it owns (the ``weighted`` learner).
 
     Every trajectory also goes to the IVF; ``update`` first trains the IVF, then recomputes the weights of all
-    kept examples from it and refits. ``weight_bonus`` (e.g. competence progress) is added to ``V`` before the
+    kept examples from it and refits. With ``owns_ivf=False`` the IVF is shared (e.g. one goal-conditioned IVF for
+    all options) and trained, saved and restored by its owner instead. ``weight_bonus`` (e.g. competence progress) is added to ``V`` before the
     weights are computed, clipped to ``[0, 1]``; ``bonus`` is added to the decision score as for the binary one.
     """
 
@@ -325,15 +326,19 @@ class WeightedClassifier(BinaryClassifier):
         weight_bonus: Bonus | None = None,
         view: StateView | None = None,
         device: torch.device | str = "cpu",
+        owns_ivf: bool = True,
     ) -> None:
         super().__init__(obs_shape, cfg, seed, goal_shape, bonus, view, device)
         self.ivf = ivf
-        """The IVF whose values weight the examples (trained here on the same trajectories)."""
+        """The IVF whose values weight the examples."""
+        self.owns_ivf = owns_ivf
+        """True when this learner trains the IVF on its trajectories and keeps its state."""
         self.weighted = weighted or WeightedConfig()
         self.weight_bonus = weight_bonus
 
     def observe(self, trajectory: Trajectory) -> None:
-        self.ivf.observe(trajectory)
+        if self.owns_ivf:
+            self.ivf.observe(trajectory)
         super().observe(trajectory)
 
     def example_weights(
@@ -347,16 +352,19 @@ class WeightedClassifier(BinaryClassifier):
         return eq1_weights(labels, np.clip(v, 0.0, 1.0), self.weighted.improvement_prior)
 
     def update(self) -> dict[str, float]:
-        metrics = self.ivf.update()
+        metrics = self.ivf.update() if self.owns_ivf else {}
         metrics.update(super().update())
         return metrics
 
     def state_dict(self) -> dict[str, Any]:
-        return {"classifier": super().state_dict(), "ivf": self.ivf.state_dict()}
+        return {"classifier": super().state_dict(), "ivf": self.ivf.state_dict() if self.owns_ivf else None}
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
+        if (state["ivf"] is None) == self.owns_ivf:
+            raise InputError("weighted-classifier state and this learner disagree on who owns the IVF")
         super().load_state_dict(state["classifier"])
-        self.ivf.load_state_dict(state["ivf"])
+        if self.owns_ivf:
+            self.ivf.load_state_dict(state["ivf"])
 
 
 __all__ = [

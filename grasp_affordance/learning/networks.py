@@ -212,7 +212,8 @@ class StackedMLP(nn.Module):
         for i, (w, b) in enumerate(zip(self.weights, self.biases, strict=True)):
             h = torch.baddbmm(b[:k], h, w[:k])
             if i < last:
-                h = torch.relu(h)
+                # In place is safe: baddbmm's backward does not need its output, relu's uses its own.
+                h = h.relu_()
         return h
 
 
