@@ -109,6 +109,13 @@ def test_bad_inputs_are_one_line_errors(
         capsys, ["train", "--resume", "--out", str(out), "--learner", "ivf"], "only episodes may change"
     )
     _one_line_error(capsys, ["train", "--candidates", str(candidates), "--rerun", "x.txt"], "expects a .rrd")
+    rrd = tmp_path / "failed.rrd"
+    _one_line_error(
+        capsys,
+        ["train", "--candidates", str(candidates), "--out", str(out), "--rerun", str(rrd)],
+        "already holds",
+    )
+    assert not list(tmp_path.glob(".failed.rrd.*"))  # the hook was closed: no temporary recording left behind
     _one_line_error(capsys, ["eval", str(tmp_path)], "is not a run directory")
     _one_line_error(capsys, ["rank", str(out), "--top", "0"], "--top must be at least 1")
     _one_line_error(capsys, ["bench", "nothing"], "valid: train, candidates, ik, grasps, td3")

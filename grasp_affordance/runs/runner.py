@@ -135,13 +135,15 @@ class Trainer:
 
     # -- set-up -------------------------------------------------------------------------------------------
     def _start_observations(self) -> NDArray[np.float32]:
+        # Seeds the env's own generator whether or not the observations are cached (a checkpoint, when there is
+        # one, then restores it).
+        self.env.reset(seed=self.config.seed)
         path = self.run.cache(START_OBSERVATIONS_FILE)
         n = len(self.candidates)
         if path.is_file():
             cached = np.load(path)
             if cached.shape == (n, *self.env.observation_space.shape):  # type: ignore[misc]
                 return cached.astype(np.float32)
-        self.env.reset(seed=self.config.seed)
         obs = np.stack([self.env.reset(options={"start": i})[0] for i in range(n)]).astype(np.float32)
         with atomic_path(path) as tmp:
             np.save(tmp, obs)
@@ -226,7 +228,7 @@ class Trainer:
                 for _ in range(cfg.updates_per_step):
                     batch = self.replay.sample(cfg.batch_size, self.rngs["replay"], self.agent.device)
                     for k, v in self.agent.update(batch).items():
-                        losses[k].append(v)
+                        losses.setdefault(k, []).append(v)
 
         episode = run_episode(self.env, start, self._explore, learn)
         trajectory = episode.trajectory
@@ -392,11 +394,19 @@ def train(
     hooks: TrainHooks | None = None,
     progress: bool = False,
 ) -> TrainResult:
-    """Train a run into ``out`` (a new run directory, or the one to continue with ``resume``)."""
-    # Loaded before the run directory is made, so that a missing or broken file leaves nothing behind.
-    candidates = load_candidates(config)
-    run = open_run(out, config, resume)
-    trainer = Trainer(config, run, hooks, candidates)
+    """Train a run into ``out`` (a new run directory, or the one to continue with ``resume``).
+
+    ``hooks`` are closed when this returns or raises, whatever happened.
+    """
+    try:
+        # Loaded before the run directory is made, so that a missing or broken file leaves nothing behind.
+        candidates = load_candidates(config)
+        run = open_run(out, config, resume)
+        trainer = Trainer(config, run, hooks, candidates)
+    except BaseException:
+        if hooks is not None:
+            hooks.close()
+        raise
     try:
         trainer.restore_latest()
         summary = trainer.train(progress=progress)
