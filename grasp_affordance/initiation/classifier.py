@@ -21,7 +21,7 @@ from torch import Tensor, nn
 
 from grasp_affordance.errors import InputError
 from grasp_affordance.initiation.bonus import Bonus
-from grasp_affordance.initiation.ivf import InitiationValueFunction, batch_goals
+from grasp_affordance.initiation.ivf import EVAL_CHUNK, InitiationValueFunction, batch_goals
 from grasp_affordance.learning.networks import (
     Encoder,
     EncoderConfig,
@@ -250,10 +250,14 @@ class BinaryClassifier:
         g = batch_goals(goals, len(states), self.goal_shape)
         if self.net is None:
             return np.full(len(states), 1.0 if self.positives and not self.negatives else 0.0)
+        out = np.empty(len(states))
         with torch.no_grad():
-            x = as_tensor(states if self.view is None else self.view(states), self.device)
-            logits = self.net(x, None if g is None else as_tensor(g, self.device))
-        return torch.sigmoid(logits).cpu().numpy().astype(np.float64)
+            for lo in range(0, len(states), EVAL_CHUNK):
+                hi = lo + EVAL_CHUNK
+                x = as_tensor(states[lo:hi] if self.view is None else self.view(states[lo:hi]), self.device)
+                logits = self.net(x, None if g is None else as_tensor(g[lo:hi], self.device))
+                out[lo:hi] = torch.sigmoid(logits).cpu().numpy()
+        return out
 
     def scores(
         self, states: NDArray[Any], goals: NDArray[Any] | None = None, keys: NDArray[np.int64] | None = None

@@ -30,6 +30,9 @@ from grasp_affordance.learning.prioritized import PrioritizedConfig, Prioritized
 from grasp_affordance.learning.td3 import make_adam
 from grasp_affordance.learning.trajectory import Trajectory
 
+EVAL_CHUNK = 4096
+"""States evaluated per forward pass in ``value`` / ``target_value``."""
+
 Policy = Callable[[Tensor, Tensor | None], Tensor]
 """``policy(observations (B, *obs_shape), goals (B, *goal_shape) | None) -> actions``: ``(B, A)`` floats for
 continuous skills (e.g. a TD3 actor), ``(B,)`` integer actions for discrete ones."""
@@ -266,16 +269,24 @@ class InitiationValueFunction:
         if states.shape[1:] != self.obs_shape:
             raise InputError(f"states have shape {states.shape}, expected (N, *{self.obs_shape})")
         g = batch_goals(goals, len(states), self.goal_shape)
+        out = np.empty(len(states))
+        # Chunks keep memory bounded when weighting tens of thousands of (image) examples.
         with torch.no_grad():
-            v = self._values(
-                net,
-                as_tensor(states, self.device),
-                None if g is None else as_tensor(g, self.device),
-            )
-        return v.cpu().numpy().astype(np.float64)
+            for lo in range(0, len(states), EVAL_CHUNK):
+                hi = lo + EVAL_CHUNK
+                v = self._values(
+                    net,
+                    as_tensor(states[lo:hi], self.device),
+                    None if g is None else as_tensor(g[lo:hi], self.device),
+                )
+                out[lo:hi] = v.cpu().numpy()
+        return out
 
     def value(self, states: NDArray[Any], goals: NDArray[Any] | None = None) -> NDArray[np.float64]:
-        """``V(s) = Q(s, π(s))`` from the online network, ``(N,)`` in ``[0, 1]``."""
+        """``V(s) = Q(s, π(s))`` from the online network, ``(N,)`` in ``[0, 1]``.
+
+        The policy is called once per state: for a stochastic policy this is a one-sample readout.
+        """
         return self._evaluate(self.q, states, goals)
 
     def target_value(self, states: NDArray[Any], goals: NDArray[Any] | None = None) -> NDArray[np.float64]:
