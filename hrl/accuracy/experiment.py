@@ -10,17 +10,41 @@ initiation sets, so rolling them out in lock-step batches changes nothing.
 from __future__ import annotations
 
 import time
-from typing import Any
+from typing import Any, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
+from torch import Tensor
 
+from grasp_affordance.learning.trajectory import Trajectory
 from grasp_affordance.runs.checkpoint import capture_rng, restore_rng
 from hrl.accuracy.config import AccuracyConfig, encoders_for
 from hrl.accuracy.initiation import OptionInitiationSets
 from hrl.accuracy.relabel import hindsight_trajectory, option_trajectory, stack_goal
 from hrl.domain import OptionDomain
 from hrl.rainbow.agent import Rainbow
+
+
+class OptionPolicy(Protocol):
+    """The shared goal-conditioned option policy as the experiment uses it (Rainbow, or a scripted one)."""
+
+    def act(self, inputs: NDArray[Any]) -> NDArray[np.int64]:
+        """Actions ``(B,)`` for goal-stacked inputs, as the policy acts while training."""
+
+    def greedy(self, inputs: Tensor, goals: Tensor | None = None) -> Tensor:
+        """The policy the IVF evaluates, on tensors."""
+
+    def observe(self, trajectory: Trajectory) -> None:
+        """Take in an executed trajectory (goal-stacked)."""
+
+    def update(self) -> dict[str, float]:
+        """Learn from what was observed; scalar metrics."""
+
+    def state_dict(self) -> dict[str, Any]:
+        """Everything needed to continue exactly."""
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        """Restore what ``state_dict`` returned."""
 
 
 def make_domain(cfg: AccuracyConfig) -> OptionDomain:
@@ -37,13 +61,16 @@ def make_domain(cfg: AccuracyConfig) -> OptionDomain:
 class AccuracyExperiment:
     """The domain, the shared Rainbow policy and the initiation sets of one run, advanced one sweep at a time."""
 
-    def __init__(self, cfg: AccuracyConfig, domain: OptionDomain | None = None) -> None:
+    def __init__(
+        self, cfg: AccuracyConfig, domain: OptionDomain | None = None, policy: OptionPolicy | None = None
+    ) -> None:
+        """``domain`` and ``policy`` default to ``cfg``'s domain and a Rainbow agent with ``cfg.rainbow``."""
         self.cfg = cfg
         self.domain = domain or make_domain(cfg)
         d = self.domain
         self.goals = d.option_goals()
         self.input_shape = (d.state_shape[0] + d.goal_shape[0], *d.state_shape[1:])
-        self.agent = Rainbow(
+        self.agent: OptionPolicy = policy or Rainbow(
             self.input_shape, d.n_actions, cfg.rainbow, seed=cfg.seed, input_dtype=d.state_dtype
         )
         images = len(d.state_shape) == 3
@@ -170,4 +197,4 @@ class AccuracyExperiment:
         restore_rng(state["rng"], {"run": self.rng})
 
 
-__all__ = ["AccuracyExperiment", "make_domain"]
+__all__ = ["AccuracyExperiment", "OptionPolicy", "make_domain"]

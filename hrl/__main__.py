@@ -1,0 +1,7 @@
+"""``python -m hrl``."""
+
+import sys
+
+from hrl.cli import main
+
+sys.exit(main())

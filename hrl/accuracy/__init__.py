@@ -1,0 +1,51 @@
+"""Algorithm 1 (App. C.1): accuracy and true size of learned initiation sets, as run directories."""
+
+from hrl.accuracy.config import ENVS, AccuracyConfig, EnvName, encoders_for, paper_initiation
+from hrl.accuracy.experiment import AccuracyExperiment, OptionPolicy, make_domain
+from hrl.accuracy.initiation import (
+    METHODS,
+    OPTIMISMS,
+    Method,
+    Optimism,
+    OptionInitiationSets,
+    OptionIVF,
+    SharedIVFWeightedClassifier,
+)
+from hrl.accuracy.relabel import hindsight_trajectory, option_trajectory, stack_goal
+from hrl.accuracy.runner import (
+    RUNNER,
+    SNAPSHOT_DIR,
+    list_snapshots,
+    load_config,
+    run_accuracy,
+    run_accuracy_job,
+    snapshot_path,
+)
+
+__all__ = [
+    "ENVS",
+    "METHODS",
+    "OPTIMISMS",
+    "RUNNER",
+    "SNAPSHOT_DIR",
+    "AccuracyConfig",
+    "AccuracyExperiment",
+    "EnvName",
+    "Method",
+    "Optimism",
+    "OptionIVF",
+    "OptionInitiationSets",
+    "OptionPolicy",
+    "SharedIVFWeightedClassifier",
+    "encoders_for",
+    "hindsight_trajectory",
+    "list_snapshots",
+    "load_config",
+    "make_domain",
+    "option_trajectory",
+    "paper_initiation",
+    "run_accuracy",
+    "run_accuracy_job",
+    "snapshot_path",
+    "stack_goal",
+]

@@ -1,0 +1,190 @@
+"""``python -m hrl``: accuracy runs, Figure 11, Montezuma start states, benchmarks.
+
+Bad input surfaces as one line on stderr and exit code 2. Heavy imports happen inside the commands.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Mapping, Sequence
+from dataclasses import replace
+from pathlib import Path
+
+from grasp_affordance.errors import GraspAffordanceError
+
+
+def _accuracy_args(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--env", choices=("fourrooms", "montezuma"), default="fourrooms")
+    p.add_argument("--method", choices=("binary", "ivf", "weighted"), default="ivf")
+    p.add_argument("--optimism", choices=("none", "competence"), default="none")
+    p.add_argument(
+        "--obs",
+        choices=("symbolic", "pixels"),
+        default=None,
+        help="default: symbolic in FourRooms, pixels in Montezuma",
+    )
+    p.add_argument("--episodes", type=int, default=1001)
+    p.add_argument("--seed", type=int, default=0)
+    p.add_argument("--out", type=Path, required=True, help="run directory")
+    p.add_argument("--resume", action="store_true", help="continue the run at --out from its last checkpoint")
+    p.add_argument(
+        "--horizon", type=int, default=None, help="option horizon (default: 50 FourRooms, 200 Montezuma)"
+    )
+    p.add_argument("--start-stride", type=int, default=1, help="FourRooms: every k-th empty cell is a start")
+    p.add_argument("--max-starts", type=int, default=None, help="Montezuma: the first N start states")
+    p.add_argument(
+        "--keep-goal-tile", action="store_true", help="FourRooms: keep MiniGrid's episode-ending Goal tile"
+    )
+    p.add_argument(
+        "--policy-updates", type=int, default=None, help="cap on Rainbow steps per sweep (default none)"
+    )
+    p.add_argument(
+        "--policy-lr", type=float, default=None, help="Rainbow learning rate (default 1e-4, Table 4)"
+    )
+    p.add_argument("--ivf-updates", type=int, default=None, help="cap on IVF steps per sweep (default 1250)")
+    p.add_argument(
+        "--ivf-gamma",
+        type=float,
+        default=None,
+        help="IVF discount (default 0.99; the paper's timescale is 1)",
+    )
+    p.add_argument("--threshold", type=float, default=None, help="IVF initiation threshold T (default 0.5)")
+    p.add_argument(
+        "--gestation", type=int, default=None, help="gestation period (default 5; authors' code 10)"
+    )
+    p.add_argument("--checkpoint-every", type=int, default=10)
+    p.add_argument("--snapshot-every", type=int, default=10)
+
+
+def _accuracy_config(a: argparse.Namespace):  # type: ignore[no-untyped-def]
+    from hrl.accuracy.config import AccuracyConfig
+
+    cfg = AccuracyConfig(
+        env=a.env,
+        method=a.method,
+        optimism=a.optimism,
+        seed=a.seed,
+        episodes=a.episodes,
+        checkpoint_every=a.checkpoint_every,
+        snapshot_every=a.snapshot_every,
+    )
+    if a.env == "fourrooms":
+        fr = replace(
+            cfg.fourrooms,
+            obs=a.obs or "symbolic",
+            start_stride=a.start_stride,
+            keep_goal_tile=a.keep_goal_tile,
+        )
+        cfg = replace(cfg, fourrooms=replace(fr, horizon=a.horizon) if a.horizon else fr)
+    else:
+        mz = replace(cfg.montezuma, obs=a.obs or "pixels", max_starts=a.max_starts)
+        cfg = replace(cfg, montezuma=replace(mz, horizon=a.horizon) if a.horizon else mz, rollout_batch=64)
+    rb = cfg.rainbow
+    if a.policy_updates is not None:
+        rb = replace(rb, max_updates=a.policy_updates)
+    if a.policy_lr is not None:
+        rb = replace(rb, lr=a.policy_lr)
+    init = cfg.initiation
+    ivf = init.ivf
+    if a.ivf_updates is not None:
+        ivf = replace(ivf, max_updates=a.ivf_updates, min_updates=min(ivf.min_updates, a.ivf_updates))
+    if a.ivf_gamma is not None:
+        ivf = replace(ivf, gamma=a.ivf_gamma)
+    if a.threshold is not None:
+        ivf = replace(ivf, threshold=a.threshold)
+    init = replace(init, ivf=ivf)
+    if a.gestation is not None:
+        init = replace(init, gestation_period=a.gestation)
+    return replace(cfg, rainbow=rb, initiation=init)
+
+
+def _run_accuracy(a: argparse.Namespace) -> int:
+    from hrl.accuracy.runner import run_accuracy
+
+    cfg = _accuracy_config(a)
+
+    def log(episode: int, row: Mapping[str, float]) -> None:
+        print(
+            f"episode {episode}: accuracy {row['accuracy']:.3f}  true size {row['true_size']:.3f}  "
+            f"predicted size {row['predicted_size']:.3f}  ({row['rollout_seconds'] + row['update_seconds']:.1f} s)",
+            flush=True,
+        )
+
+    summary = run_accuracy(cfg, a.out, resume=a.resume, log=log)
+    print(f"{summary['name']}: done after {summary['episodes']} episodes -> {a.out}")
+    return 0
+
+
+def _run_fig11(a: argparse.Namespace) -> int:
+    from hrl.accuracy.fig11 import write_fig11
+
+    path = write_fig11(a.run, a.out, option=a.option, episodes=a.episodes)
+    print(path)
+    return 0
+
+
+def _run_starts(a: argparse.Namespace) -> int:
+    from hrl.montezuma.starts import generate_starts
+
+    starts = generate_starts(x_step=a.x_step, max_starts=a.max_starts, seed=a.seed)
+    starts.save(a.out)
+    print(f"{len(starts)} start states -> {a.out}")
+    return 0
+
+
+def _run_bench(a: argparse.Namespace) -> int:
+    from hrl.bench import run_benchmarks
+
+    for line in run_benchmarks(a.seconds, montezuma=not a.no_montezuma):
+        print(line, flush=True)
+    return 0
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The parser of ``python -m hrl``."""
+    parser = argparse.ArgumentParser(prog="python -m hrl", description="Initiation-set accuracy experiments.")
+    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
+    p = sub.add_parser("accuracy", help="Algorithm 1: accuracy and true size of learned initiation sets")
+    _accuracy_args(p)
+    p.set_defaults(func=_run_accuracy)
+    p = sub.add_parser("fig11", help="Figure 11: initiation set and IVF over the FourRooms grid")
+    p.add_argument("run", type=Path)
+    p.add_argument("--out", type=Path, default=None, help="PNG (default RUN/fig11.png)")
+    p.add_argument("--option", type=int, default=3, help="option index (3: the (14, 14) room)")
+    p.add_argument(
+        "--episodes", type=int, nargs=2, default=None, help="two snapshot episodes (default first, last)"
+    )
+    p.set_defaults(func=_run_fig11)
+    p = sub.add_parser("montezuma-starts", help="rebuild the Montezuma start-state file")
+    p.add_argument("--out", type=Path, required=True)
+    p.add_argument("--x-step", type=int, default=2)
+    p.add_argument("--max-starts", type=int, default=100)
+    p.add_argument("--seed", type=int, default=0)
+    p.set_defaults(func=_run_starts)
+    p = sub.add_parser("bench", help="env steps/s and learner updates/s, symbolic and pixels, both domains")
+    p.add_argument("--seconds", type=float, default=3.0, help="time per measurement")
+    p.add_argument("--no-montezuma", action="store_true")
+    p.set_defaults(func=_run_bench)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    """Entry point; returns the exit code."""
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    if args.command is None:
+        parser.print_help()
+        return 2
+    try:
+        code: int = args.func(args)
+        return code
+    except GraspAffordanceError as exc:
+        print(f"hrl {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print(f"hrl {args.command}: interrupted", file=sys.stderr)
+        return 130
+
+
+__all__ = ["build_parser", "main"]

@@ -1,0 +1,192 @@
+"""Algorithm 1: smoke runs of every method on both domains, exact resume, the CLI, Figure 11, and a seeded
+learning check of the Figure 2 effect (binary accuracy falls as the true set grows; the IVF keeps up)."""
+
+from __future__ import annotations
+
+from dataclasses import replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+import torch
+
+from grasp_affordance.errors import InputError
+from grasp_affordance.learning.trajectory import Trajectory
+from grasp_affordance.runs.rundir import RunDir
+from hrl.accuracy import AccuracyConfig, AccuracyExperiment, list_snapshots, run_accuracy
+from hrl.accuracy.fig11 import write_fig11
+from hrl.cli import main
+from hrl.fourrooms import FourRoomsConfig, FourRoomsDomain, distances_to, shortest_path_actions
+from hrl.montezuma import MontezumaConfig
+from hrl.rainbow import RainbowConfig
+
+torch.set_num_threads(1)
+
+TIMING = ("rollout_seconds", "update_seconds")
+
+
+def _tiny(method: str, env: str = "fourrooms", optimism: str = "none", episodes: int = 2) -> AccuracyConfig:
+    cfg = AccuracyConfig(
+        env=env,  # type: ignore[arg-type]
+        method=method,
+        optimism=optimism,
+        episodes=episodes,
+        fourrooms=FourRoomsConfig(start_stride=26, horizon=8),
+        montezuma=MontezumaConfig(obs="pixels", max_starts=2, horizon=3),
+        rainbow=RainbowConfig(learning_starts=8, max_updates=3, buffer_size=4096),
+        rollout_batch=64,
+        checkpoint_every=1,
+        snapshot_every=1,
+    )
+    init = cfg.initiation
+    ivf = replace(init.ivf, learning_starts=8, min_updates=2, max_updates=3, buffer_size=4096)
+    clf = replace(init.classifier, batch_size=4)
+    return replace(cfg, initiation=replace(init, ivf=ivf, classifier=clf, gestation_period=1))
+
+
+@pytest.mark.parametrize(
+    ("method", "optimism"),
+    [("binary", "none"), ("ivf", "none"), ("ivf", "competence"), ("weighted", "competence")],
+)
+def test_fourrooms_smoke_run_writes_a_run_directory(tmp_path: Path, method: str, optimism: str) -> None:
+    summary = run_accuracy(_tiny(method, optimism=optimism), tmp_path / "run")
+    run = RunDir.open(tmp_path / "run")
+    cols = run.metrics.read_columns()
+    assert list(cols["episode"]) == [1.0, 2.0]
+    for key in ("accuracy", "true_size", "predicted_size", "accuracy_o3", "true_size_o0"):
+        assert np.all((cols[key] >= 0) & (cols[key] <= 1))
+    assert cols["predicted_size"][0] == 1.0  # the gestation period admits every start
+    assert run.finished and summary["episodes"] == 2
+    snaps = list_snapshots(run)
+    assert [e for e, _ in snaps] == [1, 2]
+    with np.load(snaps[-1][1]) as snap:
+        assert snap["decisions"].shape == (10, 4)
+        assert np.isnan(snap["values"]).all() == (method == "binary")
+
+
+@pytest.mark.parametrize("method", ["binary", "ivf", "weighted"])
+def test_montezuma_smoke_run(tmp_path: Path, method: str) -> None:
+    optimism = "none" if method == "binary" else "competence"
+    run_accuracy(_tiny(method, env="montezuma", optimism=optimism, episodes=1), tmp_path / "run")
+    cols = RunDir.open(tmp_path / "run").metrics.read_columns()
+    assert len(cols["episode"]) == 1 and 0 <= cols["accuracy"][0] <= 1
+    assert cols["env_steps"][0] <= 2 * 5 * 3
+
+
+def test_resume_continues_exactly(tmp_path: Path) -> None:
+    cfg = _tiny("weighted", episodes=3)
+    run_accuracy(cfg, tmp_path / "straight")
+    run_accuracy(replace(cfg, episodes=1), tmp_path / "resumed")
+    run_accuracy(cfg, tmp_path / "resumed", resume=True)
+    a = RunDir.open(tmp_path / "straight").metrics.read_rows()
+    b = RunDir.open(tmp_path / "resumed").metrics.read_rows()
+    assert len(a) == len(b) == 3
+    for ra, rb in zip(a, b, strict=True):
+        assert {k: v for k, v in ra.items() if k not in TIMING} == {
+            k: v for k, v in rb.items() if k not in TIMING
+        }
+    with pytest.raises(InputError):
+        run_accuracy(cfg, tmp_path / "straight")  # exists, and no --resume
+    with pytest.raises(InputError):
+        run_accuracy(replace(cfg, seed=5), tmp_path / "straight", resume=True)
+
+
+def test_config_rejects_bad_combinations() -> None:
+    with pytest.raises(InputError):
+        AccuracyConfig(method="binary", optimism="competence")
+    with pytest.raises(InputError):
+        AccuracyConfig(env="antmaze")  # type: ignore[arg-type]
+    with pytest.raises(InputError):
+        AccuracyConfig(method="random")
+    with pytest.raises(InputError):
+        AccuracyConfig(episodes=0)
+
+
+def test_cli_runs_draws_figure_11_and_reports_errors(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    out = tmp_path / "cli"
+    args = ["accuracy", "--method", "ivf", "--episodes", "1", "--out", str(out), "--start-stride", "26"]
+    args += ["--horizon", "5", "--policy-updates", "2", "--ivf-updates", "2", "--gestation", "1"]
+    assert main(args) == 0
+    assert "accuracy" in capsys.readouterr().out
+    png = write_fig11(out)
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert main(["fig11", str(out), "--episodes", "1", "7"]) == 2
+    assert "no snapshot" in capsys.readouterr().err
+    assert main(["accuracy", "--episodes", "1", "--out", str(out)]) == 2  # already a run there
+
+
+class PracticePolicy:
+    """A scripted option policy that improves with training: shortest-path actions with probability
+    ``1 − exp(−updates / k)``, else a random turn or step. Input: FourRooms one-hot state ⊕ goal."""
+
+    def __init__(self, domain: FourRoomsDomain, k: float, seed: int) -> None:
+        self.domain = domain
+        self.k = k
+        self.rng = np.random.default_rng(seed)
+        self.dist = {
+            tuple(int(v) for v in g): distances_to(domain.layout, (int(g[0]), int(g[1])))
+            for g in domain.subgoals
+        }
+        self.updates = 0
+
+    def _decode(self, x: np.ndarray) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        w, h = self.domain.layout.width, self.domain.layout.height
+        cells = np.stack([x[:, :w].argmax(1), x[:, w : w + h].argmax(1)], 1)
+        g = x[:, w + h + 4 :]
+        return cells, x[:, w + h : w + h + 4].argmax(1), np.stack([g[:, :w].argmax(1), g[:, w:].argmax(1)], 1)
+
+    def _best(self, x: np.ndarray) -> np.ndarray:
+        cells, dirs, goals = self._decode(x)
+        out = np.zeros(len(x), dtype=np.int64)
+        for key, dist in self.dist.items():
+            sel = np.all(goals == np.array(key), axis=1)
+            out[sel] = shortest_path_actions(self.domain.layout, dist, cells[sel], dirs[sel])
+        return out
+
+    def act(self, inputs: np.ndarray) -> np.ndarray:
+        skilled = self.rng.random(len(inputs)) < 1 - np.exp(-self.updates / self.k)
+        return np.where(skilled, self._best(inputs), self.rng.integers(0, 3, len(inputs)))
+
+    def greedy(self, inputs: torch.Tensor, goals: torch.Tensor | None = None) -> torch.Tensor:
+        return torch.from_numpy(self._best(inputs.numpy()))
+
+    def observe(self, trajectory: Trajectory) -> None:
+        """Learning is scripted: nothing to store."""
+
+    def update(self) -> dict[str, float]:
+        self.updates += 1
+        return {}
+
+    def state_dict(self) -> dict[str, Any]:
+        return {"updates": self.updates}
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        self.updates = int(state["updates"])
+
+
+def test_binary_accuracy_falls_as_the_policy_improves_while_the_ivf_keeps_up() -> None:
+    """Figure 2's effect with an improving option policy: the true initiation set grows from ~0.05 to ~1; the
+    binary classifier, trained on its old failures, keeps a small set and its accuracy falls; the IVF, a TD
+    evaluation of the current policy, admits far more of the grown set."""
+    base = AccuracyConfig(fourrooms=FourRoomsConfig(start_stride=5), hindsight=False)
+    ivf = replace(base.initiation.ivf, learning_starts=256, min_updates=150, max_updates=150, lr=1e-3)
+    base = replace(base, initiation=replace(base.initiation, ivf=ivf))
+    domain = FourRoomsDomain(base.fourrooms)
+    rows = {}
+    for method in ("binary", "ivf"):
+        experiment = AccuracyExperiment(
+            replace(base, method=method), domain, PracticePolicy(domain, 3.0, seed=0)
+        )
+        rows[method] = [experiment.episode() for _ in range(8)]
+    binary, ivf_rows = rows["binary"], rows["ivf"]
+    for r in (binary, ivf_rows):
+        assert r[0]["true_size"] < 0.15 and r[-1]["true_size"] > 0.9
+    peak = max(r["accuracy"] for r in binary[1:4])
+    late = np.mean([r["accuracy"] for r in binary[-2:]])
+    assert late < peak - 0.2
+    assert np.mean([r["predicted_size"] for r in binary[-2:]]) < 0.5
+    assert np.mean([r["accuracy"] for r in ivf_rows[-2:]]) > late + 0.2
+    assert np.mean([r["predicted_size"] for r in ivf_rows[-2:]]) > 0.5
