@@ -377,3 +377,18 @@ def test_rank_starts_orders_and_writes(tmp_path: Path) -> None:
     assert [r["start"] for r in rows] == ["2", "1", "0", "3"]
     with pytest.raises(InputError, match="one probability and one score per start"):
         rank_starts(np.zeros(3), np.zeros(3), cs)
+
+
+def test_deferred_interrupt_waits_for_the_loop_then_gives_way() -> None:
+    import os
+    import signal
+
+    from grasp_affordance.runs import DeferredInterrupt
+
+    before = signal.getsignal(signal.SIGINT)
+    with DeferredInterrupt("stopping soon") as interrupt:
+        os.kill(os.getpid(), signal.SIGINT)
+        assert interrupt.requested
+        with pytest.raises(KeyboardInterrupt):
+            os.kill(os.getpid(), signal.SIGINT)
+    assert signal.getsignal(signal.SIGINT) is before

@@ -5,6 +5,7 @@ manipulation runner imports them when it builds an env.
 """
 
 from grasp_affordance.runs.checkpoint import (
+    DeferredInterrupt,
     capture_rng,
     checkpoint_path,
     latest_checkpoint,
@@ -23,7 +24,16 @@ from grasp_affordance.runs.config import (
     config_to_dict,
     train_grid,
 )
-from grasp_affordance.runs.evaluation import Episode, Evaluation, Policy, StepCallback, evaluate, run_episode
+from grasp_affordance.runs.evaluation import (
+    Episode,
+    Evaluation,
+    Policy,
+    StepCallback,
+    evaluate,
+    load_candidates,
+    make_env,
+    run_episode,
+)
 from grasp_affordance.runs.hooks import EpisodeEvent, EvaluationEvent, HookList, RolloutEvent, TrainHooks
 from grasp_affordance.runs.metrics import MetricsTable, Value, format_table
 from grasp_affordance.runs.ranking import (
@@ -49,9 +59,7 @@ from grasp_affordance.runs.runner import (
     START_OBSERVATIONS_FILE,
     Trainer,
     TrainResult,
-    load_candidates,
     load_trainer,
-    make_env,
     open_run,
     stored_config,
     train,
@@ -72,6 +80,7 @@ __all__ = [
     "START_OBSERVATIONS_FILE",
     "SUMMARY_FILE",
     "TASKS",
+    "DeferredInterrupt",
     "Episode",
     "EpisodeEvent",
     "Evaluation",

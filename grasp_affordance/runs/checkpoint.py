@@ -4,6 +4,7 @@ A checkpoint is a plain dict (networks, optimisers, replay buffers, learner stat
 written atomically to ``checkpoints/ckpt_<episode>.pt``. Older ones are removed only after the new one is on
 disk, so a crash at any moment leaves at least one complete checkpoint. The files are our own, so they are
 loaded with ``weights_only=False`` (they hold numpy arrays and RNG state dicts, not only tensors).
+``DeferredInterrupt`` lets Ctrl-C wait for a consistent moment to take one.
 """
 
 from __future__ import annotations
@@ -12,8 +13,12 @@ import os
 import pickle
 import random
 import re
+import signal
+import sys
+import threading
 from collections.abc import Mapping
 from pathlib import Path
+from types import FrameType
 from typing import Any
 
 import numpy as np
@@ -71,6 +76,37 @@ def load_checkpoint(path: str | os.PathLike[str]) -> dict[str, Any]:
     return state
 
 
+class DeferredInterrupt:
+    """Within the block, Ctrl-C only sets ``requested``: the loop finishes its step, checkpoints and stops.
+
+    A second Ctrl-C raises ``KeyboardInterrupt`` at once. Outside the main thread (a Ray worker) signals
+    cannot be caught, so there the block changes nothing.
+    """
+
+    def __init__(self, notice: str) -> None:
+        self.notice = notice
+        """Printed on the first Ctrl-C."""
+        self.requested = False
+        """True once Ctrl-C was pressed."""
+        self._previous: Any = None
+
+    def _handler(self, signum: int, frame: FrameType | None) -> None:
+        if self.requested:
+            raise KeyboardInterrupt
+        self.requested = True
+        print(f"\n{self.notice} (Ctrl-C again stops at once)", file=sys.stderr)
+
+    def __enter__(self) -> DeferredInterrupt:
+        if threading.current_thread() is threading.main_thread():
+            self._previous = signal.signal(signal.SIGINT, self._handler)
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        if self._previous is not None:
+            signal.signal(signal.SIGINT, self._previous)
+            self._previous = None
+
+
 def capture_rng(generators: Mapping[str, np.random.Generator]) -> dict[str, Any]:
     """The state of the given generators and of the process-wide ones (python, numpy legacy, torch)."""
     state: dict[str, Any] = {
@@ -100,6 +136,7 @@ def restore_rng(state: Mapping[str, Any], generators: Mapping[str, np.random.Gen
 
 
 __all__ = [
+    "DeferredInterrupt",
     "capture_rng",
     "checkpoint_path",
     "latest_checkpoint",

@@ -15,18 +15,11 @@ stops at once (the last checkpoint stands).
 
 from __future__ import annotations
 
-import signal
-import sys
-import threading
 import time
-from collections.abc import Iterator
-from contextlib import contextmanager
 from dataclasses import dataclass
 from pathlib import Path
-from types import FrameType
 from typing import TYPE_CHECKING, Any
 
-import gymnasium as gym
 import numpy as np
 from numpy.typing import NDArray
 from tqdm import tqdm
@@ -36,6 +29,7 @@ from grasp_affordance.errors import InputError
 from grasp_affordance.initiation import ActionSpec, make_learner, sample_start
 from grasp_affordance.learning import TD3, set_torch_threads
 from grasp_affordance.runs.checkpoint import (
+    DeferredInterrupt,
     capture_rng,
     latest_checkpoint,
     load_checkpoint,
@@ -43,7 +37,7 @@ from grasp_affordance.runs.checkpoint import (
     save_checkpoint,
 )
 from grasp_affordance.runs.config import TrainConfig, config_from_dict, config_to_dict
-from grasp_affordance.runs.evaluation import Evaluation, evaluate, run_episode
+from grasp_affordance.runs.evaluation import Evaluation, evaluate, load_candidates, make_env, run_episode
 from grasp_affordance.runs.hooks import EpisodeEvent, EvaluationEvent, HookList, RolloutEvent, TrainHooks
 from grasp_affordance.runs.ranking import initiation_probability
 from grasp_affordance.runs.rundir import CONFIG_FILE, RunDir
@@ -54,30 +48,6 @@ if TYPE_CHECKING:
 RUNNER = "manipulation"
 """The ``runner`` name this loop writes into ``config.json``."""
 START_OBSERVATIONS_FILE = "start_observations.npy"
-
-
-def load_candidates(config: TrainConfig) -> CandidateSet:
-    """The start states of ``config``: its candidate file, or the task's shipped one."""
-    # Imported here, not at the top: robosuite and the grasp pipeline are slow to load, and the hrl runners
-    # import this package without ever building a manipulation env.
-    from grasp_affordance.envs import default_candidates_path
-    from grasp_affordance.grasps.candidates import CandidateSet
-
-    path = Path(config.candidates) if config.candidates else default_candidates_path(config.task)
-    return CandidateSet.load(path)
-
-
-def make_env(config: TrainConfig, candidates: CandidateSet | None = None) -> gym.Env[Any, Any]:
-    """The task env of ``config`` with its reward and horizon, on ``candidates`` (default: the config's)."""
-    import grasp_affordance.envs as envs
-
-    candidates = candidates if candidates is not None else load_candidates(config)
-    horizon = config.max_episode_steps if config.max_episode_steps is not None else envs.EnvConfig().horizon
-    try:
-        env_config = envs.EnvConfig(reward=config.reward, horizon=horizon)
-    except InputError as exc:
-        raise InputError(f"max_episode_steps {horizon} does not fit the task: {exc}") from None
-    return gym.make(envs.ENV_IDS[config.task], candidates=candidates, config=env_config)
 
 
 class Trainer:
@@ -131,7 +101,6 @@ class Trainer:
         self.last_eval: dict[str, float | int] | None = None
         self._segment_start = time.perf_counter()
         self._at_boundary = True
-        self._stop_requested = False
 
     # -- set-up -------------------------------------------------------------------------------------------
     def _start_observations(self) -> NDArray[np.float32]:
@@ -276,9 +245,9 @@ class Trainer:
         total = self.config.episodes
         bar = tqdm(total=total, initial=self.episode, unit="ep", disable=not progress, dynamic_ncols=True)
         try:
-            with self._deferred_interrupt():
+            with DeferredInterrupt("finishing this episode, then a checkpoint") as interrupt:
                 while self.episode < total:
-                    if self._stop_requested:
+                    if interrupt.requested:
                         raise KeyboardInterrupt
                     self._at_boundary = False
                     event = self.train_episode()
@@ -302,24 +271,6 @@ class Trainer:
         summary = self.summary()
         self.run.write_summary(summary)
         return summary
-
-    @contextmanager
-    def _deferred_interrupt(self) -> Iterator[None]:
-        if threading.current_thread() is not threading.main_thread():
-            yield
-            return
-
-        def handler(signum: int, frame: FrameType | None) -> None:
-            if self._stop_requested:
-                raise KeyboardInterrupt
-            self._stop_requested = True
-            print("\nfinishing this episode, then a checkpoint (Ctrl-C again stops at once)", file=sys.stderr)
-
-        previous = signal.signal(signal.SIGINT, handler)
-        try:
-            yield
-        finally:
-            signal.signal(signal.SIGINT, previous)
 
     def summary(self) -> dict[str, Any]:
         """Headline numbers of the run so far."""
@@ -437,9 +388,7 @@ __all__ = [
     "START_OBSERVATIONS_FILE",
     "TrainResult",
     "Trainer",
-    "load_candidates",
     "load_trainer",
-    "make_env",
     "open_run",
     "stored_config",
     "train",
