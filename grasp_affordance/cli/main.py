@@ -34,17 +34,11 @@ class _Command(Protocol):
     def run(self, args: argparse.Namespace) -> int: ...
 
 
-def _available() -> dict[str, tuple[_Command, str]]:
-    found: dict[str, tuple[_Command, str]] = {}
-    for name, (module_name, help_text) in COMMANDS.items():
-        try:
-            module = importlib.import_module(module_name)
-        except ModuleNotFoundError as exc:
-            if exc.name == module_name:
-                continue  # a command whose module is not part of this build
-            raise
-        found[name] = (cast(_Command, module), help_text)
-    return found
+def _commands() -> dict[str, tuple[_Command, str]]:
+    return {
+        name: (cast(_Command, importlib.import_module(module_name)), help_text)
+        for name, (module_name, help_text) in COMMANDS.items()
+    }
 
 
 def build_parser() -> tuple[argparse.ArgumentParser, dict[str, _Command]]:
@@ -55,7 +49,7 @@ def build_parser() -> tuple[argparse.ArgumentParser, dict[str, _Command]]:
     )
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     commands: dict[str, _Command] = {}
-    for name, (command, help_text) in _available().items():
+    for name, (command, help_text) in _commands().items():
         p = sub.add_parser(name, help=help_text, description=help_text)
         command.add_arguments(p)
         commands[name] = command
