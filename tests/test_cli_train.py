@@ -62,6 +62,21 @@ def test_train_resume_extends_the_run(
     assert "success_rate" in printed and "training.png" in printed
 
 
+def test_no_training_settings_means_the_default_run(
+    trained: Trained, tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
+) -> None:
+    import grasp_affordance.cli.train as train_command
+
+    _, candidates, _, _ = trained
+    # The real default trains for minutes on the shipped candidates; the mechanism is the same with a tiny one.
+    tiny = dict(zip(TINY[:-1:2], TINY[1:-1:2], strict=True))
+    settings = {k.removeprefix("--").replace("-", "_"): int(v) for k, v in tiny.items()}
+    monkeypatch.setattr(train_command, "DEFAULT_RUN", {**settings, "candidates": str(candidates)})
+    assert main(["train", "--out", str(tmp_path / "d"), "--no-progress"]) == 0
+    assert "no training settings given" in capsys.readouterr().out
+    assert RunDir.open(tmp_path / "d").read_summary()["episodes"] == 2
+
+
 def test_eval_and_rank(trained: Trained, capsys: pytest.CaptureFixture[str]) -> None:
     _, _, out, _ = trained
     assert main(["eval", str(out), "--all"]) == 0

@@ -1,11 +1,12 @@
 """``grasp-affordance train``: train a task's skill and its initiation learner into a run directory.
 
-With no arguments at all it runs the embedded default: a short real training of DOOR from the shipped
-candidates (weighted classifier with count bonus, 60 episodes, evaluated every 20 on a 10-start subset;
-one to three minutes on two CPU cores) into ``runs/default``, continued there if it exists. Every run ends
-with a summary table and a PNG of its curves (``training.png`` in the run directory). ``--rerun FILE.rrd``
-records, while training, each start's initiation probability at its grasp position, the episode outcomes
-and now and then a rollout.
+Without any training setting (no arguments at all, or only ``--out``, ``--rerun``, ``--no-progress``) it runs
+the embedded default: a short real training of DOOR from the shipped candidates (weighted classifier with
+count bonus, 60 episodes, evaluated every 20 on a 10-start subset; one to three minutes on two CPU cores)
+into ``--out``, or into ``runs/default`` (continued there if it exists). Every run ends with a summary table
+and a PNG of its curves (``training.png`` in the run directory). ``--rerun FILE.rrd`` records, while
+training, each start's initiation probability at its grasp position, the episode outcomes and now and then
+a rollout.
 """
 
 from __future__ import annotations
@@ -105,10 +106,13 @@ def run(args: argparse.Namespace) -> int:
 
     given = {option: getattr(args, option) for option in OPTIONS if getattr(args, option) is not None}
     out, resume = args.out, args.resume
-    if not given and out is None and not resume and args.rerun is None:
-        given, out = dict(DEFAULT_RUN), DEFAULT_OUT
-        resume = (Path(out) / CONFIG_FILE).is_file()
-        print(f"no arguments: the default run ({', '.join(f'{k}={v}' for k, v in given.items())}) into {out}")
+    if not given and not resume:
+        given = dict(DEFAULT_RUN)
+        if out is None:
+            out = DEFAULT_OUT
+            resume = (Path(out) / CONFIG_FILE).is_file()
+        settings = ", ".join(f"{k}={v}" for k, v in given.items())
+        print(f"no training settings given: the default run ({settings}) into {out}")
     if resume and out is None:
         raise InputError("--resume needs --out RUN_DIR, the run to continue")
     config = build_config(given, stored_config(out) if resume else None)
