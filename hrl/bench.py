@@ -2,7 +2,8 @@
 
 Env steps are option rollouts under a uniformly random policy (batched as the runner does); learner updates
 are gradient steps of the shared Rainbow policy and of the IVF on replay filled with random transitions of
-the domain's input shape. Each figure is measured for about ``seconds`` of wall time on one torch thread.
+the domain's input shape. Each figure is measured for about ``seconds`` of wall time on one torch thread,
+after one untimed warm-up call. Wall time: on a shared machine the figures fall with the load.
 """
 
 from __future__ import annotations
@@ -22,6 +23,7 @@ from hrl.rainbow.agent import Rainbow, RainbowConfig
 
 
 def _rate(work: Callable[[], int], seconds: float) -> float:
+    work()  # warm-up: emulators, torch kernels and allocations are made once, outside the timing
     done, start = 0, time.perf_counter()
     while True:
         done += work()
@@ -102,11 +104,13 @@ def run_benchmarks(seconds: float = 3.0, montezuma: bool = True) -> Iterator[str
     for name, make, batch in domains:
         domain = make()
         domain.start_states()  # builds any render tables outside the timing
+        wall, cpu = time.perf_counter(), time.process_time()
         steps = _env_rate(domain, seconds, batch)
         rainbow, ivf = _update_rates(domain, seconds)
+        share = (time.process_time() - cpu) / (time.perf_counter() - wall)
         yield (
             f"{name:20s} env {steps:9.0f} steps/s (random policy, batch {batch})   "
-            f"rainbow {rainbow:6.1f} updates/s   ivf {ivf:6.1f} updates/s (batch 32)"
+            f"rainbow {rainbow:6.1f} updates/s   ivf {ivf:6.1f} updates/s (batch 32)   cpu share {share:.2f}"
         )
 
 

@@ -79,7 +79,7 @@ def _accuracy_config(a: argparse.Namespace):  # type: ignore[no-untyped-def]
         cfg = replace(cfg, fourrooms=replace(fr, horizon=a.horizon) if a.horizon else fr)
     else:
         mz = replace(cfg.montezuma, obs=a.obs or "pixels", max_starts=a.max_starts)
-        cfg = replace(cfg, montezuma=replace(mz, horizon=a.horizon) if a.horizon else mz, rollout_batch=64)
+        cfg = replace(cfg, montezuma=replace(mz, horizon=a.horizon) if a.horizon else mz)
     rb = cfg.rainbow
     if a.policy_updates is not None:
         rb = replace(rb, max_updates=a.policy_updates)

@@ -1,6 +1,13 @@
 """Algorithm 1 (App. C.1): accuracy and true size of learned initiation sets, as run directories."""
 
-from hrl.accuracy.config import ENVS, AccuracyConfig, EnvName, encoders_for, paper_initiation
+from hrl.accuracy.config import (
+    DEFAULT_ROLLOUT_BATCH,
+    ENVS,
+    AccuracyConfig,
+    EnvName,
+    encoders_for,
+    paper_initiation,
+)
 from hrl.accuracy.experiment import AccuracyExperiment, OptionPolicy, make_domain
 from hrl.accuracy.initiation import (
     METHODS,
@@ -9,7 +16,6 @@ from hrl.accuracy.initiation import (
     Optimism,
     OptionInitiationSets,
     OptionIVF,
-    SharedIVFWeightedClassifier,
 )
 from hrl.accuracy.relabel import hindsight_trajectory, option_trajectory, stack_goal
 from hrl.accuracy.runner import (
@@ -23,6 +29,7 @@ from hrl.accuracy.runner import (
 )
 
 __all__ = [
+    "DEFAULT_ROLLOUT_BATCH",
     "ENVS",
     "METHODS",
     "OPTIMISMS",
@@ -36,7 +43,6 @@ __all__ = [
     "OptionIVF",
     "OptionInitiationSets",
     "OptionPolicy",
-    "SharedIVFWeightedClassifier",
     "encoders_for",
     "hindsight_trajectory",
     "list_snapshots",

@@ -15,6 +15,8 @@ from hrl.rainbow.agent import RainbowConfig
 
 EnvName = Literal["fourrooms", "montezuma"]
 ENVS: tuple[EnvName, ...] = ("fourrooms", "montezuma")
+DEFAULT_ROLLOUT_BATCH: dict[str, int] = {"fourrooms": 2048, "montezuma": 64}
+"""Rollouts held at once: a whole FourRooms sweep (tiny states); Montezuma pixel rollouts hold 201 stacks each."""
 
 
 def paper_initiation() -> LearnerConfig:
@@ -102,8 +104,9 @@ class AccuracyConfig:
     """Initiation learner settings; encoders left at their default are replaced by the domain's."""
     hindsight: bool = True
     """Also give the policy and the IVF each executed trajectory relabelled with its final state as goal."""
-    rollout_batch: int = 2048
-    """Rollouts run in lock-step per policy call (a speed knob: results do not depend on it)."""
+    rollout_batch: int | None = None
+    """Rollouts kept in memory and run in lock-step per policy call; ``None``: ``DEFAULT_ROLLOUT_BATCH`` of the
+    domain (a speed and memory knob: results do not depend on it)."""
     checkpoint_every: int = 10
     """Write a checkpoint every this many episodes (and after the last)."""
     keep_checkpoints: int = 1
@@ -125,9 +128,11 @@ class AccuracyConfig:
             raise InputError("competence progress needs an IVF: use it with method 'ivf' or 'weighted'")
         if self.seed < 0:
             raise InputError(f"seed must be >= 0, got {self.seed}")
-        for name in ("episodes", "rollout_batch", "checkpoint_every", "keep_checkpoints", "snapshot_every"):
+        for name in ("episodes", "checkpoint_every", "keep_checkpoints", "snapshot_every"):
             if getattr(self, name) < 1:
                 raise InputError(f"{name} must be >= 1, got {getattr(self, name)}")
+        if self.rollout_batch is not None and self.rollout_batch < 1:
+            raise InputError(f"rollout_batch must be None or >= 1, got {self.rollout_batch}")
         if self.torch_threads < 1:
             raise InputError(f"torch_threads must be >= 1, got {self.torch_threads}")
 
@@ -138,4 +143,4 @@ class AccuracyConfig:
         return f"{self.env}_{obs}_{self.method}_{self.optimism}_s{self.seed}"
 
 
-__all__ = ["ENVS", "AccuracyConfig", "EnvName", "encoders_for", "paper_initiation"]
+__all__ = ["DEFAULT_ROLLOUT_BATCH", "ENVS", "AccuracyConfig", "EnvName", "encoders_for", "paper_initiation"]

@@ -18,7 +18,7 @@ from torch import Tensor
 
 from grasp_affordance.learning.trajectory import Trajectory
 from grasp_affordance.runs.checkpoint import capture_rng, restore_rng
-from hrl.accuracy.config import AccuracyConfig, encoders_for
+from hrl.accuracy.config import DEFAULT_ROLLOUT_BATCH, AccuracyConfig, encoders_for
 from hrl.accuracy.initiation import OptionInitiationSets
 from hrl.accuracy.relabel import hindsight_trajectory, option_trajectory, stack_goal
 from hrl.domain import OptionDomain
@@ -119,8 +119,9 @@ class AccuracyExperiment:
         x = self.decisions()
         y = np.zeros_like(x)
         steps = executed = 0
-        for lo in range(0, len(x), cfg.rollout_batch):
-            idx = np.arange(lo, min(lo + cfg.rollout_batch, len(x)))
+        batch = cfg.rollout_batch or DEFAULT_ROLLOUT_BATCH[cfg.env]
+        for lo in range(0, len(x), batch):
+            idx = np.arange(lo, min(lo + batch, len(x)))
             rollouts = d.rollout(self.pair_starts[idx], self.pair_options[idx], self._act, self.rng)
             for i, r in zip(idx, rollouts, strict=True):
                 y[i] = r.success

@@ -69,23 +69,6 @@ class OptionIVF:
         """Nothing to restore: the shared IVF is saved once by :class:`OptionInitiationSets`."""
 
 
-class SharedIVFWeightedClassifier(WeightedClassifier):
-    """The Eq. 1 classifier of one option whose IVF is shared: it reads the IVF's values for its weights but
-    neither feeds, updates nor saves it (the runner does that once for all options)."""
-
-    def observe(self, trajectory: Trajectory) -> None:
-        BinaryClassifier.observe(self, trajectory)
-
-    def update(self) -> dict[str, float]:
-        return BinaryClassifier.update(self)
-
-    def state_dict(self) -> dict[str, Any]:
-        return BinaryClassifier.state_dict(self)
-
-    def load_state_dict(self, state: dict[str, Any]) -> None:
-        BinaryClassifier.load_state_dict(self, state)
-
-
 class OptionInitiationSets:
     """Per-option initiation learners (each in a gestation period) plus the shared IVF they may read.
 
@@ -144,7 +127,7 @@ class OptionInitiationSets:
                 inner = OptionIVF(self.ivf)
             else:
                 assert self.ivf is not None
-                inner = SharedIVFWeightedClassifier(
+                inner = WeightedClassifier(
                     self.input_shape,
                     self.ivf,
                     cfg.classifier,
@@ -152,6 +135,7 @@ class OptionInitiationSets:
                     seed + o,
                     weight_bonus=bonus,
                     view=classifier_view,
+                    owns_ivf=False,
                 )
             learners.append(Gestation(inner, cfg.gestation_period) if cfg.gestation_period > 0 else inner)
         self.learners = learners
@@ -217,5 +201,4 @@ __all__ = [
     "Optimism",
     "OptionIVF",
     "OptionInitiationSets",
-    "SharedIVFWeightedClassifier",
 ]

@@ -18,7 +18,7 @@ from numpy.typing import NDArray
 from grasp_affordance.errors import InputError
 from hrl.domain import ActFn, OptionRollout
 from hrl.fourrooms.layout import DIRECTIONS, OPTION_NAMES, ROOM_CENTRES, FourRoomsLayout, load_layout
-from hrl.fourrooms.render import IMAGE_SIZE, render_table
+from hrl.fourrooms.render import IMAGE_SIZE, PoseImages
 
 ObsMode = Literal["symbolic", "pixels"]
 OBS_MODES: tuple[ObsMode, ...] = ("symbolic", "pixels")
@@ -98,8 +98,8 @@ class FourRoomsDomain:
             self.state_shape, self.goal_shape, self.state_dtype = (4,), (2,), np.float32
 
     @cached_property
-    def _images(self) -> NDArray[np.uint8]:
-        return render_table(self.layout, self.cfg.keep_goal_tile)
+    def _images(self) -> PoseImages:
+        return PoseImages(self.layout, self.cfg.keep_goal_tile)
 
     @property
     def n_starts(self) -> int:
@@ -118,7 +118,7 @@ class FourRoomsDomain:
     def observe(self, cells: NDArray[np.int64], dirs: NDArray[np.int64]) -> NDArray[Any]:
         """Observations of agents at ``cells`` ``(B, 2)`` facing ``dirs`` ``(B,)``: ``(B, *state_shape)``."""
         if self.cfg.obs == "pixels":
-            return self._images[cells[:, 1], cells[:, 0], dirs][:, None]
+            return self._images(cells, dirs)[:, None]
         if self.cfg.encoding == "normalised":
             angle = dirs * (np.pi / 2)
             turn = np.stack([np.cos(angle), np.sin(angle)], axis=1).astype(np.float32)
