@@ -10,8 +10,12 @@ import sys
 from collections.abc import Mapping, Sequence
 from dataclasses import replace
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from grasp_affordance.errors import GraspAffordanceError
+
+if TYPE_CHECKING:
+    from hrl.accuracy.config import AccuracyConfig
 
 
 def _accuracy_args(p: argparse.ArgumentParser) -> None:
@@ -53,11 +57,28 @@ def _accuracy_args(p: argparse.ArgumentParser) -> None:
     p.add_argument(
         "--gestation", type=int, default=None, help="gestation period (default 5; authors' code 10)"
     )
+    p.add_argument(
+        "--ivf-readout",
+        choices=("policy", "max"),
+        default=None,
+        help="V = Q(s, pi(s)) (paper, default) or max_a Q (code)",
+    )
+    p.add_argument(
+        "--classifier-examples",
+        choices=("next_states", "start"),
+        default=None,
+        help="classifier examples: s_1..s_T of each trajectory (authors' code, default) or s_0 only",
+    )
+    p.add_argument(
+        "--no-hindsight", action="store_true", help="no final-state relabelled copies (the authors used them)"
+    )
+    p.add_argument("--end-on-life-loss", action="store_true", help="Montezuma: a lost life ends the rollout")
     p.add_argument("--checkpoint-every", type=int, default=10)
     p.add_argument("--snapshot-every", type=int, default=10)
 
 
-def _accuracy_config(a: argparse.Namespace):  # type: ignore[no-untyped-def]
+def accuracy_config(a: argparse.Namespace) -> AccuracyConfig:
+    """The ``AccuracyConfig`` the ``accuracy`` command's arguments describe."""
     from hrl.accuracy.config import AccuracyConfig
 
     cfg = AccuracyConfig(
@@ -78,7 +99,9 @@ def _accuracy_config(a: argparse.Namespace):  # type: ignore[no-untyped-def]
         )
         cfg = replace(cfg, fourrooms=replace(fr, horizon=a.horizon) if a.horizon else fr)
     else:
-        mz = replace(cfg.montezuma, obs=a.obs or "pixels", max_starts=a.max_starts)
+        mz = replace(
+            cfg.montezuma, obs=a.obs or "pixels", max_starts=a.max_starts, end_on_life_loss=a.end_on_life_loss
+        )
         cfg = replace(cfg, montezuma=replace(mz, horizon=a.horizon) if a.horizon else mz)
     rb = cfg.rainbow
     if a.policy_updates is not None:
@@ -93,16 +116,20 @@ def _accuracy_config(a: argparse.Namespace):  # type: ignore[no-untyped-def]
         ivf = replace(ivf, gamma=a.ivf_gamma)
     if a.threshold is not None:
         ivf = replace(ivf, threshold=a.threshold)
+    if a.ivf_readout is not None:
+        ivf = replace(ivf, discrete_readout=a.ivf_readout)
     init = replace(init, ivf=ivf)
+    if a.classifier_examples is not None:
+        init = replace(init, classifier=replace(init.classifier, examples=a.classifier_examples))
     if a.gestation is not None:
         init = replace(init, gestation_period=a.gestation)
-    return replace(cfg, rainbow=rb, initiation=init)
+    return replace(cfg, rainbow=rb, initiation=init, hindsight=not a.no_hindsight)
 
 
 def _run_accuracy(a: argparse.Namespace) -> int:
     from hrl.accuracy.runner import run_accuracy
 
-    cfg = _accuracy_config(a)
+    cfg = accuracy_config(a)
 
     def log(episode: int, row: Mapping[str, float]) -> None:
         print(
@@ -187,4 +214,4 @@ def main(argv: Sequence[str] | None = None) -> int:
         return 130
 
 
-__all__ = ["build_parser", "main"]
+__all__ = ["accuracy_config", "build_parser", "main"]

@@ -190,3 +190,17 @@ def test_binary_accuracy_falls_as_the_policy_improves_while_the_ivf_keeps_up() -
     assert np.mean([r["predicted_size"] for r in binary[-2:]]) < 0.5
     assert np.mean([r["accuracy"] for r in ivf_rows[-2:]]) > late + 0.2
     assert np.mean([r["predicted_size"] for r in ivf_rows[-2:]]) > 0.5
+
+
+def test_cli_flags_select_the_authors_choices() -> None:
+    from hrl.cli import accuracy_config, build_parser
+
+    paper = accuracy_config(build_parser().parse_args(["accuracy", "--out", "x"]))
+    assert paper.initiation.gestation_period == 5 and paper.initiation.ivf.threshold == 0.5
+    assert paper.initiation.ivf.discrete_readout == "policy" and paper.initiation.weighted.improvement_prior
+    argv = ["accuracy", "--out", "x", "--env", "montezuma", "--gestation", "10", "--threshold", "0.4"]
+    argv += ["--ivf-readout", "max", "--ivf-gamma", "1", "--end-on-life-loss", "--no-hindsight"]
+    code = accuracy_config(build_parser().parse_args(argv))
+    assert code.initiation.gestation_period == 10 and code.initiation.ivf.threshold == 0.4
+    assert code.initiation.ivf.discrete_readout == "max" and code.initiation.ivf.gamma == 1.0
+    assert code.montezuma.end_on_life_loss and code.montezuma.obs == "pixels" and not code.hindsight
