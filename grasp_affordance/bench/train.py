@@ -1,5 +1,5 @@
 """Throughput of training: the bare env, our TD3 update, our whole loop, and Stable-Baselines3's TD3 on the same
-task, network and batch, measured in one process one after the other.
+task, network and batch, measured in one process in interleaved rounds.
 
 Targets: the loop reaches at least 80 % of ``1 / (t_env + t_update)`` (it adds little beyond stepping the env
 and updating TD3 once per step), and our TD3 update is at least 1.5 times as fast as SB3's. ``t_env`` is the
@@ -10,6 +10,7 @@ timed with the ``random`` learner, so that it measures the runner, not an initia
 from __future__ import annotations
 
 import dataclasses
+import statistics
 import tempfile
 import time
 from dataclasses import asdict, dataclass
@@ -37,7 +38,7 @@ class TrainBenchResult:
     task: str
     """Task benchmarked."""
     steps: int
-    """Agent steps timed per measurement."""
+    """Agent steps timed per part, over all rounds."""
     batch: int
     """TD3 batch size."""
     torch_threads: int
@@ -85,7 +86,7 @@ class TrainBenchResult:
         ratio = self.td3_updates_per_s / self.sb3_updates_per_s
         return "\n".join(
             [
-                f"train benchmark: {self.task}, {self.steps} steps per measurement, batch {self.batch}, "
+                f"train benchmark: {self.task}, {self.steps} steps per part (medians over rounds), batch {self.batch}, "
                 f"{self.torch_threads} torch thread(s)",
                 f"  env.step (random actions)      {self.env_step_per_s:8.1f} steps/s",
                 f"  env incl. resets + pregrasp    {self.env_per_s:8.1f} steps/s",
@@ -100,97 +101,102 @@ class TrainBenchResult:
         )
 
 
-def _bare_env(config: TrainConfig, steps: int, rng: np.random.Generator) -> tuple[float, float]:
-    env = make_env(config)
-    try:
-        n_starts = len(env.unwrapped.candidates)  # type: ignore[attr-defined]
+class _BareEnv:
+    """The env alone under uniform random actions, continued from chunk to chunk."""
+
+    def __init__(self, config: TrainConfig, rng: np.random.Generator) -> None:
+        self.env = make_env(config)
+        self.rng = rng
+        self.n_starts = len(self.env.unwrapped.candidates)  # type: ignore[attr-defined]
+        self.done = True
+
+    def chunk(self, steps: int) -> tuple[float, float]:
+        """``(env.step calls per s, agent steps per s with resets)`` over ``steps`` steps."""
         stepping = 0.0
         start = time.perf_counter()
-        done, taken = True, 0
-        while taken < steps:
-            if done:
-                env.reset(options={"start": int(rng.integers(n_starts))})
-            action = rng.uniform(-1, 1, size=env.action_space.shape).astype(np.float32)
+        for _ in range(steps):
+            if self.done:
+                self.env.reset(options={"start": int(self.rng.integers(self.n_starts))})
+            action = self.rng.uniform(-1, 1, size=self.env.action_space.shape).astype(np.float32)
             t = time.perf_counter()
-            _, _, terminated, truncated, _ = env.step(action)
+            _, _, terminated, truncated, _ = self.env.step(action)
             stepping += time.perf_counter() - t
-            done = terminated or truncated
-            taken += 1
-        total = time.perf_counter() - start
-    finally:
-        env.close()
-    return steps / stepping, steps / total
+            self.done = terminated or truncated
+        return steps / stepping, steps / (time.perf_counter() - start)
 
 
-def _our_loop(config: TrainConfig, steps: int) -> float:
-    with tempfile.TemporaryDirectory() as tmp:
-        run = RunDir.create(Path(tmp) / "run", "bench", config_to_dict(config))
-        trainer = Trainer(config, run)
-        try:
-            while trainer.total_steps < config.td3.learning_starts:
-                trainer.train_episode()
-            first, start = trainer.total_steps, time.perf_counter()
-            while trainer.total_steps - first < steps:
-                run.metrics.append([trainer.train_episode().row])
-            return (trainer.total_steps - first) / (time.perf_counter() - start)
-        finally:
-            trainer.close()
+class _OurLoop:
+    """Our training loop (episodes, updates, metrics rows), past its random-action warm-up."""
+
+    def __init__(self, config: TrainConfig, root: Path) -> None:
+        self.run = RunDir.create(root / "run", "bench", config_to_dict(config))
+        self.trainer = Trainer(config, self.run)
+        while self.trainer.total_steps < config.td3.learning_starts:
+            self.trainer.train_episode()
+
+    def chunk(self, steps: int) -> float:
+        """Agent steps per second over at least ``steps`` steps (whole episodes)."""
+        first, start = self.trainer.total_steps, time.perf_counter()
+        while self.trainer.total_steps - first < steps:
+            self.run.metrics.append([self.trainer.train_episode().row])
+        return (self.trainer.total_steps - first) / (time.perf_counter() - start)
 
 
-def _sb3_learn(config: TrainConfig, steps: int, seed: int) -> float:
-    from stable_baselines3 import TD3 as SB3TD3
-    from stable_baselines3.common.callbacks import BaseCallback
-    from stable_baselines3.common.noise import NormalActionNoise
+class _SB3Learn:
+    """SB3's TD3 on our env with our TD3 settings, past its random-action warm-up."""
 
-    class _Clock(BaseCallback):  # type: ignore[misc]
-        def __init__(self, warmup: int) -> None:
-            super().__init__()
-            self.warmup = warmup
-            self.started: tuple[int, float] | None = None
+    def __init__(self, config: TrainConfig, buffer_size: int, seed: int) -> None:
+        from stable_baselines3 import TD3 as SB3TD3
+        from stable_baselines3.common.noise import NormalActionNoise
 
-        def _on_step(self) -> bool:
-            if self.started is None and self.num_timesteps >= self.warmup:
-                self.started = (self.num_timesteps, time.perf_counter())
-            return True
+        td3 = config.td3
+        self.env = make_env(config)
+        act_dim = int(np.prod(self.env.action_space.shape or (1,)))
+        self.model = SB3TD3(
+            "MlpPolicy",
+            self.env,
+            learning_rate=td3.actor_lr,
+            buffer_size=buffer_size,
+            learning_starts=td3.learning_starts,
+            batch_size=td3.batch_size,
+            tau=td3.tau,
+            gamma=td3.gamma,
+            train_freq=1,
+            gradient_steps=1,
+            action_noise=NormalActionNoise(np.zeros(act_dim), td3.exploration_sigma * np.ones(act_dim)),
+            policy_delay=td3.policy_delay,
+            target_policy_noise=td3.policy_noise,
+            target_noise_clip=td3.noise_clip,
+            policy_kwargs={"net_arch": list(td3.hidden)},
+            seed=seed,
+            device="cpu",
+        )
+        self.model.learn(total_timesteps=td3.learning_starts)
 
-    td3 = config.td3
-    env = make_env(config)
-    act_dim = int(np.prod(env.action_space.shape or (1,)))
-    model = SB3TD3(
-        "MlpPolicy",
-        env,
-        learning_rate=td3.actor_lr,
-        buffer_size=td3.learning_starts + steps + 1,
-        learning_starts=td3.learning_starts,
-        batch_size=td3.batch_size,
-        tau=td3.tau,
-        gamma=td3.gamma,
-        train_freq=1,
-        gradient_steps=1,
-        action_noise=NormalActionNoise(np.zeros(act_dim), td3.exploration_sigma * np.ones(act_dim)),
-        policy_delay=td3.policy_delay,
-        target_policy_noise=td3.policy_noise,
-        target_noise_clip=td3.noise_clip,
-        policy_kwargs={"net_arch": list(td3.hidden)},
-        seed=seed,
-        device="cpu",
-    )
-    clock = _Clock(td3.learning_starts)
-    try:
-        model.learn(total_timesteps=td3.learning_starts + steps, callback=clock)
-    finally:
-        env.close()
-    assert clock.started is not None
-    first, start = clock.started
-    return (model.num_timesteps - first) / (time.perf_counter() - start)
+    def chunk(self, steps: int) -> float:
+        """Agent steps per second of ``learn`` over ``steps`` steps."""
+        start = time.perf_counter()
+        self.model.learn(total_timesteps=steps, reset_num_timesteps=False)
+        return steps / (time.perf_counter() - start)
 
 
 def run_train_benchmark(
-    steps: int = 2000, task: str = "door", candidates: str = "", seed: int = 0, batch: int = 256
+    steps: int = 2000,
+    task: str = "door",
+    candidates: str = "",
+    seed: int = 0,
+    batch: int = 256,
+    repeats: int = 3,
 ) -> TrainBenchResult:
-    """Time every part of training for ``steps`` agent steps each (the loop after ``batch`` warm-up steps)."""
-    if steps < 1 or batch < 1:
-        raise InputError(f"steps and batch must be at least 1, got {steps} and {batch}")
+    """Time every part of training for ``steps`` agent steps each (``batch`` warm-up steps first).
+
+    The machine may be shared, so the parts are timed in ``repeats`` rounds of ``steps / repeats`` steps, one
+    part after the other within a round, and each figure is the median over the rounds: every part then sees
+    the same spread of load, which keeps their ratios meaningful.
+    """
+    if min(steps, batch, repeats) < 1 or steps < repeats:
+        raise InputError(f"need steps >= repeats >= 1 and batch >= 1, got {steps}, {repeats}, {batch}")
+    buffer_size = batch + 2 * steps
     config = TrainConfig(
         task=task,
         learner="random",
@@ -199,26 +205,44 @@ def run_train_benchmark(
         episodes=10**9,
         candidates=candidates,
         td3=dataclasses.replace(
-            TD3Config(), batch_size=batch, learning_starts=batch, buffer_size=batch + 2 * steps
+            TD3Config(), batch_size=batch, learning_starts=batch, buffer_size=buffer_size
         ),
     )
     set_torch_threads(config.torch_threads)
-    rng = np.random.default_rng(seed)
-    env_step_rate, env_rate = _bare_env(config, steps, rng)
-    updates = run_td3_update_benchmark(batch=batch, n_updates=min(steps, 500), seed=seed)
-    loop = _our_loop(config, steps)
-    sb3_learn = _sb3_learn(config, steps, seed)
+    chunk = steps // repeats
+    rounds: dict[str, list[float]] = {k: [] for k in ("step", "env", "ours", "sb3", "loop", "sb3_learn")}
+    with tempfile.TemporaryDirectory() as tmp:
+        bare = _BareEnv(config, np.random.default_rng(seed))
+        loop = _OurLoop(config, Path(tmp))
+        sb3 = _SB3Learn(config, buffer_size, seed)
+        try:
+            for _ in range(repeats):
+                step_rate, env_rate = bare.chunk(chunk)
+                updates = run_td3_update_benchmark(
+                    batch=batch, n_updates=min(chunk, 300), seed=seed, repeats=1
+                )
+                rounds["step"].append(step_rate)
+                rounds["env"].append(env_rate)
+                rounds["ours"].append(updates.ours_updates_per_s)
+                rounds["sb3"].append(updates.sb3_updates_per_s)
+                rounds["loop"].append(loop.chunk(chunk))
+                rounds["sb3_learn"].append(sb3.chunk(chunk))
+        finally:
+            bare.env.close()
+            loop.trainer.close()
+            sb3.env.close()
+    median = {k: statistics.median(v) for k, v in rounds.items()}
     return TrainBenchResult(
         task=task,
         steps=steps,
         batch=batch,
         torch_threads=torch.get_num_threads(),
-        env_step_per_s=env_step_rate,
-        env_per_s=env_rate,
-        td3_updates_per_s=updates.ours_updates_per_s,
-        sb3_updates_per_s=updates.sb3_updates_per_s,
-        loop_steps_per_s=loop,
-        sb3_learn_steps_per_s=sb3_learn,
+        env_step_per_s=median["step"],
+        env_per_s=median["env"],
+        td3_updates_per_s=median["ours"],
+        sb3_updates_per_s=median["sb3"],
+        loop_steps_per_s=median["loop"],
+        sb3_learn_steps_per_s=median["sb3_learn"],
     )
 
 
