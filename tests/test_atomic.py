@@ -23,3 +23,14 @@ def test_existing_file_survives_failed_write(tmp_path: Path) -> None:
     assert target.read_text() == "old"
     write_text_atomic(target, "new")
     assert target.read_text() == "new"
+
+
+def test_written_file_has_ordinary_permissions(tmp_path: Path) -> None:
+    import os
+
+    umask = os.umask(0o022)
+    try:
+        write_text_atomic(tmp_path / "f.txt", "x")
+    finally:
+        os.umask(umask)
+    assert (tmp_path / "f.txt").stat().st_mode & 0o777 == 0o644

@@ -44,3 +44,11 @@ def test_mismatched_lengths_rejected() -> None:
             terminals=np.zeros(3, dtype=bool),
             successes=np.zeros(3, dtype=bool),
         )
+
+
+def test_relabel_keeps_terminal_failures_terminal() -> None:
+    t = _traj([False, False, False])
+    failed = Trajectory(**{**t.__dict__, "terminals": np.array([False, False, True])})
+    r = failed.relabelled_with_cumulant()
+    np.testing.assert_array_equal(r.terminals, [False, False, True])
+    np.testing.assert_array_equal(r.rewards, [0, 0, 0])

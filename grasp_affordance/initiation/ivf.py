@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Callable
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, field
 from typing import Any, Literal
 
 import numpy as np
@@ -193,15 +193,8 @@ class InitiationValueFunction:
         """Gradient steps taken so far."""
 
     def observe(self, trajectory: Trajectory) -> None:
-        """Store the trajectory relabelled with the success cumulant (cut after its first success).
-
-        A failure that ends the task stays terminal: no success can follow it, so its value is 0 rather than
-        bootstrapped from the state it left the agent in. Horizon time-outs are not terminal.
-        """
+        """Store the trajectory relabelled with the success cumulant (cut after its first success)."""
         relabelled = trajectory.relabelled_with_cumulant()
-        relabelled = replace(
-            relabelled, terminals=relabelled.terminals | trajectory.terminals[: len(relabelled)]
-        )
         if len(relabelled):
             self.replay.add_trajectory(relabelled)
             self.pending += len(relabelled)

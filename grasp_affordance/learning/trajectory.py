@@ -72,12 +72,14 @@ class Trajectory:
         """The trajectory as the Initiation Value Function sees it.
 
         The reward becomes the 0/1 success cumulant, the first success step is terminal and everything after
-        it is cut off: with timescale 1 the value of a state is then the probability of success from it.
+        it is cut off: with timescale 1 the value of a state is then the probability of success from it. A
+        failure that ends the task (a joint limit, say) stays terminal, so its value is 0 instead of being
+        bootstrapped from where it left the agent; horizon time-outs are not terminal.
         """
         hits = np.flatnonzero(self.successes)
         end = int(hits[0]) + 1 if len(hits) else len(self)
         successes = self.successes[:end].copy()
-        terminals = successes.copy()
+        terminals = successes | self.terminals[:end]
         return replace(
             self,
             observations=self.observations[:end],
