@@ -392,3 +392,16 @@ def test_deferred_interrupt_waits_for_the_loop_then_gives_way() -> None:
         with pytest.raises(KeyboardInterrupt):
             os.kill(os.getpid(), signal.SIGINT)
     assert signal.getsignal(signal.SIGINT) is before
+
+
+def test_sigterm_is_deferred_like_ctrl_c() -> None:
+    import os
+    import signal
+
+    from grasp_affordance.runs import DeferredInterrupt
+
+    before = signal.getsignal(signal.SIGTERM)
+    with DeferredInterrupt("preempted") as interrupt:
+        os.kill(os.getpid(), signal.SIGTERM)
+        assert interrupt.requested
+    assert signal.getsignal(signal.SIGTERM) is before

@@ -79,32 +79,36 @@ def load_checkpoint(path: str | os.PathLike[str]) -> dict[str, Any]:
 class DeferredInterrupt:
     """Within the block, Ctrl-C only sets ``requested``: the loop finishes its step, checkpoints and stops.
 
-    A second Ctrl-C raises ``KeyboardInterrupt`` at once. Outside the main thread (a Ray worker) signals
-    cannot be caught, so there the block changes nothing.
+    SIGTERM (what a cluster scheduler sends before it preempts a job) is treated the same way. A second
+    signal raises ``KeyboardInterrupt`` at once. Outside the main thread (a Ray worker) signals cannot be
+    caught, so there the block changes nothing.
     """
+
+    SIGNALS = (signal.SIGINT, signal.SIGTERM)
+    """The signals that ask for a checkpoint-then-stop."""
 
     def __init__(self, notice: str) -> None:
         self.notice = notice
         """Printed on the first Ctrl-C."""
         self.requested = False
         """True once Ctrl-C was pressed."""
-        self._previous: Any = None
+        self._previous: dict[int, Any] = {}
 
     def _handler(self, signum: int, frame: FrameType | None) -> None:
         if self.requested:
             raise KeyboardInterrupt
         self.requested = True
-        print(f"\n{self.notice} (Ctrl-C again stops at once)", file=sys.stderr)
+        print(f"\n{self.notice} (a second Ctrl-C stops at once)", file=sys.stderr)
 
     def __enter__(self) -> DeferredInterrupt:
         if threading.current_thread() is threading.main_thread():
-            self._previous = signal.signal(signal.SIGINT, self._handler)
+            self._previous = {sig: signal.signal(sig, self._handler) for sig in self.SIGNALS}
         return self
 
     def __exit__(self, *exc: object) -> None:
-        if self._previous is not None:
-            signal.signal(signal.SIGINT, self._previous)
-            self._previous = None
+        for sig, previous in self._previous.items():
+            signal.signal(sig, previous)
+        self._previous = {}
 
 
 def capture_rng(generators: Mapping[str, np.random.Generator]) -> dict[str, Any]:
