@@ -11,13 +11,8 @@ import trimesh
 
 from grasp_affordance.errors import InputError, UnreachableError
 from grasp_affordance.grasps.candidates import CandidateSet
-from grasp_affordance.grasps.generate import (
-    CandidateConfig,
-    PointCloudObject,
-    _ArmPointCheck,
-    _reach_m,
-    generate_candidates,
-)
+from grasp_affordance.grasps.cloud_object import ArmPointCheck, PointCloudObject
+from grasp_affordance.grasps.generate import CandidateConfig, _reach_m, generate_candidates
 from grasp_affordance.grasps.hand import HandCollisionChecker, load_panda_hand
 from grasp_affordance.grasps.sampler import GraspSamplerConfig
 from grasp_affordance.kinematics import CollisionChecker, PandaKinematics, joint_distance_rad
@@ -126,7 +121,7 @@ def test_point_cloud_set_keeps_points_out_of_hand_and_arm(kin: PandaKinematics) 
     from scipy.spatial import cKDTree
 
     assert not hand.touches_points(cs.T_world_grasp, points, cKDTree(points)).any()
-    check = _ArmPointCheck(kin, points)
+    check = ArmPointCheck(kin, points)
     assert not any(check.hits(q) for q in cs.qpos)
     assert cs.metadata["object"]["n_points"] == len(points)
 
@@ -135,9 +130,9 @@ def test_arm_point_check_finds_points_inside_a_link(kin: PandaKinematics) -> Non
     q = np.array([0.0, 0.3, 0.0, -2.0, 0.0, 2.3, 0.8])
     T = kin.fk(q)
     palm_inside = T[:3, 3] - 0.07 * T[:3, 2]  # the hand body spans 0.031 to 0.123 m behind the grip site
-    assert _ArmPointCheck(kin, palm_inside[None, :]).hits(q)
-    assert not _ArmPointCheck(kin, T[:3, 3][None, :]).hits(q)  # between the open fingers
-    assert not _ArmPointCheck(kin, palm_inside[None, :] + [0.0, 0.0, 0.6]).hits(q)
+    assert ArmPointCheck(kin, palm_inside[None, :]).hits(q)
+    assert not ArmPointCheck(kin, T[:3, 3][None, :]).hits(q)  # between the open fingers
+    assert not ArmPointCheck(kin, palm_inside[None, :] + [0.0, 0.0, 0.6]).hits(q)
 
 
 @pytest.mark.parametrize(

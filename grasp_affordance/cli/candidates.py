@@ -20,7 +20,7 @@ from grasp_affordance.errors import InputError
 
 if TYPE_CHECKING:
     from grasp_affordance.grasps.candidates import CandidateSet
-    from grasp_affordance.grasps.generate import PointCloudObject
+    from grasp_affordance.grasps.cloud_object import PointCloudObject
     from grasp_affordance.models import SceneObject, Table
 
 DEFAULT_OUT_DIR = Path("runs") / "candidates"
@@ -154,7 +154,7 @@ def _point_cloud(
     name: str,
 ) -> PointCloudObject:
     from grasp_affordance.grasps import load_point_cloud
-    from grasp_affordance.grasps.generate import PointCloudObject
+    from grasp_affordance.grasps.cloud_object import PointCloudObject
     from grasp_affordance.models import make_pose
 
     cloud = load_point_cloud(path)

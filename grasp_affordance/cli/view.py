@@ -61,7 +61,7 @@ def start_probabilities(run: Path, cs: CandidateSet) -> NDArray[np.float64]:
 def draw_object(rec: rr.RecordingStream, metadata: dict[str, object]) -> str | None:
     """Log the object and table the set was made for; return why not, when they cannot be rebuilt."""
     from grasp_affordance.cli import candidates
-    from grasp_affordance.grasps.generate import PointCloudObject
+    from grasp_affordance.grasps.cloud_object import PointCloudObject
     from grasp_affordance.viz import log_meshes, log_points
 
     command = metadata.get("command")

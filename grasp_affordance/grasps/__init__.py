@@ -2,13 +2,8 @@
 the candidate-set generator (grasps x diverse collision-free IK solutions)."""
 
 from grasp_affordance.grasps.candidates import FORMAT_VERSION, CandidateSet
-from grasp_affordance.grasps.generate import (
-    CandidateConfig,
-    GenerationStats,
-    PointCloudObject,
-    Progress,
-    generate_candidates,
-)
+from grasp_affordance.grasps.cloud_object import ArmPointCheck, PointCloudObject
+from grasp_affordance.grasps.generate import CandidateConfig, GenerationStats, Progress, generate_candidates
 from grasp_affordance.grasps.hand import (
     JAW_FLIP,
     OPEN_FINGER_Q_M,
@@ -49,6 +44,7 @@ __all__ = [
     "MISSING_OPEN3D",
     "OPEN_FINGER_Q_M",
     "POINT_CLOUD_SUFFIXES",
+    "ArmPointCheck",
     "CandidateConfig",
     "CandidateSet",
     "GenerationStats",

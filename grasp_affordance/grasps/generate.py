@@ -20,12 +20,12 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import pinocchio as pin
 from numpy.typing import NDArray
-from scipy.spatial import ConvexHull, cKDTree
+from scipy.spatial import cKDTree
 
 from grasp_affordance.errors import InputError, UnreachableError
 from grasp_affordance.grasps.candidates import FORMAT_VERSION, CandidateSet
+from grasp_affordance.grasps.cloud_object import ArmPointCheck, PointCloudObject
 from grasp_affordance.grasps.hand import HandCollisionChecker, load_panda_hand
 from grasp_affordance.grasps.pointcloud import sample_grasps_from_points
 from grasp_affordance.grasps.sampler import Grasps, GraspSamplerConfig, sample_grasps
@@ -42,7 +42,6 @@ from grasp_affordance.models import (
     TABLE_GEOM_NAME,
     GeomMesh,
     SceneObject,
-    Table,
     build_scene,
     get_object,
     make_pose,
@@ -103,33 +102,6 @@ class CandidateConfig:
             raise InputError("sampler must be a GraspSamplerConfig and ik an IKConfig")
 
 
-@dataclass(frozen=True)
-class PointCloudObject:
-    """A bare point cloud of an object placed in the world; its grasps record no geom or body."""
-
-    name: str
-    """Name for the output (e.g. the file stem)."""
-    points_world: FloatArray
-    """Cloud points in the world frame [m], shape ``(P, 3)``."""
-    normals_world: FloatArray
-    """Outward unit normals in the world frame, shape ``(P, 3)``."""
-    position: tuple[float, float, float]
-    """World position [m] the cloud's own frame was placed at (provenance)."""
-    quat_wxyz: tuple[float, float, float, float]
-    """World orientation the cloud's own frame was placed at (provenance)."""
-    table: Table | None
-    """The slab under the object, or None."""
-    source: Path | None = None
-    """The file the cloud was read from."""
-
-    def __post_init__(self) -> None:
-        pts, nrm = np.asarray(self.points_world), np.asarray(self.normals_world)
-        if pts.ndim != 2 or pts.shape[1] != 3 or nrm.shape != pts.shape or len(pts) == 0:
-            raise InputError(
-                f"a point cloud needs points and normals of one shape (P, 3), got {pts.shape}, {nrm.shape}"
-            )
-
-
 @dataclass
 class GenerationStats:
     """Counts of one pipeline run: what was sampled, tried, kept and why the rest was rejected."""
@@ -156,41 +128,6 @@ class GenerationStats:
     """Converged IK solutions rejected by MuJoCo (contact deeper than the limit)."""
     ik_rejected_cloud_points: int = 0
     """Converged IK solutions with cloud points inside an arm link (point-cloud input only)."""
-
-
-class _ArmPointCheck:
-    """Cloud points inside the arm's convex collision parts (moving links only), for point-cloud objects."""
-
-    def __init__(self, kin: PandaKinematics, points_world: FloatArray) -> None:
-        self.kin, self.data = kin, kin.model.createData()
-        self.geom_data = kin.collision_model.createData()
-        pts = points_world @ kin.T_base_world[:3, :3].T + kin.T_base_world[:3, 3]
-        self.points, self.tree = pts, cKDTree(pts)
-        self.parts: list[tuple[int, FloatArray, FloatArray, float]] = []
-        for i, obj in enumerate(kin.collision_model.geometryObjects):
-            if obj.parentJoint == 0:
-                continue  # base and mount cannot move into the cloud
-            g = obj.geometry
-            if hasattr(g, "halfSide"):
-                v = np.array(np.meshgrid(*[[-1, 1]] * 3, indexing="ij")).reshape(3, -1).T * g.halfSide
-            else:
-                v = np.asarray(g.vertices(), dtype=np.float64)
-            centre = v.mean(axis=0)
-            self.parts.append(
-                (i, ConvexHull(v).equations, centre, float(np.linalg.norm(v - centre, axis=1).max()))
-            )
-
-    def hits(self, q: FloatArray) -> bool:
-        model, cm = self.kin.model, self.kin.collision_model
-        pin.updateGeometryPlacements(model, self.data, cm, self.geom_data, q)
-        for i, planes, centre, radius in self.parts:
-            M = self.geom_data.oMg[i]
-            near = self.tree.query_ball_point(M.act(centre), r=radius)
-            if near:
-                local = (self.points[near] - M.translation) @ M.rotation
-                if np.any(np.all(local @ planes[:, :3].T + planes[:, 3] < 0, axis=1)):
-                    return True
-        return False
 
 
 def _reach_m(kin: PandaKinematics) -> tuple[FloatArray, float]:
@@ -362,7 +299,7 @@ def generate_candidates(
             else None
         )
         coal = CollisionChecker(kin, [table] if table else [], margin_m=cfg.clearance_m)
-        cloud = _ArmPointCheck(kin, obj.points_world)
+        cloud = ArmPointCheck(kin, obj.points_world)
         tree = cKDTree(obj.points_world)
         table_check = HandCollisionChecker(hand, [table.mesh]) if table else None
 
@@ -420,4 +357,4 @@ def generate_candidates(
     )
 
 
-__all__ = ["CandidateConfig", "GenerationStats", "PointCloudObject", "Progress", "generate_candidates"]
+__all__ = ["CandidateConfig", "GenerationStats", "Progress", "generate_candidates"]
