@@ -21,7 +21,7 @@ class MontezumaConfig:
     starts_file: str = ""
     """Start-state file (``.npz``); empty for the shipped ``hrl/data/montezuma_starts.npz``."""
     max_starts: int | None = None
-    """Use only the first this many start states (``None``: all); for smoke runs."""
+    """Use only this many start states, evenly spaced through the file (``None``: all); for short runs."""
     horizon: int = 200
     """Option horizon ``H`` [agent steps of 4 frames] (Table 1)."""
     tolerance: float = 4.0

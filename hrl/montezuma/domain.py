@@ -51,9 +51,11 @@ class MontezumaDomain:
     ) -> None:
         self.cfg = cfg or MontezumaConfig()
         self.starts = starts or StartStates.load(self.cfg.starts_file or DEFAULT_FILE)
-        self.n = (
-            len(self.starts) if self.cfg.max_starts is None else min(self.cfg.max_starts, len(self.starts))
-        )
+        total = len(self.starts)
+        keep = total if self.cfg.max_starts is None else min(self.cfg.max_starts, total)
+        self.indices = np.unique(np.linspace(0, total - 1, keep).round().astype(np.int64))
+        """Rows of the start-state file in use (evenly spread over the screen's floors), ``(n_starts,)``."""
+        self.n = len(self.indices)
         self.horizon = self.cfg.horizon
         self.seed = seed
         self._emulators: list[Emulator] = []
@@ -75,7 +77,8 @@ class MontezumaDomain:
         return self._emulators[k]
 
     def _restore(self, emu: Emulator, start: int) -> PlayerState:
-        emu.restore(self.starts.state(start), self.starts.frames[start])
+        row = int(self.indices[start])
+        emu.restore(self.starts.state(row), self.starts.frames[row])
         return emu.player()
 
     def _observe(self, emu: Emulator, p: PlayerState) -> NDArray[Any]:
@@ -86,11 +89,11 @@ class MontezumaDomain:
 
     def start_states(self) -> NDArray[Any]:
         if self.cfg.obs == "pixels":
-            return self.starts.frames[: self.n].copy()
+            return self.starts.frames[self.indices].copy()
         return np.stack([symbolic_state(p) for p in self._start_players])
 
     def start_positions(self) -> NDArray[np.float64]:
-        return self.starts.positions[: self.n].astype(np.float64)
+        return self.starts.positions[self.indices].astype(np.float64)
 
     def option_goals(self) -> NDArray[Any]:
         if self.cfg.obs == "pixels":
