@@ -13,6 +13,7 @@ from grasp_affordance.grasps.hand import (
     gpg_to_site,
     load_panda_hand,
 )
+from grasp_affordance.grasps.hand_search import SlabHands, search_hands
 from grasp_affordance.grasps.local_frame import LocalFrames, estimate_local_frames, hand_orientations
 from grasp_affordance.grasps.pointcloud import (
     MISSING_OPEN3D,
@@ -58,6 +59,7 @@ __all__ = [
     "PointCloud",
     "PointCloudObject",
     "Progress",
+    "SlabHands",
     "SurfaceCloud",
     "estimate_local_frames",
     "generate_candidates",
@@ -71,5 +73,6 @@ __all__ = [
     "sample_grasps_from_points",
     "sample_surface",
     "search_grasps",
+    "search_hands",
     "voxel_downsample",
 ]

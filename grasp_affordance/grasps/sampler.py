@@ -18,7 +18,7 @@ from scipy.spatial import cKDTree
 
 from grasp_affordance.errors import InputError
 from grasp_affordance.grasps.hand import JAW_FLIP, HandCollisionChecker, gpg_to_site, load_panda_hand
-from grasp_affordance.grasps.local_frame import estimate_local_frames, hand_orientations
+from grasp_affordance.grasps.hand_search import search_hands
 from grasp_affordance.grasps.surface import SurfaceCloud, object_meshes, sample_surface, voxel_downsample
 from grasp_affordance.models.geometry import GeomMesh
 from grasp_affordance.models.se3 import FloatArray
@@ -173,128 +173,6 @@ class Grasps:
         return Grasps(**picked, stats=self.stats)
 
 
-@dataclass(frozen=True)
-class _Hands:
-    """GPG hands: palm centre and hand frame in the world, plus closing-region facts."""
-
-    palm: FloatArray  # (H, 3) [m]
-    frame: FloatArray  # (H, 3, 3) columns [approach, closing, hand axis]
-    sample: NDArray[np.int64]  # (H,)
-    geom: NDArray[np.int64]  # (H,) row of cloud.geom_names, majority in the closing region
-    width_m: FloatArray  # (H,)
-    antipodal: NDArray[np.int8]  # (H,)
-    n_closing: NDArray[np.int64]  # (H,)
-
-
-def _fit_orientations(
-    x: FloatArray, y: FloatArray, z: FloatArray, n_lat: FloatArray, cfg: GraspSamplerConfig
-) -> tuple[NDArray[np.bool_], FloatArray, FloatArray, FloatArray, NDArray[np.bool_], NDArray[np.int8]]:
-    """Slab-hand search for K orientations of one seed; inputs (K, N): slab points in hand coordinates.
-
-    Returns per orientation: found, tip depth, left and right inner finger faces, closing mask (K, N), label.
-    """
-    D, w, depth, n = (
-        cfg.hand_outer_diameter_m,
-        cfg.finger_width_m,
-        cfg.hand_depth_m,
-        cfg.num_finger_placements,
-    )
-    spacing = np.linspace(0.0, D - w, n)
-    starts = np.concatenate([spacing - D + w, spacing])  # left finger slots, then right
-    bite = cfg.init_bite_m
-    below = x < bite
-    in_slot = below[:, None, :] & (y[:, None, :] > starts[:, None]) & (y[:, None, :] < starts[:, None] + w)
-    free = ~np.asarray(in_slot.any(axis=2))
-    feasible = np.asarray(
-        ~(x < bite - depth).any(axis=1) & below.any(axis=1)
-    )  # palm clear, something to grasp
-    ok = free[:, :n] & free[:, n:] & feasible[:, None]
-    count = ok.sum(axis=1)
-    found = count > 0
-    # GPD deepens the middle feasible placement: the ceil(count / 2)-th one.
-    mid = np.argmax(np.cumsum(ok, axis=1) >= np.ceil(count / 2)[:, None], axis=1)
-    left, right = starts[mid], starts[n + mid]
-    tip = np.full(len(x), bite)
-    active = found.copy()
-    deepest = depth if cfg.max_bite_m is None else cfg.max_bite_m
-    for d in np.arange(bite + cfg.deepen_step_m, deepest + 1e-9, cfg.deepen_step_m):
-        b = x < d
-        hit_l = (b & (y > left[:, None]) & (y < left[:, None] + w)).any(axis=1)
-        hit_r = (b & (y > right[:, None]) & (y < right[:, None] + w)).any(axis=1)
-        active &= ~hit_l & ~hit_r & ~(x < d - depth).any(axis=1)
-        tip[active] = d
-    inner_l, inner_r = left + w, right
-    closing = (
-        (x > (tip - depth)[:, None]) & (x < tip[:, None]) & (y > inner_l[:, None]) & (y < inner_r[:, None])
-    )
-    closing &= found[:, None]
-    y_min = np.where(closing, y, np.inf).min(axis=1, initial=np.inf)
-    y_max = np.where(closing, y, -np.inf).max(axis=1, initial=-np.inf)
-    cos_fc = math.cos(cfg.friction_cone_rad)
-    side_l = closing & (y < y_min[:, None] + cfg.antipodal_band_m) & (n_lat < -cos_fc)
-    side_r = closing & (y > y_max[:, None] - cfg.antipodal_band_m) & (n_lat > cos_fc)
-    overlap = np.ones(len(x), dtype=bool)
-    for coord in (x, z):
-        lo = np.maximum(
-            np.where(side_l, coord, np.inf).min(axis=1), np.where(side_r, coord, np.inf).min(axis=1)
-        )
-        hi = np.minimum(
-            np.where(side_l, coord, -np.inf).max(axis=1), np.where(side_r, coord, -np.inf).max(axis=1)
-        )
-        overlap &= lo <= hi
-    viable_l, viable_r = side_l.sum(axis=1) >= cfg.min_viable, side_r.sum(axis=1) >= cfg.min_viable
-    label = np.where(viable_l & viable_r & overlap, 2, np.where(viable_l | viable_r, 1, 0)).astype(np.int8)
-    width = np.where(closing.any(axis=1), y_max - y_min, 0.0)
-    found &= (closing.sum(axis=1) >= max(1, cfg.min_closing_points)) & (width <= cfg.max_aperture_m)
-    return found, tip, inner_l, inner_r, closing, label
-
-
-def _search_hands(
-    cloud: SurfaceCloud, seeds: NDArray[np.int64], cfg: GraspSamplerConfig, tree: cKDTree
-) -> _Hands:
-    frames = estimate_local_frames(cloud.points, cloud.normals, seeds, cfg.nn_radius_m, tree)
-    R_hand = hand_orientations(frames, cfg.num_orientations)  # (S, K, 3, 3)
-    onehot = np.eye(len(cloud.geom_names), dtype=np.int64)[cloud.geom_index]  # (P, G)
-    found_hands: list[_Hands] = []
-    for s, nb in enumerate(tree.query_ball_point(frames.origin, r=cfg.reach_m)):
-        idx = np.asarray(nb, dtype=np.int64)
-        rel = cloud.points[idx] - frames.origin[s]
-        # Every orientation turns about the hand axis, so the slab crop |z| < h is the same for all of them.
-        slab = np.abs(rel @ R_hand[s, 0, :, 2]) < cfg.hand_height_m
-        idx, rel = idx[slab], rel[slab]
-        K = cfg.num_orientations
-        local = (rel @ R_hand[s].transpose(1, 0, 2).reshape(3, 3 * K)).reshape(-1, K, 3).transpose(1, 0, 2)
-        x, y, z = local[..., 0], local[..., 1], local[..., 2]
-        n_lat = cloud.normals[idx] @ R_hand[s, :, :, 1].T  # (N, K)
-        n_lat = n_lat.T
-        found, tip, inner_l, inner_r, closing, label = _fit_orientations(x, y, z, n_lat, cfg)
-        ks = np.flatnonzero(found)
-        if ks.size == 0:
-            continue
-        palm_local = np.stack(
-            [tip[ks] - cfg.hand_depth_m, 0.5 * (inner_l[ks] + inner_r[ks]), np.zeros(ks.size)], 1
-        )
-        inside = closing[ks]
-        ys = np.where(inside, y[ks], np.nan)
-        found_hands.append(
-            _Hands(
-                palm=frames.origin[s] + np.einsum("kij,kj->ki", R_hand[s, ks], palm_local),
-                frame=R_hand[s, ks],
-                sample=np.full(ks.size, s, dtype=np.int64),
-                geom=np.argmax(inside.astype(np.int64) @ onehot[idx], axis=1),
-                width_m=np.nanmax(ys, axis=1) - np.nanmin(ys, axis=1),
-                antipodal=label[ks],
-                n_closing=inside.sum(axis=1),
-            )
-        )
-    if not found_hands:
-        none = np.zeros(0, dtype=np.int64)
-        return _Hands(
-            np.zeros((0, 3)), np.zeros((0, 3, 3)), none, none, np.zeros(0), none.astype(np.int8), none
-        )
-    return _Hands(*(np.concatenate([getattr(h, f.name) for h in found_hands]) for f in fields(_Hands)))
-
-
 def search_grasps(
     cloud: SurfaceCloud,
     cfg: GraspSamplerConfig,
@@ -310,7 +188,7 @@ def search_grasps(
         cloud = voxel_downsample(cloud, cfg.voxel_m)
     tree = cKDTree(cloud.points)
     seeds = rng.choice(len(cloud), size=min(cfg.num_samples, len(cloud)), replace=False).astype(np.int64)
-    hands = _search_hands(cloud, seeds, cfg, tree)
+    hands = search_hands(cloud, seeds, cfg, tree)
     T = gpg_to_site(hands.palm, hands.frame, load_panda_hand())
     index = np.arange(len(T), dtype=np.int64)
     flipped = np.zeros(len(T), dtype=bool)
