@@ -7,9 +7,6 @@ from grasp_affordance.initiation.classifier import (
     ClassifierConfig,
     ExampleStates,
     StateView,
-    WeightedClassifier,
-    WeightedConfig,
-    eq1_weights,
 )
 from grasp_affordance.initiation.factory import (
     COUNT_BONUS_SCALES,
@@ -27,7 +24,9 @@ from grasp_affordance.initiation.ivf import (
     batch_goals,
 )
 from grasp_affordance.initiation.sampling import SAMPLER_NAMES, SamplerName, sample_start
+from grasp_affordance.initiation.scored import ThresholdedLearner
 from grasp_affordance.initiation.uniform import UniformInitiation
+from grasp_affordance.initiation.weighted import WeightedClassifier, WeightedConfig, eq1_weights
 
 __all__ = [
     "COUNT_BONUS_SCALES",
@@ -49,6 +48,7 @@ __all__ = [
     "Policy",
     "SamplerName",
     "StateView",
+    "ThresholdedLearner",
     "UniformInitiation",
     "ValueEstimator",
     "WeightedClassifier",

@@ -1,4 +1,5 @@
-"""The interface every initiation learner meets: the runner samples start states from ``scores``."""
+"""The interface every initiation learner meets: the runner samples start states from ``scores``, and ranks
+them by ``probability``."""
 
 from __future__ import annotations
 
@@ -24,6 +25,9 @@ class InitiationLearner(Protocol):
 
     def update(self) -> dict[str, float]:
         """Refit on what has been observed; return scalar metrics (losses) for logging."""
+
+    def probability(self, states: NDArray[Any], goals: NDArray[Any] | None = None) -> NDArray[np.float64]:
+        """The initiation probability without any bonus, shape ``(N,)``."""
 
     def scores(
         self, states: NDArray[Any], goals: NDArray[Any] | None = None, keys: NDArray[np.int64] | None = None

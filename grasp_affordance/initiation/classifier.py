@@ -1,9 +1,9 @@
-"""Initiation classifiers: the baseline binary classifier and the IVF-weighted classifier of Eq. 1.
+"""The baseline initiation classifier (``binary``), which the IVF-weighted classifier of Eq. 1 extends.
 
-Examples are the states of executed trajectories labelled with the trajectory's outcome. Both classifiers keep
+Examples are the states of executed trajectories labelled with the trajectory's outcome. The classifier keeps
 the last ``max_positive_trajectories`` successful and ``max_negative_trajectories`` failed trajectories and
-minimise a cross-entropy in which the minority class of each batch is upweighted (``pos_weight = n_neg/n_pos``).
-The weighted classifier also weights every example by how much the current IVF still believes its label.
+minimises a cross-entropy in which the minority class of each batch is upweighted (``pos_weight = n_neg/n_pos``).
+Subclasses may weight the examples further (:mod:`grasp_affordance.initiation.weighted`).
 """
 
 from __future__ import annotations
@@ -21,7 +21,8 @@ from torch import Tensor, nn
 
 from grasp_affordance.errors import InputError
 from grasp_affordance.initiation.bonus import Bonus
-from grasp_affordance.initiation.ivf import EVAL_CHUNK, InitiationValueFunction, batch_goals
+from grasp_affordance.initiation.ivf import EVAL_CHUNK, batch_goals
+from grasp_affordance.initiation.scored import ThresholdedLearner
 from grasp_affordance.learning.networks import (
     Encoder,
     EncoderConfig,
@@ -76,26 +77,6 @@ class ClassifierConfig:
             raise InputError(f"ClassifierConfig.threshold must be in [0, 1], got {self.threshold}")
 
 
-@dataclass(frozen=True)
-class WeightedConfig:
-    """What the weighted classifier adds to the binary one."""
-
-    improvement_prior: bool = False
-    """Positives always get weight 1 (Sec. 3.2); Table 2: off for robosuite, on for the hrl experiments."""
-
-
-def eq1_weights(
-    labels: NDArray[np.bool_], values: NDArray[np.floating[Any]], improvement_prior: bool = False
-) -> NDArray[np.float64]:
-    """Eq. 1: ``w = Y·V(s) + (1 − Y)(1 − V(s))``; with the improvement prior positives get ``w = 1``."""
-    y = np.asarray(labels, dtype=bool)
-    v = np.asarray(values, dtype=np.float64)
-    if y.shape != v.shape:
-        raise InputError(f"labels {y.shape} and values {v.shape} must have the same shape")
-    positive = np.ones_like(v) if improvement_prior else v
-    return np.where(y, positive, 1.0 - v)
-
-
 class _ClassifierNet(nn.Module):
     def __init__(self, encoder: Encoder, hidden: tuple[int, ...]) -> None:
         super().__init__()
@@ -112,7 +93,7 @@ class _Examples:
     goal: NDArray[np.float32] | None
 
 
-class BinaryClassifier:
+class BinaryClassifier(ThresholdedLearner):
     """Initiation probability = a classifier of trajectory outcomes (the baseline ``binary`` learner).
 
     Before the first refit it predicts 1 if it has seen successes but no failures, else 0. With a ``goal_shape``
@@ -142,6 +123,11 @@ class BinaryClassifier:
         self.negatives: deque[_Examples] = deque(maxlen=self.cfg.max_negative_trajectories)
         self.net: _ClassifierNet | None = None
         self._optimizer: torch.optim.Adam | None = None
+
+    @property
+    def threshold(self) -> float:
+        """``decide`` is ``probability + bonus > cfg.threshold``."""
+        return self.cfg.threshold
 
     @property
     def fitted(self) -> bool:
@@ -259,21 +245,6 @@ class BinaryClassifier:
                 out[lo:hi] = torch.sigmoid(logits).cpu().numpy()
         return out
 
-    def scores(
-        self, states: NDArray[Any], goals: NDArray[Any] | None = None, keys: NDArray[np.int64] | None = None
-    ) -> NDArray[np.float64]:
-        """Probability plus bonus, ``(N,)``."""
-        p = self.probability(states, goals)
-        if self.bonus is not None:
-            p = p + self.bonus(states, goals, keys)
-        return p
-
-    def decide(
-        self, states: NDArray[Any], goals: NDArray[Any] | None = None, keys: NDArray[np.int64] | None = None
-    ) -> NDArray[np.bool_]:
-        """``probability + bonus > threshold``, ``(N,)``."""
-        return self.scores(states, goals, keys) > self.cfg.threshold
-
     def state_dict(self) -> dict[str, Any]:
         """Kept examples, network and optimiser (if fitted), random state and the bonus's state."""
         return {
@@ -309,74 +280,9 @@ class BinaryClassifier:
             self.bonus.load_state_dict(state["bonus"])
 
 
-class WeightedClassifier(BinaryClassifier):
-    """The classifier trained with Eq. 1 weights from an IVF it owns (the ``weighted`` learner).
-
-    Every trajectory also goes to the IVF; ``update`` first trains the IVF, then recomputes the weights of all
-    kept examples from it and refits. With ``owns_ivf=False`` the IVF is shared (e.g. one goal-conditioned IVF for
-    all options) and trained, saved and restored by its owner instead. ``weight_bonus`` (e.g. competence progress) is added to ``V`` before the
-    weights are computed, clipped to ``[0, 1]``; ``bonus`` is added to the decision score as for the binary one.
-    """
-
-    def __init__(
-        self,
-        obs_shape: tuple[int, ...],
-        ivf: InitiationValueFunction,
-        cfg: ClassifierConfig | None = None,
-        weighted: WeightedConfig | None = None,
-        seed: int = 0,
-        goal_shape: tuple[int, ...] | None = None,
-        bonus: Bonus | None = None,
-        weight_bonus: Bonus | None = None,
-        view: StateView | None = None,
-        device: torch.device | str = "cpu",
-        owns_ivf: bool = True,
-    ) -> None:
-        super().__init__(obs_shape, cfg, seed, goal_shape, bonus, view, device)
-        self.ivf = ivf
-        """The IVF whose values weight the examples."""
-        self.owns_ivf = owns_ivf
-        """True when this learner trains the IVF on its trajectories and keeps its state."""
-        self.weighted = weighted or WeightedConfig()
-        self.weight_bonus = weight_bonus
-
-    def observe(self, trajectory: Trajectory) -> None:
-        if self.owns_ivf:
-            self.ivf.observe(trajectory)
-        super().observe(trajectory)
-
-    def example_weights(
-        self, states: NDArray[Any], goals: NDArray[Any] | None, labels: NDArray[np.bool_]
-    ) -> NDArray[np.float64]:
-        """Eq. 1 weights from the current IVF (plus ``weight_bonus``) at each example's pursued goal."""
-        ivf_goals = None if self.ivf.goal_shape is None else goals
-        v = self.ivf.value(states, ivf_goals)
-        if self.weight_bonus is not None:
-            v = v + self.weight_bonus(states, ivf_goals, None)
-        return eq1_weights(labels, np.clip(v, 0.0, 1.0), self.weighted.improvement_prior)
-
-    def update(self) -> dict[str, float]:
-        metrics = self.ivf.update() if self.owns_ivf else {}
-        metrics.update(super().update())
-        return metrics
-
-    def state_dict(self) -> dict[str, Any]:
-        return {"classifier": super().state_dict(), "ivf": self.ivf.state_dict() if self.owns_ivf else None}
-
-    def load_state_dict(self, state: dict[str, Any]) -> None:
-        if (state["ivf"] is None) == self.owns_ivf:
-            raise InputError("weighted-classifier state and this learner disagree on who owns the IVF")
-        super().load_state_dict(state["classifier"])
-        if self.owns_ivf:
-            self.ivf.load_state_dict(state["ivf"])
-
-
 __all__ = [
     "BinaryClassifier",
     "ClassifierConfig",
     "ExampleStates",
     "StateView",
-    "WeightedClassifier",
-    "WeightedConfig",
-    "eq1_weights",
 ]

@@ -11,16 +11,11 @@ from numpy.typing import DTypeLike, NDArray
 from grasp_affordance.errors import InputError
 from grasp_affordance.initiation.base import InitiationLearner
 from grasp_affordance.initiation.bonus import Bonus, CompetenceProgressBonus, CountBonus
-from grasp_affordance.initiation.classifier import (
-    BinaryClassifier,
-    ClassifierConfig,
-    StateView,
-    WeightedClassifier,
-    WeightedConfig,
-)
+from grasp_affordance.initiation.classifier import BinaryClassifier, ClassifierConfig, StateView
 from grasp_affordance.initiation.gestation import Gestation
 from grasp_affordance.initiation.ivf import ActionSpec, InitiationValueFunction, IVFConfig, Policy
 from grasp_affordance.initiation.uniform import UniformInitiation
+from grasp_affordance.initiation.weighted import WeightedClassifier, WeightedConfig
 
 LEARNER_NAMES: tuple[str, ...] = ("random", "binary", "ivf", "weighted")
 OPTIMISM_NAMES: tuple[str, ...] = ("none", "count", "competence")

@@ -41,6 +41,11 @@ class Gestation:
         metrics["gestating"] = float(self.gestating)
         return metrics
 
+    def probability(self, states: NDArray[Any], goals: NDArray[Any] | None = None) -> NDArray[np.float64]:
+        if self.gestating:
+            return np.ones(len(states))
+        return self.learner.probability(states, goals)
+
     def scores(
         self, states: NDArray[Any], goals: NDArray[Any] | None = None, keys: NDArray[np.int64] | None = None
     ) -> NDArray[np.float64]:

@@ -19,6 +19,7 @@ from torch import Tensor
 
 from grasp_affordance.errors import InputError
 from grasp_affordance.initiation.bonus import Bonus
+from grasp_affordance.initiation.scored import ThresholdedLearner
 from grasp_affordance.learning.networks import (
     EncoderConfig,
     TwinCritic,
@@ -132,7 +133,7 @@ def batch_goals(
     return goals
 
 
-class InitiationValueFunction:
+class InitiationValueFunction(ThresholdedLearner):
     """FQE of ``policy`` on the success cumulant, with prioritized replay and a Polyak target network.
 
     ``scores`` is ``V(s)`` plus the optional ``bonus`` (which may be set after construction, e.g. a
@@ -191,6 +192,11 @@ class InitiationValueFunction:
         """Transitions observed since the last ``update``."""
         self.n_updates = 0
         """Gradient steps taken so far."""
+
+    @property
+    def threshold(self) -> float:
+        """``decide`` is ``V(s) + bonus > cfg.threshold``."""
+        return self.cfg.threshold
 
     def observe(self, trajectory: Trajectory) -> None:
         """Store the trajectory relabelled with the success cumulant (cut after its first success)."""
@@ -286,20 +292,9 @@ class InitiationValueFunction:
         """``V(s)`` from the target network (the slow average used by the competence bonus), ``(N,)``."""
         return self._evaluate(self.q_target, states, goals)
 
-    def scores(
-        self, states: NDArray[Any], goals: NDArray[Any] | None = None, keys: NDArray[np.int64] | None = None
-    ) -> NDArray[np.float64]:
-        """``V(s)`` plus the bonus, ``(N,)``."""
-        v = self.value(states, goals)
-        if self.bonus is not None:
-            v = v + self.bonus(states, goals, keys)
-        return v
-
-    def decide(
-        self, states: NDArray[Any], goals: NDArray[Any] | None = None, keys: NDArray[np.int64] | None = None
-    ) -> NDArray[np.bool_]:
-        """``V(s) + bonus > threshold``, ``(N,)``."""
-        return self.scores(states, goals, keys) > self.cfg.threshold
+    def probability(self, states: NDArray[Any], goals: NDArray[Any] | None = None) -> NDArray[np.float64]:
+        """The initiation probability without bonus: :meth:`value`, ``(N,)``."""
+        return self.value(states, goals)
 
     def state_dict(self) -> dict[str, Any]:
         """Networks, optimiser, replay, random state, counters and the bonus's state."""

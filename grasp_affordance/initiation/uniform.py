@@ -23,6 +23,9 @@ class UniformInitiation:
     def update(self) -> dict[str, float]:
         return {"observed": float(self.n_observed)}
 
+    def probability(self, states: NDArray[Any], goals: NDArray[Any] | None = None) -> NDArray[np.float64]:
+        return np.ones(len(states))
+
     def scores(
         self, states: NDArray[Any], goals: NDArray[Any] | None = None, keys: NDArray[np.int64] | None = None
     ) -> NDArray[np.float64]:

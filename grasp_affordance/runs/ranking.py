@@ -15,6 +15,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from grasp_affordance.errors import InputError
+from grasp_affordance.initiation.gestation import Gestation
 from grasp_affordance.runs.metrics import MetricsTable
 
 if TYPE_CHECKING:
@@ -48,17 +49,11 @@ class RankedStart:
 def initiation_probability(learner: InitiationLearner, states: NDArray[Any]) -> NDArray[np.float64]:
     """The learner's initiation probability at ``states`` without optimism bonus, ``(N,)`` in ``[0, 1]``.
 
-    The learner protocol only offers ``scores`` (probability plus bonus), and a count bonus would rank
-    never-tried starts first; so the bonus-free estimate is read from the learner itself: a classifier's
-    ``probability``, an IVF's ``value``, through a gestation wrapper's ``learner``. A learner with neither
-    (the uniform one) has no bonus, and its scores are its probabilities.
+    Not ``scores``: a count bonus would rank never-tried starts first. A gestation wrapper is looked through, so
+    a young option still shows what its learner has learned rather than the wrapper's 1 everywhere.
     """
-    inner = getattr(learner, "learner", learner)
-    for name in ("probability", "value"):
-        estimate = getattr(inner, name, None)
-        if callable(estimate):
-            return np.clip(np.asarray(estimate(states), dtype=np.float64), 0.0, 1.0)
-    return np.clip(np.asarray(learner.scores(states), dtype=np.float64), 0.0, 1.0)
+    inner = learner.learner if isinstance(learner, Gestation) else learner
+    return np.clip(np.asarray(inner.probability(states), dtype=np.float64), 0.0, 1.0)
 
 
 def rank_starts(

@@ -52,6 +52,9 @@ class OptionIVF:
         """Nothing: the runner updates the shared IVF once per sweep."""
         return {}
 
+    def probability(self, states: NDArray[Any], goals: NDArray[Any] | None = None) -> NDArray[np.float64]:
+        return self.ivf.probability(states, goals)
+
     def scores(
         self, states: NDArray[Any], goals: NDArray[Any] | None = None, keys: NDArray[np.int64] | None = None
     ) -> NDArray[np.float64]:
