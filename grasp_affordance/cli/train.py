@@ -196,13 +196,7 @@ class RerunHook:
         steps = [rr.TimeColumn("env_step", sequence=event.first_step + np.arange(len(states)))]
         if self.arm is None:
             self.arm = ArmLogger(self.rec)
-        pos, rot = self.arm.body_poses(q)
-        for b, body in enumerate(self.arm.bodies):
-            self.rec.send_columns(
-                f"{self.arm.root}/{self.arm.model.body(body).name}",
-                steps,
-                rr.Transform3D.columns(translation=pos[:, b], mat3x3=rot[:, b]),
-            )
+        self.arm.log_timeline(q, "env_step", first_step=event.first_step)
         for j in range(q.shape[1]):
             self.rec.send_columns(f"rollout/joints/j{j + 1}", steps, rr.Scalars.columns(scalars=q[:, j]))
 

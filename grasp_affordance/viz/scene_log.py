@@ -182,10 +182,11 @@ class ArmLogger:
         for b, body in enumerate(self.bodies):
             self.rec.log(self._body_path(body), rr.Transform3D(translation=pos[0, b], mat3x3=rot[0, b]))
 
-    def log_timeline(self, qpos: ArrayLike, timeline: str = "start") -> None:
-        """Pose the arm at configurations (N, 7) [rad] at steps 0 .. N − 1 of the sequence ``timeline``."""
+    def log_timeline(self, qpos: ArrayLike, timeline: str = "start", first_step: int = 0) -> None:
+        """Pose the arm at configurations (N, 7) [rad] at steps ``first_step`` .. ``first_step + N − 1`` of the
+        sequence ``timeline``."""
         pos, rot = self.body_poses(qpos)
-        steps = rr.TimeColumn(timeline, sequence=np.arange(len(pos)))
+        steps = rr.TimeColumn(timeline, sequence=first_step + np.arange(len(pos)))
         for b, body in enumerate(self.bodies):
             self.rec.send_columns(
                 self._body_path(body),
