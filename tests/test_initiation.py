@@ -487,3 +487,29 @@ def test_image_goal_conditioned_ivf_and_weighted_classifier_smoke() -> None:
     assert p.shape == (3,) and np.all((p >= 0) & (p <= 1))
     with pytest.raises(InputError):
         learner.example_weights(frames[:2], None, np.array([True, False]))  # the IVF needs goals
+
+
+@pytest.mark.parametrize(("name", "optimism"), [("binary", "count"), ("ivf", "count"), ("weighted", "count")])
+def test_scores_are_probability_plus_bonus_and_gestation_probability_is_one(name: str, optimism: str) -> None:
+    cfg = LearnerConfig(
+        classifier=ClassifierConfig(hidden=(16,)),
+        ivf=IVFConfig(hidden=(16,), learning_starts=8),
+        gestation_period=2,
+    )
+    policy = TabularPolicy(np.array([0.0, 1.0, 1.0, 1.0, 1.0]))
+    learner = make_learner(name, optimism, (6,), policy, action=DISCRETE, seed=0, cfg=cfg)
+    mdp = ChainMDP(6, 18)
+    rng = np.random.default_rng(0)
+    states, keys = mdp.observe(np.arange(5)), np.arange(5)
+    np.testing.assert_array_equal(learner.probability(states), np.ones(5))
+    for s in [0, 1, 2, 3, 4, 0, 2, 1, 3, 0]:
+        learner.observe(mdp.rollout(s, policy.p_right, rng))
+    learner.update()
+    assert isinstance(learner, Gestation) and not learner.gestating
+    inner = learner.learner
+    p = learner.probability(states)
+    np.testing.assert_array_equal(p, inner.probability(states))
+    assert np.all((p >= 0) & (p <= 1))
+    # Table 3 scales, c / sqrt(N + 1) with N the executions from each start: 3, 2, 2, 2, 1.
+    expected_bonus = COUNT_BONUS_SCALES[name] / np.sqrt(np.array([3, 2, 2, 2, 1]) + 1.0)
+    np.testing.assert_allclose(learner.scores(states, keys=keys) - p, expected_bonus, rtol=1e-6)
