@@ -88,7 +88,7 @@ def test_training_sweep_on_the_process_pool(tmp_path: Path) -> None:
     assert [j.name for j in jobs] == ["door_random_none_s0", "door_ivf_count_s0"]
     # One real run is enough here: the pool's scheduling and retries are tested above with a cheap run function.
     outcomes = run_sweep(train_job, jobs[1:], SweepConfig(workers=1))
-    assert [o.status for o in outcomes] == ["done"]
+    assert [o.status for o in outcomes] == ["done"], [o.error for o in outcomes]
     assert outcomes[0].summary is not None and outcomes[0].summary["episodes"] == 2
     assert RunDir(jobs[1].out).finished
     again = run_sweep(train_job, jobs[1:], SweepConfig(workers=1))
@@ -108,6 +108,6 @@ def test_training_sweep_on_a_local_ray(tmp_path: Path, local_ray: Any) -> None:
 
     jobs = _tiny_jobs(tmp_path)
     outcomes = run_sweep(train_job, jobs, SweepConfig(ray_address="auto"))
-    assert [o.status for o in outcomes] == ["done", "done"]
+    assert [o.status for o in outcomes] == ["done", "done"], [o.error for o in outcomes]
     assert [(o.summary or {}).get("learner") for o in outcomes] == ["random", "ivf"]
     assert all(RunDir(j.out).finished for j in jobs)
