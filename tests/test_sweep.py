@@ -98,7 +98,13 @@ def test_training_sweep_on_the_process_pool(tmp_path: Path) -> None:
 @pytest.fixture
 def local_ray() -> Iterator[Any]:
     ray = pytest.importorskip("ray")
-    ray.init(num_cpus=2, include_dashboard=False, log_to_driver=False)
+    # A loaded 2-core machine can take longer than Ray's default to start a worker that imports torch.
+    ray.init(
+        num_cpus=2,
+        include_dashboard=False,
+        log_to_driver=False,
+        _system_config={"worker_register_timeout_seconds": 300},
+    )
     yield ray
     ray.shutdown()
 
