@@ -8,7 +8,7 @@ import numpy as np
 import pytest
 
 from grasp_affordance.errors import InputError
-from grasp_affordance.plots import group_runs, load_runs, mean_curve, write_figures
+from grasp_affordance.plots import HRL_RUNNER, group_runs, load_runs, mean_curve, write_figures
 from grasp_affordance.runs import RunDir
 
 
@@ -108,3 +108,43 @@ def test_no_runs_is_an_input_error(tmp_path: Path) -> None:
 def test_missing_column_is_an_input_error(sweep_dir: Path) -> None:
     with pytest.raises(InputError, match="no 'loss'"):
         mean_curve(load_runs([sweep_dir]), "metrics", "loss")
+
+
+def _fake_accuracy_run(root: Path, method: str, optimism: str, seed: int, n_episodes: int = 20) -> RunDir:
+    rng = np.random.default_rng(seed)
+    run = RunDir.create(
+        root / f"fourrooms_{method}_{optimism}_s{seed}",
+        HRL_RUNNER,
+        {"env": "fourrooms", "method": method, "optimism": optimism, "seed": seed},
+    )
+    run.metrics.append(
+        [
+            {
+                "episode": e,
+                "accuracy": float(rng.random()),
+                "true_size": e / n_episodes,
+                "predicted_size": float(rng.random()),
+            }
+            for e in range(1, n_episodes + 1)
+        ]
+    )
+    return run
+
+
+def test_hrl_accuracy_runs_get_figures_2_and_9(
+    sweep_dir: Path, tmp_path_factory: pytest.TempPathFactory
+) -> None:
+    hrl_root = tmp_path_factory.mktemp("hrl_runs")
+    out = tmp_path_factory.mktemp("figures")
+    for method in ("binary", "ivf"):
+        for optimism in ("none", "competence"):
+            for seed in (0, 1):
+                _fake_accuracy_run(hrl_root, method, optimism, seed)
+    runs = load_runs([hrl_root])
+    assert {r.config["runner"] for r in runs} == {HRL_RUNNER}
+    written = write_figures(runs, out / "hrl")
+    assert [p.name for p in written] == ["fig2_accuracy.png", "fig9_optimism.png"]
+    curve = mean_curve(group_runs(runs, ["method", "optimism"])[("ivf", "none")], "metrics", "true_size")
+    np.testing.assert_allclose(curve.mean, np.arange(1, 21) / 20)
+    both = write_figures(load_runs([sweep_dir, hrl_root]), out / "all", window=5)
+    assert len(both) == 5 and all(p.stat().st_size > 10_000 for p in both)

@@ -1,8 +1,11 @@
 """The paper's figures drawn from run directories (matplotlib, Agg canvas)."""
 
 from grasp_affordance.plots.figures import (
+    HRL_RUNNER,
     Curve,
     RunData,
+    figure_accuracy,
+    figure_accuracy_optimism,
     figure_grid,
     figure_initiation,
     figure_optimism,
@@ -15,8 +18,11 @@ from grasp_affordance.plots.figures import (
 )
 
 __all__ = [
+    "HRL_RUNNER",
     "Curve",
     "RunData",
+    "figure_accuracy",
+    "figure_accuracy_optimism",
     "figure_grid",
     "figure_initiation",
     "figure_optimism",

@@ -1,5 +1,6 @@
 """The paper's figures from run directories: success rate (Fig. 3), initiation accuracy and size (Fig. 8), the
-optimism ablation (Fig. 10).
+optimism ablation (Fig. 10) for the manipulation runs, and the Algorithm 1 accuracy curves (Fig. 2) and their
+optimism ablation (Fig. 9) for ``hrl``'s runs.
 
 Reading and grouping are generic: runs are grouped by keys of their ``config.json`` (dotted for nested
 configs) and any column of ``metrics.csv`` or ``eval.csv`` can be drawn as mean ± standard error over the
@@ -34,7 +35,8 @@ class RunData:
     path: Path
     """The run directory."""
     config: dict[str, Any]
-    """The flattened configuration (``task``, ``learner``, ``td3.batch_size``, ...)."""
+    """The flattened configuration (``task``, ``learner``, ``td3.batch_size``, ...) and ``runner``, the
+    runner that wrote it."""
     metrics: dict[str, NDArray[np.float64]]
     """Numeric columns of ``metrics.csv``."""
     evals: dict[str, NDArray[np.float64]]
@@ -59,7 +61,7 @@ def load_runs(paths: Iterable[str | os.PathLike[str]]) -> list[RunData]:
     """Every run at or below ``paths`` (sweep folders expand to their runs)."""
     runs = []
     for run in find_runs(paths):
-        config = flatten(run.config())
+        config = dict(flatten(run.config()), runner=run.runner)
         runs.append(RunData(run.path, config, run.metrics.read_columns(), run.evals.read_columns()))
     if not runs:
         raise InputError("no run directories found (a run directory holds config.json)")
@@ -198,19 +200,65 @@ def figure_run(run_dir: str | os.PathLike[str], out: str | os.PathLike[str], win
     return figure_grid(runs, out, panels, "task", ["learner", "optimism"], window=window, title=str(run_dir))
 
 
+HRL_RUNNER = "hrl-accuracy"
+"""``runner`` of the run directories that ``hrl``'s Algorithm 1 experiment writes."""
+
+_HRL_PANELS: list[tuple[Table, str, str]] = [
+    ("metrics", "accuracy", "initiation accuracy"),
+    ("metrics", "true_size", "true initiation-set size"),
+    ("metrics", "predicted_size", "predicted initiation-set size"),
+]
+
+
+def figure_accuracy(runs: Sequence[RunData], out: str | os.PathLike[str], window: int = 1) -> Path:
+    """Figure 2: initiation accuracy and true (and predicted) size per episode of Algorithm 1, one panel per
+    domain, one line per method (and bonus)."""
+    return figure_grid(
+        runs, out, _HRL_PANELS, "env", ["method", "optimism"], window=window, title="Initiation-set quality"
+    )
+
+
+def figure_accuracy_optimism(runs: Sequence[RunData], out: str | os.PathLike[str], window: int = 1) -> Path:
+    """Figure 9: the competence-progress ablation of Algorithm 1, one row per domain, one panel per method."""
+    return figure_grid(
+        runs,
+        out,
+        _HRL_PANELS,
+        "method",
+        ["optimism"],
+        row_key="env",
+        window=window,
+        title="Optimism ablation",
+    )
+
+
 def write_figures(runs: Sequence[RunData], out_dir: str | os.PathLike[str], window: int = 50) -> list[Path]:
-    """Figures 3, 8 and 10 as ``fig3_success.png``, ``fig8_initiation.png``, ``fig10_optimism.png``."""
+    """The figures the runs can give: for manipulation runs Figures 3, 8 and 10 (``fig3_success.png``,
+    ``fig8_initiation.png``, ``fig10_optimism.png``); for ``hrl`` accuracy runs Figures 2 and 9
+    (``fig2_accuracy.png``, ``fig9_optimism.png``, smoothed over ``window`` episodes at most a tenth of the run)."""
     d = Path(out_dir)
-    written = [figure_success(runs, d / "fig3_success.png", window)]
-    if all("accuracy" in r.evals for r in runs):
-        written.append(figure_initiation(runs, d / "fig8_initiation.png"))
-    written.append(figure_optimism(runs, d / "fig10_optimism.png", window))
+    written = []
+    hrl = [r for r in runs if r.config.get("runner") == HRL_RUNNER]
+    manipulation = [r for r in runs if r.config.get("runner") != HRL_RUNNER]
+    if manipulation:
+        written.append(figure_success(manipulation, d / "fig3_success.png", window))
+        if all("accuracy" in r.evals for r in manipulation):
+            written.append(figure_initiation(manipulation, d / "fig8_initiation.png"))
+        written.append(figure_optimism(manipulation, d / "fig10_optimism.png", window))
+    if hrl:
+        shortest = min(len(r.metrics.get("episode", ())) for r in hrl)
+        smooth = max(1, min(window, shortest // 10))
+        written.append(figure_accuracy(hrl, d / "fig2_accuracy.png", smooth))
+        written.append(figure_accuracy_optimism(hrl, d / "fig9_optimism.png", smooth))
     return written
 
 
 __all__ = [
+    "HRL_RUNNER",
     "Curve",
     "RunData",
+    "figure_accuracy",
+    "figure_accuracy_optimism",
     "figure_grid",
     "figure_initiation",
     "figure_optimism",
