@@ -75,6 +75,13 @@ def _accuracy_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--end-on-life-loss", action="store_true", help="Montezuma: a lost life ends the rollout")
     p.add_argument("--checkpoint-every", type=int, default=10)
     p.add_argument("--snapshot-every", type=int, default=10)
+    p.add_argument(
+        "--memory-budget-gib",
+        type=float,
+        default=8.0,
+        help="memory for replay buffers, classifier examples, rollouts and the checkpoint copy [GiB]; pixel "
+        "replay capacities are sized to fit it (default 8)",
+    )
 
 
 def accuracy_config(a: argparse.Namespace) -> AccuracyConfig:
@@ -89,6 +96,7 @@ def accuracy_config(a: argparse.Namespace) -> AccuracyConfig:
         episodes=a.episodes,
         checkpoint_every=a.checkpoint_every,
         snapshot_every=a.snapshot_every,
+        memory_budget_gib=a.memory_budget_gib,
     )
     if a.env == "fourrooms":
         fr = replace(
@@ -134,12 +142,14 @@ def _run_accuracy(a: argparse.Namespace) -> int:
     def log(episode: int, row: Mapping[str, float]) -> None:
         print(
             f"episode {episode}: accuracy {row['accuracy']:.3f}  true size {row['true_size']:.3f}  "
-            f"predicted size {row['predicted_size']:.3f}  ({row['rollout_seconds'] + row['update_seconds']:.1f} s)",
+            f"predicted size {row['predicted_size']:.3f}  ({row['rollout_seconds'] + row['update_seconds']:.1f} s, "
+            f"peak RSS {row['max_rss_gib']:.2f} GiB)",
             flush=True,
         )
 
     summary = run_accuracy(cfg, a.out, resume=a.resume, log=log)
     print(f"{summary['name']}: done after {summary['episodes']} episodes -> {a.out}")
+    print(f"memory plan: {summary['memory']}")
     return 0
 
 

@@ -13,8 +13,10 @@ import torch
 
 from grasp_affordance.errors import InputError
 from grasp_affordance.learning.trajectory import Trajectory
+from grasp_affordance.runs.checkpoint import latest_checkpoint, load_checkpoint
 from grasp_affordance.runs.rundir import RunDir
 from hrl.accuracy import AccuracyConfig, AccuracyExperiment, list_snapshots, run_accuracy
+from hrl.accuracy.checkpoint import ARRAY_TAG
 from hrl.accuracy.fig11 import write_fig11
 from hrl.cli import main
 from hrl.fourrooms import FourRoomsConfig, FourRoomsDomain, distances_to, shortest_path_actions
@@ -23,7 +25,8 @@ from hrl.rainbow import RainbowConfig
 
 torch.set_num_threads(1)
 
-TIMING = ("rollout_seconds", "update_seconds")
+TIMING = ("rollout_seconds", "update_seconds", "max_rss_gib")
+"""Columns that differ between runs of the same seed."""
 
 
 def _tiny(method: str, env: str = "fourrooms", optimism: str = "none", episodes: int = 2) -> AccuracyConfig:
@@ -68,10 +71,17 @@ def test_fourrooms_smoke_run_writes_a_run_directory(tmp_path: Path, method: str,
 @pytest.mark.parametrize("method", ["binary", "ivf", "weighted"])
 def test_montezuma_smoke_run(tmp_path: Path, method: str) -> None:
     optimism = "none" if method == "binary" else "competence"
-    run_accuracy(_tiny(method, env="montezuma", optimism=optimism, episodes=1), tmp_path / "run")
-    cols = RunDir.open(tmp_path / "run").metrics.read_columns()
+    summary = run_accuracy(_tiny(method, env="montezuma", optimism=optimism, episodes=1), tmp_path / "run")
+    run = RunDir.open(tmp_path / "run")
+    cols = run.metrics.read_columns()
     assert len(cols["episode"]) == 1 and 0 <= cols["accuracy"][0] <= 1
     assert cols["env_steps"][0] <= 2 * 5 * 3
+    assert cols["max_rss_gib"][0] > 0
+    assert summary["memory"]["policy_capacity"] == 4096
+    assert summary["memory"]["total_gib"] <= summary["memory"]["budget_gib"]
+    # Pixel replay rows are saved as tensor storages, not pickled arrays.
+    state = load_checkpoint(latest_checkpoint(run.checkpoints)[1])  # type: ignore[index]
+    assert ARRAY_TAG in state["agent"]["replay"]["storage"]["observations"]
 
 
 def test_resume_continues_exactly(tmp_path: Path) -> None:

@@ -1,5 +1,6 @@
 """Algorithm 1 (App. C.1): accuracy and true size of learned initiation sets, as run directories."""
 
+from hrl.accuracy.checkpoint import from_checkpoint, to_checkpoint
 from hrl.accuracy.config import (
     DEFAULT_ROLLOUT_BATCH,
     ENVS,
@@ -17,12 +18,14 @@ from hrl.accuracy.initiation import (
     OptionInitiationSets,
     OptionIVF,
 )
+from hrl.accuracy.memory import GIB, MemoryPlan, budgeted, plan_memory
 from hrl.accuracy.relabel import hindsight_trajectory, option_trajectory, stack_goal
 from hrl.accuracy.runner import (
     RUNNER,
     SNAPSHOT_DIR,
     list_snapshots,
     load_config,
+    max_rss_gib,
     run_accuracy,
     run_accuracy_job,
     snapshot_path,
@@ -31,6 +34,7 @@ from hrl.accuracy.runner import (
 __all__ = [
     "DEFAULT_ROLLOUT_BATCH",
     "ENVS",
+    "GIB",
     "METHODS",
     "OPTIMISMS",
     "RUNNER",
@@ -38,20 +42,26 @@ __all__ = [
     "AccuracyConfig",
     "AccuracyExperiment",
     "EnvName",
+    "MemoryPlan",
     "Method",
     "Optimism",
     "OptionIVF",
     "OptionInitiationSets",
     "OptionPolicy",
+    "budgeted",
     "encoders_for",
+    "from_checkpoint",
     "hindsight_trajectory",
     "list_snapshots",
     "load_config",
     "make_domain",
+    "max_rss_gib",
     "option_trajectory",
     "paper_initiation",
+    "plan_memory",
     "run_accuracy",
     "run_accuracy_job",
     "snapshot_path",
     "stack_goal",
+    "to_checkpoint",
 ]

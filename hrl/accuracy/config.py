@@ -116,6 +116,16 @@ class AccuracyConfig:
     this many episodes (``initiation/ep_*.npz``, read by Figure 11)."""
     torch_threads: int = 1
     """Torch intra-op threads."""
+    memory_budget_gib: float = 8.0
+    """Memory the run's stored experience may take at its largest [GiB]: the policy's and the IVF's replay
+    buffers full (``s`` and ``s'`` of every row), the classifiers' example deques full, one rollout batch, and
+    the copy of buffers and deques a checkpoint makes (``hrl.accuracy.memory``; networks and the interpreter
+    are not counted). The default, 8 GiB, fits two ~28k-row pixel Montezuma buffers (70.6 kB a row); the
+    paper's 3e5 rows would need ~79 GiB. A run whose configured buffers do not fit raises InputError."""
+    size_replay_to_budget: bool = True
+    """For image observations, cap both replay capacities at the largest equal size that fits
+    ``memory_budget_gib`` (the capacities used are in the summary's ``memory``); False uses the configured
+    ``buffer_size`` values as they are. Vector observations always use the configured ones."""
 
     def __post_init__(self) -> None:
         if self.env not in ENVS:
@@ -135,6 +145,8 @@ class AccuracyConfig:
             raise InputError(f"rollout_batch must be None or >= 1, got {self.rollout_batch}")
         if self.torch_threads < 1:
             raise InputError(f"torch_threads must be >= 1, got {self.torch_threads}")
+        if not self.memory_budget_gib > 0:
+            raise InputError(f"memory_budget_gib must be > 0 [GiB], got {self.memory_budget_gib}")
 
     @property
     def name(self) -> str:

@@ -20,6 +20,7 @@ from grasp_affordance.learning.trajectory import Trajectory
 from grasp_affordance.runs.checkpoint import capture_rng, restore_rng
 from hrl.accuracy.config import DEFAULT_ROLLOUT_BATCH, AccuracyConfig, encoders_for
 from hrl.accuracy.initiation import OptionInitiationSets
+from hrl.accuracy.memory import MemoryPlan, budgeted, plan_memory
 from hrl.accuracy.relabel import hindsight_trajectory, option_trajectory, stack_goal
 from hrl.domain import OptionDomain
 from hrl.rainbow.agent import Rainbow
@@ -70,8 +71,13 @@ class AccuracyExperiment:
         d = self.domain
         self.goals = d.option_goals()
         self.input_shape = (d.state_shape[0] + d.goal_shape[0], *d.state_shape[1:])
+        self.memory: MemoryPlan = plan_memory(
+            cfg, d.state_shape, d.goal_shape, d.state_dtype, d.n_options, d.horizon, own_policy=policy is None
+        )
+        """What the stored experience takes at most, with the replay capacities in use."""
+        sized = budgeted(cfg, self.memory)
         self.agent: OptionPolicy = policy or Rainbow(
-            self.input_shape, d.n_actions, cfg.rainbow, seed=cfg.seed, input_dtype=d.state_dtype
+            self.input_shape, d.n_actions, sized.rainbow, seed=cfg.seed, input_dtype=d.state_dtype
         )
         images = len(d.state_shape) == 3
         n_state = d.state_shape[0]
@@ -84,7 +90,7 @@ class AccuracyExperiment:
             self.input_shape,
             d.n_actions,
             self.agent.greedy,
-            encoders_for(cfg.initiation, images),
+            encoders_for(sized.initiation, images),
             view,
             seed=cfg.seed,
             input_dtype=d.state_dtype,

@@ -3,15 +3,16 @@
 ::
 
     RUN/config.json                 runner "hrl-accuracy" and the full AccuracyConfig
-    RUN/metrics.csv                 one row per episode: accuracy, true_size, predicted_size, per option, losses
+    RUN/metrics.csv                 one row per episode: accuracy, true_size, predicted_size, per option, losses, max_rss_gib
     RUN/checkpoints/ckpt_*.pt       policy, initiation learners, random streams
     RUN/initiation/ep_*.npz         per-start decisions, scores and IVF values (``snapshot``)
-    RUN/summary.json                written last
+    RUN/summary.json                written last, with the memory plan (replay capacities in use, GiB per part)
 """
 
 from __future__ import annotations
 
 import os
+import resource
 from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
@@ -24,6 +25,7 @@ from grasp_affordance.learning.networks import set_torch_threads
 from grasp_affordance.runs.checkpoint import latest_checkpoint, load_checkpoint, save_checkpoint
 from grasp_affordance.runs.config import config_from_dict, config_to_dict
 from grasp_affordance.runs.rundir import RunDir
+from hrl.accuracy.checkpoint import from_checkpoint, to_checkpoint
 from hrl.accuracy.config import AccuracyConfig
 from hrl.accuracy.experiment import AccuracyExperiment
 
@@ -46,6 +48,11 @@ def list_snapshots(run: RunDir) -> list[tuple[int, Path]]:
     if not folder.is_dir():
         return []
     return sorted((int(p.stem.split("_")[1]), p) for p in folder.glob("ep_*.npz"))
+
+
+def max_rss_gib() -> float:
+    """Peak resident memory of this process so far [GiB] (Linux reports ``ru_maxrss`` in KiB)."""
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / float(1 << 20)
 
 
 def load_config(run: RunDir) -> AccuracyConfig:
@@ -90,17 +97,18 @@ def run_accuracy(
     ``log(episode, row)`` is called after each episode's row is on disk. Returns the summary.
     """
     set_torch_threads(cfg.torch_threads)
-    run = _open(cfg, Path(out), resume)
+    # Built first: a budget the buffers cannot fit is an InputError before anything is written.
     experiment = AccuracyExperiment(cfg)
+    run = _open(cfg, Path(out), resume)
     done = 0
     found = latest_checkpoint(run.checkpoints) if resume else None
     if found is not None:
         done, path = found
-        experiment.load_state_dict(load_checkpoint(path))
+        experiment.load_state_dict(from_checkpoint(load_checkpoint(path)))
     run.metrics.truncate(done)
     run.clear_summary()
     for episode in range(done + 1, cfg.episodes + 1):
-        row: dict[str, float] = {"episode": episode, **experiment.episode()}
+        row: dict[str, float] = {"episode": episode, **experiment.episode(), "max_rss_gib": max_rss_gib()}
         run.metrics.append([row])
         last = episode == cfg.episodes
         if episode == 1 or episode % cfg.snapshot_every == 0 or last:
@@ -109,10 +117,12 @@ def run_accuracy(
             with atomic_path(path) as tmp, open(tmp, "wb") as f:
                 np.savez_compressed(f, allow_pickle=False, **experiment.snapshot())
         if episode % cfg.checkpoint_every == 0 or last:
-            save_checkpoint(run.checkpoints, episode, experiment.state_dict(), cfg.keep_checkpoints)
+            save_checkpoint(
+                run.checkpoints, episode, to_checkpoint(experiment.state_dict()), cfg.keep_checkpoints
+            )
         if log is not None:
             log(episode, row)
-    summary = _summary(run, cfg)
+    summary = {**_summary(run, cfg), "memory": experiment.memory.as_dict()}
     run.write_summary(summary)
     return summary
 
@@ -127,6 +137,7 @@ __all__ = [
     "SNAPSHOT_DIR",
     "list_snapshots",
     "load_config",
+    "max_rss_gib",
     "run_accuracy",
     "run_accuracy_job",
     "snapshot_path",

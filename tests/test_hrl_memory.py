@@ -1,0 +1,83 @@
+"""Memory plan of accuracy runs (replay capacities sized to a budget) and tensor-backed checkpoint states."""
+
+from dataclasses import replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+import torch
+
+from grasp_affordance.errors import InputError
+from grasp_affordance.runs.checkpoint import load_checkpoint, save_checkpoint
+from hrl.accuracy import GIB, AccuracyConfig, budgeted, from_checkpoint, plan_memory, to_checkpoint
+from hrl.accuracy.checkpoint import ARRAY_TAG, MIN_BYTES
+from hrl.montezuma import MontezumaConfig
+
+PIXELS = ((4, 84, 84), (1, 84, 84), np.uint8)
+"""Montezuma pixel observations: state stack, goal frame, dtype."""
+
+
+def _montezuma(method: str = "ivf", **kw: object) -> AccuracyConfig:
+    return AccuracyConfig(env="montezuma", method=method, montezuma=MontezumaConfig(), **kw)  # type: ignore[arg-type]
+
+
+def test_pixel_replay_is_sized_to_the_budget() -> None:
+    for method in ("binary", "ivf", "weighted"):
+        cfg = _montezuma(method, memory_budget_gib=4.0)
+        plan = plan_memory(cfg, *PIXELS, n_options=5, horizon=200)
+        assert plan.row_bytes == 2 * 5 * 84 * 84
+        assert plan.total_bytes <= 4.0 * GIB
+        assert 1024 <= plan.policy_capacity < cfg.rainbow.buffer_size
+        assert plan.ivf_capacity == (0 if method == "binary" else plan.policy_capacity)
+        assert (plan.classifier_bytes == 0) == (method == "ivf")
+        sized = budgeted(cfg, plan)
+        assert sized.rainbow.buffer_size == plan.policy_capacity
+    bigger = plan_memory(_montezuma(memory_budget_gib=8.0), *PIXELS, n_options=5, horizon=200)
+    assert (
+        bigger.policy_capacity
+        > plan_memory(_montezuma(memory_budget_gib=4.0), *PIXELS, 5, 200).policy_capacity
+    )
+
+
+def test_buffers_that_do_not_fit_raise() -> None:
+    fixed = _montezuma(size_replay_to_budget=False)
+    with pytest.raises(InputError, match="memory_budget_gib"):
+        plan_memory(fixed, *PIXELS, n_options=5, horizon=200)
+    with pytest.raises(InputError, match="learning needs"):
+        plan_memory(_montezuma(memory_budget_gib=0.2), *PIXELS, n_options=5, horizon=200)
+    small = replace(fixed, rainbow=replace(fixed.rainbow, buffer_size=2000))
+    small = replace(
+        small, initiation=replace(small.initiation, ivf=replace(small.initiation.ivf, buffer_size=2000))
+    )
+    assert plan_memory(small, *PIXELS, n_options=5, horizon=200).policy_capacity == 2000
+    with pytest.raises(InputError, match="memory_budget_gib"):
+        AccuracyConfig(memory_budget_gib=0.0)
+
+
+def test_vector_observations_keep_their_capacities() -> None:
+    cfg = AccuracyConfig(memory_budget_gib=1.0)
+    plan = plan_memory(cfg, (4,), (2,), np.float32, n_options=4, horizon=50)
+    assert plan.policy_capacity == cfg.rainbow.buffer_size
+    assert plan.ivf_capacity == cfg.initiation.ivf.buffer_size
+
+
+def test_checkpoint_state_round_trips_through_tensors(tmp_path: Path) -> None:
+    big = np.arange(MIN_BYTES, dtype=np.uint8).reshape(-1, 64)
+    state: dict[str, Any] = {
+        "replay": {"observations": big, "small": np.ones(3, np.float32)},
+        "examples": [(big[:2048].copy(), None)],
+        "net": {"w": torch.ones(2)},
+        "rng": ("MT19937", np.zeros(624, np.uint32), 0),
+    }
+    converted = to_checkpoint(state)
+    assert set(converted["replay"]["observations"]) == {ARRAY_TAG}
+    assert isinstance(converted["replay"]["small"], np.ndarray)
+    path = save_checkpoint(tmp_path, 3, converted)
+    back = from_checkpoint(load_checkpoint(path))
+    assert isinstance(back["replay"]["observations"], np.ndarray)
+    np.testing.assert_array_equal(back["replay"]["observations"], big)
+    np.testing.assert_array_equal(back["examples"][0][0], big[:2048])
+    assert back["examples"][0][1] is None and isinstance(back["examples"][0], tuple)
+    assert torch.equal(back["net"]["w"], torch.ones(2))
+    np.testing.assert_array_equal(back["rng"][1], state["rng"][1])
