@@ -10,7 +10,7 @@ import sys
 from collections.abc import Mapping, Sequence
 from dataclasses import replace
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from grasp_affordance.errors import GraspAffordanceError
 
@@ -18,10 +18,18 @@ if TYPE_CHECKING:
     from hrl.accuracy.config import AccuracyConfig
 
 
-def _accuracy_args(p: argparse.ArgumentParser) -> None:
+def _accuracy_args(p: argparse.ArgumentParser, grid: bool = False) -> None:
+    # A sweep takes lists where a single run takes one method, optimism setting and seed.
+    many: dict[str, Any] = {"nargs": "+"} if grid else {}
     p.add_argument("--env", choices=("fourrooms", "montezuma"), default="fourrooms")
-    p.add_argument("--method", choices=("binary", "ivf", "weighted"), default="ivf")
-    p.add_argument("--optimism", choices=("none", "competence"), default="none")
+    p.add_argument(
+        "--methods" if grid else "--method",
+        dest="method",
+        choices=("binary", "ivf", "weighted"),
+        default=["binary", "ivf", "weighted"] if grid else "ivf",
+        **many,
+    )
+    p.add_argument("--optimism", choices=("none", "competence"), default=["none"] if grid else "none", **many)
     p.add_argument(
         "--obs",
         choices=("symbolic", "pixels"),
@@ -29,9 +37,19 @@ def _accuracy_args(p: argparse.ArgumentParser) -> None:
         help="default: symbolic in FourRooms, pixels in Montezuma",
     )
     p.add_argument("--episodes", type=int, default=1001)
-    p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--out", type=Path, required=True, help="run directory")
-    p.add_argument("--resume", action="store_true", help="continue the run at --out from its last checkpoint")
+    p.add_argument(
+        "--seeds" if grid else "--seed", dest="seed", type=int, default=[0, 1, 2] if grid else 0, **many
+    )
+    if grid:
+        p.add_argument("--out", type=Path, required=True, help="folder of the sweep's run directories")
+        p.add_argument("--workers", type=int, default=1, help="runs at once on the local process pool")
+        p.add_argument("--ray", default=None, metavar="auto|ADDRESS|local", help="run on Ray instead")
+        p.add_argument("--retries", type=int, default=1, help="extra attempts per failed run")
+    else:
+        p.add_argument("--out", type=Path, required=True, help="run directory")
+        p.add_argument(
+            "--resume", action="store_true", help="continue the run at --out from its last checkpoint"
+        )
     p.add_argument(
         "--horizon", type=int, default=None, help="option horizon (default: 50 FourRooms, 200 Montezuma)"
     )
@@ -153,6 +171,29 @@ def _run_accuracy(a: argparse.Namespace) -> int:
     return 0
 
 
+def _run_sweep(a: argparse.Namespace) -> int:
+    from grasp_affordance.runs import SweepConfig, SweepOutcome
+    from hrl.sweep import accuracy_grid, outcome_table, run_accuracy_sweep
+
+    first = argparse.Namespace(
+        **{**vars(a), "method": a.method[0], "optimism": a.optimism[0], "seed": a.seed[0]}
+    )
+    jobs = accuracy_grid(accuracy_config(first), a.method, a.optimism, a.seed, a.out)
+    where = f"Ray ({a.ray})" if a.ray else f"{min(a.workers, len(jobs))} local worker(s)"
+    print(f"{len(jobs)} runs into {a.out} on {where}")
+
+    def report(o: SweepOutcome) -> None:
+        print(f"[{o.status}] {o.job.name}" + (f": {o.error}" if o.error else ""), flush=True)
+
+    outcomes = run_accuracy_sweep(
+        jobs, SweepConfig(workers=a.workers, ray_address=a.ray, retries=a.retries), report
+    )
+    print(outcome_table(outcomes))
+    print(f"figures: grasp-affordance plot {a.out} --out {a.out}/plots")
+    failed = [o.job.name for o in outcomes if o.status == "failed"]
+    return 1 if failed else 0
+
+
 def _run_fig11(a: argparse.Namespace) -> int:
     from hrl.accuracy.fig11 import write_fig11
 
@@ -185,6 +226,9 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("accuracy", help="Algorithm 1: accuracy and true size of learned initiation sets")
     _accuracy_args(p)
     p.set_defaults(func=_run_accuracy)
+    p = sub.add_parser("sweep", help="a grid of methods x optimism x seeds of Algorithm 1 (pool or Ray)")
+    _accuracy_args(p, grid=True)
+    p.set_defaults(func=_run_sweep)
     p = sub.add_parser("fig11", help="Figure 11: initiation set and IVF over the FourRooms grid")
     p.add_argument("run", type=Path)
     p.add_argument("--out", type=Path, default=None, help="PNG (default RUN/fig11.png)")
