@@ -13,10 +13,9 @@ import torch
 
 from grasp_affordance.errors import InputError
 from grasp_affordance.learning.trajectory import Trajectory
-from grasp_affordance.runs.checkpoint import latest_checkpoint, load_checkpoint
+from grasp_affordance.runs.checkpoint import ARRAY_TAG, latest_checkpoint
 from grasp_affordance.runs.rundir import RunDir
 from hrl.accuracy import AccuracyConfig, AccuracyExperiment, list_snapshots, run_accuracy
-from hrl.accuracy.checkpoint import ARRAY_TAG
 from hrl.accuracy.fig11 import write_fig11
 from hrl.cli import main
 from hrl.fourrooms import FourRoomsConfig, FourRoomsDomain, distances_to, shortest_path_actions
@@ -80,8 +79,8 @@ def test_montezuma_smoke_run(tmp_path: Path, method: str) -> None:
     assert summary["memory"]["policy_capacity"] == 4096
     assert summary["memory"]["total_gib"] <= summary["memory"]["budget_gib"]
     # Pixel replay rows are saved as tensor storages, not pickled arrays.
-    state = load_checkpoint(latest_checkpoint(run.checkpoints)[1])  # type: ignore[index]
-    assert ARRAY_TAG in state["agent"]["replay"]["storage"]["observations"]
+    raw = torch.load(latest_checkpoint(run.checkpoints)[1], weights_only=False)  # type: ignore[index]
+    assert ARRAY_TAG in raw["agent"]["replay"]["storage"]["observations"]
 
 
 def test_resume_continues_exactly(tmp_path: Path) -> None:

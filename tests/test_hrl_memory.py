@@ -9,9 +9,15 @@ import pytest
 import torch
 
 from grasp_affordance.errors import InputError
-from grasp_affordance.runs.checkpoint import load_checkpoint, save_checkpoint
-from hrl.accuracy import GIB, AccuracyConfig, budgeted, from_checkpoint, plan_memory, to_checkpoint
-from hrl.accuracy.checkpoint import ARRAY_TAG, MIN_BYTES
+from grasp_affordance.runs.checkpoint import (
+    ARRAY_TAG,
+    MIN_BYTES,
+    from_checkpoint,
+    load_checkpoint,
+    save_checkpoint,
+    to_checkpoint,
+)
+from hrl.accuracy import GIB, AccuracyConfig, budgeted, plan_memory
 from hrl.montezuma import MontezumaConfig
 
 PIXELS = ((4, 84, 84), (1, 84, 84), np.uint8)
@@ -73,8 +79,11 @@ def test_checkpoint_state_round_trips_through_tensors(tmp_path: Path) -> None:
     converted = to_checkpoint(state)
     assert set(converted["replay"]["observations"]) == {ARRAY_TAG}
     assert isinstance(converted["replay"]["small"], np.ndarray)
-    path = save_checkpoint(tmp_path, 3, converted)
-    back = from_checkpoint(load_checkpoint(path))
+    np.testing.assert_array_equal(from_checkpoint(converted)["replay"]["observations"], big)
+    path = save_checkpoint(tmp_path, 3, state)
+    raw = torch.load(path, weights_only=False)
+    assert set(raw["replay"]["observations"]) == {ARRAY_TAG}, "large arrays are stored as tensors"
+    back = load_checkpoint(path)
     assert isinstance(back["replay"]["observations"], np.ndarray)
     np.testing.assert_array_equal(back["replay"]["observations"], big)
     np.testing.assert_array_equal(back["examples"][0][0], big[:2048])

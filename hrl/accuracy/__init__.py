@@ -1,6 +1,5 @@
 """Algorithm 1 (App. C.1): accuracy and true size of learned initiation sets, as run directories."""
 
-from hrl.accuracy.checkpoint import from_checkpoint, to_checkpoint
 from hrl.accuracy.config import (
     DEFAULT_ROLLOUT_BATCH,
     ENVS,
@@ -50,7 +49,6 @@ __all__ = [
     "OptionPolicy",
     "budgeted",
     "encoders_for",
-    "from_checkpoint",
     "hindsight_trajectory",
     "list_snapshots",
     "load_config",
@@ -63,5 +61,4 @@ __all__ = [
     "run_accuracy_job",
     "snapshot_path",
     "stack_goal",
-    "to_checkpoint",
 ]

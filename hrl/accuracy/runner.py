@@ -25,7 +25,6 @@ from grasp_affordance.learning.networks import set_torch_threads
 from grasp_affordance.runs.checkpoint import latest_checkpoint, load_checkpoint, save_checkpoint
 from grasp_affordance.runs.config import config_from_dict, config_to_dict
 from grasp_affordance.runs.rundir import RunDir
-from hrl.accuracy.checkpoint import from_checkpoint, to_checkpoint
 from hrl.accuracy.config import AccuracyConfig
 from hrl.accuracy.experiment import AccuracyExperiment
 
@@ -104,7 +103,7 @@ def run_accuracy(
     found = latest_checkpoint(run.checkpoints) if resume else None
     if found is not None:
         done, path = found
-        experiment.load_state_dict(from_checkpoint(load_checkpoint(path)))
+        experiment.load_state_dict(load_checkpoint(path))
     run.metrics.truncate(done)
     run.clear_summary()
     for episode in range(done + 1, cfg.episodes + 1):
@@ -117,9 +116,7 @@ def run_accuracy(
             with atomic_path(path) as tmp, open(tmp, "wb") as f:
                 np.savez_compressed(f, allow_pickle=False, **experiment.snapshot())
         if episode % cfg.checkpoint_every == 0 or last:
-            save_checkpoint(
-                run.checkpoints, episode, to_checkpoint(experiment.state_dict()), cfg.keep_checkpoints
-            )
+            save_checkpoint(run.checkpoints, episode, experiment.state_dict(), cfg.keep_checkpoints)
         if log is not None:
             log(episode, row)
     summary = {**_summary(run, cfg), "memory": experiment.memory.as_dict()}
