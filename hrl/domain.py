@@ -13,6 +13,8 @@ from typing import Any, Protocol
 import numpy as np
 from numpy.typing import NDArray
 
+from grasp_affordance.errors import InputError
+
 ActFn = Callable[[NDArray[Any], NDArray[Any]], NDArray[np.int64]]
 """``act(states (B, *state_shape), goals (B, *goal_shape)) -> actions (B,)``: the option policy on a batch."""
 
@@ -96,4 +98,19 @@ class OptionDomain(Protocol):
         """Execute ``options[i]`` from ``starts[i]`` for every ``i`` with the policy ``act``."""
 
 
-__all__ = ["ActFn", "OptionDomain", "OptionRollout"]
+def check_pairs(
+    starts: NDArray[np.int64], options: NDArray[np.int64], n_starts: int, n_options: int
+) -> tuple[NDArray[np.int64], NDArray[np.int64]]:
+    """``starts`` and ``options`` as equal-length int arrays of valid indices, or an ``InputError``."""
+    starts = np.asarray(starts, dtype=np.int64)
+    options = np.asarray(options, dtype=np.int64)
+    if starts.shape != options.shape or starts.ndim != 1:
+        raise InputError(f"starts {starts.shape} and options {options.shape} must be equal 1-d shapes")
+    if len(starts) and (starts.min() < 0 or starts.max() >= n_starts):
+        raise InputError(f"start indices must be in [0, {n_starts})")
+    if len(options) and (options.min() < 0 or options.max() >= n_options):
+        raise InputError(f"option indices must be in [0, {n_options})")
+    return starts, options
+
+
+__all__ = ["ActFn", "OptionDomain", "OptionRollout", "check_pairs"]

@@ -16,7 +16,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from grasp_affordance.errors import InputError
-from hrl.domain import ActFn, OptionRollout
+from hrl.domain import ActFn, OptionRollout, check_pairs
 from hrl.fourrooms.layout import DIRECTIONS, OPTION_NAMES, ROOM_CENTRES, FourRoomsLayout, load_layout
 from hrl.fourrooms.render import IMAGE_SIZE, PoseImages
 
@@ -159,14 +159,7 @@ class FourRoomsDomain:
         rng: np.random.Generator,
     ) -> list[OptionRollout]:
         """Lock-step rollouts of every pair; the simulator is deterministic, ``rng`` is not used."""
-        starts = np.asarray(starts, dtype=np.int64)
-        options = np.asarray(options, dtype=np.int64)
-        if starts.shape != options.shape or starts.ndim != 1:
-            raise InputError(f"starts {starts.shape} and options {options.shape} must be equal 1-d shapes")
-        if len(starts) and (starts.min() < 0 or starts.max() >= self.n_starts):
-            raise InputError(f"start indices must be in [0, {self.n_starts})")
-        if len(options) and (options.min() < 0 or options.max() >= self.n_options):
-            raise InputError(f"option indices must be in [0, {self.n_options})")
+        starts, options = check_pairs(starts, options, self.n_starts, self.n_options)
         n = len(starts)
         goal_obs = self.option_goals()[options]
         subgoal = self.subgoals[options]

@@ -12,8 +12,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from grasp_affordance.errors import InputError
-from hrl.domain import ActFn, OptionRollout
+from hrl.domain import ActFn, OptionRollout, check_pairs
 from hrl.montezuma.config import MontezumaConfig
 from hrl.montezuma.emulator import FRAME_SIZE, FRAME_STACK, N_ACTIONS, Emulator
 from hrl.montezuma.options import OPTIONS
@@ -122,14 +121,7 @@ class MontezumaDomain:
         rng: np.random.Generator,
     ) -> list[OptionRollout]:
         """Run the pairs in rounds of ``EMULATORS``; the emulator is deterministic, ``rng`` is not used."""
-        starts = np.asarray(starts, dtype=np.int64)
-        options = np.asarray(options, dtype=np.int64)
-        if starts.shape != options.shape or starts.ndim != 1:
-            raise InputError(f"starts {starts.shape} and options {options.shape} must be equal 1-d shapes")
-        if len(starts) and (
-            starts.min() < 0 or starts.max() >= self.n or options.min() < 0 or options.max() >= self.n_options
-        ):
-            raise InputError(f"start indices must be in [0, {self.n}) and options in [0, {self.n_options})")
+        starts, options = check_pairs(starts, options, self.n, self.n_options)
         out: list[OptionRollout] = []
         for lo in range(0, len(starts), EMULATORS):
             out += self._round(starts[lo : lo + EMULATORS], options[lo : lo + EMULATORS], act)
