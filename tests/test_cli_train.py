@@ -135,6 +135,8 @@ def test_bad_inputs_are_one_line_errors(
     _one_line_error(capsys, ["rank", str(out), "--top", "0"], "--top must be at least 1")
     _one_line_error(capsys, ["bench", "nothing"], "valid: train, candidates, ik, grasps, td3")
     _one_line_error(capsys, ["bench", "td3", "--steps", "5"], "belong to 'bench train'")
+    _one_line_error(capsys, ["bench", "ik", "--threads", "2"], "belongs to 'bench td3'")
+    _one_line_error(capsys, ["bench", "td3", "--threads", "0"], "--threads must be >= 1")
 
 
 def test_bench_train_smoke(trained: Trained) -> None:

@@ -13,12 +13,14 @@ from grasp_affordance.bench.td3 import run_td3_update_benchmark
 from grasp_affordance.errors import InputError
 from grasp_affordance.learning import (
     TD3,
+    Batch,
     EncoderConfig,
     FlattenEncoder,
     ReplayBuffer,
     StackedMLP,
     TD3Config,
     TwinCritic,
+    make_adam,
     make_encoder,
     seeded_torch,
     set_torch_threads,
@@ -144,8 +146,8 @@ def test_td3_learns_to_reach_a_point() -> None:
         assert abs(final - 0.5) < 0.05
 
 
-def _filled_replay(rng: np.random.Generator) -> ReplayBuffer:
-    replay = ReplayBuffer(500, (4,), (2,))
+def _filled_replay(rng: np.random.Generator, goal_dim: int = 0) -> ReplayBuffer:
+    replay = ReplayBuffer(500, (4,), (2,), goal_shape=(goal_dim,) if goal_dim else None)
     n = 300
     replay.add_batch(
         rng.normal(size=(n, 4)).astype(np.float32),
@@ -153,6 +155,7 @@ def _filled_replay(rng: np.random.Generator) -> ReplayBuffer:
         rng.normal(size=n).astype(np.float32),
         rng.normal(size=(n, 4)).astype(np.float32),
         rng.random(n) < 0.1,
+        rng.normal(size=(n, goal_dim)).astype(np.float32) if goal_dim else None,
     )
     return replay
 
@@ -195,6 +198,61 @@ def test_policy_delay_and_targets() -> None:
     )
 
 
+def _reference_step(
+    ref: TD3, batch: Batch, noise_gen: torch.Generator, optimizers: list[torch.optim.Adam]
+) -> dict[str, float]:
+    """TD3 as usually written (autograd, Fujimoto et al.), to check the hand-written passes against."""
+    cfg = ref.cfg
+    with torch.no_grad():
+        noise = (torch.randn(batch.actions.shape, generator=noise_gen) * cfg.policy_noise).clamp(
+            -cfg.noise_clip, cfg.noise_clip
+        )
+        next_actions = (ref.actor_target(batch.next_observations, batch.goals) + noise).clamp(-1.0, 1.0)
+        next_q = ref.critic_target(batch.next_observations, next_actions, batch.goals).amin(dim=0)[:, 0]
+        y = batch.rewards + cfg.gamma * (1.0 - batch.terminals) * next_q
+    critic_opt, actor_opt = optimizers
+    q = ref.critic(batch.observations, batch.actions, batch.goals)[:, :, 0]
+    critic_loss = (q - y).square().mean(dim=1).sum()
+    critic_opt.zero_grad()
+    critic_loss.backward(inputs=list(ref.critic.parameters()))
+    critic_opt.step()
+    actions = ref.actor(batch.observations, batch.goals)
+    actor_loss = -ref.critic(batch.observations, actions, batch.goals)[0].mean()
+    actor_opt.zero_grad()
+    actor_loss.backward(inputs=list(ref.actor.parameters()))
+    actor_opt.step()
+    with torch.no_grad():
+        for target, online in ((ref.actor_target, ref.actor), (ref.critic_target, ref.critic)):
+            for t, o in zip(target.parameters(), online.parameters(), strict=True):
+                t.lerp_(o, cfg.tau)
+    return {"critic_loss": float(critic_loss.detach()), "actor_loss": float(actor_loss.detach())}
+
+
+@pytest.mark.parametrize("goal_dim", [0, 3])
+def test_update_matches_an_autograd_reference(goal_dim: int) -> None:
+    cfg = TD3Config(hidden=(16, 16), batch_size=16, policy_delay=1)
+    agent, ref = TD3(4, 2, cfg, seed=0, goal_dim=goal_dim), TD3(4, 2, cfg, seed=0, goal_dim=goal_dim)
+    noise_gen = torch.Generator()
+    noise_gen.set_state(agent.state_dict()["noise_generator"])
+    optimizers = [
+        make_adam(list(ref.critic.parameters()), cfg.critic_lr),
+        make_adam(list(ref.actor.parameters()), cfg.actor_lr),
+    ]
+    rng = np.random.default_rng(4)
+    replay = _filled_replay(rng, goal_dim)
+    for _ in range(5):
+        batch = replay.sample(16, rng)
+        got, expected = agent.update(batch), _reference_step(ref, batch, noise_gen, optimizers)
+        assert got == pytest.approx(expected, rel=1e-5)
+        # Same gradients, not only the same Adam steps (whose size hardly depends on the gradient's).
+        for name in ("actor", "critic"):
+            for p, q in zip(getattr(agent, name).parameters(), getattr(ref, name).parameters(), strict=True):
+                torch.testing.assert_close(p.grad, q.grad, rtol=1e-4, atol=1e-6)
+    for name in ("actor", "critic", "actor_target", "critic_target"):
+        for p, q in zip(getattr(agent, name).parameters(), getattr(ref, name).parameters(), strict=True):
+            torch.testing.assert_close(p, q, rtol=1e-4, atol=1e-6)
+
+
 def test_loading_a_different_size_raises_input_error() -> None:
     state = TD3(4, 2, TD3Config(hidden=(16,))).state_dict()
     with pytest.raises(InputError, match="network sizes"):
@@ -202,7 +260,11 @@ def test_loading_a_different_size_raises_input_error() -> None:
 
 
 def test_benchmark_smoke() -> None:
-    result = run_td3_update_benchmark(obs_dim=5, act_dim=2, batch=16, n_updates=3, repeats=1, replay_size=64)
+    before = torch.get_num_threads()
+    result = run_td3_update_benchmark(
+        obs_dim=5, act_dim=2, batch=16, n_updates=3, repeats=1, replay_size=64, threads=2
+    )
+    assert result.torch_threads == 2 and torch.get_num_threads() == before
     assert result.ours_updates_per_s > 0 and result.sb3_updates_per_s > 0
     assert result.ratio == pytest.approx(result.ours_updates_per_s / result.sb3_updates_per_s)
     assert result.as_dict()["batch"] == 16

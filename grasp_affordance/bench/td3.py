@@ -16,6 +16,7 @@ import numpy as np
 import torch
 
 from grasp_affordance.errors import InputError
+from grasp_affordance.learning.networks import set_torch_threads
 from grasp_affordance.learning.td3 import TD3, TD3Config
 
 TARGET_RATIO = 1.5
@@ -73,17 +74,33 @@ def run_td3_update_benchmark(
     obs_dim: int = 51,
     act_dim: int = 13,
     batch: int = 256,
-    n_updates: int = 200,
+    n_updates: int = 300,
     seed: int = 0,
-    repeats: int = 3,
+    repeats: int = 5,
     replay_size: int = 20_000,
+    threads: int | None = None,
 ) -> TD3BenchmarkResult:
-    """Updates per second of our TD3 and SB3's TD3 (net_arch [256, 256], policy delay 2, same batch)."""
+    """Updates per second of our TD3 and SB3's TD3 (net_arch [256, 256], policy delay 2, same batch).
+
+    ``threads``: torch intra-op threads during the measurement (default: as torch is set, one per core).
+    """
+    if min(obs_dim, act_dim, batch, n_updates, repeats, replay_size) < 1:
+        raise InputError("obs_dim, act_dim, batch, n_updates, repeats and replay_size must all be >= 1")
+    before = torch.get_num_threads()
+    if threads is not None:
+        set_torch_threads(threads)
+    try:
+        return _measure(obs_dim, act_dim, batch, n_updates, seed, repeats, replay_size)
+    finally:
+        torch.set_num_threads(before)
+
+
+def _measure(
+    obs_dim: int, act_dim: int, batch: int, n_updates: int, seed: int, repeats: int, replay_size: int
+) -> TD3BenchmarkResult:
     from stable_baselines3 import TD3 as SB3TD3
     from stable_baselines3.common.logger import configure
 
-    if min(obs_dim, act_dim, batch, n_updates, repeats, replay_size) < 1:
-        raise InputError("obs_dim, act_dim, batch, n_updates, repeats and replay_size must all be >= 1")
     rng = np.random.default_rng(seed)
     obs = rng.normal(size=(replay_size, obs_dim)).astype(np.float32)
     next_obs = rng.normal(size=(replay_size, obs_dim)).astype(np.float32)

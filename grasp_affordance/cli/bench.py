@@ -2,7 +2,7 @@
 
 Targets: ``train`` (env, TD3 update, training loop, SB3 TD3; ``--steps``, ``--task``, ``--candidates``),
 ``candidates`` (IK, grasp sampler and full candidate sets), ``ik`` (our IK against ikpy), ``grasps`` (the
-grasp sampler), ``td3`` (our TD3 update against SB3's). Each target's module is imported only when it runs.
+grasp sampler), ``td3`` (our TD3 update against SB3's; ``--threads``). Each target's module is imported only when it runs.
 """
 
 from __future__ import annotations
@@ -29,6 +29,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--steps", type=int, default=None, help="train: agent steps per measurement (2000)")
     parser.add_argument("--task", default=None, help="train: door, lever or slide (door)")
     parser.add_argument("--candidates", default=None, help="train: candidate file (default: the shipped one)")
+    parser.add_argument(
+        "--threads", type=int, default=None, help="td3: torch threads (default: one per core)"
+    )
     parser.add_argument("--seed", type=int, default=0, help="seed of the benchmark's random inputs")
 
 
@@ -57,7 +60,15 @@ def run(args: argparse.Namespace) -> int:
         if exc.name == module_name:
             raise InputError(f"benchmark {args.target!r} is not part of this build") from None
         raise
+    if args.target != "td3" and args.threads is not None:
+        raise InputError(
+            "--threads belongs to 'bench td3' ('bench train' uses the training runner's one thread)"
+        )
+    if args.threads is not None and args.threads < 1:
+        raise InputError(f"--threads must be >= 1, got {args.threads}")
     kwargs: dict[str, Any] = {"seed": args.seed}
     kwargs.update({k: v for k, v in train_only.items() if v is not None})
+    if args.threads is not None:
+        kwargs["threads"] = args.threads
     print(_text(getattr(module, function_name)(**kwargs)))
     return 0

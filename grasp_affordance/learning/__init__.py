@@ -1,5 +1,7 @@
 """Layer 4, learning: TD3, replay buffers, network building blocks and the trajectory record (numpy + torch only)."""
 
+from grasp_affordance.learning.flat_params import flatten_parameters
+from grasp_affordance.learning.mlp_pass import MLPPass
 from grasp_affordance.learning.networks import (
     ENCODER_KINDS,
     Actor,
@@ -32,6 +34,7 @@ __all__ = [
     "EncoderKind",
     "FlattenEncoder",
     "MLPEncoder",
+    "MLPPass",
     "NatureCNNEncoder",
     "PrioritizedConfig",
     "PrioritizedReplayBuffer",
@@ -42,6 +45,7 @@ __all__ = [
     "Trajectory",
     "TwinCritic",
     "as_tensor",
+    "flatten_parameters",
     "make_adam",
     "make_encoder",
     "mlp",

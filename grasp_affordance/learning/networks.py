@@ -252,18 +252,21 @@ class TwinCritic(nn.Module):
 
 
 class Actor(nn.Module):
-    """Deterministic policy ``tanh(MLP(features)) · max_action``; callable as ``actor(obs, goals=None)``."""
+    """Deterministic policy ``tanh(MLP(features)) · max_action``; callable as ``actor(obs, goals=None)``.
+
+    The MLP is a one-member :class:`StackedMLP`, so TD3 trains it with the same hand-written passes as its critics.
+    """
 
     def __init__(
         self, encoder: Encoder, act_dim: int, hidden: Sequence[int], max_action: float = 1.0
     ) -> None:
         super().__init__()
         self.encoder = encoder
-        self.body = mlp(encoder.out_dim, hidden, act_dim)
+        self.body = StackedMLP(1, encoder.out_dim, hidden, act_dim)
         self.max_action = max_action
 
     def forward(self, obs: Tensor, goals: Tensor | None = None) -> Tensor:
-        return torch.tanh(self.body(self.encoder(obs, goals))) * self.max_action
+        return torch.tanh(self.body(self.encoder(obs, goals))[0]) * self.max_action
 
 
 def as_tensor(array: np.ndarray, device: torch.device | str = "cpu") -> Tensor:

@@ -1,7 +1,9 @@
 """TD3 (Fujimoto et al., 2018) for vector observations, optionally goal-conditioned (a UVFA on ``s ⊕ g``).
 
-Written for CPU speed: both critics run as one stacked module, Adam is fused where torch supports it, the
-target networks move with one ``_foreach_lerp_`` and the actor's backward pass stops at the actor's weights.
+Written for CPU speed: both critics run as one stacked MLP, every gradient step goes through hand-written
+forward and backward passes into buffers allocated once per batch size (:class:`MLPPass`, no autograd graph and
+no fresh tensors per step), the actor step takes only the input gradient of the first critic, Adam is fused where
+torch supports it and the target networks move with one ``_foreach_lerp_``.
 """
 
 from __future__ import annotations
@@ -16,6 +18,8 @@ from numpy.typing import NDArray
 from torch import Tensor
 
 from grasp_affordance.errors import InputError
+from grasp_affordance.learning.flat_params import flatten_parameters
+from grasp_affordance.learning.mlp_pass import MLPPass
 from grasp_affordance.learning.networks import Actor, FlattenEncoder, TwinCritic, seeded_torch
 from grasp_affordance.learning.replay import Batch, ReplayBuffer
 
@@ -91,6 +95,37 @@ def make_adam(params: list[Tensor], lr: float) -> torch.optim.Adam:
         return torch.optim.Adam(params, lr=lr, foreach=True)
 
 
+@dataclass(frozen=True)
+class _Passes:
+    """The hand-written passes one batch size needs (the targets only ever run forward).
+
+    Each actor reads its state columns from the input of the critic that scores its action, so ``s'`` (and
+    ``s``) is copied once per step and the actions are written straight after it.
+    """
+
+    critic_targets: MLPPass
+    actor_target: MLPPass
+    critics: MLPPass
+    first_critic: MLPPass
+    actor: MLPPass
+    d_actor_loss: Tensor
+    """``∂(−mean Q₁)/∂Q₁ = −1/B`` for every row, ``(1, B, 1)``."""
+
+    @classmethod
+    def build(cls, agent: TD3, batch: int) -> _Passes:
+        state_dim = agent.obs_dim + agent.goal_dim
+        critic_targets = MLPPass(agent.critic_target.heads, batch)
+        first_critic = MLPPass(agent.critic.heads, batch, members=1)
+        return cls(
+            critic_targets=critic_targets,
+            actor_target=MLPPass(agent.actor_target.body, batch, inputs=critic_targets.inputs[:, :state_dim]),
+            critics=MLPPass(agent.critic.heads, batch),
+            first_critic=first_critic,
+            actor=MLPPass(agent.actor.body, batch, inputs=first_critic.inputs[:, :state_dim]),
+            d_actor_loss=torch.full((1, batch, 1), -1.0 / batch, device=agent.device),
+        )
+
+
 class TD3:
     """Twin-delayed DDPG agent with ``obs_dim``-D observations (plus ``goal_dim``-D goals) and ``act_dim``-D actions.
 
@@ -127,16 +162,21 @@ class TD3:
         self.critic.to(self.device)
         self.actor_target = copy.deepcopy(self.actor).requires_grad_(False)
         self.critic_target = copy.deepcopy(self.critic).requires_grad_(False)
-        self._actor_params: list[Tensor] = list(self.actor.parameters())
-        self._critic_params: list[Tensor] = list(self.critic.parameters())
-        self._online = self._actor_params + self._critic_params
-        self._targets: list[Tensor] = [*self.actor_target.parameters(), *self.critic_target.parameters()]
-        self.actor_optimizer = make_adam(self._actor_params, self.cfg.actor_lr)
-        self.critic_optimizer = make_adam(self._critic_params, self.cfg.critic_lr)
+        # One flat tensor per network: each Adam step and the Polyak update are then one fused kernel per network.
+        actor_flat = flatten_parameters(self.actor)
+        critic_flat = flatten_parameters(self.critic)
+        self._online = [actor_flat, critic_flat]
+        self._targets = [
+            flatten_parameters(self.actor_target, with_grad=False),
+            flatten_parameters(self.critic_target, with_grad=False),
+        ]
+        self.actor_optimizer = make_adam([actor_flat], self.cfg.actor_lr)
+        self.critic_optimizer = make_adam([critic_flat], self.cfg.critic_lr)
         self._noise = torch.Generator(device=self.device)
         self._noise.manual_seed(seed + 1)
         self.n_updates = 0
         """Critic updates done so far (the actor is updated when this is a multiple of ``policy_delay``)."""
+        self._passes: dict[int, _Passes] = {}
 
     def make_replay(self) -> ReplayBuffer:
         """An empty replay buffer with this agent's shapes and ``cfg.buffer_size``."""
@@ -172,36 +212,47 @@ class TD3:
     def update(self, batch: Batch) -> dict[str, float]:
         """One critic step (and, every ``policy_delay`` steps, an actor step and target update)."""
         cfg = self.cfg
+        m = cfg.max_action
+        n = batch.observations.shape[0]
+        passes = self._passes.get(n)
+        if passes is None:
+            passes = self._passes[n] = _Passes.build(self, n)
         self.n_updates += 1
         with torch.no_grad():
             noise = torch.randn(batch.actions.shape, generator=self._noise, device=self.device)
-            noise = (noise * (cfg.policy_noise * cfg.max_action)).clamp_(
-                -cfg.noise_clip * cfg.max_action, cfg.noise_clip * cfg.max_action
-            )
-            next_actions = (self.actor_target(batch.next_observations, batch.goals) + noise).clamp_(
-                -cfg.max_action, cfg.max_action
-            )
-            next_q = self.critic_target(batch.next_observations, next_actions, batch.goals).amin(dim=0)[:, 0]
-            target = batch.rewards + cfg.gamma * (1.0 - batch.terminals) * next_q
-        q = self.critic(batch.observations, batch.actions, batch.goals)[:, :, 0]
-        critic_loss = (q - target).square().mean(dim=1).sum()
-        self.critic_optimizer.zero_grad(set_to_none=True)
-        critic_loss.backward()
-        self.critic_optimizer.step()
-        metrics = {"critic_loss": float(critic_loss.detach())}
-        if self.n_updates % cfg.policy_delay == 0:
-            metrics["actor_loss"] = float(self._actor_step(batch.observations, batch.goals))
-            with torch.no_grad():
+            noise.mul_(cfg.policy_noise * m).clamp_(-cfg.noise_clip * m, cfg.noise_clip * m)
+            targets = passes.critic_targets
+            targets.load(batch.next_observations, batch.goals)
+            next_actions = targets.inputs[:, -self.act_dim :]
+            torch.tanh(passes.actor_target.forward()[0], out=next_actions)
+            next_actions.mul_(m).add_(noise).clamp_(-m, m)
+            next_q = targets.forward().amin(dim=0)[:, 0]
+            target = torch.addcmul(batch.rewards, 1.0 - batch.terminals, next_q, value=cfg.gamma)
+            passes.critics.load(batch.observations, batch.goals, batch.actions)
+            # Loss: the sum over critics of the mean squared TD error; its gradient is 2·error / B.
+            error = passes.critics.forward()[:, :, 0].sub_(target)
+            metrics = {"critic_loss": float(error.square().mean(dim=1).sum())}
+            passes.critics.backward(error.mul_(2.0 / n).unsqueeze(-1))
+            self.critic_optimizer.step()
+            if self.n_updates % cfg.policy_delay == 0:
+                metrics["actor_loss"] = self._actor_step(passes, batch)
                 torch._foreach_lerp_(self._targets, self._online, cfg.tau)
         return metrics
 
-    def _actor_step(self, obs: Tensor, goals: Tensor | None) -> Tensor:
-        actor_loss = -self.critic(obs, self.actor(obs, goals), goals, members=1).mean()
-        self.actor_optimizer.zero_grad(set_to_none=True)
-        # Only the actor's gradients are needed; skipping the critic's weight gradients saves a third of the pass.
-        actor_loss.backward(inputs=self._actor_params)
+    def _actor_step(self, passes: _Passes, batch: Batch) -> float:
+        """Ascend ``mean Q₁(s, π(s))``: only the actor's weights get gradients, the critic gives an input gradient."""
+        m = self.cfg.max_action
+        critic = passes.first_critic
+        critic.load(batch.observations, batch.goals)
+        squashed = passes.actor.forward()[0].tanh_()
+        torch.mul(squashed, m, out=critic.inputs[:, -self.act_dim :])
+        actor_loss = -float(critic.forward().mean())
+        d_action = critic.input_grad(passes.d_actor_loss, slice(-self.act_dim, None))[0]
+        # Through a = m·tanh(z): ∂a/∂z = m·(1 − tanh²z).
+        d_pre = d_action.mul_(1.0 - squashed.square()).mul_(m)
+        passes.actor.backward(d_pre.unsqueeze(0))
         self.actor_optimizer.step()
-        return actor_loss.detach()
+        return actor_loss
 
     def state_dict(self) -> dict[str, Any]:
         """Networks, target networks, optimisers, the update counter and the smoothing-noise generator."""

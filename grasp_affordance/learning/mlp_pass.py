@@ -1,0 +1,145 @@
+"""Forward and backward passes of a :class:`StackedMLP` written out by hand, into buffers allocated once.
+
+TD3 trains the same small MLPs hundreds of thousands of times on one batch size. Autograd rebuilds its graph and
+allocates every activation and gradient afresh on each step, which for 256-wide networks on a CPU costs about as
+much as the matrix products themselves. An :class:`MLPPass` owns the activations and activation gradients for one
+batch size and writes the weight gradients straight into the parameters' ``.grad`` tensors, where a
+``torch.optim`` optimiser reads them.
+
+A pass reads the parameters through views of their storage, so optimiser steps, Polyak averaging and
+``load_state_dict`` (all in place) are seen at once; moving the network to another device needs a new pass.
+"""
+
+from __future__ import annotations
+
+import torch
+from torch import Tensor
+
+from grasp_affordance.errors import InputError
+from grasp_affordance.learning.networks import StackedMLP
+
+# ReLU's own backward kernel: one fused pass over (grad, activation), unlike `grad * (act > 0)`, which
+# materialises a mask first and is several times slower on a CPU.
+_relu_backward = torch.ops.aten.threshold_backward.grad_input
+
+
+class MLPPass:
+    """Hand-written forward and backward of the first ``members`` MLPs of ``net`` on batches of ``batch`` rows.
+
+    Use: fill the input columns (:meth:`load`, or write into :attr:`inputs`), :meth:`forward`, then
+    :meth:`backward` (weight gradients into ``.grad``) or :meth:`input_grad` (input gradient only). Buffers are
+    reused: a returned tensor is valid until the next call of the same method.
+
+    ``inputs`` may be given: rows ``(batch, in_dim)`` to read instead of an own buffer, typically columns of
+    another pass's inputs, so that chained networks (a critic taking ``s ⊕ π(s)``) share one copy of ``s``.
+    """
+
+    def __init__(
+        self, net: StackedMLP, batch: int, members: int | None = None, inputs: Tensor | None = None
+    ) -> None:
+        k = net.n if members is None else members
+        if not 1 <= k <= net.n:
+            raise InputError(f"members must be in [1, {net.n}] for this stack, got {k}")
+        if batch < 1:
+            raise InputError(f"batch must be >= 1, got {batch}")
+        self.net = net
+        self.members = k
+        self.batch = batch
+        self._weights = [w.detach()[:k] for w in net.weights]
+        self._biases = [b.detach()[:k] for b in net.biases]
+        first = self._weights[0]
+        widths = [w.shape[1] for w in self._weights] + [self._weights[-1].shape[2]]
+        self.in_dim = widths[0]
+        """Input width."""
+        if inputs is None:
+            inputs = torch.empty(batch, self.in_dim, dtype=first.dtype, device=first.device)
+        elif (
+            inputs.shape != (batch, self.in_dim)
+            or inputs.dtype != first.dtype
+            or inputs.device != first.device
+        ):
+            raise InputError(
+                f"inputs must be ({batch}, {self.in_dim}) {first.dtype} on {first.device}, "
+                f"got {tuple(inputs.shape)} {inputs.dtype} on {inputs.device}"
+            )
+        self.inputs = inputs
+        """Input rows ``(batch, in_dim)``, shared by every member."""
+
+        def buffers(widths: list[int]) -> list[Tensor]:
+            return [torch.empty(k, batch, w, dtype=first.dtype, device=first.device) for w in widths]
+
+        # Layer i reads _acts[i]; every member reads the same input rows (a stride-0 view, no copy).
+        self._acts = [inputs.unsqueeze(0).expand(k, batch, self.in_dim), *buffers(widths[1:])]
+        # _hidden_grads[i - 1] holds ∂L/∂_acts[i] for the hidden layers i = 1 … L − 1.
+        self._hidden_grads = buffers(widths[1:-1])
+
+    def load(self, *parts: Tensor | None, start: int = 0) -> None:
+        """Write ``parts`` (each ``(batch, …)``, flattened per row; ``None`` skipped) side by side into the input
+        columns from ``start`` on. Columns not written keep what they held."""
+        # cat writes into the columns directly (casting to the input dtype); this runs several times per step.
+        rows = [p if p.dim() == 2 else p.reshape(p.shape[0], -1) for p in parts if p is not None]
+        end = start
+        for r in rows:
+            if r.shape[0] != self.batch:
+                raise InputError(f"this pass takes batches of {self.batch} rows, got {r.shape[0]}")
+            end += r.shape[1]
+        if start < 0 or end > self.in_dim:
+            raise InputError(f"input parts fill columns {start}:{end}, the network takes {self.in_dim}")
+        torch.cat(rows, dim=1, out=self.inputs[:, start:end])
+
+    def forward(self) -> Tensor:
+        """Outputs ``(members, batch, out_dim)`` of the current input; the caller may overwrite them in place."""
+        last = len(self._weights) - 1
+        with torch.no_grad():
+            for i, (w, b) in enumerate(zip(self._weights, self._biases, strict=True)):
+                # bmm then add_ beats baddbmm here: baddbmm first copies the broadcast bias over the output.
+                out = torch.bmm(self._acts[i], w, out=self._acts[i + 1]).add_(b)
+                if i < last:
+                    out.clamp_min_(0.0)
+        return self._acts[-1]
+
+    def backward(self, d_out: Tensor) -> None:
+        """Write ``∂L/∂θ`` into every parameter's ``.grad`` given ``d_out`` = ``∂L/∂outputs`` ``(members, batch, out)``.
+
+        Needs a pass over all members (each gradient tensor covers the whole stack).
+        """
+        if self.members != self.net.n:
+            raise InputError(
+                f"weight gradients need a pass over all {self.net.n} members, not {self.members}"
+            )
+        grads_w = [_grad_of(w) for w in self.net.weights]
+        grads_b = [_grad_of(b) for b in self.net.biases]
+        with torch.no_grad():
+            d = d_out
+            for i in range(len(self._weights) - 1, -1, -1):
+                torch.bmm(self._acts[i].mT, d, out=grads_w[i])
+                torch.sum(d, dim=1, keepdim=True, out=grads_b[i])
+                if i > 0:
+                    d = self._through_hidden(d, i)
+
+    def input_grad(self, d_out: Tensor, columns: slice = slice(None)) -> Tensor:
+        """``∂L/∂inputs[:, columns]`` ``(members, batch, n_columns)`` given ``d_out`` = ``∂L/∂outputs``.
+
+        No weight gradients; asking only for the columns needed (an actor's action) skips the rest of the product.
+        """
+        with torch.no_grad():
+            d = d_out
+            for i in range(len(self._weights) - 1, 0, -1):
+                d = self._through_hidden(d, i)
+            return torch.bmm(d, self._weights[0][:, columns, :].mT)
+
+    def _through_hidden(self, d: Tensor, i: int) -> Tensor:
+        """From ``d`` = ∂L/∂(layer i's pre-activation output) to ∂L/∂(layer i − 1's): back through layer i's
+        weights, then through the ReLU between the two layers."""
+        grad = torch.bmm(d, self._weights[i].mT, out=self._hidden_grads[i - 1])
+        return _relu_backward(grad, self._acts[i], 0.0, grad_input=grad)
+
+
+def _grad_of(param: Tensor) -> Tensor:
+    """The parameter's ``.grad`` tensor, created once and then overwritten in place by every backward pass."""
+    if param.grad is None:
+        param.grad = torch.zeros_like(param)
+    return param.grad
+
+
+__all__ = ["MLPPass"]

@@ -1,0 +1,114 @@
+"""Hand-written MLP passes and flat parameters: gradients equal autograd's, buffers and storage are shared."""
+
+from __future__ import annotations
+
+import pytest
+import torch
+from torch import nn
+
+from grasp_affordance.errors import InputError
+from grasp_affordance.learning import (
+    FlattenEncoder,
+    MLPPass,
+    StackedMLP,
+    TwinCritic,
+    flatten_parameters,
+    seeded_torch,
+)
+
+
+def _net(n: int = 3) -> StackedMLP:
+    with seeded_torch(0):
+        return StackedMLP(n, 5, (7, 4), 2)
+
+
+def test_forward_equals_the_module() -> None:
+    net = _net()
+    x = torch.randn(6, 5)
+    full, first = MLPPass(net, 6), MLPPass(net, 6, members=1)
+    full.load(x)
+    first.load(x[:, :3], x[:, 3:])
+    torch.testing.assert_close(full.forward(), net(x))
+    torch.testing.assert_close(first.forward(), net(x, members=1))
+
+
+def test_backward_writes_autograd_gradients() -> None:
+    net = _net()
+    x, d_out = torch.randn(6, 5), torch.randn(3, 6, 2)
+    expected = torch.autograd.grad((net(x) * d_out).sum(), list(net.parameters()))
+    p = MLPPass(net, 6)
+    p.load(x)
+    p.forward()
+    p.backward(d_out)
+    for param, grad in zip(net.parameters(), expected, strict=True):
+        assert param.grad is not None
+        torch.testing.assert_close(param.grad, grad)
+    # A second step overwrites the gradients instead of adding to them.
+    p.backward(d_out)
+    for param, grad in zip(net.parameters(), expected, strict=True):
+        torch.testing.assert_close(param.grad, grad)
+
+
+@pytest.mark.parametrize("members", [1, 3])
+def test_input_grad_equals_autograd_and_selects_columns(members: int) -> None:
+    net = _net()
+    x = torch.randn(6, 5, requires_grad=True)
+    d_out = torch.randn(members, 6, 2)
+    (expected,) = torch.autograd.grad((net(x, members=members) * d_out).sum(), [x])
+    p = MLPPass(net, 6, members=members)
+    p.load(x.detach())
+    p.forward()
+    torch.testing.assert_close(p.input_grad(d_out).sum(dim=0), expected)
+    torch.testing.assert_close(p.input_grad(d_out, slice(-2, None)).sum(dim=0), expected[:, -2:])
+    assert all(param.grad is None for param in net.parameters())
+
+
+def test_chained_inputs_share_columns() -> None:
+    with seeded_torch(1):
+        actor, critic = StackedMLP(1, 3, (8,), 2), StackedMLP(2, 5, (8,), 1)
+    critic_pass = MLPPass(critic, 4)
+    actor_pass = MLPPass(actor, 4, inputs=critic_pass.inputs[:, :3])
+    s = torch.randn(4, 3)
+    critic_pass.load(s)
+    torch.tanh(actor_pass.forward()[0], out=critic_pass.inputs[:, 3:])
+    a = torch.tanh(actor(s)[0])
+    torch.testing.assert_close(critic_pass.forward(), critic(torch.cat([s, a], dim=1)))
+
+
+def test_pass_contracts() -> None:
+    net = _net()
+    with pytest.raises(InputError, match="members"):
+        MLPPass(net, 4, members=4)
+    with pytest.raises(InputError, match="batch"):
+        MLPPass(net, 0)
+    with pytest.raises(InputError, match="inputs must be"):
+        MLPPass(net, 4, inputs=torch.zeros(4, 6))
+    p = MLPPass(net, 4)
+    with pytest.raises(InputError, match="rows"):
+        p.load(torch.zeros(3, 5))
+    with pytest.raises(InputError, match="columns"):
+        p.load(torch.zeros(4, 4), torch.zeros(4, 2))
+    with pytest.raises(InputError, match="all 3 members"):
+        MLPPass(net, 4, members=2).backward(torch.zeros(2, 4, 2))
+
+
+def test_flat_parameters_are_shared_with_the_module() -> None:
+    with seeded_torch(2):
+        critic = TwinCritic(FlattenEncoder((3,)), act_dim=1, hidden=(6,))
+    obs, act = torch.randn(5, 3), torch.randn(5, 1)
+    before = critic(obs, act).detach()
+    state = {k: v.clone() for k, v in critic.state_dict().items()}
+    flat = flatten_parameters(critic)
+    assert flat.numel() == sum(p.numel() for p in critic.parameters())
+    torch.testing.assert_close(critic(obs, act), before)
+    with torch.no_grad():
+        flat.mul_(0.0)
+    assert torch.count_nonzero(critic(obs, act)) == 0
+    critic.load_state_dict(state)
+    torch.testing.assert_close(critic(obs, act), before)
+    assert flat.grad is not None
+    with torch.no_grad():
+        next(critic.parameters()).grad.fill_(1.0)  # type: ignore[union-attr]
+    assert flat.grad.sum() > 0
+    with pytest.raises(InputError, match="no parameters"):
+        flatten_parameters(nn.ReLU())
