@@ -112,7 +112,11 @@ class MLPPass:
         with torch.no_grad():
             d = d_out
             for i in range(len(self._weights) - 1, -1, -1):
-                torch.bmm(self._acts[i].mT, d, out=grads_w[i])
+                if d.shape[2] < self._acts[i].shape[2]:
+                    # Narrow outputs (a critic's one value): MKL is several times faster at (dᵀ·h)ᵀ than at hᵀ·d.
+                    torch.bmm(d.mT, self._acts[i], out=grads_w[i].mT)
+                else:
+                    torch.bmm(self._acts[i].mT, d, out=grads_w[i])
                 torch.sum(d, dim=1, keepdim=True, out=grads_b[i])
                 if i > 0:
                     d = self._through_hidden(d, i)
