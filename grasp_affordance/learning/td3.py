@@ -226,13 +226,16 @@ class TD3:
             next_actions = targets.inputs[:, -self.act_dim :]
             torch.tanh(passes.actor_target.forward()[0], out=next_actions)
             next_actions.mul_(m).add_(noise).clamp_(-m, m)
-            next_q = targets.forward().amin(dim=0)[:, 0]
-            target = torch.addcmul(batch.rewards, 1.0 - batch.terminals, next_q, value=cfg.gamma)
+            next_q = targets.forward().amin(dim=0)  # (B, 1)
+            target = torch.addcmul(
+                batch.rewards.view(n, 1), 1.0 - batch.terminals.view(n, 1), next_q, value=cfg.gamma
+            )
             passes.critics.load(batch.observations, batch.goals, batch.actions)
-            # Loss: the sum over critics of the mean squared TD error; its gradient is 2·error / B.
-            error = passes.critics.forward()[:, :, 0].sub_(target)
-            metrics = {"critic_loss": float(error.square().mean(dim=1).sum())}
-            passes.critics.backward(error.mul_(2.0 / n).unsqueeze(-1))
+            # Loss: the sum over critics of the mean squared TD error, Σ error² / B; its gradient is 2·error / B.
+            error = passes.critics.forward().sub_(target)  # (2, B, 1)
+            flat_error = error.view(-1)
+            metrics = {"critic_loss": float(torch.dot(flat_error, flat_error)) / n}
+            passes.critics.backward(error.mul_(2.0 / n))
             self.critic_optimizer.step()
             if self.n_updates % cfg.policy_delay == 0:
                 metrics["actor_loss"] = self._actor_step(passes, batch)
