@@ -228,7 +228,7 @@ class TD3:
             next_actions.mul_(m).add_(noise).clamp_(-m, m)
             next_q = targets.forward().amin(dim=0)  # (B, 1)
             target = torch.addcmul(
-                batch.rewards.view(n, 1), 1.0 - batch.terminals.view(n, 1), next_q, value=cfg.gamma
+                batch.rewards.reshape(n, 1), 1.0 - batch.terminals.reshape(n, 1), next_q, value=cfg.gamma
             )
             passes.critics.load(batch.observations, batch.goals, batch.actions)
             # Loss: the sum over critics of the mean squared TD error, Σ error² / B; its gradient is 2·error / B.
@@ -278,8 +278,12 @@ class TD3:
             self.actor_target.load_state_dict(state["actor_target"])
             self.critic_target.load_state_dict(state["critic_target"])
         except RuntimeError as exc:
+            # torch's message is a header line, then one line per problem (missing keys, size mismatches).
+            lines = [line.strip() for line in str(exc).splitlines() if line.strip()]
+            detail = (lines[1] if len(lines) > 1 else lines[0])[:160]
             raise InputError(
-                f"TD3 state does not fit this agent's network sizes: {str(exc).splitlines()[0]}"
+                f"TD3 state does not fit this agent's network sizes (hidden {self.cfg.hidden}) or was written "
+                f"by an older grasp-affordance: {detail}"
             ) from exc
         self.actor_optimizer.load_state_dict(state["actor_optimizer"])
         self.critic_optimizer.load_state_dict(state["critic_optimizer"])
