@@ -151,6 +151,12 @@ def test_bench_train_smoke(trained: Trained) -> None:
         "sb3_updates_per_s",
         "loop_steps_per_s",
         "sb3_learn_steps_per_s",
+        "reset_s",
+        "loop_episodes_per_step",
     ):
         assert values[key] > 0
+    # t_env is one step plus the loop's share of a reset.
+    assert values["loop_env_s"] == pytest.approx(
+        1 / values["env_step_per_s"] + values["loop_episodes_per_step"] * values["reset_s"]
+    )
     assert "loop >= 80%" in result.format()

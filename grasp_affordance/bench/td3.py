@@ -95,59 +95,69 @@ def run_td3_update_benchmark(
         torch.set_num_threads(before)
 
 
+class UpdateTimer:
+    """Our TD3 and SB3's TD3 built once on the same sizes, each sampling from the same filled replay contents."""
+
+    def __init__(self, obs_dim: int, act_dim: int, batch: int, seed: int, replay_size: int) -> None:
+        from stable_baselines3 import TD3 as SB3TD3
+        from stable_baselines3.common.logger import configure
+
+        self.batch = batch
+        self.rng = np.random.default_rng(seed)
+        obs = self.rng.normal(size=(replay_size, obs_dim)).astype(np.float32)
+        next_obs = self.rng.normal(size=(replay_size, obs_dim)).astype(np.float32)
+        actions = self.rng.uniform(-1, 1, size=(replay_size, act_dim)).astype(np.float32)
+        rewards = self.rng.normal(size=replay_size).astype(np.float32)
+        terminals = self.rng.random(replay_size) < 0.01
+
+        self.ours = TD3(obs_dim, act_dim, TD3Config(batch_size=batch, buffer_size=replay_size), seed=seed)
+        self.replay = self.ours.make_replay()
+        self.replay.add_batch(obs, actions, rewards, next_obs, terminals)
+
+        self.sb3 = SB3TD3(
+            "MlpPolicy",
+            _BoxEnv(obs_dim, act_dim),
+            buffer_size=replay_size,
+            batch_size=batch,
+            policy_kwargs={"net_arch": [256, 256]},
+            seed=seed,
+            device="cpu",
+        )
+        self.sb3.set_logger(configure(folder=None, format_strings=[]))
+        buf = self.sb3.replay_buffer
+        assert buf is not None
+        buf.observations[:, 0] = obs
+        buf.next_observations[:, 0] = next_obs
+        buf.actions[:, 0] = actions
+        buf.rewards[:, 0] = rewards
+        buf.dones[:, 0] = terminals
+        buf.full = True
+        # The first updates of each side allocate their buffers and warm the caches.
+        self.time_ours(2)
+        self.time_sb3(2)
+
+    def time_ours(self, n_updates: int) -> float:
+        """Our updates per second over ``n_updates`` updates, replay sampling included."""
+        start = time.perf_counter()
+        for _ in range(n_updates):
+            self.ours.update(self.replay.sample(self.batch, self.rng))
+        return n_updates / (time.perf_counter() - start)
+
+    def time_sb3(self, n_updates: int) -> float:
+        """SB3's ``TD3.train`` updates per second over ``n_updates`` updates, replay sampling included."""
+        start = time.perf_counter()
+        self.sb3.train(gradient_steps=n_updates, batch_size=self.batch)
+        return n_updates / (time.perf_counter() - start)
+
+
 def _measure(
     obs_dim: int, act_dim: int, batch: int, n_updates: int, seed: int, repeats: int, replay_size: int
 ) -> TD3BenchmarkResult:
-    from stable_baselines3 import TD3 as SB3TD3
-    from stable_baselines3.common.logger import configure
-
-    rng = np.random.default_rng(seed)
-    obs = rng.normal(size=(replay_size, obs_dim)).astype(np.float32)
-    next_obs = rng.normal(size=(replay_size, obs_dim)).astype(np.float32)
-    actions = rng.uniform(-1, 1, size=(replay_size, act_dim)).astype(np.float32)
-    rewards = rng.normal(size=replay_size).astype(np.float32)
-    terminals = rng.random(replay_size) < 0.01
-
-    ours = TD3(obs_dim, act_dim, TD3Config(batch_size=batch, buffer_size=replay_size), seed=seed)
-    replay = ours.make_replay()
-    replay.add_batch(obs, actions, rewards, next_obs, terminals)
-
-    sb3 = SB3TD3(
-        "MlpPolicy",
-        _BoxEnv(obs_dim, act_dim),
-        buffer_size=replay_size,
-        batch_size=batch,
-        policy_kwargs={"net_arch": [256, 256]},
-        seed=seed,
-        device="cpu",
-    )
-    sb3.set_logger(configure(folder=None, format_strings=[]))
-    buf = sb3.replay_buffer
-    assert buf is not None
-    buf.observations[:, 0] = obs
-    buf.next_observations[:, 0] = next_obs
-    buf.actions[:, 0] = actions
-    buf.rewards[:, 0] = rewards
-    buf.dones[:, 0] = terminals
-    buf.full = True
-
-    def time_ours() -> float:
-        start = time.perf_counter()
-        for _ in range(n_updates):
-            ours.update(replay.sample(batch, rng))
-        return n_updates / (time.perf_counter() - start)
-
-    def time_sb3() -> float:
-        start = time.perf_counter()
-        sb3.train(gradient_steps=n_updates, batch_size=batch)
-        return n_updates / (time.perf_counter() - start)
-
-    time_ours()
-    time_sb3()
+    timer = UpdateTimer(obs_dim, act_dim, batch, seed, replay_size)
     ours_rates, sb3_rates = [], []
     for _ in range(repeats):
-        ours_rates.append(time_ours())
-        sb3_rates.append(time_sb3())
+        ours_rates.append(timer.time_ours(n_updates))
+        sb3_rates.append(timer.time_sb3(n_updates))
     ours_rate = statistics.median(ours_rates)
     sb3_rate = statistics.median(sb3_rates)
     return TD3BenchmarkResult(
@@ -163,4 +173,4 @@ def _measure(
     )
 
 
-__all__ = ["TARGET_RATIO", "TD3BenchmarkResult", "run_td3_update_benchmark"]
+__all__ = ["TARGET_RATIO", "TD3BenchmarkResult", "UpdateTimer", "run_td3_update_benchmark"]

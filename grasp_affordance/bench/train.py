@@ -3,8 +3,10 @@ task, network and batch, measured in one process in interleaved rounds.
 
 Targets: the loop reaches at least 80 % of ``1 / (t_env + t_update)`` (it adds little beyond stepping the env
 and updating TD3 once per step), and our TD3 update is at least 1.5 times as fast as SB3's. ``t_env`` is the
-env's time per agent step with resets and pregrasps amortised, since the loop pays for those too. The loop is
-timed with the ``random`` learner, so that it measures the runner, not an initiation learner's refits.
+bare env's time per agent step, ``t_step + r · t_reset``: one ``env.step`` plus the reset (with its pregrasp
+steps) amortised at the rate ``r`` of episodes per agent step that the loop itself ran, since the loop's policy
+ends episodes at another rate than random actions do and the loop pays for every reset. The loop is timed with
+the ``random`` learner, so that it measures the runner, not an initiation learner's refits.
 """
 
 from __future__ import annotations
@@ -20,7 +22,7 @@ from typing import Any
 import numpy as np
 import torch
 
-from grasp_affordance.bench.td3 import run_td3_update_benchmark
+from grasp_affordance.bench.td3 import UpdateTimer
 from grasp_affordance.errors import InputError
 from grasp_affordance.learning import TD3Config, set_torch_threads
 from grasp_affordance.runs import RunDir, TrainConfig, Trainer, config_to_dict, make_env
@@ -46,7 +48,11 @@ class TrainBenchResult:
     env_step_per_s: float
     """Bare ``env.step`` calls per second with uniform random actions."""
     env_per_s: float
-    """Agent steps per second of the bare env, resets and pregrasp steps amortised."""
+    """Agent steps per second of the bare env under random actions, resets and pregrasp steps amortised."""
+    reset_s: float
+    """Time of one bare ``env.reset`` with its pregrasp steps [s]."""
+    loop_episodes_per_step: float
+    """Episodes the training loop ran per agent step (its rate of resets)."""
     td3_updates_per_s: float
     """Our TD3 updates per second (replay sampling included)."""
     sb3_updates_per_s: float
@@ -57,9 +63,14 @@ class TrainBenchResult:
     """Agent steps per second of SB3's ``TD3.learn`` on our env (one update per step)."""
 
     @property
+    def loop_env_s(self) -> float:
+        """``t_env = t_step + r · t_reset``: the bare env's time per agent step at the loop's rate of resets [s]."""
+        return 1.0 / self.env_step_per_s + self.loop_episodes_per_step * self.reset_s
+
+    @property
     def loop_bound_steps_per_s(self) -> float:
         """``1 / (t_env + t_update)``: the loop's speed if it added nothing."""
-        return 1.0 / (1.0 / self.env_per_s + 1.0 / self.td3_updates_per_s)
+        return 1.0 / (self.loop_env_s + 1.0 / self.td3_updates_per_s)
 
     @property
     def loop_target_met(self) -> bool:
@@ -75,6 +86,7 @@ class TrainBenchResult:
         """The measurements and the target checks as a plain dict."""
         return {
             **asdict(self),
+            "loop_env_s": self.loop_env_s,
             "loop_bound_steps_per_s": self.loop_bound_steps_per_s,
             "loop_target_met": self.loop_target_met,
             "update_target_met": self.update_target_met,
@@ -89,7 +101,10 @@ class TrainBenchResult:
                 f"train benchmark: {self.task}, {self.steps} steps per part (medians over rounds), batch {self.batch}, "
                 f"{self.torch_threads} torch thread(s)",
                 f"  env.step (random actions)      {self.env_step_per_s:8.1f} steps/s",
-                f"  env incl. resets + pregrasp    {self.env_per_s:8.1f} steps/s",
+                f"  env incl. resets + pregrasp    {self.env_per_s:8.1f} steps/s (random actions)",
+                f"  env.reset + pregrasp           {self.reset_s * 1e3:8.1f} ms",
+                f"  loop: episodes per agent step  {self.loop_episodes_per_step:8.4f}, so t_env = "
+                f"{self.loop_env_s * 1e3:.2f} ms",
                 f"  TD3 update, ours               {self.td3_updates_per_s:8.1f} updates/s",
                 f"  TD3 update, SB3                {self.sb3_updates_per_s:8.1f} updates/s",
                 f"  training loop, ours            {self.loop_steps_per_s:8.1f} steps/s",
@@ -110,19 +125,22 @@ class _BareEnv:
         self.n_starts = len(self.env.unwrapped.candidates)  # type: ignore[attr-defined]
         self.done = True
 
-    def chunk(self, steps: int) -> tuple[float, float]:
-        """``(env.step calls per s, agent steps per s with resets)`` over ``steps`` steps."""
+    def chunk(self, steps: int) -> tuple[float, float, list[float]]:
+        """``(env.step calls per s, agent steps per s with resets, reset times [s])`` over ``steps`` steps."""
         stepping = 0.0
+        resets: list[float] = []
         start = time.perf_counter()
         for _ in range(steps):
             if self.done:
+                t = time.perf_counter()
                 self.env.reset(options={"start": int(self.rng.integers(self.n_starts))})
+                resets.append(time.perf_counter() - t)
             action = self.rng.uniform(-1, 1, size=self.env.action_space.shape).astype(np.float32)
             t = time.perf_counter()
             _, _, terminated, truncated, _ = self.env.step(action)
             stepping += time.perf_counter() - t
             self.done = terminated or truncated
-        return steps / stepping, steps / (time.perf_counter() - start)
+        return steps / stepping, steps / (time.perf_counter() - start), resets
 
 
 class _OurLoop:
@@ -134,12 +152,14 @@ class _OurLoop:
         while self.trainer.total_steps < config.td3.learning_starts:
             self.trainer.train_episode()
 
-    def chunk(self, steps: int) -> float:
-        """Agent steps per second over at least ``steps`` steps (whole episodes)."""
-        first, start = self.trainer.total_steps, time.perf_counter()
+    def chunk(self, steps: int) -> tuple[float, float]:
+        """``(agent steps per s, episodes per agent step)`` over at least ``steps`` steps (whole episodes)."""
+        first, start, episodes = self.trainer.total_steps, time.perf_counter(), 0
         while self.trainer.total_steps - first < steps:
             self.run.metrics.append([self.trainer.train_episode().row])
-        return (self.trainer.total_steps - first) / (time.perf_counter() - start)
+            episodes += 1
+        done = self.trainer.total_steps - first
+        return done / (time.perf_counter() - start), episodes / done
 
 
 class _SB3Learn:
@@ -186,7 +206,7 @@ def run_train_benchmark(
     candidates: str = "",
     seed: int = 0,
     batch: int = 256,
-    repeats: int = 3,
+    repeats: int = 8,
 ) -> TrainBenchResult:
     """Time every part of training for ``steps`` agent steps each (``batch`` warm-up steps first).
 
@@ -210,22 +230,27 @@ def run_train_benchmark(
     )
     set_torch_threads(config.torch_threads)
     chunk = steps // repeats
-    rounds: dict[str, list[float]] = {k: [] for k in ("step", "env", "ours", "sb3", "loop", "sb3_learn")}
+    rounds: dict[str, list[float]] = {
+        k: [] for k in ("step", "env", "reset", "ours", "sb3", "loop", "episodes", "sb3_learn")
+    }
     with tempfile.TemporaryDirectory() as tmp:
         bare = _BareEnv(config, np.random.default_rng(seed))
         loop = _OurLoop(config, Path(tmp))
         sb3 = _SB3Learn(config, buffer_size, seed)
+        obs_dim = int(np.prod(bare.env.observation_space.shape or (1,)))
+        act_dim = int(np.prod(bare.env.action_space.shape or (1,)))
+        updates = UpdateTimer(obs_dim, act_dim, batch, seed, replay_size=20_000)
         try:
             for _ in range(repeats):
-                step_rate, env_rate = bare.chunk(chunk)
-                updates = run_td3_update_benchmark(
-                    batch=batch, n_updates=min(chunk, 300), seed=seed, repeats=1
-                )
+                step_rate, env_rate, resets = bare.chunk(chunk)
                 rounds["step"].append(step_rate)
                 rounds["env"].append(env_rate)
-                rounds["ours"].append(updates.ours_updates_per_s)
-                rounds["sb3"].append(updates.sb3_updates_per_s)
-                rounds["loop"].append(loop.chunk(chunk))
+                rounds["reset"].extend(resets)
+                rounds["ours"].append(updates.time_ours(chunk))
+                rounds["sb3"].append(updates.time_sb3(chunk))
+                loop_rate, episodes_per_step = loop.chunk(chunk)
+                rounds["loop"].append(loop_rate)
+                rounds["episodes"].append(episodes_per_step)
                 rounds["sb3_learn"].append(sb3.chunk(chunk))
         finally:
             bare.env.close()
@@ -239,6 +264,8 @@ def run_train_benchmark(
         torch_threads=torch.get_num_threads(),
         env_step_per_s=median["step"],
         env_per_s=median["env"],
+        reset_s=median["reset"],
+        loop_episodes_per_step=median["episodes"],
         td3_updates_per_s=median["ours"],
         sb3_updates_per_s=median["sb3"],
         loop_steps_per_s=median["loop"],

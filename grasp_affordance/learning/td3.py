@@ -177,6 +177,7 @@ class TD3:
         self.n_updates = 0
         """Critic updates done so far (the actor is updated when this is a multiple of ``policy_delay``)."""
         self._passes: dict[int, _Passes] = {}
+        self._act_passes: dict[int, MLPPass] = {}
 
     def make_replay(self) -> ReplayBuffer:
         """An empty replay buffer with this agent's shapes and ``cfg.buffer_size``."""
@@ -201,12 +202,17 @@ class TD3:
         if goal is not None:
             goal_t = torch.as_tensor(np.atleast_2d(goal), dtype=torch.float32, device=self.device)
             goal_t = goal_t.expand(obs_t.shape[0], -1)
-        with torch.no_grad():
-            action = self.actor(obs_t, goal_t).cpu().numpy()
+        n = obs_t.shape[0]
+        # The training loop calls this once per env step; a cached pass skips the module's per-call allocations.
+        policy = self._act_passes.get(n)
+        if policy is None:
+            policy = self._act_passes[n] = MLPPass(self.actor.body, n)
+        policy.load(obs_t, goal_t)
+        m = self.cfg.max_action
+        action = torch.tanh(policy.forward()[0]).mul_(m).cpu().numpy()
         if explore:
-            m = self.cfg.max_action
-            action = np.clip(action + rng.normal(0.0, self.cfg.exploration_sigma * m, action.shape), -m, m)
-        action = action.astype(np.float32, copy=False)
+            action += rng.normal(0.0, self.cfg.exploration_sigma * m, action.shape)
+            np.clip(action, -m, m, out=action)
         return action[0] if single else action
 
     def update(self, batch: Batch) -> dict[str, float]:
