@@ -110,6 +110,8 @@ class _Passes:
     actor: MLPPass
     d_actor_loss: Tensor
     """``∂(−mean Q₁)/∂Q₁ = −1/B`` for every row, ``(1, B, 1)``."""
+    noise: Tensor
+    """Buffer for the target-policy smoothing noise, ``(B, act_dim)``."""
 
     @classmethod
     def build(cls, agent: TD3, batch: int) -> _Passes:
@@ -123,6 +125,7 @@ class _Passes:
             first_critic=first_critic,
             actor=MLPPass(agent.actor.body, batch, inputs=first_critic.inputs[:, :state_dim]),
             d_actor_loss=torch.full((1, batch, 1), -1.0 / batch, device=agent.device),
+            noise=torch.empty(batch, agent.act_dim, device=agent.device),
         )
 
 
@@ -225,13 +228,14 @@ class TD3:
             passes = self._passes[n] = _Passes.build(self, n)
         self.n_updates += 1
         with torch.no_grad():
-            noise = torch.randn(batch.actions.shape, generator=self._noise, device=self.device)
-            noise.mul_(cfg.policy_noise * m).clamp_(-cfg.noise_clip * m, cfg.noise_clip * m)
+            noise = passes.noise.normal_(0.0, cfg.policy_noise * m, generator=self._noise)
+            noise.clamp_(-cfg.noise_clip * m, cfg.noise_clip * m)
             targets = passes.critic_targets
             targets.load(batch.next_observations, batch.goals)
             next_actions = targets.inputs[:, -self.act_dim :]
-            torch.tanh(passes.actor_target.forward()[0], out=next_actions)
-            next_actions.mul_(m).add_(noise).clamp_(-m, m)
+            torch.add(noise, passes.actor_target.forward()[0].tanh_(), alpha=m, out=next_actions).clamp_(
+                -m, m
+            )
             next_q = targets.forward().amin(dim=0)  # (B, 1)
             target = torch.addcmul(
                 batch.rewards.reshape(n, 1), 1.0 - batch.terminals.reshape(n, 1), next_q, value=cfg.gamma
@@ -256,10 +260,10 @@ class TD3:
         squashed = passes.actor.forward()[0].tanh_()
         torch.mul(squashed, m, out=critic.inputs[:, -self.act_dim :])
         actor_loss = -float(critic.forward().mean())
-        d_action = critic.input_grad(passes.d_actor_loss, slice(-self.act_dim, None))[0]
+        d_action = critic.input_grad(passes.d_actor_loss, slice(-self.act_dim, None))
         # Through a = m·tanh(z): ∂a/∂z = m·(1 − tanh²z).
-        d_pre = d_action.mul_(1.0 - squashed.square()).mul_(m)
-        passes.actor.backward(d_pre.unsqueeze(0))
+        d_pre = torch.addcmul(d_action, d_action, squashed.square(), value=-1.0).mul_(m)
+        passes.actor.backward(d_pre)
         self.actor_optimizer.step()
         return actor_loss
 
