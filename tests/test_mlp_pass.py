@@ -1,4 +1,4 @@
-"""Hand-written MLP passes and flat parameters: gradients equal autograd's, buffers and storage are shared."""
+"""Hand-written MLP passes, flat parameters and the direct Adam step: each equals what it replaces."""
 
 from __future__ import annotations
 
@@ -12,7 +12,9 @@ from grasp_affordance.learning import (
     MLPPass,
     StackedMLP,
     TwinCritic,
+    adam_step,
     flatten_parameters,
+    make_adam,
     seeded_torch,
 )
 
@@ -112,3 +114,29 @@ def test_flat_parameters_are_shared_with_the_module() -> None:
     assert flat.grad.sum() > 0
     with pytest.raises(InputError, match="no parameters"):
         flatten_parameters(nn.ReLU())
+
+
+@pytest.mark.parametrize("weight_decay", [0.0, 0.01])
+def test_adam_step_equals_torch_adam(weight_decay: float) -> None:
+    torch.manual_seed(3)
+    start = torch.randn(50)
+    mine, theirs = start.clone().requires_grad_(), start.clone().requires_grad_()
+    opt_mine = torch.optim.Adam([mine], lr=1e-2, fused=True, weight_decay=weight_decay)
+    opt_theirs = torch.optim.Adam([theirs], lr=1e-2, fused=True, weight_decay=weight_decay)
+    for _ in range(4):
+        grad = torch.randn(50)
+        mine.grad, theirs.grad = grad.clone(), grad.clone()
+        adam_step(opt_mine)
+        opt_theirs.step()
+        assert torch.equal(mine, theirs)
+    state_mine, state_theirs = opt_mine.state_dict()["state"][0], opt_theirs.state_dict()["state"][0]
+    assert all(torch.equal(state_mine[k], state_theirs[k]) for k in ("step", "exp_avg", "exp_avg_sq"))
+
+
+def test_adam_step_falls_back_to_step_for_other_optimisers() -> None:
+    a, b = torch.ones(3, requires_grad=True), torch.ones(2, requires_grad=True)
+    a.grad, b.grad = torch.ones(3), torch.ones(2)
+    opt = make_adam([a, b], lr=0.1)
+    adam_step(opt)
+    adam_step(opt)
+    assert float(opt.state[a]["step"]) == 2.0 and torch.all(a < 1.0) and torch.all(b < 1.0)

@@ -23,6 +23,7 @@ from grasp_affordance.errors import InputError
 from grasp_affordance.initiation.bonus import Bonus
 from grasp_affordance.initiation.ivf import EVAL_CHUNK, batch_goals
 from grasp_affordance.initiation.scored import ThresholdedLearner
+from grasp_affordance.learning.adam import make_adam
 from grasp_affordance.learning.networks import (
     Encoder,
     EncoderConfig,
@@ -31,7 +32,6 @@ from grasp_affordance.learning.networks import (
     mlp,
     seeded_torch,
 )
-from grasp_affordance.learning.td3 import make_adam
 from grasp_affordance.learning.trajectory import Trajectory
 
 ExampleStates = Literal["next_states", "start"]

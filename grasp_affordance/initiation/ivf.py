@@ -20,6 +20,7 @@ from torch import Tensor
 from grasp_affordance.errors import InputError
 from grasp_affordance.initiation.bonus import Bonus
 from grasp_affordance.initiation.scored import ThresholdedLearner
+from grasp_affordance.learning.adam import make_adam
 from grasp_affordance.learning.networks import (
     EncoderConfig,
     TwinCritic,
@@ -28,7 +29,6 @@ from grasp_affordance.learning.networks import (
     seeded_torch,
 )
 from grasp_affordance.learning.prioritized import PrioritizedConfig, PrioritizedReplayBuffer
-from grasp_affordance.learning.td3 import make_adam
 from grasp_affordance.learning.trajectory import Trajectory
 
 EVAL_CHUNK = 4096

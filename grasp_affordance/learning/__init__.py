@@ -1,5 +1,6 @@
 """Layer 4, learning: TD3, replay buffers, network building blocks and the trajectory record (numpy + torch only)."""
 
+from grasp_affordance.learning.adam import adam_step, make_adam
 from grasp_affordance.learning.flat_params import flatten_parameters
 from grasp_affordance.learning.mlp_pass import MLPPass
 from grasp_affordance.learning.networks import (
@@ -21,7 +22,7 @@ from grasp_affordance.learning.networks import (
 )
 from grasp_affordance.learning.prioritized import PrioritizedConfig, PrioritizedReplayBuffer, SumTree
 from grasp_affordance.learning.replay import Batch, ReplayBuffer
-from grasp_affordance.learning.td3 import TD3, TD3Config, make_adam
+from grasp_affordance.learning.td3 import TD3, TD3Config
 from grasp_affordance.learning.trajectory import Trajectory
 
 __all__ = [
@@ -44,6 +45,7 @@ __all__ = [
     "TD3Config",
     "Trajectory",
     "TwinCritic",
+    "adam_step",
     "as_tensor",
     "flatten_parameters",
     "make_adam",

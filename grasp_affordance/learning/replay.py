@@ -70,6 +70,13 @@ class ReplayBuffer:
         self._rewards = np.zeros(capacity, dtype=np.float32)
         self._terminals = np.zeros(capacity, dtype=np.float32)
         self._goals = None if self.goal_shape is None else np.zeros((capacity, *self.goal_shape), np.float32)
+        # Tensor views of the same memory (the arrays are only ever written in place): gather reads rows through
+        # them with one index_select per field instead of a numpy copy plus a conversion.
+        self._views = [
+            torch.from_numpy(a)
+            for a in (self._obs, self._actions, self._rewards, self._next_obs, self._terminals)
+        ]
+        self._goals_view = None if self._goals is None else torch.from_numpy(self._goals)
         self._position = 0
         self._size = 0
 
@@ -134,14 +141,18 @@ class ReplayBuffer:
         )
 
     def gather(self, indices: NDArray[np.int64], device: torch.device | str = "cpu") -> Batch:
-        """The transitions at ``indices`` as a :class:`Batch`."""
-        goals = None if self._goals is None else torch.from_numpy(self._goals[indices]).to(device)
+        """The transitions at ``indices`` (each in ``[0, len(self))``) as a :class:`Batch`."""
+        rows = torch.from_numpy(np.asarray(indices, dtype=np.int64))
+        obs, actions, rewards, next_obs, terminals = (
+            torch.index_select(v, 0, rows).to(device) for v in self._views
+        )
+        goals = None if self._goals_view is None else torch.index_select(self._goals_view, 0, rows).to(device)
         return Batch(
-            observations=torch.from_numpy(self._obs[indices]).to(device),
-            actions=torch.from_numpy(self._actions[indices]).to(device),
-            rewards=torch.from_numpy(self._rewards[indices]).to(device),
-            next_observations=torch.from_numpy(self._next_obs[indices]).to(device),
-            terminals=torch.from_numpy(self._terminals[indices]).to(device),
+            observations=obs,
+            actions=actions,
+            rewards=rewards,
+            next_observations=next_obs,
+            terminals=terminals,
             goals=goals,
             indices=indices,
         )

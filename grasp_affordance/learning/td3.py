@@ -18,6 +18,7 @@ from numpy.typing import NDArray
 from torch import Tensor
 
 from grasp_affordance.errors import InputError
+from grasp_affordance.learning.adam import adam_step, make_adam
 from grasp_affordance.learning.flat_params import flatten_parameters
 from grasp_affordance.learning.mlp_pass import MLPPass
 from grasp_affordance.learning.networks import Actor, FlattenEncoder, TwinCritic, seeded_torch
@@ -85,14 +86,6 @@ class TD3Config:
                 raise InputError(f"TD3Config.{name} must be >= 0, got {value}")
         if not self.hidden or min(self.hidden) < 1:
             raise InputError(f"TD3Config.hidden must be non-empty positive widths, got {self.hidden}")
-
-
-def make_adam(params: list[Tensor], lr: float) -> torch.optim.Adam:
-    """Adam with the fastest implementation this torch offers (fused, else foreach)."""
-    try:
-        return torch.optim.Adam(params, lr=lr, fused=True)
-    except (RuntimeError, TypeError):
-        return torch.optim.Adam(params, lr=lr, foreach=True)
 
 
 @dataclass(frozen=True)
@@ -246,7 +239,7 @@ class TD3:
             flat_error = error.view(-1)
             metrics = {"critic_loss": float(torch.dot(flat_error, flat_error)) / n}
             passes.critics.backward(error.mul_(2.0 / n))
-            self.critic_optimizer.step()
+            adam_step(self.critic_optimizer)
             if self.n_updates % cfg.policy_delay == 0:
                 metrics["actor_loss"] = self._actor_step(passes, batch)
                 torch._foreach_lerp_(self._targets, self._online, cfg.tau)
@@ -264,7 +257,7 @@ class TD3:
         # Through a = m·tanh(z): ∂a/∂z = m·(1 − tanh²z).
         d_pre = torch.addcmul(d_action, d_action, squashed.square(), value=-1.0).mul_(m)
         passes.actor.backward(d_pre)
-        self.actor_optimizer.step()
+        adam_step(self.actor_optimizer)
         return actor_loss
 
     def state_dict(self) -> dict[str, Any]:
@@ -301,4 +294,4 @@ class TD3:
         self._noise.set_state(state["noise_generator"])
 
 
-__all__ = ["TD3", "TD3Config", "make_adam"]
+__all__ = ["TD3", "TD3Config"]

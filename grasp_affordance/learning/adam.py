@@ -1,0 +1,65 @@
+"""Adam as every learner here builds it, and a step without ``torch.optim``'s per-call overhead.
+
+``torch.optim.Adam.step`` spends more time in Python (hooks, grouping tensors by device and dtype, checks) than its
+fused kernel needs for a 165 k-parameter network on one CPU thread. :func:`adam_step` calls that same kernel on
+the optimiser's own state, so the numbers, ``state_dict`` and resumption are those of ``step()``.
+"""
+
+from __future__ import annotations
+
+import torch
+from torch import Tensor
+
+
+def make_adam(params: list[Tensor], lr: float) -> torch.optim.Adam:
+    """Adam with the fastest implementation this torch offers (fused, else foreach)."""
+    try:
+        return torch.optim.Adam(params, lr=lr, fused=True)
+    except (RuntimeError, TypeError):
+        return torch.optim.Adam(params, lr=lr, foreach=True)
+
+
+def adam_step(optimizer: torch.optim.Adam) -> None:
+    """``optimizer.step()``, with the fused kernel called directly when that gives the same update.
+
+    That is the case for a fused Adam over a single tensor without AMSGrad, maximisation or decoupled weight
+    decay, once ``step()`` has created its state; anything else goes through ``step()``.
+    """
+    group = optimizer.param_groups[0]
+    params = group["params"]
+    if (
+        len(optimizer.param_groups) != 1
+        or len(params) != 1
+        or not group["fused"]
+        or group["amsgrad"]
+        or group["maximize"]
+        or group.get("decoupled_weight_decay")
+        or group["capturable"]
+        or group["differentiable"]
+        or params[0].grad is None
+        or not optimizer.state.get(params[0])
+    ):
+        optimizer.step()
+        return
+    state = optimizer.state[params[0]]
+    beta1, beta2 = group["betas"]
+    # step() increments the step count before its kernel reads it for the bias corrections; so must we.
+    state["step"].add_(1)
+    torch._fused_adam_(
+        [params[0].detach()],
+        [params[0].grad],
+        [state["exp_avg"]],
+        [state["exp_avg_sq"]],
+        [],
+        [state["step"]],
+        lr=float(group["lr"]),
+        beta1=beta1,
+        beta2=beta2,
+        weight_decay=group["weight_decay"],
+        eps=group["eps"],
+        amsgrad=False,
+        maximize=False,
+    )
+
+
+__all__ = ["adam_step", "make_adam"]
