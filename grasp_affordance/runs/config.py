@@ -71,7 +71,8 @@ class TrainConfig:
     device: str = "cpu"
     """Torch device of the networks: ``cpu``, or ``cuda`` where a GPU is available."""
     torch_threads: int = 1
-    """Torch intra-op threads (the networks are small: 1 is fastest, and lets sweeps run one run per core)."""
+    """Torch intra-op threads: 1 lets a sweep put one run on each core; a run alone on a 2-core machine updates
+    about 1.6× faster with 2."""
     max_episode_steps: int | None = None
     """Horizon override in env steps, pregrasp included (``None``: the task's 250). For tests and smoke runs."""
 
