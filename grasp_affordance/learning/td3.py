@@ -1,9 +1,10 @@
 """TD3 (Fujimoto et al., 2018) for vector observations, optionally goal-conditioned (a UVFA on ``s ⊕ g``).
 
-Written for CPU speed: both critics run as one stacked MLP, every gradient step goes through hand-written
-forward and backward passes into buffers allocated once per batch size (:class:`MLPPass`, no autograd graph and
-no fresh tensors per step), the actor step takes only the input gradient of the first critic, Adam is fused where
-torch supports it and the target networks move with one ``_foreach_lerp_``.
+Written for CPU speed: both critics run as one stacked MLP; every gradient step goes through hand-written
+forward and backward passes into buffers allocated once per batch size (:class:`MLPPass`: no autograd graph, no
+fresh tensors per step); the actor step takes only the first critic's input gradient; each network's parameters
+sit in one flat tensor, so its fused Adam step (:func:`adam_step`) and the Polyak ``_foreach_lerp_`` are one
+kernel each.
 """
 
 from __future__ import annotations
