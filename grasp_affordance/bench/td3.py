@@ -58,7 +58,7 @@ class TD3BenchmarkResult:
             f"{self.n_updates} updates × {self.repeats} repeats, {self.torch_threads} torch thread(s)",
             f"  ours  {self.ours_updates_per_s:8.1f} updates/s",
             f"  SB3   {self.sb3_updates_per_s:8.1f} updates/s",
-            f"  ratio {self.ratio:8.2f}× ({verdict} the {TARGET_RATIO}× target)",
+            f"  ratio {self.ratio:8.3f}× ({verdict} the {TARGET_RATIO}× target)",
         ]
 
 

@@ -111,7 +111,7 @@ class TrainBenchResult:
                 f"  TD3.learn, SB3 on our env      {self.sb3_learn_steps_per_s:8.1f} steps/s",
                 f"  loop >= {LOOP_TARGET:.0%} of 1/(t_env + t_update) = {bound:.1f} steps/s: "
                 f"{self.loop_steps_per_s / bound:.0%}, {'met' if self.loop_target_met else 'NOT met'}",
-                f"  update >= {UPDATE_TARGET}x SB3 at {self.torch_threads} thread(s): {ratio:.2f}x, "
+                f"  update >= {UPDATE_TARGET}x SB3 at {self.torch_threads} thread(s): {ratio:.3f}x, "
                 f"{'met' if self.update_target_met else 'NOT met'} (bench td3 --threads N for other counts)",
             ]
         )
