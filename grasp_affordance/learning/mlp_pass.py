@@ -65,13 +65,14 @@ class MLPPass:
         self.inputs = inputs
         """Input rows ``(batch, in_dim)``, shared by every member."""
 
-        def buffers(widths: list[int]) -> list[Tensor]:
-            return [torch.empty(k, batch, w, dtype=first.dtype, device=first.device) for w in widths]
-
         # Layer i reads _acts[i]; every member reads the same input rows (a stride-0 view, no copy).
-        self._acts = [inputs.unsqueeze(0).expand(k, batch, self.in_dim), *buffers(widths[1:])]
-        # _hidden_grads[i - 1] holds ∂L/∂_acts[i] for the hidden layers i = 1 … L − 1.
-        self._hidden_grads = buffers(widths[1:-1])
+        self._acts = [
+            inputs.unsqueeze(0).expand(k, batch, self.in_dim),
+            *(torch.empty(k, batch, w, dtype=first.dtype, device=first.device) for w in widths[1:]),
+        ]
+        # _hidden_grads[i - 1] holds ∂L/∂_acts[i] for the hidden layers i = 1 … L − 1; made on the first backward
+        # pass, since target networks and policies only ever run forward.
+        self._hidden_grads: list[Tensor] = []
 
     def load(self, *parts: Tensor | None, start: int = 0) -> None:
         """Write ``parts`` (each ``(batch, …)``, flattened per row; ``None`` skipped) side by side into the input
@@ -135,6 +136,8 @@ class MLPPass:
     def _through_hidden(self, d: Tensor, i: int) -> Tensor:
         """From ``d`` = ∂L/∂(layer i's pre-activation output) to ∂L/∂(layer i − 1's): back through layer i's
         weights, then through the ReLU between the two layers."""
+        if not self._hidden_grads:
+            self._hidden_grads = [torch.empty_like(a) for a in self._acts[1:-1]]
         grad = torch.bmm(d, self._weights[i].mT, out=self._hidden_grads[i - 1])
         return _relu_backward(grad, self._acts[i], 0.0, grad_input=grad)
 
