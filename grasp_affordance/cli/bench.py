@@ -1,6 +1,7 @@
 """``grasp-affordance bench TARGET``: speed benchmarks; each prints its figures and target checks.
 
-Targets: ``train`` (env, TD3 update, training loop, SB3 TD3; ``--steps``, ``--task``, ``--candidates``),
+Targets: ``env`` (one env step, lean and robosuite controllers, against its raw physics; ``--steps``,
+``--task``, ``--candidates``), ``train`` (env, TD3 update, training loop, SB3 TD3; the same options),
 ``candidates`` (IK, grasp sampler and full candidate sets), ``ik`` (our IK against ikpy), ``grasps`` (the
 grasp sampler), ``td3`` (our TD3 update against SB3's; ``--threads``). Each target's module is imported only when it runs.
 """
@@ -15,6 +16,7 @@ from grasp_affordance.errors import InputError
 
 # target -> (module, function)
 TARGETS: dict[str, tuple[str, str]] = {
+    "env": ("grasp_affordance.bench.env", "run_env_benchmark"),
     "train": ("grasp_affordance.bench.train", "run_train_benchmark"),
     "candidates": ("grasp_affordance.bench.candidates", "run_candidates_benchmark"),
     "ik": ("grasp_affordance.bench.ik", "run_ik_benchmark"),
@@ -26,9 +28,13 @@ TARGETS: dict[str, tuple[str, str]] = {
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``bench``."""
     parser.add_argument("target", metavar="TARGET", help=", ".join(TARGETS))
-    parser.add_argument("--steps", type=int, default=None, help="train: agent steps per measurement (2000)")
-    parser.add_argument("--task", default=None, help="train: door, lever or slide (door)")
-    parser.add_argument("--candidates", default=None, help="train: candidate file (default: the shipped one)")
+    parser.add_argument("--steps", type=int, default=None, help="env, train: steps per measurement (2000)")
+    parser.add_argument(
+        "--task", default=None, help="env, train: door, lever or slide (env: lever, train: door)"
+    )
+    parser.add_argument(
+        "--candidates", default=None, help="env, train: candidate file (default: the shipped one)"
+    )
     parser.add_argument(
         "--threads", type=int, default=None, help="td3: torch threads (default: one per core)"
     )
@@ -51,8 +57,8 @@ def run(args: argparse.Namespace) -> int:
     if args.target not in TARGETS:
         raise InputError(f"unknown benchmark {args.target!r}; valid: {', '.join(TARGETS)}")
     train_only = {"steps": args.steps, "task": args.task, "candidates": args.candidates}
-    if args.target != "train" and any(v is not None for v in train_only.values()):
-        raise InputError("--steps, --task and --candidates belong to 'bench train'")
+    if args.target not in ("env", "train") and any(v is not None for v in train_only.values()):
+        raise InputError("--steps, --task and --candidates belong to 'bench env' and 'bench train'")
     module_name, function_name = TARGETS[args.target]
     try:
         module = importlib.import_module(module_name)

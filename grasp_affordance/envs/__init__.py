@@ -4,10 +4,13 @@
 from grasp_affordance.envs.articulated import REWARDS, ArticulatedEnv, EnvConfig, StepOutcome, TaskSpec
 from grasp_affordance.envs.controller import (
     ACTION_DIM,
+    BACKENDS,
     DELTA_POSE,
+    FORK_TORQUE_RATE_LIMIT,
     GRIPPER,
     STIFFNESS,
     ControllerConfig,
+    TorqueRateLimiter,
     pregrasp_action,
 )
 from grasp_affordance.envs.door import DOOR_TASK, DoorEnv
@@ -21,6 +24,7 @@ from grasp_affordance.envs.observation import (
     ObservationReader,
     arm_qpos_from_obs,
 )
+from grasp_affordance.envs.osc import NULLSPACE_KP, LeanGripper, LeanOSC
 from grasp_affordance.envs.registration import (
     ENV_IDS,
     TASK_ENVS,
@@ -36,11 +40,14 @@ register_envs()
 
 __all__ = [
     "ACTION_DIM",
+    "BACKENDS",
     "DELTA_POSE",
     "DOOR_TASK",
     "ENV_IDS",
+    "FORK_TORQUE_RATE_LIMIT",
     "GRIPPER",
     "LEVER_TASK",
+    "NULLSPACE_KP",
     "OBSERVATION_LAYOUT",
     "OBS_DIM",
     "PROPRIO_DIM",
@@ -54,6 +61,8 @@ __all__ = [
     "ControllerConfig",
     "DoorEnv",
     "EnvConfig",
+    "LeanGripper",
+    "LeanOSC",
     "LeverEnv",
     "ManipulationTaskEnv",
     "ObservationReader",
@@ -61,6 +70,7 @@ __all__ = [
     "StepOutcome",
     "TaskEnvFactory",
     "TaskSpec",
+    "TorqueRateLimiter",
     "arm_qpos_from_obs",
     "default_candidates_path",
     "pregrasp_action",

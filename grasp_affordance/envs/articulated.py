@@ -5,6 +5,11 @@ by ``compose_task``. The XML is compiled once: resets only call ``sim.reset`` (`
 the start configuration. An episode is started with ``start_episode(arm_qpos)``: reset, write the arm joints
 and open fingers, re-target the controller (goal = current pose, nullspace target = ``arm_qpos``), then run
 the pregrasp steps, which count toward the horizon. Rewards, success and termination follow the paper's code.
+
+With the default ``lean`` controller an env step runs its 25 physics substeps itself (``mj_step1``, the arm and
+gripper commands of :mod:`grasp_affordance.envs.osc`, ``mj_step2``) and keeps robosuite's step bookkeeping
+(timestep, horizon, ``_post_action``); with ``backend="robosuite"`` robosuite's own step and controller run,
+with the fork's torque rate limiter added after them.
 """
 
 from __future__ import annotations
@@ -19,11 +24,13 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from robosuite.environments.manipulation.manipulation_env import ManipulationEnv
 
-from grasp_affordance.envs.controller import ControllerConfig, pregrasp_action
+from grasp_affordance.envs.controller import ControllerConfig, TorqueRateLimiter, pregrasp_action
 from grasp_affordance.envs.observation import ObservationReader
+from grasp_affordance.envs.osc import LeanGripper, LeanOSC
 from grasp_affordance.errors import InputError
 from grasp_affordance.models import (
     FINGER_OPEN_QPOS,
+    GRIP_SITE_NAME,
     ROBOT_NAME,
     TACTILE_GRIPPER_NAME,
     TaskArena,
@@ -144,11 +151,60 @@ class ArticulatedEnv(ManipulationEnv):  # type: ignore[misc]
         self.arm_qpos_adr = np.asarray(arm._ref_joint_pos_indexes, dtype=np.int64)
         self.arm_limits_rad = np.array([raw.jnt_range[j] for j in arm._ref_joint_indexes], dtype=np.float64)
         self.finger_qpos_adr = np.asarray(arm._ref_gripper_joint_pos_indexes["right"], dtype=np.int64)
+        names = arm._ref_actuators_indexes_dict
+        arm_actuators = tuple(raw.actuator(int(i)).name for i in names["right"])
+        self.osc = LeanOSC(
+            raw,
+            site_name=GRIP_SITE_NAME,
+            # robosuite's controller frame: the arm's mount site ``<prefix>right_center``.
+            base_site_name=f"{arm.robot_model.naming_prefix}right_center",
+            joint_names=tuple(raw.joint(int(j)).name for j in arm._ref_joint_indexes),
+            actuator_names=arm_actuators,
+            config=self.config.controller,
+        )
+        """The lean arm controller (used with the ``lean`` backend)."""
+        self.gripper_command = LeanGripper(
+            raw, tuple(raw.actuator(int(i)).name for i in names["right_gripper"])
+        )
+        limit = self.config.controller.torque_rate_limit
+        self._robosuite_limiter = (
+            None if limit is None else TorqueRateLimiter(limit, self.osc.ctrl_low, self.osc.ctrl_high)
+        )
+        self._substeps = int(self.control_timestep / self.model_timestep)
 
     def _setup_observables(self) -> OrderedDict[str, Any]:
         # The observation is read directly from MuJoCo's arrays (``observation``); robosuite's observables
         # would be refreshed every physics substep for nothing.
         return OrderedDict()
+
+    def _pre_action(self, action: ArrayLike, policy_step: bool = False) -> None:
+        # robosuite backend: robosuite's controller writes the clipped torques, then the fork's rate limit.
+        super()._pre_action(action, policy_step)
+        if self._robosuite_limiter is not None:
+            ctrl = self.sim.data._data.ctrl
+            ctrl[self.osc.actuators] = self._robosuite_limiter(ctrl[self.osc.actuators])
+
+    def _lean_step(self, action: NDArray[np.float64]) -> None:
+        if self.done:
+            raise ValueError("executing action in terminated episode")
+        self.timestep += 1
+        model, data = self.sim.model._model, self.sim.data._data
+        for i in range(self._substeps):
+            mujoco.mj_step1(model, data)
+            if i == 0:
+                self.osc.set_goal(data, action)
+                self.gripper_command.set_goal(data, float(action[-1]))
+            self.osc.apply(data)
+            mujoco.mj_step2(model, data)
+        self.cur_time += self.control_timestep
+        self._post_action(action)
+
+    def _advance(self, action: NDArray[np.float64]) -> None:
+        """One env step from a robosuite action, with the configured controller."""
+        if self.config.controller.backend == "lean":
+            self._lean_step(action)
+        else:
+            self.step(action)
 
     def reward(self, action: ArrayLike | None = None) -> float:
         """Reward of the current state against the running max of the object joint (not updated here)."""
@@ -207,9 +263,15 @@ class ArticulatedEnv(ManipulationEnv):  # type: ignore[misc]
         data.qpos[self.finger_qpos_adr] = FINGER_OPEN_QPOS
         data.qvel[:] = 0.0
         mujoco.mj_forward(model, data)
-        arm = self.robots[0]
-        arm.part_controllers["right"].update_initial_joints(q)
-        arm.gripper["right"].current_action = np.zeros(arm.gripper["right"].dof)
+        if self.config.controller.backend == "lean":
+            self.osc.reset(data, q)
+            self.gripper_command.reset()
+        else:
+            arm = self.robots[0]
+            arm.part_controllers["right"].update_initial_joints(q)
+            arm.gripper["right"].current_action = np.zeros(arm.gripper["right"].dof)
+            if self._robosuite_limiter is not None:
+                self._robosuite_limiter.reset(data.qfrc_bias[self.osc.dof])
         self._q_max = self.object_qpos
         self.last_outcome = None
 
@@ -218,12 +280,12 @@ class ArticulatedEnv(ManipulationEnv):  # type: ignore[misc]
         self.place(arm_qpos)
         grip = self.config.controller.to_robosuite(pregrasp_action())
         for _ in range(self.config.pregrasp_steps):
-            self.step(grip)
+            self._advance(grip)
 
     def act(self, agent_action: ArrayLike) -> StepOutcome:
         """One env step from an agent action in [-1, 1]^13."""
         self.last_outcome = None
-        self.step(self.config.controller.to_robosuite(agent_action))
+        self._advance(self.config.controller.to_robosuite(agent_action))
         if self.last_outcome is None:
             raise RuntimeError("robosuite stepped without calling _post_action")
         return self.last_outcome

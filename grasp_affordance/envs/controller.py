@@ -4,14 +4,20 @@ Agent action, every entry in [-1, 1]: ``[6 stiffness, 6 delta pose, 1 gripper]``
 ``kp = kp_max / 2 * (a + 1)`` (the fork's ``scale_stiffness``; kp 150 at a = 0), because robosuite 1.5 takes
 raw kp. Delta pose is scaled by robosuite to at most ``max_delta_pos_m`` / ``max_delta_rot_rad`` per step,
 relative to the current end-effector pose, in the base frame (= world frame here: the base is not rotated).
-Gripper: -1 opens, +1 closes. Difference to the paper's robosuite 1.3 fork: 1.5 has no torque rate limiter.
+Gripper: -1 opens, +1 closes.
+
+Two implementations of the same control law: ``lean`` (the default, :mod:`grasp_affordance.envs.osc`, computed
+from MuJoCo's arrays in a compiled kernel) and ``robosuite`` (robosuite 1.5's own composite controller, the
+reference, about three times slower). Both apply the paper's fork's torque rate limiter, which robosuite 1.5
+lacks: the torque may change by at most 10 N m per 2 ms substep on joints 1-5 and 5 N m on joints 6-7, then
+it is clipped to the actuator limits.
 """
 
 from __future__ import annotations
 
 import copy
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -27,6 +33,10 @@ DELTA_POSE = slice(6, 12)
 """Action entries for the end-effector position and axis-angle deltas."""
 GRIPPER = 12
 """Action entry for the gripper."""
+BACKENDS = ("lean", "robosuite")
+"""Implementations of the arm controller."""
+FORK_TORQUE_RATE_LIMIT = (10.0, 10.0, 10.0, 10.0, 10.0, 5.0, 5.0)
+"""The paper's fork: largest torque change per physics substep of each arm joint [N m]."""
 
 
 @dataclass(frozen=True)
@@ -39,12 +49,25 @@ class ControllerConfig:
     """Largest end-effector position change commanded per env step [m] (the fork's halved output)."""
     max_delta_rot_rad: float = 0.25
     """Largest end-effector rotation change commanded per env step [rad]."""
+    torque_rate_limit: tuple[float, ...] | None = FORK_TORQUE_RATE_LIMIT
+    """Largest change of each arm joint's torque from one 2 ms substep to the next [N m], applied before the
+    actuator clip (the paper's fork); ``None`` runs robosuite 1.5's controller without it."""
+    backend: Literal["lean", "robosuite"] = "lean"
+    """``lean``: the control law computed from MuJoCo's arrays (fast); ``robosuite``: robosuite's own
+    controller (the reference it is tested against)."""
 
     def __post_init__(self) -> None:
         for name in ("kp_max", "max_delta_pos_m", "max_delta_rot_rad"):
             value = getattr(self, name)
             if not (np.isfinite(value) and value > 0):
                 raise InputError(f"controller {name} must be a positive number, got {value!r}")
+        if self.backend not in BACKENDS:
+            raise InputError(f"controller backend must be one of {', '.join(BACKENDS)}, got {self.backend!r}")
+        limit = self.torque_rate_limit
+        if limit is not None and (len(limit) != 7 or not all(np.isfinite(v) and v > 0 for v in limit)):
+            raise InputError(
+                f"torque_rate_limit must be None or 7 positive numbers [N m per substep], got {limit!r}"
+            )
 
     def robosuite_config(self) -> dict[str, Any]:
         """robosuite 1.5 composite controller config for the Panda with this OSC setting."""
@@ -78,6 +101,33 @@ class ControllerConfig:
         return out
 
 
+class TorqueRateLimiter:
+    """The paper's fork's torque rate limiter: each substep's arm torques [N m] move at most ``max_delta`` away
+    from the previous substep's, then are clipped to the actuator range ``[low, high]``."""
+
+    def __init__(self, max_delta: ArrayLike, low: ArrayLike, high: ArrayLike) -> None:
+        self.max_delta = np.asarray(max_delta, dtype=np.float64)
+        self.low = np.asarray(low, dtype=np.float64)
+        self.high = np.asarray(high, dtype=np.float64)
+        if not self.max_delta.shape == self.low.shape == self.high.shape:
+            raise InputError(
+                f"rate limits {self.max_delta.shape} and actuator ranges {self.low.shape} must match"
+            )
+        self.last = np.zeros_like(self.max_delta)
+        """The torques applied at the previous substep [N m]."""
+
+    def reset(self, torques: ArrayLike) -> None:
+        """Start a new episode as if ``torques`` (clipped to the actuator range) had just been applied."""
+        self.last = np.clip(np.asarray(torques, dtype=np.float64), self.low, self.high)
+
+    def __call__(self, torques: NDArray[np.float64]) -> NDArray[np.float64]:
+        """The torques to apply now instead of ``torques``; they become the next substep's reference."""
+        self.last = np.clip(
+            np.clip(torques, self.last - self.max_delta, self.last + self.max_delta), self.low, self.high
+        )
+        return self.last
+
+
 def pregrasp_action() -> NDArray[np.float64]:
     """Agent action of the pregrasp steps: hold the pose at mid stiffness (a = 0) while closing the gripper."""
     a = np.zeros(ACTION_DIM)
@@ -85,4 +135,14 @@ def pregrasp_action() -> NDArray[np.float64]:
     return a
 
 
-__all__ = ["ACTION_DIM", "DELTA_POSE", "GRIPPER", "STIFFNESS", "ControllerConfig", "pregrasp_action"]
+__all__ = [
+    "ACTION_DIM",
+    "BACKENDS",
+    "DELTA_POSE",
+    "FORK_TORQUE_RATE_LIMIT",
+    "GRIPPER",
+    "STIFFNESS",
+    "ControllerConfig",
+    "TorqueRateLimiter",
+    "pregrasp_action",
+]
