@@ -155,3 +155,60 @@ def accuracy_experiment(
             RoundRecord(int(admitted.sum()), int(truth.sum()), float(np.mean(admitted == truth_before)))
         )
     return records
+
+
+@dataclass
+class CorridorMDP:
+    """Starts that branch once into a corridor to the subgoal or into a dead end, with an option horizon.
+
+    From start ``k`` the first step enters, with probability ``p_goal[k]``, a corridor of ``lengths[k]`` states
+    whose last step reaches the subgoal, or else a dead end that goes on until the horizon ends the execution
+    (a time-out, not a terminal failure). Every state is visited at one time step only, so the probability of
+    success within the horizon, ``p_goal[k]`` when ``1 + lengths[k] <= horizon`` and 0 otherwise, is a function
+    of the state alone, which is what the IVF should learn. Observations are one-hot; the policy's action
+    (one continuous value) has no effect.
+    """
+
+    p_goal: NDArray[np.float64]
+    """Probability of entering the corridor from each start."""
+    lengths: NDArray[np.int64]
+    """Corridor length of each start [steps after the branch]."""
+    horizon: int
+    """Option horizon [steps]."""
+
+    def __post_init__(self) -> None:
+        k, h = len(self.p_goal), self.horizon
+        self._corridor = k + np.concatenate([[0], np.cumsum(self.lengths)[:-1]])
+        self._dead_end = k + int(np.sum(self.lengths)) + h * np.arange(k)
+        self.n_states = k + int(np.sum(self.lengths)) + h * k
+
+    def success_probability(self) -> NDArray[np.float64]:
+        """The true probability of success within the horizon from each start."""
+        return np.where(1 + self.lengths <= self.horizon, self.p_goal, 0.0)
+
+    def rollout(self, start: int, rng: np.random.Generator) -> Trajectory:
+        """One execution from start ``start``."""
+        goal = rng.random() < self.p_goal[start]
+        states = [start]
+        successes = []
+        for t in range(self.horizon):
+            if goal:
+                success = t == self.lengths[start]
+                states.append(int(self._corridor[start]) + min(t, int(self.lengths[start]) - 1))
+            else:
+                success = False
+                states.append(int(self._dead_end[start]) + t)
+            successes.append(success)
+            if success:
+                break
+        eye = np.eye(self.n_states, dtype=np.float32)
+        n = len(successes)
+        return Trajectory(
+            observations=eye[states[:n]],
+            actions=np.zeros((n, 1), dtype=np.float32),
+            rewards=np.array(successes, dtype=np.float32),
+            next_observations=eye[states[1 : n + 1]],
+            terminals=np.array(successes),
+            successes=np.array(successes),
+            start_index=start,
+        )

@@ -22,7 +22,10 @@ from grasp_affordance.envs import (
     ControllerConfig,
     EnvConfig,
     ManipulationTaskEnv,
+    ObservationReader,
     arm_qpos_from_obs,
+    symlog,
+    tip_forces_newton,
 )
 from grasp_affordance.errors import InputError
 from grasp_affordance.grasps.candidates import CandidateSet
@@ -147,8 +150,8 @@ def test_observation_layout_is_contiguous_and_consistent(envs: dict[str, gymnasi
     assert np.allclose(obs[L["handle_minus_eef_pos"]], obs[L["handle_pos"]] - obs[L["eef_pos"]], atol=1e-6)
     assert np.allclose(obs[L["object_minus_eef_pos"]], obs[L["object_pos"]] - obs[L["eef_pos"]], atol=1e-6)
     # Touching nothing, each fingertip sensor carries just the 10 g tip's weight.
-    for side in ("left_tip_force", "right_tip_force"):
-        assert np.linalg.norm(obs[L[side]]) == pytest.approx(0.01 * 9.81, abs=0.02)
+    for force in tip_forces_newton(obs):
+        assert np.linalg.norm(force) == pytest.approx(0.01 * 9.81, abs=0.02)
 
 
 @pytest.mark.parametrize("task", TASK_NAMES)
@@ -247,8 +250,8 @@ def test_scripted_pull_opens_the_door_from_a_handle_grasp(
     env = envs["door"]
     obs, _ = env.reset(options={"start": HANDLE_START})
     # The pregrasp closed the fingers on the bar: both tip sensors feel the grip.
-    for side in ("left_tip_force", "right_tip_force"):
-        assert np.linalg.norm(obs[OBSERVATION_LAYOUT[side]]) > 5.0
+    for force in tip_forces_newton(obs):
+        assert np.linalg.norm(force) > 5.0
     hinge_xy = np.array([-0.455, -0.35])
     info: dict[str, Any] = {}
     for _ in range(60):
@@ -302,3 +305,23 @@ def test_bad_inputs_raise_input_error(
     env.reset(options={"start": HOME_START})
     with pytest.raises(InputError, match="shape"):
         env.step(np.zeros(7, dtype=np.float32))
+
+
+def test_an_extreme_fingertip_force_still_gives_bounded_network_inputs(
+    envs: dict[str, gymnasium.Env[Any, Any]],
+) -> None:
+    env = envs["lever"]
+    env.reset(options={"start": HOME_START})
+    task_env = env.unwrapped.robosuite_env  # type: ignore[attr-defined]
+    _, data = raw(env)
+    reader = task_env.reader
+    tips = reader._tips
+    data.sensordata[tips] = [8700.0, -1e6, 3.0, 0.0, 2e30, -0.5]
+    obs = reader.read(data)
+    assert np.all(np.isfinite(obs)) and np.abs(obs).max() < 75.0
+    np.testing.assert_allclose(obs[32:38], symlog(data.sensordata[tips]), rtol=1e-6)
+    np.testing.assert_allclose(tip_forces_newton(obs).ravel()[:4], [8700.0, -1e6, 3.0, 0.0], rtol=1e-5)
+    raw_reader = ObservationReader(raw(env)[0], task_env.obj, "raw")
+    assert raw_reader.read(data)[33] == pytest.approx(-1e6)
+    with pytest.raises(InputError, match="tip_forces"):
+        EnvConfig(tip_forces="clip")  # type: ignore[arg-type]

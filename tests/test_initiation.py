@@ -10,7 +10,14 @@ from typing import Any
 import numpy as np
 import pytest
 import torch
-from chain_mdp import ChainMDP, PracticePolicy, TabularPolicy, accuracy_experiment, success_probability
+from chain_mdp import (
+    ChainMDP,
+    CorridorMDP,
+    PracticePolicy,
+    TabularPolicy,
+    accuracy_experiment,
+    success_probability,
+)
 
 from grasp_affordance.errors import InputError
 from grasp_affordance.initiation import (
@@ -259,6 +266,30 @@ def test_classifier_keeps_the_last_trajectories_and_chosen_states() -> None:
     assert only_successes.probability(np.zeros((2, 6))).tolist() == [1.0, 1.0]
 
 
+def _one_state_trajectory(state: int, success: bool, n: int = 1) -> Trajectory:
+    obs = np.tile(np.eye(6, dtype=np.float32)[state], (n, 1))
+    flags = np.zeros(n, dtype=bool)
+    flags[-1] = success
+    return Trajectory(obs, np.zeros((n, 1), np.float32), flags.astype(np.float32), obs, flags, flags)
+
+
+def test_classifier_skips_batches_of_one_class() -> None:
+    # 1 positive example among 201: of the 7 batches of 32 per epoch, only the one holding it trains.
+    classifier = BinaryClassifier((6,), ClassifierConfig(hidden=(8,), epochs=3))
+    classifier.observe(_one_state_trajectory(0, success=True))
+    classifier.observe(_one_state_trajectory(1, success=False, n=200))
+    metrics = classifier.update()
+    assert metrics["classifier_trained"] == 1.0 and metrics["classifier_skipped_batches"] == 18.0
+    assert classifier._optimizer is not None  # three Adam steps: one per epoch
+    assert classifier._optimizer.state_dict()["state"][0]["step"].item() == 3.0
+    # No batch of both classes at all (fewer examples than two batches, split so): nothing is trained.
+    lonely = BinaryClassifier((6,), ClassifierConfig(hidden=(8,), batch_size=1))
+    lonely.observe(_one_state_trajectory(0, success=True))
+    lonely.observe(_one_state_trajectory(1, success=False))
+    assert lonely.update() == {"classifier_trained": 0.0, "classifier_skipped_batches": 2.0}
+    assert lonely.net is None
+
+
 @pytest.mark.parametrize("reinitialize", [True, False])
 def test_refit_from_scratch_or_warm_start(reinitialize: bool) -> None:
     classifier = BinaryClassifier((6,), ClassifierConfig(hidden=(16,), reinitialize=reinitialize))
@@ -316,6 +347,31 @@ def test_continuous_ivf_converges_for_a_deterministic_policy() -> None:
     rng = np.random.default_rng(1)
     _fit_ivf(ivf, [mdp.rollout(int(rng.integers(4)), p, rng, continuous=True) for _ in range(500)], rounds=5)
     np.testing.assert_allclose(ivf.value(mdp.observe(np.arange(4))), truth, atol=0.05)
+
+
+def test_ivf_values_are_success_probabilities_within_the_horizon_when_time_outs_are_terminal() -> None:
+    # Start 3's corridor is longer than the horizon: even its "good" branch times out, so its truth is 0.
+    mdp = CorridorMDP(p_goal=np.array([0.9, 0.5, 0.2, 0.7]), lengths=np.array([3, 5, 4, 10]), horizon=8)
+    rng = np.random.default_rng(0)
+    trajectories = [mdp.rollout(int(rng.integers(4)), rng) for _ in range(400)]
+    assert not any(t.terminals[-1] for t in trajectories if not t.success)  # the time-outs are not terminal
+    values = {}
+    for timeout_terminal in (True, False):
+        cfg = IVFConfig(
+            hidden=(32, 32),
+            lr=1e-3,
+            batch_size=64,
+            min_updates=400,
+            max_updates=400,
+            timeout_terminal=timeout_terminal,
+        )
+        policy = lambda obs, goals: torch.zeros((len(obs), 1))  # noqa: E731 (the action has no effect)
+        ivf = InitiationValueFunction((mdp.n_states,), ActionSpec(1), policy, cfg, seed=0)
+        _fit_ivf(ivf, trajectories, rounds=8)
+        values[timeout_terminal] = ivf.value(np.eye(mdp.n_states, dtype=np.float32)[:4])
+    np.testing.assert_allclose(values[True], mdp.success_probability(), atol=0.1)
+    # Bootstrapping through the time-outs with gamma 1 reads the never-trained state after each one instead.
+    assert np.abs(values[False] - mdp.success_probability()).max() > 0.1
 
 
 def test_ivf_update_schedule_follows_its_settings() -> None:

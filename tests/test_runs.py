@@ -211,7 +211,8 @@ def test_reference_run_writes_the_run_directory(tiny: Tiny) -> None:
     assert [r["episode"] for r in evals] == ["2", "4"]
     assert {"accuracy", "true_size", "predicted_size", "success_rate", "train_success_rate"} <= set(evals[0])
     assert [e for e, _ in list_checkpoints(run.checkpoints)] == [4]
-    assert np.load(run.path / "start_observations.npy").shape == (4, 51)
+    cached = list((run.path / "start_observations").glob("*.npy"))
+    assert len(cached) == 1 and np.load(cached[0]).shape == (4, 51)
     assert ref.summary["episodes"] == 4 and ref.summary["total_steps"] > 0
     assert RunDir.open(run.path).read_summary() == ref.summary
 
@@ -269,6 +270,58 @@ def test_resume_contracts(tiny: Tiny, tmp_path: Path) -> None:
     with pytest.raises(InputError, match="does not exist"):
         train(tiny_config(tmp_path / "missing.npz"), tmp_path / "new")
     assert not (tmp_path / "new").exists()
+
+
+def test_a_changed_candidate_file_is_refused_on_resume_and_evaluation(tiny: Tiny, tmp_path: Path) -> None:
+    from grasp_affordance.grasps.candidates import CandidateSet
+    from grasp_affordance.runs import load_trainer, train
+
+    candidates = write_tiny_candidates(tmp_path / "set.npz")
+    train(tiny_config(candidates, episodes=2), tmp_path / "run")
+    changed = CandidateSet.load(candidates)
+    changed.qpos[0, 0] += 0.01
+    changed.save(candidates)
+    with pytest.raises(InputError, match="changed since the run started"):
+        train(tiny_config(candidates), tmp_path / "run", resume=True)
+    with pytest.raises(InputError, match="changed since the run started"):
+        load_trainer(tmp_path / "run")
+
+
+def test_start_observations_are_cached_by_key_and_recomputed_when_unreadable(tmp_path: Path) -> None:
+    from grasp_affordance.runs.start_cache import cached_start_observations
+
+    calls = []
+
+    def compute() -> np.ndarray:
+        calls.append(1)
+        return np.full((3, 2), float(len(calls)), dtype=np.float32)
+
+    run, shared = tmp_path / "run", tmp_path / "shared"
+    first = cached_start_observations("k", (3, 2), compute, [run, shared])
+    assert len(calls) == 1 and (run / "k.npy").is_file() and (shared / "k.npy").is_file()
+    (run / "k.npy").unlink()
+    again = cached_start_observations("k", (3, 2), compute, [run, shared])
+    assert len(calls) == 1 and np.array_equal(first, again) and (run / "k.npy").is_file()
+    (run / "k.npy").write_bytes(b"\x93NUMPY truncated")
+    (shared / "k.npy").write_bytes(b"")
+    cached_start_observations("k", (3, 2), compute, [run, shared])
+    assert len(calls) == 2
+    cached_start_observations("other", (3, 2), compute, [run, shared])
+    cached_start_observations("k", (4, 2), compute, [run, shared])  # a wrong shape is not reused
+    assert len(calls) == 4
+
+
+def test_the_replay_guard_keeps_absurd_transitions_out_and_counts_them(tiny: Tiny, tmp_path: Path) -> None:
+    from grasp_affordance.runs import train
+
+    candidates, _ = tiny
+    # Every observation holds entries above 1e-3, so every transition counts as absurd here.
+    result = train(tiny_config(candidates, episodes=2, replay_max_abs=1e-3), tmp_path / "guarded")
+    rows = result.run.metrics.read_rows()
+    assert [int(r["replay_rejected"]) for r in rows] == [int(r["length"]) for r in rows]
+    assert all(r["td3_critic_loss"] in ("", "nan") for r in rows)
+    with pytest.raises(InputError, match="replay_max_abs"):
+        tiny_config(candidates, replay_max_abs=0.0)
 
 
 def test_load_trainer_evaluates_and_ranks(tiny: Tiny) -> None:

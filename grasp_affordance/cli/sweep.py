@@ -8,6 +8,9 @@ unfinished ones resumed, failed ones retried. The sweep ends with a table per ru
 from __future__ import annotations
 
 import argparse
+from typing import Any
+
+from grasp_affordance.cli.train import count_or_all
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -18,7 +21,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2, 3])
     parser.add_argument("--episodes", type=int, default=5000)
     parser.add_argument("--eval-every", type=int, default=None, help="default: the TrainConfig default")
-    parser.add_argument("--eval-starts", type=int, default=None, help="evaluation subset size (default all)")
+    parser.add_argument(
+        "--eval-starts",
+        type=count_or_all,
+        default=None,
+        help="evaluation subset size (default 50), or 'all' for the paper's evaluation over every start",
+    )
     parser.add_argument("--max-episode-steps", type=int, default=None, help="horizon override (smoke runs)")
     parser.add_argument("--candidates-dir", default=None, help="folder with <task>.npz (default: shipped)")
     parser.add_argument("--out", required=True, help="folder of the sweep's runs")
@@ -51,7 +59,8 @@ def run(args: argparse.Namespace) -> int:
         "eval_starts": args.eval_starts,
         "max_episode_steps": args.max_episode_steps,
     }
-    base = dataclasses.replace(TrainConfig(), **{k: v for k, v in overrides.items() if v is not None})
+    given: dict[str, Any] = {k: None if v == "all" else v for k, v in overrides.items() if v is not None}
+    base = dataclasses.replace(TrainConfig(), **given)
     configs = train_grid(base, args.tasks, args.learners, args.optimism, args.seeds)
     if args.candidates_dir:
         configs = [

@@ -14,6 +14,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import os
+from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -35,8 +36,19 @@ DEFAULT_RUN: dict[str, Any] = {
 }
 """The embedded default run (the arguments it stands for)."""
 
+
+def count_or_all(text: str) -> int | str:
+    """A positive count, or ``"all"``."""
+    if text == "all":
+        return text
+    try:
+        return int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number or 'all', got {text!r}") from None
+
+
 # CLI option -> (TrainConfig field, or "td3.<field>"), type, help
-OPTIONS: dict[str, tuple[str, type, str]] = {
+OPTIONS: dict[str, tuple[str, Callable[[str], Any], str]] = {
     "task": ("task", str, "door, lever or slide"),
     "learner": ("learner", str, "random, binary, ivf or weighted"),
     "optimism": ("optimism", str, "none, count or competence"),
@@ -45,8 +57,9 @@ OPTIONS: dict[str, tuple[str, type, str]] = {
     "eval_every": ("eval_every", int, "evaluate every this many episodes"),
     "eval_starts": (
         "eval_starts",
-        int,
-        "evaluate on a fixed random subset of this many starts (default all)",
+        count_or_all,
+        "evaluate on a fixed random subset of this many starts (default 50), or 'all' for the paper's "
+        "evaluation over every start",
     ),
     "candidates": ("candidates", str, "candidate .npz file (default: the shipped candidates/<task>.npz)"),
     "reward": ("reward", str, "progress or dense"),
@@ -96,7 +109,7 @@ def build_config(given: dict[str, Any], base: TrainConfig | None) -> TrainConfig
         if field.startswith("td3."):
             data["td3"][field.removeprefix("td3.")] = value
         else:
-            data[field] = value
+            data[field] = None if value == "all" else value
     return config_from_dict(TrainConfig, data)
 
 

@@ -20,9 +20,14 @@ from grasp_affordance.envs.observation import (
     OBS_DIM,
     OBSERVATION_LAYOUT,
     PROPRIO_DIM,
+    TIP_FORCE_MODES,
     TIP_FORCE_SENSORS,
+    TIP_FORCES,
     ObservationReader,
+    TipForces,
     arm_qpos_from_obs,
+    symlog,
+    tip_forces_newton,
 )
 from grasp_affordance.envs.osc import NULLSPACE_KP, LeanGripper, LeanOSC
 from grasp_affordance.envs.registration import (
@@ -56,6 +61,8 @@ __all__ = [
     "STIFFNESS",
     "TASK_ENVS",
     "TASK_NAMES",
+    "TIP_FORCES",
+    "TIP_FORCE_MODES",
     "TIP_FORCE_SENSORS",
     "ArticulatedEnv",
     "ControllerConfig",
@@ -70,10 +77,13 @@ __all__ = [
     "StepOutcome",
     "TaskEnvFactory",
     "TaskSpec",
+    "TipForces",
     "TorqueRateLimiter",
     "arm_qpos_from_obs",
     "default_candidates_path",
     "pregrasp_action",
     "register_envs",
+    "symlog",
     "task_env_class",
+    "tip_forces_newton",
 ]

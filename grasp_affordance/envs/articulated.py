@@ -25,7 +25,7 @@ from numpy.typing import ArrayLike, NDArray
 from robosuite.environments.manipulation.manipulation_env import ManipulationEnv
 
 from grasp_affordance.envs.controller import ControllerConfig, TorqueRateLimiter, pregrasp_action
-from grasp_affordance.envs.observation import ObservationReader
+from grasp_affordance.envs.observation import TIP_FORCE_MODES, ObservationReader, TipForces
 from grasp_affordance.envs.osc import LeanGripper, LeanOSC
 from grasp_affordance.errors import InputError
 from grasp_affordance.models import (
@@ -75,6 +75,9 @@ class EnvConfig:
     """Env steps per second [Hz]; the physics runs at 500 Hz."""
     controller: ControllerConfig = field(default_factory=ControllerConfig)
     """Arm controller and action scaling."""
+    tip_forces: TipForces = "symlog"
+    """Fingertip forces in the observation: ``symlog`` of newtons (bounded network inputs; see
+    ``grasp_affordance.envs.observation``) or ``raw`` newtons as the authors fed them."""
 
     def __post_init__(self) -> None:
         if self.reward not in REWARDS:
@@ -87,6 +90,10 @@ class EnvConfig:
             raise InputError(f"joint_limit_margin_rad must be >= 0, got {self.joint_limit_margin_rad!r}")
         if not self.progress_clip > 0:
             raise InputError(f"progress_clip must be > 0, got {self.progress_clip!r}")
+        if self.tip_forces not in TIP_FORCE_MODES:
+            raise InputError(
+                f"tip_forces must be one of {', '.join(TIP_FORCE_MODES)}, got {self.tip_forces!r}"
+            )
         if self.control_freq <= 0 or 500 % self.control_freq:
             raise InputError(f"control_freq must divide the 500 Hz physics rate, got {self.control_freq!r}")
 
@@ -146,7 +153,7 @@ class ArticulatedEnv(ManipulationEnv):  # type: ignore[misc]
     def _setup_references(self) -> None:
         super()._setup_references()
         raw = self.sim.model._model
-        self.reader = ObservationReader(raw, self.obj)
+        self.reader = ObservationReader(raw, self.obj, self.config.tip_forces)
         arm = self.robots[0]
         self.arm_qpos_adr = np.asarray(arm._ref_joint_pos_indexes, dtype=np.int64)
         self.arm_limits_rad = np.array([raw.jnt_range[j] for j in arm._ref_joint_indexes], dtype=np.float64)

@@ -12,8 +12,8 @@ entry                        size   meaning
 ``eef_quat_xyzw``            4      hand body orientation (x, y, z, w), world frame
 ``gripper_qpos``             2      finger joint positions [m]
 ``gripper_qvel``             2      finger joint velocities [m/s]
-``left_tip_force``           3      left fingertip force sensor, site frame [N]
-``right_tip_force``          3      right fingertip force sensor, site frame [N]
+``left_tip_force``           3      left fingertip force sensor, site frame (symlog of [N], see below)
+``right_tip_force``          3      right fingertip force sensor, site frame (symlog of [N])
 ``object_pos``               3      origin of the object's moving body, world frame [m]
 ``handle_pos``               3      handle site position, world frame [m]
 ``object_minus_eef_pos``     3      ``object_pos - eef_pos`` [m]
@@ -24,11 +24,22 @@ entry                        size   meaning
 38 + 13 = 51 entries. The paper states 52 dimensions, but its code builds exactly these 51 for all three
 tasks; no 52nd component exists, so this vector is the code's, not the text's. Raw arm joint angles are not
 included (``arm_qpos_from_obs`` recovers them from the cos/sin entries).
+
+The fingertip forces enter as ``symlog(f) = sign(f) ln(1 + |f|)`` of each component in newtons (``TipForces``
+``"symlog"``, the default; ``tip_forces_newton`` inverts it), not raw as the authors fed them. Pressing on a
+fixed part reads hundreds to thousands of newtons: with the fork's torque rate limiter restored, random
+pushing in LEVER still reached 234 N at the 99th percentile and 1051 N at the maximum over 2921 steps (4721 N
+without it), while every other entry stays within about 10. Fed raw, such readings dominated the networks'
+first layers and the TD3 critic diverged after about 1000 LEVER episodes. symlog keeps the sign, is the
+identity near 0 (the tip's own weight, 0.1 N, reads 0.09) and maps 1 N to 0.69, 100 N to 4.6 and the
+largest finite float32 to 88.7, so the inputs stay bounded without clipping away how hard the grip is.
+``"raw"`` gives the authors' newtons.
 """
 
 from __future__ import annotations
 
 from types import MappingProxyType
+from typing import Literal
 
 import mujoco
 import numpy as np
@@ -72,6 +83,25 @@ PROPRIO_DIM = 38
 """Length of the proprio-state part (the first entries)."""
 TIP_FORCE_SENSORS = ("gripper0_right_left_tip_force", "gripper0_right_right_tip_force")
 """MuJoCo names of the (left, right) fingertip force sensors of ``TactilePandaGripper``."""
+TIP_FORCES = slice(32, 38)
+"""Entries of both fingertip forces (left then right)."""
+TipForces = Literal["symlog", "raw"]
+"""How the fingertip forces enter the observation: ``symlog`` of newtons (default) or raw newtons."""
+TIP_FORCE_MODES: tuple[TipForces, ...] = ("symlog", "raw")
+
+
+def symlog(x: NDArray[np.floating]) -> NDArray[np.float64]:
+    """``sign(x) ln(1 + |x|)``: the identity near 0, logarithmic for large magnitudes."""
+    x = np.asarray(x, dtype=np.float64)
+    return np.sign(x) * np.log1p(np.abs(x))
+
+
+def tip_forces_newton(obs: NDArray[np.floating], tip_forces: TipForces = "symlog") -> NDArray[np.float64]:
+    """The (left, right) fingertip forces [N], shape ``(..., 2, 3)``, from observations ``(..., 51)`` read with
+    ``tip_forces``."""
+    o = np.asarray(obs, dtype=np.float64)
+    f = o[..., TIP_FORCES].reshape(*o.shape[:-1], 2, 3)
+    return np.sign(f) * np.expm1(np.abs(f)) if tip_forces == "symlog" else f
 
 
 def arm_qpos_from_obs(obs: NDArray[np.floating]) -> NDArray[np.float64]:
@@ -85,7 +115,11 @@ def arm_qpos_from_obs(obs: NDArray[np.floating]) -> NDArray[np.float64]:
 class ObservationReader:
     """Addresses of everything the observation reads in one compiled task model, and the read itself."""
 
-    def __init__(self, model: mujoco.MjModel, obj: SceneObject) -> None:
+    def __init__(self, model: mujoco.MjModel, obj: SceneObject, tip_forces: TipForces = "symlog") -> None:
+        if tip_forces not in TIP_FORCE_MODES:
+            raise InputError(f"tip_forces must be one of {', '.join(TIP_FORCE_MODES)}, got {tip_forces!r}")
+        self.tip_forces = tip_forces
+        """How the fingertip forces enter the observation."""
         if obj.joint_name is None or obj.moving_body_name is None or obj.handle_site_name is None:
             raise InputError(
                 f"object {obj.name!r} needs a joint, a moving body and a handle site for the task"
@@ -118,7 +152,8 @@ class ObservationReader:
         out[27] = quat[0]
         out[28:30] = data.qpos[self._finger_q]
         out[30:32] = data.qvel[self._finger_v]
-        out[32:38] = data.sensordata[self._tips]
+        forces = data.sensordata[self._tips]
+        out[32:38] = symlog(forces) if self.tip_forces == "symlog" else forces
         out[38:41] = data.xpos[self._moving]
         out[41:44] = data.site_xpos[self._handle]
         out[44:47] = out[38:41] - eef
@@ -131,7 +166,12 @@ __all__ = [
     "OBSERVATION_LAYOUT",
     "OBS_DIM",
     "PROPRIO_DIM",
+    "TIP_FORCES",
+    "TIP_FORCE_MODES",
     "TIP_FORCE_SENSORS",
     "ObservationReader",
+    "TipForces",
     "arm_qpos_from_obs",
+    "symlog",
+    "tip_forces_newton",
 ]

@@ -7,6 +7,7 @@ command that produced the file. Other tools read the array names, so they are pa
 
 from __future__ import annotations
 
+import hashlib
 import json
 import zipfile
 from dataclasses import dataclass, field
@@ -68,6 +69,21 @@ class CandidateSet:
     def arrays(self) -> dict[str, NDArray[Any]]:
         """The named arrays, as stored on disk."""
         return {name: getattr(self, name) for name in _SPEC}
+
+    def content_hash(self) -> str:
+        """SHA-256 (hex) of the arrays and the metadata: equal for equal sets, whatever file they came from.
+
+        ``format_version`` is left out of the metadata, so a set hashes the same before and after ``save``.
+        """
+        digest = hashlib.sha256()
+        for name, array in self.arrays().items():
+            a = np.ascontiguousarray(array)
+            text = a.dtype.kind == "U"  # hashed as text, so that the string width does not matter
+            digest.update(f"{name}:{'str' if text else a.dtype.str}:{a.shape}".encode())
+            digest.update("\0".join(a.tolist()).encode() if text else a.tobytes())
+        meta = {k: v for k, v in self.metadata.items() if k != "format_version"}
+        digest.update(json.dumps(meta, sort_keys=True).encode())
+        return digest.hexdigest()
 
     def subset(self, rows: NDArray[np.int64] | list[int]) -> CandidateSet:
         """A candidate set with only ``rows`` (metadata kept, ``subset_of`` recorded)."""

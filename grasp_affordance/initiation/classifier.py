@@ -2,7 +2,8 @@
 
 Examples are the states of executed trajectories labelled with the trajectory's outcome. The classifier keeps
 the last ``max_positive_trajectories`` successful and ``max_negative_trajectories`` failed trajectories and
-minimises a cross-entropy in which the minority class of each batch is upweighted (``pos_weight = n_neg/n_pos``).
+minimises a cross-entropy in which the minority class of each batch is upweighted (``pos_weight = n_neg/n_pos``);
+batches that hold only one class are skipped.
 Subclasses may weight the examples further (:mod:`grasp_affordance.initiation.weighted`).
 """
 
@@ -59,7 +60,8 @@ class ClassifierConfig:
     epochs: int = 1
     """Passes over the examples per refit."""
     batch_size: int = 32
-    """Examples per gradient step; a refit needs at least this many, of both classes."""
+    """Examples per gradient step; a refit needs at least this many, of both classes, and trains only on
+    the batches that hold both."""
     lr: float = 1e-3
     """Adam learning rate."""
     threshold: float = 0.5
@@ -195,37 +197,43 @@ class BinaryClassifier(ThresholdedLearner):
         m = len(labels)
         if m < self.cfg.batch_size:
             return {"classifier_trained": 0.0}
+        # Batches holding one class are skipped, as in the authors' code: where positives are rare most batches
+        # would otherwise be all-negative steps that pull every prediction down.
+        y = torch.from_numpy(labels.astype(np.float32)).to(self.device)
+        batches = [
+            idx
+            for _ in range(self.cfg.epochs)
+            for idx in torch.from_numpy(self._rng.permutation(m)).to(self.device).split(self.cfg.batch_size)
+        ]
+        mixed = [idx for idx in batches if 0 < int(y[idx].sum()) < len(idx)]
+        if not mixed:
+            return {"classifier_trained": 0.0, "classifier_skipped_batches": float(len(batches))}
         weights = self.example_weights(states, goals, labels)
         if self.cfg.reinitialize or self.net is None:
             self._new_network()
         assert self.net is not None and self._optimizer is not None
         x = as_tensor(states if self.view is None else self.view(states), self.device)
         g = None if goals is None or self.goal_shape is None else as_tensor(goals, self.device)
-        y = torch.from_numpy(labels.astype(np.float32)).to(self.device)
         w = torch.from_numpy(weights.astype(np.float32)).to(self.device)
         total = torch.zeros((), device=self.device)
-        n_steps = 0
-        for _ in range(self.cfg.epochs):
-            order = torch.from_numpy(self._rng.permutation(m)).to(self.device)
-            for idx in order.split(self.cfg.batch_size):
-                yb = y[idx]
-                n_pos = yb.sum()
-                n_neg = len(idx) - n_pos
-                # Per-batch minority upweighting; a one-class batch keeps pos_weight 1.
-                pos_weight = torch.where((n_pos > 0) & (n_neg > 0), n_neg / n_pos.clamp(min=1), 1.0)
-                logits = self.net(x[idx], None if g is None else g[idx])
-                loss = F.binary_cross_entropy_with_logits(logits, yb, weight=w[idx], pos_weight=pos_weight)
-                self._optimizer.zero_grad(set_to_none=True)
-                loss.backward()
-                self._optimizer.step()
-                total += loss.detach()
-                n_steps += 1
+        for idx in mixed:
+            yb = y[idx]
+            n_pos = yb.sum()
+            # Per-batch minority upweighting.
+            pos_weight = (len(idx) - n_pos) / n_pos
+            logits = self.net(x[idx], None if g is None else g[idx])
+            loss = F.binary_cross_entropy_with_logits(logits, yb, weight=w[idx], pos_weight=pos_weight)
+            self._optimizer.zero_grad(set_to_none=True)
+            loss.backward()
+            self._optimizer.step()
+            total += loss.detach()
         return {
             "classifier_trained": 1.0,
-            "classifier_loss": float(total) / n_steps,
+            "classifier_loss": float(total) / len(mixed),
             "classifier_examples": float(m),
             "classifier_positive_fraction": float(labels.mean()),
             "classifier_mean_weight": float(weights.mean()),
+            "classifier_skipped_batches": float(len(batches) - len(mixed)),
         }
 
     def probability(self, states: NDArray[Any], goals: NDArray[Any] | None = None) -> NDArray[np.float64]:

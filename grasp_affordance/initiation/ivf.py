@@ -3,6 +3,12 @@
 ``Q_φ(s, a[, g])`` ends in a sigmoid and is trained with TD(0) on trajectories relabelled with the 0/1 success
 cumulant: ``y = c + γ (1 − terminal) Q_target(s', π(s'))``, so that ``V(s) = Q(s, π(s))`` is the probability that
 the option succeeds from ``s``. The policy is passed in as a callable and always evaluated as it is now.
+
+Time-outs: the IVF does not see how much of the option's horizon is left. With the paper's timescale γ = 1 a
+failed execution that merely ran out of time would bootstrap its last state from the next one, and nothing
+would ever pull V toward 0 (measured in FourRooms: predicted size 1.0 against a true size of 0.1). By default
+(``timeout_terminal``) the option's end is terminal whatever ended it, so ``V(s₀)`` is the probability of
+succeeding within the horizon; the authors' code instead bootstrapped through time-outs with γ = 0.99.
 """
 
 from __future__ import annotations
@@ -71,6 +77,10 @@ class IVFConfig:
     """Polyak rate of the target network, applied after every gradient step."""
     gamma: float = 1.0
     """Timescale of the cumulant (the paper's 1; the authors' code used 0.99)."""
+    timeout_terminal: bool = True
+    """Treat an execution's last transition as terminal when it timed out (cumulant 0), so ``V`` is the
+    probability of success within the horizon; False bootstraps through time-outs (the authors' code, which
+    then needs ``gamma < 1``)."""
     buffer_size: int = 100_000
     """Prioritized replay capacity [transitions]."""
     replay: PrioritizedConfig = field(default_factory=lambda: PrioritizedConfig(beta0=1.0))
@@ -200,7 +210,7 @@ class InitiationValueFunction(ThresholdedLearner):
 
     def observe(self, trajectory: Trajectory) -> None:
         """Store the trajectory relabelled with the success cumulant (cut after its first success)."""
-        relabelled = trajectory.relabelled_with_cumulant()
+        relabelled = trajectory.relabelled_with_cumulant(self.cfg.timeout_terminal)
         if len(relabelled):
             self.replay.add_trajectory(relabelled)
             self.pending += len(relabelled)

@@ -68,18 +68,22 @@ class Trajectory:
         """``s_0``, the state the option was initiated from."""
         return self.observations[0]
 
-    def relabelled_with_cumulant(self) -> Trajectory:
+    def relabelled_with_cumulant(self, timeout_terminal: bool = False) -> Trajectory:
         """The trajectory as the Initiation Value Function sees it.
 
         The reward becomes the 0/1 success cumulant, the first success step is terminal and everything after
         it is cut off: with timescale 1 the value of a state is then the probability of success from it. A
         failure that ends the task (a joint limit, say) stays terminal, so its value is 0 instead of being
-        bootstrapped from where it left the agent; horizon time-outs are not terminal.
+        bootstrapped from where it left the agent. The last transition of a trajectory that neither succeeded
+        nor ended in a terminal failure is a time-out: with ``timeout_terminal`` it is terminal too (cumulant 0),
+        so that values are probabilities of success within the option's horizon; otherwise it bootstraps.
         """
         hits = np.flatnonzero(self.successes)
         end = int(hits[0]) + 1 if len(hits) else len(self)
         successes = self.successes[:end].copy()
         terminals = successes | self.terminals[:end]
+        if timeout_terminal and end:
+            terminals[-1] = True
         return replace(
             self,
             observations=self.observations[:end],

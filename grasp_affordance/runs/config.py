@@ -48,10 +48,10 @@ class TrainConfig:
     """Training episodes (the paper: 5000 for door and lever, 10000 for slide). A resumed run may raise it."""
     eval_every: int = 250
     """Evaluate (initiation accuracy, true size, success) every this many episodes, and after the last one."""
-    eval_starts: int | None = None
-    """How many start states each evaluation rolls out from: ``None`` for all of them (the paper: 250), or a
-    fixed random subset of this size drawn once per run from the seed, to keep evaluation affordable on a CPU
-    (one greedy rollout is up to 240 steps per start)."""
+    eval_starts: int | None = 50
+    """How many start states each evaluation rolls out from: a fixed random subset of this size drawn once per
+    run from the seed (one greedy rollout is up to 240 steps per start, so 50 keeps a smoke run's final
+    evaluation to seconds), or ``None`` for all of them, as in the paper (250)."""
     candidates: str = ""
     """Candidate file (``.npz``) of the start states; empty for the shipped ``candidates/<task>.npz``."""
     reward: str = "progress"
@@ -75,6 +75,10 @@ class TrainConfig:
     about 1.6× faster with 2."""
     max_episode_steps: int | None = None
     """Horizon override in env steps, pregrasp included (``None``: the task's 250). For tests and smoke runs."""
+    replay_max_abs: float = 1000.0
+    """A transition with an observation entry beyond this magnitude (or a non-finite value) is kept out of the
+    TD3 replay and counted in ``metrics.csv`` (``replay_rejected``). Every entry of a sound observation stays
+    within about 90 (the fingertip forces enter as symlog)."""
 
     def __post_init__(self) -> None:
         _one_of("task", self.task, TASKS)
@@ -98,6 +102,8 @@ class TrainConfig:
             raise InputError(f"seed must be non-negative, got {self.seed}")
         if self.eval_starts is not None and self.eval_starts < 1:
             raise InputError(f"eval_starts must be None (all starts) or at least 1, got {self.eval_starts}")
+        if not self.replay_max_abs > 0:
+            raise InputError(f"replay_max_abs must be > 0, got {self.replay_max_abs}")
         if self.max_episode_steps is not None and self.max_episode_steps < 1:
             raise InputError(f"max_episode_steps must be None or at least 1, got {self.max_episode_steps}")
 

@@ -1,9 +1,13 @@
 """The manipulation training loop: TD3 learns the skill while an initiation learner picks its start states.
 
 One episode: the learner scores every start (the observation each start produces right after its reset and
-pregrasp, computed once per run and cached as ``start_observations.npy``) → a start is drawn ∝ score → TD3
-acts (uniform random actions until ``learning_starts``) and takes one update per env step → the trajectory
-goes to the learner (``observe`` + ``update``) → one ``metrics.csv`` row. Every ``eval_every`` episodes the
+pregrasp, computed once per candidate set and cached by content: ``grasp_affordance.runs.start_cache``) → a
+start is drawn ∝ score → TD3 acts (uniform random actions until ``learning_starts``) and takes one update per
+env step → the trajectory goes to the learner (``observe`` + ``update``) → one ``metrics.csv`` row.
+Transitions that hold a non-finite value or one larger than ``replay_max_abs`` (a simulation gone wrong) are
+kept out of the TD3 replay and counted (``replay_rejected``); such an episode is not shown to the learner.
+The run directory records the candidate set's content hash (``inputs.json``): a run refuses to continue,
+or to be evaluated, on a candidate file whose content changed. Every ``eval_every`` episodes the
 run is evaluated (``eval.csv``) and every ``checkpoint_every`` episodes checkpointed.
 
 Resume is exact: a checkpoint holds the networks, optimisers, replay buffer, learner state, counters and every
@@ -15,6 +19,7 @@ stops at once (the last checkpoint stands).
 
 from __future__ import annotations
 
+import json
 import time
 from dataclasses import dataclass
 from pathlib import Path
@@ -24,7 +29,7 @@ import numpy as np
 from numpy.typing import NDArray
 from tqdm import tqdm
 
-from grasp_affordance.atomic import atomic_path
+from grasp_affordance.atomic import write_text_atomic
 from grasp_affordance.errors import InputError
 from grasp_affordance.initiation import ActionSpec, make_learner, sample_start
 from grasp_affordance.learning import TD3, set_torch_threads
@@ -41,13 +46,21 @@ from grasp_affordance.runs.evaluation import Evaluation, evaluate, load_candidat
 from grasp_affordance.runs.hooks import EpisodeEvent, EvaluationEvent, HookList, RolloutEvent, TrainHooks
 from grasp_affordance.runs.ranking import initiation_probability
 from grasp_affordance.runs.rundir import CONFIG_FILE, RunDir
+from grasp_affordance.runs.start_cache import (
+    cached_start_observations,
+    default_cache_dir,
+    start_observations_key,
+)
 
 if TYPE_CHECKING:
     from grasp_affordance.grasps.candidates import CandidateSet
 
 RUNNER = "manipulation"
 """The ``runner`` name this loop writes into ``config.json``."""
-START_OBSERVATIONS_FILE = "start_observations.npy"
+START_CACHE_DIR = "start_observations"
+"""Folder of the run's (and of the machine-wide cache's) start observations, one ``<key>.npy`` per key."""
+INPUTS_FILE = "inputs.json"
+"""The run's record of what it was started on: the candidate file and its content hash."""
 
 
 class Trainer:
@@ -66,6 +79,9 @@ class Trainer:
         self.hooks: TrainHooks = hooks if hooks is not None else HookList([])
         self.env = make_env(config, candidates)
         self.candidates: CandidateSet = self.env.unwrapped.candidates  # type: ignore[attr-defined]
+        self.candidates_sha256 = self.candidates.content_hash()
+        """Content hash of the run's candidate set."""
+        self._check_inputs()
         n = len(self.candidates)
         obs_dim = int(np.prod(self.env.observation_space.shape or (1,)))
         act_dim = int(np.prod(self.env.action_space.shape or (1,)))
@@ -103,20 +119,40 @@ class Trainer:
         self._at_boundary = True
 
     # -- set-up -------------------------------------------------------------------------------------------
+    def _check_inputs(self) -> None:
+        path = self.run.path / INPUTS_FILE
+        record = {
+            "candidates": self.config.candidates or "<shipped>",
+            "candidates_sha256": self.candidates_sha256,
+        }
+        if not path.is_file():
+            write_text_atomic(path, json.dumps(record, indent=2) + "\n")
+            return
+        try:
+            stored = json.loads(path.read_text()).get("candidates_sha256")
+        except (OSError, ValueError, AttributeError):
+            stored = None
+        if stored != self.candidates_sha256:
+            raise InputError(
+                f"the candidate set of run {str(self.run.path)!r} changed since the run started (content sha256 "
+                f"{self.candidates_sha256[:12]}…, the run recorded {str(stored)[:12]}…); restore that file "
+                "or start a new run"
+            )
+
     def _start_observations(self) -> NDArray[np.float32]:
         # Seeds the env's own generator whether or not the observations are cached (a checkpoint, when there is
         # one, then restores it).
         self.env.reset(seed=self.config.seed)
-        path = self.run.cache(START_OBSERVATIONS_FILE)
+        env_config = self.env.unwrapped.robosuite_env.config  # type: ignore[attr-defined]
+        key = start_observations_key(self.candidates_sha256, self.config.task, env_config)
         n = len(self.candidates)
-        if path.is_file():
-            cached = np.load(path)
-            if cached.shape == (n, *self.env.observation_space.shape):  # type: ignore[misc]
-                return cached.astype(np.float32)
-        obs = np.stack([self.env.reset(options={"start": i})[0] for i in range(n)]).astype(np.float32)
-        with atomic_path(path) as tmp:
-            np.save(tmp, obs)
-        return obs
+
+        def compute() -> NDArray[np.float32]:
+            return np.stack([self.env.reset(options={"start": i})[0] for i in range(n)]).astype(np.float32)
+
+        shape = (n, *(self.env.observation_space.shape or ()))
+        places = [self.run.path / START_CACHE_DIR, default_cache_dir() / START_CACHE_DIR]
+        return cached_start_observations(key, shape, compute, places)
 
     @property
     def wall_s(self) -> float:
@@ -185,14 +221,20 @@ class Trainer:
         start = sample_start(scores, self.rngs["starts"])
         losses: dict[str, list[float]] = {"critic_loss": [], "actor_loss": []}
         first_step = self.total_steps
+        rejected = 0
+        limit = self.config.replay_max_abs
 
         def learn(
             obs: NDArray[Any], action: NDArray[Any], reward: float, nxt: NDArray[Any], term: bool
         ) -> None:
+            nonlocal rejected
+            self.total_steps += 1
+            if not (np.isfinite(reward) and within(obs, limit) and within(nxt, limit)):
+                rejected += 1
+                return
             self.replay.add_batch(
                 obs[None], action[None], np.array([reward], np.float32), nxt[None], np.array([term])
             )
-            self.total_steps += 1
             if len(self.replay) >= cfg.learning_starts:
                 for _ in range(cfg.updates_per_step):
                     batch = self.replay.sample(cfg.batch_size, self.rngs["replay"], self.agent.device)
@@ -201,7 +243,8 @@ class Trainer:
 
         episode = run_episode(self.env, start, self._explore, learn)
         trajectory = episode.trajectory
-        self.learner.observe(trajectory)
+        if rejected == 0:
+            self.learner.observe(trajectory)
         learner_metrics = self.learner.update()
         self.episode += 1
         self.successes.append(trajectory.success)
@@ -217,6 +260,7 @@ class Trainer:
             "probability": float(probabilities[start]),
             "object_qpos_max": float(episode.object_qpos.max()),
             "total_steps": self.total_steps,
+            "replay_rejected": rejected,
         }
         row.update({f"td3_{k}": float(np.mean(v)) if v else float("nan") for k, v in losses.items()})
         row.update({f"learner_{k}": float(v) for k, v in learner_metrics.items()})
@@ -303,6 +347,11 @@ class Trainer:
         self.env.close()
 
 
+def within(x: NDArray[Any], limit: float) -> bool:
+    """Every entry of ``x`` is finite and at most ``limit`` in magnitude."""
+    return bool(np.all(np.abs(x) <= limit))
+
+
 @dataclass(frozen=True)
 class TrainResult:
     """What ``train`` returns."""
@@ -384,8 +433,9 @@ def train_job(config: TrainConfig, out: Path) -> dict[str, Any]:
 
 
 __all__ = [
+    "INPUTS_FILE",
     "RUNNER",
-    "START_OBSERVATIONS_FILE",
+    "START_CACHE_DIR",
     "TrainResult",
     "Trainer",
     "load_trainer",

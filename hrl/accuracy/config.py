@@ -48,6 +48,7 @@ def paper_initiation() -> LearnerConfig:
         ivf=IVFConfig(
             hidden=head,
             gamma=0.99,
+            timeout_terminal=False,
             threshold=0.5,
             learning_starts=1024,
             updates_per_transition=0.25,
