@@ -133,8 +133,8 @@ def test_bad_inputs_are_one_line_errors(
     assert not list(tmp_path.glob(".failed.rrd.*"))  # the hook was closed: no temporary recording left behind
     _one_line_error(capsys, ["eval", str(tmp_path)], "is not a run directory")
     _one_line_error(capsys, ["rank", str(out), "--top", "0"], "--top must be at least 1")
-    _one_line_error(capsys, ["bench", "nothing"], "valid: train, candidates, ik, grasps, td3")
-    _one_line_error(capsys, ["bench", "td3", "--steps", "5"], "belong to 'bench train'")
+    _one_line_error(capsys, ["bench", "nothing"], "valid: env, train, candidates, ik, grasps, td3")
+    _one_line_error(capsys, ["bench", "td3", "--steps", "5"], "belong to 'bench env' and 'bench train'")
     _one_line_error(capsys, ["bench", "ik", "--threads", "2"], "belongs to 'bench td3'")
     _one_line_error(capsys, ["bench", "td3", "--threads", "0"], "--threads must be >= 1")
 
