@@ -229,6 +229,22 @@ def test_resume_is_exact(tiny: Tiny, tmp_path: Path) -> None:
     assert table(resumed.run.evals.path) == table(ref.run.evals.path)
 
 
+def test_worker_updates_resume_exactly_even_from_an_interrupt(tiny: Tiny, tmp_path: Path) -> None:
+    from grasp_affordance.runs import train
+
+    candidates, _ = tiny
+    config = tiny_config(candidates, updates="worker", checkpoint_every=100)
+    reference = train(config, tmp_path / "reference")
+    # Interrupted after episode 3 (a checkpoint that no uninterrupted run writes), then resumed.
+    with pytest.raises(KeyboardInterrupt):
+        train(config, tmp_path / "r", hooks=_InterruptAt(3))
+    resumed = train(config, tmp_path / "r", resume=True)
+    assert table(resumed.run.metrics.path) == table(reference.run.metrics.path)
+    assert table(resumed.run.evals.path) == table(reference.run.evals.path)
+    # The updates took place: the critic loss is recorded once learning started.
+    assert any(r["td3_critic_loss"] not in ("", "nan") for r in reference.run.metrics.read_rows())
+
+
 class _InterruptAt(TrainHooks):
     """Presses Ctrl-C right after episode ``episode``."""
 

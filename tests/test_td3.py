@@ -146,6 +146,36 @@ def test_td3_learns_to_reach_a_point() -> None:
         assert abs(final - 0.5) < 0.05
 
 
+@pytest.mark.parametrize("mode", ["inline", "worker"])
+def test_td3_learns_to_reach_a_point_with_updates_inline_or_in_a_worker(mode: str) -> None:
+    # The runner's step protocol: before_step, act, step, add; sync at every episode end.
+    from grasp_affordance.runs.updates import make_updates
+
+    cfg = TD3Config(hidden=(64, 64), batch_size=64, learning_starts=200, exploration_sigma=0.3, gamma=0.9)
+    rng = np.random.default_rng(0)
+    agent = TD3(1, 1, cfg, seed=0)
+    updates = make_updates(mode, agent, np.random.default_rng(1), seed=0, threads=1)  # type: ignore[arg-type]
+    try:
+        for _ in range(120):
+            x = np.array([rng.uniform(-1, 1)], dtype=np.float32)
+            for _ in range(10):
+                updates.before_step()
+                if updates.size < cfg.learning_starts:
+                    a = rng.uniform(-1, 1, 1).astype(np.float32)
+                else:
+                    a = agent.act(x, True, rng)
+                x_next = np.clip(x + 0.25 * a, -1.0, 1.0).astype(np.float32)
+                updates.add(x, a, -abs(float(x_next[0]) - 0.5), x_next, False)
+                x = x_next
+            losses = updates.sync()
+        assert updates.size == 1200 and len(losses["critic_loss"]) == 10
+        for x0 in (-0.9, 0.0, 0.9):
+            final = _reach_episode(agent, rng, False, x0)[3][-1, 0]
+            assert abs(final - 0.5) < 0.05
+    finally:
+        updates.close()
+
+
 def _filled_replay(rng: np.random.Generator, goal_dim: int = 0) -> ReplayBuffer:
     replay = ReplayBuffer(500, (4,), (2,), goal_shape=(goal_dim,) if goal_dim else None)
     n = 300

@@ -176,6 +176,12 @@ class TD3:
         self._passes: dict[int, _Passes] = {}
         self._act_passes: dict[int, MLPPass] = {}
 
+    @property
+    def actor_parameters(self) -> Tensor:
+        """All of the actor's parameters as one flat tensor, which the actor's layers are views of: writing it
+        changes the policy (e.g. to act with parameters published by another process)."""
+        return self._online[0]
+
     def make_replay(self) -> ReplayBuffer:
         """An empty replay buffer with this agent's shapes and ``cfg.buffer_size``."""
         return ReplayBuffer(

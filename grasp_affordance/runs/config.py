@@ -18,6 +18,7 @@ import torch
 from grasp_affordance.errors import InputError
 from grasp_affordance.initiation import LEARNER_NAMES, OPTIMISM_NAMES, LearnerConfig
 from grasp_affordance.learning import TD3Config
+from grasp_affordance.runs.updates import UPDATE_MODES, UpdatesMode
 
 # The task and reward names of grasp_affordance.envs, repeated here because importing envs loads robosuite,
 # and configs are built (and validated) by sweeps and the CLI long before any env exists.
@@ -71,8 +72,12 @@ class TrainConfig:
     device: str = "cpu"
     """Torch device of the networks: ``cpu``, or ``cuda`` where a GPU is available."""
     torch_threads: int = 1
-    """Torch intra-op threads: 1 lets a sweep put one run on each core; a run alone on a 2-core machine updates
-    about 1.6× faster with 2."""
+    """Torch intra-op threads of the TD3 updates: 1 lets a sweep put one run on each core; a run alone on a
+    2-core machine updates about 1.6× faster with 2."""
+    updates: UpdatesMode = "inline"
+    """Where the TD3 updates run: ``inline`` in the loop (one core: a sweep runs one run per core), or
+    ``worker``, a process beside the loop (two cores for one run; the behaviour policy is then one update
+    older, see ``grasp_affordance.runs.updates``). Both keep one update per env step."""
     max_episode_steps: int | None = None
     """Horizon override in env steps, pregrasp included (``None``: the task's 250). For tests and smoke runs."""
     replay_max_abs: float = 1000.0
@@ -93,6 +98,9 @@ class TrainConfig:
         _one_of("reward", self.reward, REWARDS)
         _one_of("count_key", self.count_key, COUNT_KEYS)
         _one_of("device", self.device, DEVICES)
+        _one_of("updates", self.updates, UPDATE_MODES)
+        if self.updates == "worker" and self.device != "cpu":
+            raise InputError("worker updates run on the CPU: use device 'cpu' or updates 'inline'")
         if self.device == "cuda" and not torch.cuda.is_available():
             raise InputError("device 'cuda' asked for, but torch sees no GPU here; use device 'cpu'")
         for name in ("episodes", "eval_every", "checkpoint_every", "keep_checkpoints", "torch_threads"):

@@ -51,6 +51,7 @@ from grasp_affordance.runs.start_cache import (
     default_cache_dir,
     start_observations_key,
 )
+from grasp_affordance.runs.updates import Updates, make_updates
 
 if TYPE_CHECKING:
     from grasp_affordance.grasps.candidates import CandidateSet
@@ -72,11 +73,42 @@ class Trainer:
         run: RunDir,
         hooks: TrainHooks | None = None,
         candidates: CandidateSet | None = None,
+        training: bool = True,
     ) -> None:
-        set_torch_threads(config.torch_threads)
+        """``training=False`` (inspecting a run: eval, rank, view) runs no worker process whatever the mode."""
+        # Imported here: robosuite is slow to load, and hrl imports this package without manipulation tasks.
+        from grasp_affordance.envs import ACTION_DIM, OBS_DIM
+
         self.config = config
         self.run = run
         self.hooks: TrainHooks = hooks if hooks is not None else HookList([])
+        worker = training and config.updates == "worker"
+        # The loop itself runs one torch thread beside a worker, which gets the configured ones.
+        set_torch_threads(1 if worker else config.torch_threads)
+        starts, actions, replay, evals = np.random.SeedSequence(config.seed).spawn(4)
+        self.rngs = {
+            name: np.random.default_rng(s)
+            for name, s in (("starts", starts), ("actions", actions), ("replay", replay))
+        }
+        self.agent = TD3(OBS_DIM, ACTION_DIM, config.td3, seed=config.seed, device=config.device)
+        # Started before the env is built, so that the worker's start-up overlaps with it.
+        self.updates: Updates = make_updates(
+            "worker" if worker else "inline",
+            self.agent,
+            self.rngs["replay"],
+            config.seed,
+            config.torch_threads,
+        )
+        """Where the TD3 updates run (``grasp_affordance.runs.updates``)."""
+        try:
+            self._build(config, candidates, evals)
+        except BaseException:
+            self.updates.close()
+            raise
+
+    def _build(
+        self, config: TrainConfig, candidates: CandidateSet | None, evals: np.random.SeedSequence
+    ) -> None:
         self.env = make_env(config, candidates)
         self.candidates: CandidateSet = self.env.unwrapped.candidates  # type: ignore[attr-defined]
         self.candidates_sha256 = self.candidates.content_hash()
@@ -85,19 +117,17 @@ class Trainer:
         n = len(self.candidates)
         obs_dim = int(np.prod(self.env.observation_space.shape or (1,)))
         act_dim = int(np.prod(self.env.action_space.shape or (1,)))
+        if (obs_dim, act_dim) != (self.agent.obs_dim, self.agent.act_dim):
+            raise InputError(
+                f"the task's spaces are {obs_dim}-D / {act_dim}-D, expected "
+                f"{self.agent.obs_dim} / {self.agent.act_dim}"
+            )
         per_grasp = config.count_key == "grasp"
         self.keys = self.candidates.grasp_index if per_grasp else np.arange(n, dtype=np.int64)
         """Count-bonus key of every start (the start itself, or its grasp)."""
-        starts, actions, replay, evals = np.random.SeedSequence(config.seed).spawn(4)
-        self.rngs = {
-            name: np.random.default_rng(s)
-            for name, s in (("starts", starts), ("actions", actions), ("replay", replay))
-        }
         subset = n if config.eval_starts is None else min(config.eval_starts, n)
         self.eval_starts = np.sort(np.random.default_rng(evals).choice(n, size=subset, replace=False))
         """The starts every evaluation rolls out from (fixed for the run)."""
-        self.agent = TD3(obs_dim, act_dim, config.td3, seed=config.seed, device=config.device)
-        self.replay = self.agent.make_replay()
         self.learner = make_learner(
             config.learner,
             config.optimism,
@@ -162,8 +192,7 @@ class Trainer:
     def state_dict(self) -> dict[str, Any]:
         """Everything needed to continue exactly."""
         return {
-            "agent": self.agent.state_dict(),
-            "replay": self.replay.state_dict(),
+            **self.updates.state_dict(),
             "learner": self.learner.state_dict(),
             "rng": capture_rng(self._generators()),
             "total_steps": self.total_steps,
@@ -174,8 +203,7 @@ class Trainer:
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
         """Restore a checkpoint written by :meth:`save`."""
-        self.agent.load_state_dict(state["agent"])
-        self.replay.load_state_dict(state["replay"])
+        self.updates.load_state_dict(state)
         self.learner.load_state_dict(state["learner"])
         restore_rng(state["rng"], self._generators())
         self.episode = int(state["episode"])
@@ -208,18 +236,17 @@ class Trainer:
         return self.agent.act(obs, explore=False, rng=self.rngs["actions"])
 
     def _explore(self, obs: NDArray[np.float32]) -> NDArray[np.float32]:
-        if len(self.replay) < self.config.td3.learning_starts:
+        self.updates.before_step()
+        if self.updates.size < self.config.td3.learning_starts:
             shape = self.env.action_space.shape or (1,)
             return self.rngs["actions"].uniform(-1.0, 1.0, size=shape).astype(np.float32)
         return self.agent.act(obs, explore=True, rng=self.rngs["actions"])
 
     def train_episode(self) -> EpisodeEvent:
         """Run one training episode and learn from it; returns its metrics row and the scores it used."""
-        cfg = self.config.td3
         scores = np.asarray(self.learner.scores(self.start_observations, keys=self.keys), dtype=np.float64)
         probabilities = initiation_probability(self.learner, self.start_observations)
         start = sample_start(scores, self.rngs["starts"])
-        losses: dict[str, list[float]] = {"critic_loss": [], "actor_loss": []}
         first_step = self.total_steps
         rejected = 0
         limit = self.config.replay_max_abs
@@ -229,19 +256,14 @@ class Trainer:
         ) -> None:
             nonlocal rejected
             self.total_steps += 1
-            if not (np.isfinite(reward) and within(obs, limit) and within(nxt, limit)):
+            if np.isfinite(reward) and within(obs, limit) and within(nxt, limit):
+                self.updates.add(obs, action, reward, nxt, term)
+            else:
                 rejected += 1
-                return
-            self.replay.add_batch(
-                obs[None], action[None], np.array([reward], np.float32), nxt[None], np.array([term])
-            )
-            if len(self.replay) >= cfg.learning_starts:
-                for _ in range(cfg.updates_per_step):
-                    batch = self.replay.sample(cfg.batch_size, self.rngs["replay"], self.agent.device)
-                    for k, v in self.agent.update(batch).items():
-                        losses.setdefault(k, []).append(v)
+                self.updates.skip()
 
         episode = run_episode(self.env, start, self._explore, learn)
+        losses = {"critic_loss": [], "actor_loss": [], **self.updates.sync()}
         trajectory = episode.trajectory
         if rejected == 0:
             self.learner.observe(trajectory)
@@ -342,9 +364,10 @@ class Trainer:
         return out
 
     def close(self) -> None:
-        """Close the env and the hooks."""
+        """Close the env, the hooks and the updates' worker."""
         self.hooks.close()
         self.env.close()
+        self.updates.close()
 
 
 def within(x: NDArray[Any], limit: float) -> bool:
@@ -418,7 +441,7 @@ def train(
 def load_trainer(path: str | Path) -> Trainer:
     """A run's trainer restored from its newest checkpoint, for evaluating or ranking it now."""
     config = stored_config(path)
-    trainer = Trainer(config, RunDir.open(path))
+    trainer = Trainer(config, RunDir.open(path), training=False)
     latest = latest_checkpoint(trainer.run.checkpoints)
     if latest is None:
         trainer.close()
