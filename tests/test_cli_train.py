@@ -133,17 +133,21 @@ def test_bad_inputs_are_one_line_errors(
     assert not list(tmp_path.glob(".failed.rrd.*"))  # the hook was closed: no temporary recording left behind
     _one_line_error(capsys, ["eval", str(tmp_path)], "is not a run directory")
     _one_line_error(capsys, ["rank", str(out), "--top", "0"], "--top must be at least 1")
-    _one_line_error(capsys, ["bench", "nothing"], "valid: env, train, candidates, ik, grasps, td3")
+    _one_line_error(capsys, ["bench", "nothing"], "valid: env, workload, train, candidates, ik, grasps, td3")
     _one_line_error(capsys, ["bench", "td3", "--steps", "5"], "belong to 'bench env' and 'bench train'")
     _one_line_error(capsys, ["bench", "ik", "--threads", "2"], "belongs to 'bench td3'")
     _one_line_error(capsys, ["bench", "td3", "--threads", "0"], "--threads must be >= 1")
+    _one_line_error(
+        capsys, ["bench", "td3", "--baseline", "HEAD"], "belongs to 'bench train' and 'bench workload'"
+    )
+    _one_line_error(capsys, ["bench", "workload", "--baseline", "no-such-commit"], "cannot export commit")
 
 
 def test_bench_train_smoke(trained: Trained) -> None:
     from grasp_affordance.bench.train import run_train_benchmark
 
     _, candidates, _, _ = trained
-    result = run_train_benchmark(steps=20, candidates=str(candidates), batch=8)
+    result = run_train_benchmark(steps=20, candidates=str(candidates), batch=8, baseline=None)
     values = result.as_dict()
     for key in (
         "env_per_s",
@@ -160,3 +164,22 @@ def test_bench_train_smoke(trained: Trained) -> None:
         1 / values["env_step_per_s"] + values["loop_episodes_per_step"] * values["reset_s"]
     )
     assert "loop >= 80%" in result.format()
+
+
+def test_bench_env_smoke() -> None:
+    from grasp_affordance.bench.env import run_env_benchmark
+
+    result = run_env_benchmark(steps=16, repeats=2)
+    assert result.substeps == 25 and result.steps == 16
+    assert 0 < result.physics_ms < result.lean_ms and result.robosuite_ms > 0
+    assert "lean <= 2.0x physics" in result.format()
+
+
+def test_bench_workload_smoke() -> None:
+    # HEAD stands in for the earlier commit: it is in every clone, shallow ones included.
+    from grasp_affordance.bench.workload import run_workload_benchmark
+
+    result = run_workload_benchmark(episodes=1, baseline="HEAD")
+    assert [r.steps > 0 for r in result.runs] == [True] * 4
+    assert all(r.startup_s is not None and r.startup_s > 0 for r in result.runs[1:])
+    assert result.ratio > 0 and "current (cold) >= 2.5x HEAD" in result.format()

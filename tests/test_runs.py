@@ -288,6 +288,23 @@ def test_resume_contracts(tiny: Tiny, tmp_path: Path) -> None:
     assert not (tmp_path / "new").exists()
 
 
+def test_a_run_started_before_a_setting_existed_resumes_with_its_default(tiny: Tiny, tmp_path: Path) -> None:
+    import json
+    import shutil
+
+    from grasp_affordance.runs import train
+
+    candidates, ref = tiny
+    old = tmp_path / "old"
+    shutil.copytree(ref.run.path, old)
+    record = json.loads((old / "config.json").read_text())
+    del record["config"]["updates"], record["config"]["replay_max_abs"]
+    (old / "config.json").write_text(json.dumps(record))
+    assert train(tiny_config(candidates, episodes=5), old, resume=True).summary["episodes"] == 5
+    with pytest.raises(InputError, match="'updates'"):
+        train(tiny_config(candidates, episodes=6, updates="worker"), old, resume=True)
+
+
 def test_a_changed_candidate_file_is_refused_on_resume_and_evaluation(tiny: Tiny, tmp_path: Path) -> None:
     from grasp_affordance.grasps.candidates import CandidateSet
     from grasp_affordance.runs import load_trainer, train

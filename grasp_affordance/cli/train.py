@@ -68,6 +68,12 @@ OPTIONS: dict[str, tuple[str, Callable[[str], Any], str]] = {
     "device": ("device", str, "cpu or cuda"),
     "threads": ("torch_threads", int, "torch threads"),
     "max_episode_steps": ("max_episode_steps", int, "horizon override in env steps (smoke runs)"),
+    "updates": (
+        "updates",
+        str,
+        "where TD3 updates run: 'worker' (a process beside the env: both cores for one run; the default for a "
+        "new run) or 'inline' (one core, as a sweep runs them)",
+    ),
     "learning_starts": ("td3.learning_starts", int, "env steps of random actions before TD3 updates"),
     "batch_size": ("td3.batch_size", int, "TD3 batch size"),
     "buffer_size": ("td3.buffer_size", int, "TD3 replay capacity"),
@@ -114,7 +120,6 @@ def build_config(given: dict[str, Any], base: TrainConfig | None) -> TrainConfig
 
 
 def run(args: argparse.Namespace) -> int:
-    from grasp_affordance.plots import figure_run
     from grasp_affordance.runs import CONFIG_FILE, format_table, load_candidates, stored_config, train
 
     given = {option: getattr(args, option) for option in OPTIONS if getattr(args, option) is not None}
@@ -128,12 +133,17 @@ def run(args: argparse.Namespace) -> int:
         print(f"no training settings given: the default run ({settings}) into {out}")
     if resume and out is None:
         raise InputError("--resume needs --out RUN_DIR, the run to continue")
+    if not resume:
+        # One run alone on the machine: both cores (a sweep's runs update inline, one per core).
+        given.setdefault("updates", "worker")
     config = build_config(given, stored_config(out) if resume else None)
     out = out or f"runs/{config.name}"
     hooks = RerunHook(args.rerun, load_candidates(config), args.rerun_rollout_every) if args.rerun else None
     result = train(config, out, resume=resume, hooks=hooks, progress=not args.no_progress)
     rows = [{"metric": k, "value": v} for k, v in result.summary.items()]
     print(format_table(rows))
+    from grasp_affordance.plots import figure_run  # matplotlib is slow to import: only once training is done
+
     figure = figure_run(
         result.run.path, result.run.path / "training.png", window=max(1, config.episodes // 10)
     )

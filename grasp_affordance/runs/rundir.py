@@ -143,9 +143,15 @@ class RunDir:
         config: dict[str, Any] = self._record()["config"]
         return config
 
-    def differences(self, config: Mapping[str, Any], ignore: Iterable[str] = ()) -> list[str]:
-        """Dotted keys whose value differs between the stored config and ``config`` (except ``ignore``)."""
-        stored, given = flatten(self.config()), flatten(config)
+    def differences(
+        self, config: Mapping[str, Any], ignore: Iterable[str] = (), defaults: Mapping[str, Any] | None = None
+    ) -> list[str]:
+        """Dotted keys whose value differs between the stored config and ``config`` (except ``ignore``).
+
+        A setting the stored config lacks (one added to the package after the run started) counts as its value
+        in ``defaults``, when given: the run ran with what that setting's default does.
+        """
+        stored, given = {**flatten(defaults or {}), **flatten(self.config())}, flatten(config)
         skip = set(ignore)
         keys = sorted((set(stored) | set(given)) - skip)
         return [k for k in keys if stored.get(k) != given.get(k)]

@@ -29,6 +29,7 @@ import numpy as np
 from numpy.typing import NDArray
 from tqdm import tqdm
 
+from grasp_affordance import IMPORTED_AT
 from grasp_affordance.atomic import write_text_atomic
 from grasp_affordance.errors import InputError
 from grasp_affordance.initiation import ActionSpec, make_learner, sample_start
@@ -51,7 +52,7 @@ from grasp_affordance.runs.start_cache import (
     default_cache_dir,
     start_observations_key,
 )
-from grasp_affordance.runs.updates import Updates, make_updates
+from grasp_affordance.runs.updates import Updates, WorkerProcess, make_updates
 
 if TYPE_CHECKING:
     from grasp_affordance.grasps.candidates import CandidateSet
@@ -76,13 +77,14 @@ class Trainer:
         training: bool = True,
     ) -> None:
         """``training=False`` (inspecting a run: eval, rank, view) runs no worker process whatever the mode."""
-        # Imported here: robosuite is slow to load, and hrl imports this package without manipulation tasks.
+        worker = WorkerProcess() if training and config.updates == "worker" else None
+        # Imported after the worker started, so that its start-up overlaps with this: robosuite is slow to
+        # load (and hrl imports this package without ever building a manipulation task).
         from grasp_affordance.envs import ACTION_DIM, OBS_DIM
 
         self.config = config
         self.run = run
         self.hooks: TrainHooks = hooks if hooks is not None else HookList([])
-        worker = training and config.updates == "worker"
         # The loop itself runs one torch thread beside a worker, which gets the configured ones.
         set_torch_threads(1 if worker else config.torch_threads)
         starts, actions, replay, evals = np.random.SeedSequence(config.seed).spawn(4)
@@ -90,14 +92,25 @@ class Trainer:
             name: np.random.default_rng(s)
             for name, s in (("starts", starts), ("actions", actions), ("replay", replay))
         }
-        self.agent = TD3(OBS_DIM, ACTION_DIM, config.td3, seed=config.seed, device=config.device)
-        # Started before the env is built, so that the worker's start-up overlaps with it.
+        td3 = config.td3
+        if worker:
+            worker.configure(
+                OBS_DIM,
+                ACTION_DIM,
+                td3,
+                config.seed,
+                config.device,
+                config.torch_threads,
+                self.rngs["replay"],
+            )
+        self.agent = TD3(OBS_DIM, ACTION_DIM, td3, seed=config.seed, device=config.device)
         self.updates: Updates = make_updates(
-            "worker" if worker else "inline",
+            config.updates if worker else "inline",
             self.agent,
             self.rngs["replay"],
             config.seed,
             config.torch_threads,
+            worker,
         )
         """Where the TD3 updates run (``grasp_affordance.runs.updates``)."""
         try:
@@ -147,6 +160,8 @@ class Trainer:
         self.last_eval: dict[str, float | int] | None = None
         self._segment_start = time.perf_counter()
         self._at_boundary = True
+        self.startup_s: float | None = None
+        """Seconds from this process's import of ``grasp_affordance`` until training could start."""
 
     # -- set-up -------------------------------------------------------------------------------------------
     def _check_inputs(self) -> None:
@@ -309,6 +324,8 @@ class Trainer:
     def train(self, progress: bool = False) -> dict[str, Any]:
         """Train until ``config.episodes``; returns the summary (also written to ``summary.json``)."""
         total = self.config.episodes
+        self.updates.wait_ready()
+        self.startup_s = time.monotonic() - IMPORTED_AT
         bar = tqdm(total=total, initial=self.episode, unit="ep", disable=not progress, dynamic_ncols=True)
         try:
             with DeferredInterrupt("finishing this episode, then a checkpoint") as interrupt:
@@ -354,6 +371,7 @@ class Trainer:
             "total_steps": self.total_steps,
             "wall_s": wall,
             "steps_per_s": self.total_steps / wall if wall > 0 else 0.0,
+            "startup_s": self.startup_s,
             "success_rate": float(s.mean()) if len(s) else 0.0,
             "success_rate_last_100": float(s[-100:].mean()) if len(s) else 0.0,
         }
@@ -392,7 +410,9 @@ def open_run(out: str | Path, config: TrainConfig, resume: bool) -> RunDir:
     run = RunDir.open(out)
     if run.runner != RUNNER:
         raise InputError(f"{str(run.path)!r} holds a {run.runner!r} run, not a {RUNNER!r} one")
-    diffs = run.differences(config_to_dict(config), ignore=["episodes"])
+    diffs = run.differences(
+        config_to_dict(config), ignore=["episodes"], defaults=config_to_dict(TrainConfig())
+    )
     if diffs:
         raise InputError(
             f"cannot resume with other settings than the run's (only episodes may change): {diffs}"

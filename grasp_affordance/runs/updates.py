@@ -36,7 +36,7 @@ import torch
 from numpy.typing import NDArray
 
 from grasp_affordance.errors import InputError
-from grasp_affordance.learning import TD3, ReplayBuffer, set_torch_threads
+from grasp_affordance.learning import TD3, ReplayBuffer, TD3Config, set_torch_threads
 
 UpdatesMode = Literal["inline", "worker"]
 UPDATE_MODES: tuple[UpdatesMode, ...] = ("inline", "worker")
@@ -53,6 +53,9 @@ class Updates(Protocol):
     @property
     def size(self) -> int:
         """Transitions in the replay buffer."""
+
+    def wait_ready(self) -> None:
+        """Return once updates can be taken (a worker has started)."""
 
     def before_step(self) -> None:
         """Make ``agent`` act with this step's behaviour parameters."""
@@ -107,6 +110,9 @@ class InlineUpdates:
     @property
     def size(self) -> int:
         return len(self.replay)
+
+    def wait_ready(self) -> None:
+        """Always ready."""
 
     def before_step(self) -> None:
         """Nothing to wait for."""
@@ -190,37 +196,84 @@ def _worker_main(
             _send(conn, "loaded")
 
 
-class WorkerUpdates:
-    """Updates in a worker process (see the module docstring for the schedule).
+class WorkerProcess:
+    """The worker interpreter and the socket to it; started at once, configured when the run knows its agent.
 
-    The process starts at construction, so its start-up overlaps with the rest of the run's set-up.
+    Starting it before the run builds its env lets its imports overlap with that.
     """
 
-    def __init__(self, agent: TD3, rng: np.random.Generator, seed: int, threads: int) -> None:
-        if agent.goal_dim:
-            raise InputError("worker updates serve vector observations without goals")
-        self.agent = agent
-        self._actor = agent.actor_parameters
+    def __init__(self) -> None:
         ours, theirs = socket.socketpair()
         code = "import sys; from grasp_affordance.runs.updates import _worker_main; _worker_main(int(sys.argv[1]))"
         with theirs:
-            self._process = subprocess.Popen(
+            self.process = subprocess.Popen(
                 [sys.executable, "-c", code, str(theirs.fileno())], pass_fds=[theirs.fileno()]
             )
-        self._conn = Connection(ours.detach())
-        _send(
-            self._conn,
-            (
-                agent.obs_dim,
-                agent.act_dim,
-                agent.cfg,
-                seed,
-                str(agent.device),
-                threads,
-                rng.bit_generator.state,
-            ),
-        )
-        self._ready = False
+        self.conn = Connection(ours.detach())
+        self.configured = False
+        """True once ``configure`` sent the agent's settings."""
+        self.ready = False
+        """True once the worker answered that its agent is built."""
+
+    def configure(
+        self,
+        obs_dim: int,
+        act_dim: int,
+        cfg: TD3Config,
+        seed: int,
+        device: str,
+        threads: int,
+        rng: np.random.Generator,
+    ) -> None:
+        """Have the worker build its agent (the same as ``TD3(obs_dim, act_dim, cfg, seed, device)``) and its
+        replay, sampling with a copy of ``rng``."""
+        self.send((obs_dim, act_dim, cfg, seed, device, threads, rng.bit_generator.state))
+        self.configured = True
+
+    def send(self, message: Any) -> None:
+        """Send one message."""
+        _send(self.conn, message)
+
+    def receive(self) -> Any:
+        """The next answer; ``RuntimeError`` if the worker died."""
+        while not self.conn.poll(1.0):
+            if self.process.poll() is not None:
+                raise RuntimeError(f"the TD3 worker process died (exit code {self.process.returncode})")
+        try:
+            return _recv(self.conn)
+        except EOFError:
+            raise RuntimeError("the TD3 worker process closed its connection") from None
+
+    def wait_ready(self) -> None:
+        """Return once the worker has built its agent."""
+        if not self.ready:
+            if self.receive() != "ready":
+                raise RuntimeError("the TD3 worker process did not start")
+            self.ready = True
+
+    def close(self) -> None:
+        """Close the socket; the worker exits."""
+        self.conn.close()
+        try:
+            self.process.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            self.process.kill()
+            self.process.wait()
+
+
+class WorkerUpdates:
+    """Updates in a worker process (see the module docstring for the schedule), configured for ``agent``."""
+
+    def __init__(
+        self, agent: TD3, rng: np.random.Generator, seed: int, worker: WorkerProcess, threads: int
+    ) -> None:
+        if agent.goal_dim:
+            raise InputError("worker updates serve vector observations without goals")
+        self.agent = agent
+        self.worker = worker
+        if not worker.configured:
+            worker.configure(agent.obs_dim, agent.act_dim, agent.cfg, seed, str(agent.device), threads, rng)
+        self._actor = agent.actor_parameters
         initial = self._actor.detach().clone()
         self._history: dict[int, tuple[int, torch.Tensor]] = {-1: (0, initial), 0: (0, initial)}
         """``step -> (version, θ_step)`` for the last two steps the worker answered (and the start)."""
@@ -237,25 +290,13 @@ class WorkerUpdates:
     def size(self) -> int:
         return min(self.stored, self.agent.cfg.buffer_size)
 
-    def _receive(self) -> Any:
-        while not self._conn.poll(1.0):
-            if self._process.poll() is not None:
-                raise RuntimeError(f"the TD3 worker process died (exit code {self._process.returncode})")
-        try:
-            return _recv(self._conn)
-        except EOFError:
-            raise RuntimeError("the TD3 worker process closed its connection") from None
-
-    def _wait_ready(self) -> None:
-        if not self._ready:
-            if self._receive() != "ready":
-                raise RuntimeError("the TD3 worker process did not start")
-            self._ready = True
+    def wait_ready(self) -> None:
+        self.worker.wait_ready()
 
     def _answer_until(self, step: int) -> None:
-        self._wait_ready()
+        self.wait_ready()
         while self._answered < step:
-            version, params = self._receive()
+            version, params = self.worker.receive()
             self._answered += 1
             previous = self._history[self._answered - 1][1]
             self._history[self._answered] = (version, previous if params is None else params)
@@ -274,18 +315,18 @@ class WorkerUpdates:
         self._act_with(max(need, 0))
 
     def add(self, obs: Any, action: Any, reward: float, next_obs: Any, terminal: bool) -> None:
-        _send(self._conn, ("add", obs, action, reward, next_obs, terminal))
+        self.worker.send(("add", obs, action, reward, next_obs, terminal))
         self.steps += 1
         self.stored += 1
 
     def skip(self) -> None:
-        _send(self._conn, ("skip",))
+        self.worker.send(("skip",))
         self.steps += 1
 
     def _ask(self, message: tuple[Any, ...]) -> Any:
         self._answer_until(self.steps)
-        _send(self._conn, message)
-        return self._receive()
+        self.worker.send(message)
+        return self.worker.receive()
 
     def sync(self) -> dict[str, list[float]]:
         losses: dict[str, list[float]] = self._ask(("sync",))
@@ -308,9 +349,9 @@ class WorkerUpdates:
             raise InputError(f"the checkpoint was not written with worker updates (it lacks {missing})")
         self.steps, self.stored = int(state["steps"]), int(state["stored"])
         self._answered = self.steps
-        self._wait_ready()
-        _send(self._conn, ("load", state))
-        if self._receive() != "loaded":
+        self.wait_ready()
+        self.worker.send(("load", state))
+        if self.worker.receive() != "loaded":
             raise RuntimeError("the TD3 worker process did not restore its state")
         self.agent.load_state_dict(state["agent"])
         current = int(state["agent"]["n_updates"]) // self.agent.cfg.policy_delay
@@ -322,22 +363,23 @@ class WorkerUpdates:
         self._version = current
 
     def close(self) -> None:
-        self._conn.close()
-        try:
-            self._process.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            self._process.kill()
-            self._process.wait()
+        self.worker.close()
 
 
 def make_updates(
-    mode: UpdatesMode, agent: TD3, rng: np.random.Generator, seed: int, threads: int
+    mode: UpdatesMode,
+    agent: TD3,
+    rng: np.random.Generator,
+    seed: int,
+    threads: int,
+    worker: WorkerProcess | None = None,
 ) -> InlineUpdates | WorkerUpdates:
-    """The ``mode``'s updates for ``agent``, sampling with ``rng``."""
+    """The ``mode``'s updates for ``agent`` (built with ``seed``), sampling with ``rng``; ``worker``: a worker
+    process started earlier (configured here unless it already was), else one is started now."""
     if mode == "inline":
         return InlineUpdates(agent, rng)
     if mode == "worker":
-        return WorkerUpdates(agent, rng, seed, threads)
+        return WorkerUpdates(agent, rng, seed, worker or WorkerProcess(), threads)
     raise InputError(f"updates mode {mode!r} unknown; valid: {', '.join(UPDATE_MODES)}")
 
 
@@ -347,6 +389,7 @@ __all__ = [
     "InlineUpdates",
     "Updates",
     "UpdatesMode",
+    "WorkerProcess",
     "WorkerUpdates",
     "make_updates",
 ]
