@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+import os
 from collections.abc import Iterator
+from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -153,3 +155,26 @@ def test_controller_config_rejects_bad_settings() -> None:
         ControllerConfig(torque_rate_limit=(1.0, 2.0))
     with pytest.raises(InputError, match="7 positive numbers"):
         ControllerConfig(torque_rate_limit=(1.0, 1.0, 1.0, 1.0, 1.0, 1.0, -1.0))
+
+
+def test_compiled_models_are_cached_by_content_and_load_identically(tmp_path: Path) -> None:
+    from grasp_affordance.envs.compiled_model import compile_model, model_key
+
+    mesh = tmp_path / "tetra.obj"
+    mesh.write_text("v 0 0 0\nv 0.1 0 0\nv 0 0.1 0\nv 0 0 0.1\nf 1 3 2\nf 1 2 4\nf 1 4 3\nf 2 3 4\n")
+    xml = (
+        f'<mujoco><asset><mesh name="m" file="{mesh}"/></asset><worldbody><body><freejoint/>'
+        '<geom type="mesh" mesh="m"/></body></worldbody></mujoco>'
+    )
+    first = compile_model(xml, tmp_path / "cache")
+    assert len(list((tmp_path / "cache").glob("*.mjb"))) == 1
+    again = compile_model(xml, tmp_path / "cache")
+    assert again.nbody == first.nbody and np.array_equal(again.mesh_vert, first.mesh_vert)
+    key = model_key(xml)
+    os.utime(mesh, ns=(0, 0))  # an edited file is another key
+    assert model_key(xml) != key
+    (tmp_path / "cache" / f"{model_key(xml)}.mjb").write_bytes(b"corrupt")
+    assert (
+        compile_model(xml, tmp_path / "cache").nbody == first.nbody
+    )  # an unreadable entry is compiled again
+    assert model_key(xml.replace(str(mesh), "tetra.obj")) is None  # a relative file is never cached

@@ -23,7 +23,10 @@ import mujoco
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from robosuite.environments.manipulation.manipulation_env import ManipulationEnv
+from robosuite.models.robots.robot_model import RobotModel
+from robosuite.utils.binding_utils import MjSim
 
+from grasp_affordance.envs.compiled_model import compile_model
 from grasp_affordance.envs.controller import ControllerConfig, TorqueRateLimiter, pregrasp_action
 from grasp_affordance.envs.observation import TIP_FORCE_MODES, ObservationReader, TipForces
 from grasp_affordance.envs.osc import LeanGripper, LeanOSC
@@ -114,6 +117,10 @@ class StepOutcome:
     """The episode used all its steps."""
 
 
+def _no_robot_only_model(self: RobotModel, mujoco_model: Any = None) -> None:
+    """Stands in for ``RobotModel.set_mujoco_model`` while the task's robots load (see ``_load_robots``)."""
+
+
 class ArticulatedEnv(ManipulationEnv):  # type: ignore[misc]
     """robosuite task env for one jointed object; see the module docstring for the episode protocol."""
 
@@ -149,6 +156,25 @@ class ArticulatedEnv(ManipulationEnv):  # type: ignore[misc]
     def _load_model(self) -> None:
         super()._load_model()
         self.model = compose_task(TaskArena(self.obj.table), self.robots[0].robot_model, self.obj)
+
+    def _load_robots(self) -> None:
+        # robosuite also compiles each robot's model on its own (for whole-body IK, which these tasks never use):
+        # about a second of mesh processing per env. The compile is skipped for this call only.
+        compile_alone = RobotModel.set_mujoco_model
+        RobotModel.set_mujoco_model = _no_robot_only_model  # type: ignore[method-assign]
+        try:
+            super()._load_robots()
+        finally:
+            RobotModel.set_mujoco_model = compile_alone  # type: ignore[method-assign]
+
+    def _initialize_sim(self, xml_string: str | None = None) -> None:
+        # robosuite's own, with the model from the compiled-model cache.
+        xml = xml_string or self.model.get_xml()
+        for processor in self._xml_processors:
+            xml = processor(xml)
+        self.sim = MjSim(compile_model(xml))
+        self.sim.forward()
+        self.initialize_time(self.control_freq)
 
     def _setup_references(self) -> None:
         super()._setup_references()

@@ -23,6 +23,7 @@ from grasp_affordance.learning.networks import (
 from grasp_affordance.learning.prioritized import PrioritizedConfig, PrioritizedReplayBuffer, SumTree
 from grasp_affordance.learning.replay import Batch, ReplayBuffer
 from grasp_affordance.learning.td3 import TD3, TD3Config
+from grasp_affordance.learning.td3_worker import WorkerProcess, store_transition, take_updates
 from grasp_affordance.learning.trajectory import Trajectory
 
 __all__ = [
@@ -45,6 +46,7 @@ __all__ = [
     "TD3Config",
     "Trajectory",
     "TwinCritic",
+    "WorkerProcess",
     "adam_step",
     "as_tensor",
     "flatten_parameters",
@@ -53,4 +55,6 @@ __all__ = [
     "mlp",
     "seeded_torch",
     "set_torch_threads",
+    "store_transition",
+    "take_updates",
 ]

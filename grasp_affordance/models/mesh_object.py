@@ -10,7 +10,6 @@ from __future__ import annotations
 
 import hashlib
 import json
-import os
 from dataclasses import asdict, dataclass, field
 from pathlib import Path
 from typing import ClassVar
@@ -19,6 +18,7 @@ import numpy as np
 import trimesh
 
 from grasp_affordance.atomic import write_text_atomic
+from grasp_affordance.cache import cache_dir
 from grasp_affordance.errors import InputError
 from grasp_affordance.models.geometry import GeomMesh
 from grasp_affordance.models.mjcf_object import MJCFObject, check_compiles
@@ -52,9 +52,8 @@ class ConvexDecompositionConfig:
 
 
 def default_cache_dir() -> Path:
-    """``$XDG_CACHE_HOME/grasp_affordance/meshes`` (``~/.cache/…`` when the variable is unset)."""
-    base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
-    return Path(base) / "grasp_affordance" / "meshes"
+    """Where convex decompositions are cached: ``cache_dir("meshes")`` (see ``grasp_affordance.cache``)."""
+    return cache_dir("meshes")
 
 
 @dataclass(frozen=True)

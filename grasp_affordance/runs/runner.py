@@ -31,6 +31,7 @@ from tqdm import tqdm
 
 from grasp_affordance import IMPORTED_AT
 from grasp_affordance.atomic import write_text_atomic
+from grasp_affordance.cache import cache_dir
 from grasp_affordance.errors import InputError
 from grasp_affordance.initiation import ActionSpec, make_learner, sample_start
 from grasp_affordance.learning import TD3, set_torch_threads
@@ -49,7 +50,6 @@ from grasp_affordance.runs.ranking import initiation_probability
 from grasp_affordance.runs.rundir import CONFIG_FILE, RunDir
 from grasp_affordance.runs.start_cache import (
     cached_start_observations,
-    default_cache_dir,
     start_observations_key,
 )
 from grasp_affordance.runs.updates import Updates, WorkerProcess, make_updates
@@ -196,7 +196,7 @@ class Trainer:
             return np.stack([self.env.reset(options={"start": i})[0] for i in range(n)]).astype(np.float32)
 
         shape = (n, *(self.env.observation_space.shape or ()))
-        places = [self.run.path / START_CACHE_DIR, default_cache_dir() / START_CACHE_DIR]
+        places = [self.run.path / START_CACHE_DIR, cache_dir(START_CACHE_DIR)]
         return cached_start_observations(key, shape, compute, places)
 
     @property

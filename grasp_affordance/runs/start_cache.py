@@ -3,8 +3,8 @@
 Every run scores its starts by the observation each produces right after its reset and pregrasp; computing them
 takes one reset per start (about 250 × 30 ms). They depend on the candidate set's content, the task, the
 episode settings that shape a reset (controller, pregrasp, observation) and the simulator's versions, and are
-cached under a key made of exactly those: in the run directory, and in a cache shared by all runs on the machine
-(``$XDG_CACHE_HOME/grasp-affordance``, by default ``~/.cache/grasp-affordance``). A changed candidate file has
+cached under a key made of exactly those: in the run directory, and in the machine-wide cache shared by all runs
+(``grasp_affordance.cache``). A changed candidate file has
 another key, so a stale cache is never read; an unreadable or mis-shaped cache file is recomputed.
 """
 
@@ -13,7 +13,6 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import json
-import os
 from collections.abc import Callable, Iterable
 from importlib import metadata
 from pathlib import Path
@@ -28,12 +27,6 @@ FORMAT = 1
 """Raised whenever the reset procedure changes in a way the versions below do not show."""
 _IGNORED = ("reward", "horizon")
 """Episode settings that do not change a start's observation."""
-
-
-def default_cache_dir() -> Path:
-    """The machine-wide cache: ``$XDG_CACHE_HOME/grasp-affordance`` or ``~/.cache/grasp-affordance``."""
-    base = os.environ.get("XDG_CACHE_HOME") or Path.home() / ".cache"
-    return Path(base) / "grasp-affordance"
 
 
 def _version(package: str) -> str:
@@ -94,4 +87,4 @@ def cached_start_observations(
     return result
 
 
-__all__ = ["FORMAT", "cached_start_observations", "default_cache_dir", "start_observations_key"]
+__all__ = ["FORMAT", "cached_start_observations", "start_observations_key"]

@@ -8,27 +8,21 @@ acts with ``θ_{t-1}``, the parameters after the updates of steps ``1 .. t-1``.
 
 ``worker`` (two cores): a child process owns the replay buffer and the optimisation; the loop sends it each
 transition over a socket and keeps stepping while it updates. After processing transition ``k`` the worker
-answers with ``θ_k``'s version (actor updates so far) and, when the actor changed, its parameters. The behaviour
+writes ``θ_k``'s actor into shared-memory slot ``k mod 2`` (when it changed) and answers with its version
+(actor updates so far); the loop reads a slot only while the worker cannot be writing it. The behaviour
 policy lags by one step: step ``t`` acts with ``θ_{t-2}`` (with one update per step: one update older than
 inline), so the env step and the worker's update run at the same time. The loop waits for the worker at every
 episode end (``sync``): the episode's update losses come back in order, and until the next step the agent holds
 the newest ``θ_t``, so the initiation learner, the start scores and any evaluation between episodes see the
 current policy, as inline. A checkpoint holds the worker's agent, replay and sampling stream plus ``θ_{t-1}``,
-which the next step acts with, so a resumed run takes exactly the same actions.
-
-The worker is a fresh interpreter (``python -c``), not a ``multiprocessing`` child, so that it never re-imports
-the user's main script; it exits when the loop's end of the socket closes.
+which the next step acts with, so a resumed run takes exactly the same actions. The worker process itself is
+``grasp_affordance.learning.td3_worker``.
 
 Every env step calls ``before_step`` and then either ``add`` or ``skip`` (a transition kept out of the replay).
 """
 
 from __future__ import annotations
 
-import pickle
-import socket
-import subprocess
-import sys
-from multiprocessing.connection import Connection
 from typing import Any, Literal, Protocol
 
 import numpy as np
@@ -36,7 +30,8 @@ import torch
 from numpy.typing import NDArray
 
 from grasp_affordance.errors import InputError
-from grasp_affordance.learning import TD3, ReplayBuffer, TD3Config, set_torch_threads
+from grasp_affordance.learning import TD3
+from grasp_affordance.learning.td3_worker import WorkerProcess, store_transition, take_updates
 
 UpdatesMode = Literal["inline", "worker"]
 UPDATE_MODES: tuple[UpdatesMode, ...] = ("inline", "worker")
@@ -82,21 +77,6 @@ class Updates(Protocol):
         """Release processes and shared memory."""
 
 
-def _step_updates(
-    agent: TD3, replay: ReplayBuffer, rng: np.random.Generator, losses: dict[str, list[float]]
-) -> None:
-    cfg = agent.cfg
-    if len(replay) < cfg.learning_starts:
-        return
-    for _ in range(cfg.updates_per_step):
-        for k, v in agent.update(replay.sample(cfg.batch_size, rng, agent.device)).items():
-            losses.setdefault(k, []).append(v)
-
-
-def _store(replay: ReplayBuffer, obs: Any, action: Any, reward: float, nxt: Any, terminal: bool) -> None:
-    replay.add_batch(obs[None], action[None], np.array([reward], np.float32), nxt[None], np.array([terminal]))
-
-
 class InlineUpdates:
     """Updates in the loop itself (the paper's serial schedule)."""
 
@@ -118,8 +98,8 @@ class InlineUpdates:
         """Nothing to wait for."""
 
     def add(self, obs: Any, action: Any, reward: float, next_obs: Any, terminal: bool) -> None:
-        _store(self.replay, obs, action, reward, next_obs, terminal)
-        _step_updates(self.agent, self.replay, self.rng, self._losses)
+        store_transition(self.replay, obs, action, reward, next_obs, terminal)
+        take_updates(self.agent, self.replay, self.rng, self._losses)
 
     def skip(self) -> None:
         """Nothing to tell anyone."""
@@ -140,127 +120,6 @@ class InlineUpdates:
         """Nothing to release."""
 
 
-def _send(conn: Connection, obj: Any) -> None:
-    # Plain pickle: multiprocessing's own would pass torch tensors as shared file descriptors.
-    conn.send_bytes(pickle.dumps(obj, protocol=pickle.HIGHEST_PROTOCOL))
-
-
-def _recv(conn: Connection) -> Any:
-    return pickle.loads(conn.recv_bytes())
-
-
-def _worker_main(
-    fd: int,
-) -> None:  # pragma: no cover (runs in the worker process; tested through WorkerUpdates)
-    """The worker process: answer the loop's messages on the socket ``fd`` until it closes."""
-    conn = Connection(fd)
-    obs_dim, act_dim, cfg, seed, device, threads, rng_state = _recv(conn)
-    set_torch_threads(threads)
-    agent = TD3(obs_dim, act_dim, cfg, seed=seed, device=device)
-    replay = agent.make_replay()
-    rng = np.random.default_rng()
-    rng.bit_generator.state = rng_state
-    losses: dict[str, list[float]] = {}
-    version = 0
-    _send(conn, "ready")
-    while True:
-        try:
-            message = _recv(conn)
-        except EOFError:
-            return
-        kind = message[0]
-        if kind in ("add", "skip"):
-            if kind == "add":
-                _store(replay, *message[1:])
-                _step_updates(agent, replay, rng, losses)
-            now = agent.n_updates // cfg.policy_delay
-            changed = now != version
-            version = now
-            _send(conn, (version, agent.actor_parameters.detach().cpu().clone() if changed else None))
-        elif kind == "sync":
-            _send(conn, losses)
-            losses = {}
-        elif kind == "state":
-            state = {
-                "agent": agent.state_dict(),
-                "replay": replay.state_dict(),
-                "replay_rng": rng.bit_generator.state,
-            }
-            _send(conn, state)
-        elif kind == "load":
-            state = message[1]
-            agent.load_state_dict(state["agent"])
-            replay.load_state_dict(state["replay"])
-            rng.bit_generator.state = state["replay_rng"]
-            version = agent.n_updates // cfg.policy_delay
-            _send(conn, "loaded")
-
-
-class WorkerProcess:
-    """The worker interpreter and the socket to it; started at once, configured when the run knows its agent.
-
-    Starting it before the run builds its env lets its imports overlap with that.
-    """
-
-    def __init__(self) -> None:
-        ours, theirs = socket.socketpair()
-        code = "import sys; from grasp_affordance.runs.updates import _worker_main; _worker_main(int(sys.argv[1]))"
-        with theirs:
-            self.process = subprocess.Popen(
-                [sys.executable, "-c", code, str(theirs.fileno())], pass_fds=[theirs.fileno()]
-            )
-        self.conn = Connection(ours.detach())
-        self.configured = False
-        """True once ``configure`` sent the agent's settings."""
-        self.ready = False
-        """True once the worker answered that its agent is built."""
-
-    def configure(
-        self,
-        obs_dim: int,
-        act_dim: int,
-        cfg: TD3Config,
-        seed: int,
-        device: str,
-        threads: int,
-        rng: np.random.Generator,
-    ) -> None:
-        """Have the worker build its agent (the same as ``TD3(obs_dim, act_dim, cfg, seed, device)``) and its
-        replay, sampling with a copy of ``rng``."""
-        self.send((obs_dim, act_dim, cfg, seed, device, threads, rng.bit_generator.state))
-        self.configured = True
-
-    def send(self, message: Any) -> None:
-        """Send one message."""
-        _send(self.conn, message)
-
-    def receive(self) -> Any:
-        """The next answer; ``RuntimeError`` if the worker died."""
-        while not self.conn.poll(1.0):
-            if self.process.poll() is not None:
-                raise RuntimeError(f"the TD3 worker process died (exit code {self.process.returncode})")
-        try:
-            return _recv(self.conn)
-        except EOFError:
-            raise RuntimeError("the TD3 worker process closed its connection") from None
-
-    def wait_ready(self) -> None:
-        """Return once the worker has built its agent."""
-        if not self.ready:
-            if self.receive() != "ready":
-                raise RuntimeError("the TD3 worker process did not start")
-            self.ready = True
-
-    def close(self) -> None:
-        """Close the socket; the worker exits."""
-        self.conn.close()
-        try:
-            self.process.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            self.process.kill()
-            self.process.wait()
-
-
 class WorkerUpdates:
     """Updates in a worker process (see the module docstring for the schedule), configured for ``agent``."""
 
@@ -274,9 +133,8 @@ class WorkerUpdates:
         if not worker.configured:
             worker.configure(agent.obs_dim, agent.act_dim, agent.cfg, seed, str(agent.device), threads, rng)
         self._actor = agent.actor_parameters
-        initial = self._actor.detach().clone()
-        self._history: dict[int, tuple[int, torch.Tensor]] = {-1: (0, initial), 0: (0, initial)}
-        """``step -> (version, θ_step)`` for the last two steps the worker answered (and the start)."""
+        self._versions: dict[int, int] = {-1: 0, 0: 0}
+        """``step -> version`` of ``θ_step`` for the last two steps the worker answered (and the start)."""
         self._answered = 0
         """Steps the worker has answered so far."""
         self._version = 0
@@ -294,18 +152,18 @@ class WorkerUpdates:
         self.worker.wait_ready()
 
     def _answer_until(self, step: int) -> None:
-        self.wait_ready()
+        self.worker.wait_ready()
         while self._answered < step:
-            version, params = self.worker.receive()
             self._answered += 1
-            previous = self._history[self._answered - 1][1]
-            self._history[self._answered] = (version, previous if params is None else params)
-            self._history.pop(self._answered - 2, None)
+            self._versions[self._answered] = int(self.worker.receive())
+            self._versions.pop(self._answered - 2, None)
 
     def _act_with(self, step: int) -> None:
-        version, params = self._history[step]
+        # θ_step sits in slot step % 2 until the worker has processed step + 2, which it has not been sent yet.
+        version = self._versions[step]
         if version != self._version:
-            self._actor.data.copy_(params)
+            slots = self.worker.wait_ready()
+            self._actor.data.copy_(torch.from_numpy(np.array(slots[step % 2])))
             self._version = version
 
     def before_step(self) -> None:
@@ -335,8 +193,9 @@ class WorkerUpdates:
 
     def state_dict(self) -> dict[str, Any]:
         state: dict[str, Any] = self._ask(("state",))
-        version, params = self._history[self.steps - LAG_STEPS]
-        state["next_policy"] = {"actor": params.clone(), "version": version}
+        lagged = self.steps - LAG_STEPS
+        slots = self.worker.wait_ready()
+        state["next_policy"] = {"actor": np.array(slots[lagged % 2]), "version": self._versions[lagged]}
         state["steps"] = self.steps
         state["stored"] = self.stored
         return state
@@ -349,17 +208,19 @@ class WorkerUpdates:
             raise InputError(f"the checkpoint was not written with worker updates (it lacks {missing})")
         self.steps, self.stored = int(state["steps"]), int(state["stored"])
         self._answered = self.steps
-        self.wait_ready()
-        self.worker.send(("load", state))
-        if self.worker.receive() != "loaded":
-            raise RuntimeError("the TD3 worker process did not restore its state")
         self.agent.load_state_dict(state["agent"])
         current = int(state["agent"]["n_updates"]) // self.agent.cfg.policy_delay
-        lagged = state["next_policy"]
-        self._history = {
-            self.steps - LAG_STEPS: (int(lagged["version"]), torch.as_tensor(lagged["actor"])),
-            self.steps: (current, self._actor.detach().clone()),
-        }
+        lagged = int(state["next_policy"]["version"])
+        now, before = self.steps % 2, (self.steps - LAG_STEPS) % 2
+        slots = self.worker.wait_ready()
+        slots[now] = self._actor.detach().cpu().numpy()
+        slots[before] = np.asarray(state["next_policy"]["actor"], dtype=np.float32)
+        in_slot = [0, 0]
+        in_slot[now], in_slot[before] = current, lagged
+        self.worker.send(("load", state, in_slot))
+        if self.worker.receive() != "loaded":
+            raise RuntimeError("the TD3 worker process did not restore its state")
+        self._versions = {self.steps - LAG_STEPS: lagged, self.steps: current}
         self._version = current
 
     def close(self) -> None:

@@ -1,0 +1,196 @@
+"""A TD3 learner in a process of its own: it owns the replay buffer and the optimisation, and answers the
+process that collects experience over a socket (``grasp_affordance.runs.updates`` holds the schedule).
+
+The worker is a fresh interpreter (``python -c``), not a ``multiprocessing`` child, so that it never re-imports
+the user's main script, and it imports only this package's learning layer. Messages are plain pickles (tuples):
+``("add", obs, action, reward, next_obs, terminal)`` and ``("skip",)`` for each env step, answered with the
+actor's version (actor updates so far) after writing the actor's parameters into shared-memory slot
+``step mod 2`` when they changed; ``("sync",)`` answered with the update losses since the last sync;
+``("state",)`` and ``("load", state, slot_versions)``. The worker exits when the socket closes.
+"""
+
+from __future__ import annotations
+
+import os
+import pickle
+import socket
+import subprocess
+import sys
+import tempfile
+from multiprocessing.connection import Connection
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from grasp_affordance.learning.networks import set_torch_threads
+from grasp_affordance.learning.replay import ReplayBuffer
+from grasp_affordance.learning.td3 import TD3, TD3Config
+
+
+def take_updates(
+    agent: TD3, replay: ReplayBuffer, rng: np.random.Generator, losses: dict[str, list[float]]
+) -> None:
+    """``cfg.updates_per_step`` TD3 updates once ``replay`` holds ``cfg.learning_starts`` transitions, their
+    losses appended to ``losses``."""
+    cfg = agent.cfg
+    if len(replay) < cfg.learning_starts:
+        return
+    for _ in range(cfg.updates_per_step):
+        for k, v in agent.update(replay.sample(cfg.batch_size, rng, agent.device)).items():
+            losses.setdefault(k, []).append(v)
+
+
+def store_transition(
+    replay: ReplayBuffer, obs: Any, action: Any, reward: float, nxt: Any, terminal: bool
+) -> None:
+    """Add one transition to ``replay``."""
+    replay.add_batch(obs[None], action[None], np.array([reward], np.float32), nxt[None], np.array([terminal]))
+
+
+def _send(conn: Connection, obj: Any) -> None:
+    # Plain pickle: multiprocessing's own would pass torch tensors as shared file descriptors.
+    conn.send_bytes(pickle.dumps(obj, protocol=pickle.HIGHEST_PROTOCOL))
+
+
+def _recv(conn: Connection) -> Any:
+    return pickle.loads(conn.recv_bytes())
+
+
+def _slot_file(n: int) -> tuple[str, NDArray[np.float32]]:
+    """A new file of two parameter slots ``(2, n)`` float32 in shared memory (``/dev/shm`` where there is one),
+    mapped; returns its path and the mapping."""
+    folder = "/dev/shm" if Path("/dev/shm").is_dir() else None
+    fd, path = tempfile.mkstemp(prefix="grasp-affordance-td3-", suffix=".slots", dir=folder)
+    os.close(fd)
+    slots = np.memmap(path, dtype=np.float32, mode="w+", shape=(2, n))
+    return path, slots
+
+
+def serve(
+    fd: int,
+) -> None:  # pragma: no cover (runs in the worker process; tested through WorkerUpdates)
+    """The worker process: answer the loop's messages on the socket ``fd`` until it closes."""
+    conn = Connection(fd)
+    obs_dim, act_dim, cfg, seed, device, threads, rng_state = _recv(conn)
+    set_torch_threads(threads)
+    agent = TD3(obs_dim, act_dim, cfg, seed=seed, device=device)
+    replay = agent.make_replay()
+    rng = np.random.default_rng()
+    rng.bit_generator.state = rng_state
+    actor = agent.actor_parameters
+    path, slots = _slot_file(actor.numel())
+    slots[:] = actor.detach().cpu().numpy()
+    in_slot = [0, 0]
+    """Version of the parameters each slot holds."""
+    losses: dict[str, list[float]] = {}
+    steps = 0
+    _send(conn, ("ready", path))
+    while True:
+        try:
+            message = _recv(conn)
+        except EOFError:
+            # The loop is done with us; nothing here needs the interpreter's slow teardown.
+            os._exit(0)
+        kind = message[0]
+        if kind in ("add", "skip"):
+            if kind == "add":
+                store_transition(replay, *message[1:])
+                take_updates(agent, replay, rng, losses)
+            steps += 1
+            version = agent.n_updates // cfg.policy_delay
+            slot = steps % 2
+            if in_slot[slot] != version:
+                slots[slot] = actor.detach().cpu().numpy()
+                in_slot[slot] = version
+            _send(conn, version)
+        elif kind == "sync":
+            _send(conn, losses)
+            losses = {}
+        elif kind == "state":
+            state = {
+                "agent": agent.state_dict(),
+                "replay": replay.state_dict(),
+                "replay_rng": rng.bit_generator.state,
+            }
+            _send(conn, state)
+        elif kind == "load":
+            state, in_slot = message[1], list(message[2])
+            agent.load_state_dict(state["agent"])
+            replay.load_state_dict(state["replay"])
+            rng.bit_generator.state = state["replay_rng"]
+            steps = int(state["steps"])
+            _send(conn, "loaded")
+
+
+class WorkerProcess:
+    """The worker interpreter and the socket to it; started at once, configured when the run knows its agent.
+
+    Starting it before the run builds its env lets its imports overlap with that.
+    """
+
+    def __init__(self) -> None:
+        ours, theirs = socket.socketpair()
+        code = "import sys; from grasp_affordance.learning.td3_worker import serve; serve(int(sys.argv[1]))"
+        with theirs:
+            self.process = subprocess.Popen(
+                [sys.executable, "-c", code, str(theirs.fileno())], pass_fds=[theirs.fileno()]
+            )
+        self.conn = Connection(ours.detach())
+        self.configured = False
+        """True once ``configure`` sent the agent's settings."""
+        self.slots: NDArray[np.float32] | None = None
+        """The two parameter slots the worker writes, mapped once it is ready."""
+
+    def configure(
+        self,
+        obs_dim: int,
+        act_dim: int,
+        cfg: TD3Config,
+        seed: int,
+        device: str,
+        threads: int,
+        rng: np.random.Generator,
+    ) -> None:
+        """Have the worker build its agent (the same as ``TD3(obs_dim, act_dim, cfg, seed, device)``) and its
+        replay, sampling with a copy of ``rng``."""
+        self.send((obs_dim, act_dim, cfg, seed, device, threads, rng.bit_generator.state))
+        self.configured = True
+
+    def send(self, message: Any) -> None:
+        """Send one message."""
+        _send(self.conn, message)
+
+    def receive(self) -> Any:
+        """The next answer; ``RuntimeError`` if the worker died."""
+        while not self.conn.poll(1.0):
+            if self.process.poll() is not None:
+                raise RuntimeError(f"the TD3 worker process died (exit code {self.process.returncode})")
+        try:
+            return _recv(self.conn)
+        except EOFError:
+            raise RuntimeError("the TD3 worker process closed its connection") from None
+
+    def wait_ready(self) -> NDArray[np.float32]:
+        """Wait until the worker has built its agent; returns the parameter slots."""
+        if self.slots is None:
+            kind, path = self.receive()
+            if kind != "ready":
+                raise RuntimeError("the TD3 worker process did not start")
+            self.slots = np.memmap(path, dtype=np.float32, mode="r+")
+            # Both sides hold the mapping now: the name is not needed, and nothing is left behind on a crash.
+            os.unlink(path)
+        return self.slots.reshape(2, -1)
+
+    def close(self) -> None:
+        """Close the socket; the worker exits."""
+        self.conn.close()
+        try:
+            self.process.wait(timeout=10)
+        except subprocess.TimeoutExpired:
+            self.process.kill()
+            self.process.wait()
+
+
+__all__ = ["WorkerProcess", "serve", "store_transition", "take_updates"]
