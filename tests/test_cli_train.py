@@ -182,4 +182,5 @@ def test_bench_workload_smoke() -> None:
     result = run_workload_benchmark(episodes=1, baseline="HEAD")
     assert [r.steps > 0 for r in result.runs] == [True] * 4
     assert all(r.startup_s is not None and r.startup_s > 0 for r in result.runs[1:])
-    assert result.ratio > 0 and "current (cold) >= 2.5x HEAD" in result.format()
+    assert result.ratio > 0 and result.cold_ratio > 0
+    assert "current (warm) >= 2.5x HEAD" in result.format() and "current (cold)" in result.format()

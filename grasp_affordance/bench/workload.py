@@ -5,7 +5,9 @@ episodes, evaluation cut to one start (the earlier code always evaluates after t
 commit's package is exported from this checkout's git history into a temporary folder and run there with the
 same Python and libraries; the current code runs with ``--updates worker``, once with an empty start cache
 (``cold``) and once with the cache that run left (``warm``), and once ``--updates inline`` (warm). The figure
-of each is agent steps over the process's wall time. Target: ``cold`` at least 2.5 times the earlier commit.
+of each is agent steps over the process's wall time. Target: at least 2.5 times the earlier commit, checked for
+the warm run (a machine that has trained on the set before) and for the cold one (its first run: the compiled
+model and the 250 start observations are made from scratch).
 """
 
 from __future__ import annotations
@@ -65,12 +67,17 @@ class WorkloadResult:
 
     @property
     def ratio(self) -> float:
+        """Warm-cache worker run over the baseline, in steps per second."""
+        return self.runs[2].steps_per_s / self.runs[0].steps_per_s
+
+    @property
+    def cold_ratio(self) -> float:
         """Cold-cache worker run over the baseline, in steps per second."""
         return self.runs[1].steps_per_s / self.runs[0].steps_per_s
 
     def as_dict(self) -> dict[str, Any]:
         """The figures as a plain dict."""
-        return {**asdict(self), "ratio": self.ratio}
+        return {**asdict(self), "ratio": self.ratio, "cold_ratio": self.cold_ratio}
 
     def format(self) -> str:
         """The figures and the target check as text."""
@@ -83,8 +90,9 @@ class WorkloadResult:
             lines.append(
                 f"  {r.label:34s} {r.steps:6d} steps in {r.wall_s:6.1f} s = {r.steps_per_s:6.1f} steps/s{start}"
             )
-        met = "met" if self.ratio >= TARGET_RATIO else "NOT met"
-        lines.append(f"  current (cold) >= {TARGET_RATIO}x {self.baseline_commit}: {self.ratio:.2f}x, {met}")
+        for name, ratio in (("warm", self.ratio), ("cold", self.cold_ratio)):
+            met = "met" if ratio >= TARGET_RATIO else "NOT met"
+            lines.append(f"  current ({name}) >= {TARGET_RATIO}x {self.baseline_commit}: {ratio:.2f}x, {met}")
         return "\n".join(lines)
 
 
