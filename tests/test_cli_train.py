@@ -77,11 +77,15 @@ def test_no_training_settings_means_the_default_run(
     assert RunDir.open(tmp_path / "d").read_summary()["episodes"] == 2
 
 
-def test_eval_and_rank(trained: Trained, capsys: pytest.CaptureFixture[str]) -> None:
+def test_eval_and_rank(trained: Trained, capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
     _, _, out, _ = trained
-    assert main(["eval", str(out), "--all"]) == 0
+    details = tmp_path / "details.csv"
+    assert main(["eval", str(out), "--all", "--details", str(details)]) == 0
     printed = capsys.readouterr().out
-    assert "accuracy" in printed and "true_size" in printed
+    assert "accuracy" in printed and "true_size" in printed and "Brier score" in printed
+    per_start = MetricsTable(details, index="start").read_columns()
+    np.testing.assert_array_equal(per_start["start"], [0, 1, 2, 3])
+    assert set(per_start) >= {"probability", "decision", "success", "on_moving_part"}
     assert main(["rank", str(out), "--top", "2"]) == 0
     printed = capsys.readouterr().out
     assert "on the moving part" in printed

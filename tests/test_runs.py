@@ -432,6 +432,22 @@ def test_train_grid_keeps_valid_runs_once() -> None:
         train_grid(TrainConfig(), [], ["ivf"], ["none"], [0])
 
 
+def test_calibration_of_known_probabilities() -> None:
+    from grasp_affordance.runs.calibration import brier_score, reliability
+
+    p = np.array([0.05, 0.05, 0.95, 0.95, 0.5, 0.5])
+    y = np.array([False, False, True, True, True, False])
+    assert brier_score(p, y) == pytest.approx((4 * 0.05**2 + 2 * 0.25) / 6)
+    bins = reliability(p, y, n_bins=2)
+    assert [b.n_starts for b in bins] == [2, 4]
+    assert bins[0].success_rate == 0.0 and bins[1].success_rate == 0.75
+    assert bins[1].mean_probability == pytest.approx(0.725)
+    with pytest.raises(InputError, match=r"\[0, 1\]"):
+        brier_score(np.array([1.5]), np.array([True]))
+    with pytest.raises(InputError, match="one probability per outcome"):
+        reliability(np.array([0.5]), np.array([True, False]))
+
+
 def test_evaluation_measures() -> None:
     from grasp_affordance.runs import Evaluation
 

@@ -2,7 +2,9 @@
 
 The run is restored from its newest checkpoint and evaluated as during training (Appendix D: one greedy
 rollout per start, compared with the learner's decision there), on the run's evaluation starts or, with
-``--all``, on every start. Nothing is written to the run.
+``--all``, on every start. ``--details FILE.csv`` also writes one row per evaluated start (its grasp, whether it
+is on the moving part, the learner's probability, score and decision, and the rollout's outcome) and prints how
+well the probabilities are calibrated against the outcomes. Nothing is written to the run.
 """
 
 from __future__ import annotations
@@ -14,19 +16,58 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``eval``."""
     parser.add_argument("run", metavar="RUN", help="run directory")
     parser.add_argument("--all", action="store_true", help="evaluate every start, not only the run's subset")
+    parser.add_argument(
+        "--details",
+        metavar="FILE.csv",
+        default=None,
+        help="write one row per evaluated start and print the probabilities' calibration",
+    )
 
 
 def run(args: argparse.Namespace) -> int:
+    from dataclasses import asdict
+    from pathlib import Path
+
     import numpy as np
 
-    from grasp_affordance.runs import format_table, load_trainer
+    from grasp_affordance.errors import InputError
+    from grasp_affordance.runs import MetricsTable, Value, format_table, initiation_probability, load_trainer
+    from grasp_affordance.runs.calibration import brier_score, reliability
 
+    if args.details is not None and Path(args.details).suffix != ".csv":
+        raise InputError(f"--details expects a .csv file name, got {args.details!r}")
     trainer = load_trainer(args.run)
     try:
         starts = np.arange(len(trainer.candidates)) if args.all else None
         result = trainer.evaluate(starts)
+        probabilities = initiation_probability(trainer.learner, trainer.start_observations)[result.starts]
     finally:
         trainer.close()
-    row = {"run": args.run, **result.row(trainer.episode)}
-    print(format_table([row]))
+    print(format_table([{"run": args.run, **result.row(trainer.episode)}]))
+    if args.details is None:
+        return 0
+    c = trainer.candidates
+    rows: list[dict[str, Value]] = [
+        {
+            "start": int(s),
+            "grasp": int(c.grasp_index[s]),
+            "grasp_geom": str(c.grasp_geom[s]),
+            "on_moving_part": bool(c.on_moving_part[s]),
+            "probability": float(p),
+            "score": float(result.scores[s]),
+            "decision": bool(d),
+            "success": bool(y),
+        }
+        for s, p, d, y in zip(result.starts, probabilities, result.decisions, result.successes, strict=True)
+    ]
+    MetricsTable(args.details, index="start").replace(rows)
+    print(format_table([asdict(b) for b in reliability(probabilities, result.successes)]))
+    moving = c.on_moving_part[result.starts]
+    succeeded = result.successes
+    print(
+        f"Brier score {brier_score(probabilities, succeeded):.3f}; successes from grasps on the moving part: "
+        f"{int((succeeded & moving).sum())} of {int(succeeded.sum())}; moving-part starts that succeed: "
+        f"{int((succeeded & moving).sum())} of {int(moving.sum())}"
+    )
+    print(f"per-start rows: {args.details}")
     return 0
