@@ -103,6 +103,25 @@ def test_plot_command(trained: Trained, tmp_path: Path, capsys: pytest.CaptureFi
     ]
 
 
+def test_plot_and_resume_read_past_a_damaged_row(
+    trained: Trained, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    import shutil
+
+    _, _, out, _ = trained
+    run = tmp_path / "run"
+    shutil.copytree(out, run)
+    for name in ("metrics.csv", "eval.csv"):
+        lines = (run / name).read_text().splitlines(keepends=True)
+        # A row with a non-numeric episode, then one with too few cells.
+        (run / name).write_text("".join([*lines, "x" + lines[-1][1:], "garbage,row\n"]))
+    assert main(["plot", str(run), "--out", str(tmp_path / "figs"), "--window", "1"]) == 0
+    assert "damaged rows or cells skipped" in capsys.readouterr().err
+    assert len(list((tmp_path / "figs").glob("fig8_*.png"))) == 1
+    assert main(["train", "--out", str(run), "--resume", "--episodes", "3", "--no-progress"]) == 0
+    assert [r["episode"] for r in RunDir.open(run).metrics.read_rows()] == ["1", "2", "3"]
+
+
 def _one_line_error(capsys: pytest.CaptureFixture[str], argv: list[str], expected: str) -> None:
     assert main(argv) == 2
     err = capsys.readouterr().err.strip()
@@ -188,3 +207,29 @@ def test_bench_workload_smoke() -> None:
     assert all(r.startup_s is not None and r.startup_s > 0 for r in result.runs[1:])
     assert result.ratio > 0 and result.cold_ratio > 0
     assert "current (warm) >= 2.5x HEAD" in result.format() and "current (cold)" in result.format()
+
+
+def test_an_unwritable_output_is_one_line_before_any_work(
+    trained: Trained, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    import shutil
+
+    _, candidates, out, _ = trained
+    blocker = tmp_path / "a_file"
+    blocker.write_text("not a folder")
+    under_file = blocker / "sub"
+    cases = [
+        (["candidates", "--object", "door", "--out", str(under_file / "c.npz")], "cannot write"),
+        (["view", str(candidates), "--out", str(under_file / "v.rrd")], "cannot write"),
+        (["plot", str(out), "--out", str(under_file)], "cannot write"),
+        (["plot", str(out), "--out", "/proc/no_plots_here"], "cannot write"),
+        (["train", "--candidates", str(candidates), "--out", str(under_file / "run"), *TINY], "cannot"),
+    ]
+    for argv, expected in cases:
+        _one_line_error(capsys, argv, expected)
+    # rank writes ranking.csv into the run: a run folder whose ranking.csv is a folder cannot take it.
+    copy = tmp_path / "run"
+    shutil.copytree(out, copy)
+    (copy / RANKING_FILE).unlink(missing_ok=True)
+    (copy / RANKING_FILE).mkdir()
+    _one_line_error(capsys, ["rank", str(copy)], "cannot write")

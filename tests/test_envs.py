@@ -307,6 +307,22 @@ def test_bad_inputs_raise_input_error(
         env.step(np.zeros(7, dtype=np.float32))
 
 
+def test_a_refused_first_reset_leaves_the_env_usable(candidates: dict[str, CandidateSet]) -> None:
+    from gymnasium.utils.env_checker import check_env
+
+    env = gymnasium.make(ENV_IDS["lever"], candidates=candidates["lever"])
+    state = env.unwrapped.np_random.bit_generator.state  # type: ignore[attr-defined]
+    with pytest.raises(InputError, match="start"):
+        env.reset(seed=3, options={"start": 999})
+    assert env.unwrapped.np_random.bit_generator.state == state  # type: ignore[attr-defined]
+    obs, _ = env.reset(options={"start": HOME_START})
+    for _ in range(3):
+        obs, *_ = env.step(zero_action())
+    assert obs.shape == (OBS_DIM,)
+    check_env(env.unwrapped, skip_render_check=True)
+    env.close()
+
+
 def test_an_extreme_fingertip_force_still_gives_bounded_network_inputs(
     envs: dict[str, gymnasium.Env[Any, Any]],
 ) -> None:

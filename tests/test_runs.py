@@ -89,6 +89,20 @@ def test_metrics_table_drops_a_torn_line_and_truncates(tmp_path: Path) -> None:
     assert [r["x"] for r in table.read_rows()] == ["0.1", "0.2", "0.3", "4.0"]
 
 
+def test_metrics_table_reads_past_damaged_rows_and_cells(tmp_path: Path) -> None:
+    path = tmp_path / "m.csv"
+    table = MetricsTable(path)
+    table.append([{"episode": e, "x": e / 10, "name": "a"} for e in range(1, 5)])
+    text = path.read_text().replace("\n2,0.2,a\n", "\ntwo,0.2,a\n").replace("\n3,0.3,a\n", "\n3,oops,a\n")
+    path.write_text(text + "5,0.5\n")  # and a row with too few cells
+    cols = table.read_columns()
+    np.testing.assert_array_equal(cols["episode"], [1, 3, 4])
+    np.testing.assert_array_equal(cols["x"], [0.1, np.nan, 0.4])
+    assert "name" not in cols and table.skipped == 3  # two rows and one cell
+    table.truncate(10)  # resuming drops what is damaged
+    assert [r["episode"] for r in table.read_rows()] == ["1", "3", "4"] and table.skipped == 0
+
+
 def test_format_table_aligns() -> None:
     text = format_table([{"a": 1, "b": 0.5}, {"a": 10, "b": float("nan")}])
     assert text.splitlines() == ["a   b    ", "--  -----", " 1  0.500", "10      -"]
@@ -111,6 +125,29 @@ def test_checkpoint_round_trip_and_keep(tmp_path: Path) -> None:
     (d / "ckpt_0000099.pt").write_bytes(b"garbage")
     with pytest.raises(InputError, match="not a readable checkpoint"):
         load_checkpoint(d / "ckpt_0000099.pt")
+
+
+class _Gadget:
+    """An object whose unpickling would call a function: what a hostile checkpoint could hold."""
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        return (print, ("this ran while loading",))
+
+
+def test_a_checkpoint_holding_pickled_objects_is_refused(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    path = tmp_path / "ckpt_0000001.pt"
+    for hostile in (_Gadget(), np.array([{"a": 1}], dtype=object)):
+        torch.save({"episode": 1, "x": hostile}, path)
+        with pytest.raises(InputError, match="could run code"):
+            load_checkpoint(path)
+    assert "this ran" not in capsys.readouterr().out
+    # Arrays, numpy scalars and RNG states of every stream load.
+    state = {"episode": 2, "a": np.arange(3, dtype=np.uint32), "x": np.float64(1.5), "rng": capture_rng({})}
+    torch.save(state, path)
+    loaded = load_checkpoint(path)
+    assert loaded["x"] == 1.5 and loaded["a"].dtype == np.uint32
 
 
 def test_rng_capture_restores_every_stream() -> None:

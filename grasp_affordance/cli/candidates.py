@@ -218,11 +218,13 @@ def run(args: argparse.Namespace) -> int:
     """Generate, save atomically, print the summary; bad input raises ``InputError`` before any work."""
     from tqdm import tqdm
 
+    from grasp_affordance.atomic import check_writable
     from grasp_affordance.grasps.generate import CandidateConfig, generate_candidates
 
     out = args.out if args.out is not None else DEFAULT_OUT_DIR / f"{object_name(args).lower()}.npz"
     if out.suffix != ".npz":
         raise InputError(f"--out must end in .npz, got {str(out)!r}")
+    check_writable(out)
     cfg = CandidateConfig(
         n_grasps=args.grasps, ik_per_grasp=args.ik_per_grasp, pregrasp_offset_m=args.pregrasp_offset
     )

@@ -68,6 +68,14 @@ def main(argv: Sequence[str] | None = None) -> int:
     except GraspAffordanceError as exc:
         print(f"grasp-affordance {args.command}: error: {exc}", file=sys.stderr)
         return 2
+    except OSError as exc:
+        # A file system refusal found only while writing (a full disk, a folder made read-only meanwhile).
+        where = f" {exc.filename!r}" if exc.filename else ""
+        print(
+            f"grasp-affordance {args.command}: error: cannot access{where}: {exc.strerror or exc}",
+            file=sys.stderr,
+        )
+        return 2
     except KeyboardInterrupt:
         print(f"grasp-affordance {args.command}: interrupted", file=sys.stderr)
         return 130

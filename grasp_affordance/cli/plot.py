@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import sys
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -13,9 +14,19 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from pathlib import Path
+
+    from grasp_affordance.atomic import check_writable
     from grasp_affordance.plots import load_runs, write_figures
 
+    check_writable(Path(args.out) / "figure.png")
     runs = load_runs(args.runs)
+    for run in runs:
+        if run.damaged:
+            print(
+                f"grasp-affordance plot: warning: {run.damaged} damaged rows or cells skipped in {run.path}",
+                file=sys.stderr,
+            )
     for path in write_figures(runs, args.out, window=args.window):
         print(path)
     print(f"from {len(runs)} runs")

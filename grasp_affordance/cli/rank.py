@@ -17,7 +17,9 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 def run(args: argparse.Namespace) -> int:
     from dataclasses import asdict
+    from pathlib import Path
 
+    from grasp_affordance.atomic import check_writable
     from grasp_affordance.errors import InputError
     from grasp_affordance.runs import (
         RANKING_FILE,
@@ -31,6 +33,7 @@ def run(args: argparse.Namespace) -> int:
 
     if args.top < 1:
         raise InputError(f"--top must be at least 1, got {args.top}")
+    check_writable(Path(args.run) / RANKING_FILE)
     trainer = load_trainer(args.run)
     try:
         states = trainer.start_observations

@@ -119,7 +119,7 @@ def log_candidates(
 
 def run(args: argparse.Namespace) -> int:
     """Load and check everything first, then write the recording (atomically) or stream it to a viewer."""
-    from grasp_affordance.atomic import atomic_path
+    from grasp_affordance.atomic import atomic_path, check_writable
     from grasp_affordance.grasps.candidates import CandidateSet
     from grasp_affordance.viz import open_recording
 
@@ -135,6 +135,7 @@ def run(args: argparse.Namespace) -> int:
         out = args.out if args.out is not None else DEFAULT_OUT_DIR / f"{args.file.stem}.rrd"
         if out.suffix != ".rrd":
             raise InputError(f"--out must end in .rrd, got {str(out)!r}")
+        check_writable(out)
         with atomic_path(out) as tmp:
             rec = open_recording("grasp_affordance_view", out=tmp)
             note = draw_object(rec, cs.metadata)

@@ -57,20 +57,22 @@ class ManipulationTaskEnv(gymnasium.Env[NDArray[np.float32], NDArray[np.float32]
     def reset(
         self, *, seed: int | None = None, options: dict[str, Any] | None = None
     ) -> tuple[NDArray[np.float32], dict[str, Any]]:
-        super().reset(seed=seed)
+        # Options are checked before anything changes (the seed included), so a refused reset leaves the env
+        # exactly as it was.
         opts = dict(options or {})
         unknown = sorted(set(opts) - {"start"})
         if unknown:
             raise InputError(f"unknown reset options {unknown}; the only option is 'start'")
         start = opts.get("start")
-        if start is None:
-            start = int(self.np_random.integers(len(self.candidates)))
-        elif (
+        if start is not None and (
             isinstance(start, bool)
             or not isinstance(start, int | np.integer)
             or not 0 <= start < len(self.candidates)
         ):
             raise InputError(f"start must be an integer in [0, {len(self.candidates)}), got {start!r}")
+        super().reset(seed=seed)
+        if start is None:
+            start = int(self.np_random.integers(len(self.candidates)))
         self.start_index = int(start)
         self.robosuite_env.start_episode(self.candidates.qpos[self.start_index])
         self._done = False

@@ -45,8 +45,12 @@ def register_envs() -> None:
     """Register the three gymnasium ids (idempotent)."""
     for task, env_id in ENV_IDS.items():
         if env_id not in gymnasium.registry:
-            # No TimeLimit wrapper: the env truncates at its own horizon, which counts the pregrasp steps.
-            gymnasium.register(id=env_id, entry_point=_ENTRY_POINT, kwargs={"task": task})
+            # No TimeLimit wrapper: the env truncates at its own horizon, which counts the pregrasp steps. No
+            # passive env checker by default: after a refused first reset (a bad start index) it fails every
+            # later step with a TypeError of its own; the tests run gymnasium's full check_env instead.
+            gymnasium.register(
+                id=env_id, entry_point=_ENTRY_POINT, kwargs={"task": task}, disable_env_checker=True
+            )
 
 
 __all__ = [

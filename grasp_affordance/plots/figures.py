@@ -41,6 +41,8 @@ class RunData:
     """Numeric columns of ``metrics.csv``."""
     evals: dict[str, NDArray[np.float64]]
     """Numeric columns of ``eval.csv``."""
+    damaged: int = 0
+    """Rows and cells of the two tables passed over because they were damaged."""
 
 
 @dataclass(frozen=True)
@@ -62,7 +64,9 @@ def load_runs(paths: Iterable[str | os.PathLike[str]]) -> list[RunData]:
     runs = []
     for run in find_runs(paths):
         config = dict(flatten(run.config()), runner=run.runner)
-        runs.append(RunData(run.path, config, run.metrics.read_columns(), run.evals.read_columns()))
+        metrics, evals = run.metrics, run.evals
+        columns = metrics.read_columns(), evals.read_columns()
+        runs.append(RunData(run.path, config, *columns, damaged=metrics.skipped + evals.skipped))
     if not runs:
         raise InputError("no run directories found (a run directory holds config.json)")
     return runs

@@ -2,9 +2,10 @@
 
 A checkpoint is a plain dict (networks, optimisers, replay buffers, learner state, counters, RNG states)
 written atomically to ``checkpoints/ckpt_<episode>.pt``. Older ones are removed only after the new one is on
-disk, so a crash at any moment leaves at least one complete checkpoint. The files are our own, so they are
-loaded with ``weights_only=False`` (they hold numpy arrays and RNG state dicts, not only tensors).
-``DeferredInterrupt`` lets Ctrl-C wait for a consistent moment to take one.
+disk, so a crash at any moment leaves at least one complete checkpoint. A run directory may come from someone
+else, so checkpoints are loaded with torch's ``weights_only`` unpickler: containers, numbers, strings, tensors,
+and numpy arrays and scalars of plain dtypes (``SAFE_NUMPY``), nothing that could run code; a file holding
+any other object is refused. ``DeferredInterrupt`` lets Ctrl-C wait for a consistent moment to take one.
 """
 
 from __future__ import annotations
@@ -23,11 +24,27 @@ from typing import Any
 
 import numpy as np
 import torch
+from numpy._core.multiarray import _reconstruct  # type: ignore[attr-defined]
+from numpy._core.multiarray import scalar as _scalar  # type: ignore[attr-defined]
 
 from grasp_affordance.atomic import atomic_path
 from grasp_affordance.errors import InputError
 
 _NAME = re.compile(r"^ckpt_(\d+)\.pt$")
+
+SAFE_NUMPY: tuple[Any, ...] = (
+    _reconstruct,
+    _scalar,
+    np.ndarray,
+    np.dtype,
+    *(
+        type(np.dtype(t))
+        for t in (np.bool_, np.int8, np.int16, np.int32, np.int64, np.uint8, np.uint16, np.uint32, np.uint64)
+    ),
+    *(type(np.dtype(t)) for t in (np.float16, np.float32, np.float64, np.str_)),
+)
+"""What a checkpoint may hold besides torch's own safe types: numpy arrays and scalars of plain dtypes (an
+object array's items would need other globals, and are refused)."""
 
 
 def checkpoint_path(directory: str | os.PathLike[str], episode: int) -> Path:
@@ -107,9 +124,20 @@ def load_checkpoint(path: str | os.PathLike[str]) -> dict[str, Any]:
     """Read a checkpoint written by ``save_checkpoint``."""
     p = Path(path)
     try:
-        state = torch.load(p, map_location="cpu", weights_only=False)
-    except (OSError, RuntimeError, EOFError, pickle.UnpicklingError) as exc:
-        raise InputError(f"{str(p)!r} is not a readable checkpoint ({exc})") from None
+        with torch.serialization.safe_globals(list(SAFE_NUMPY)):
+            state = torch.load(p, map_location="cpu", weights_only=True)
+    except pickle.UnpicklingError as exc:
+        if any(sign in str(exc) for sign in ("Unsupported global", "Can only build")):
+            raise InputError(
+                f"{str(p)!r} holds pickled objects other than tensors, numpy arrays and plain values; such a "
+                "file could run code when loaded, so it is refused (grasp-affordance never writes them)"
+            ) from None
+        raise InputError(
+            f"{str(p)!r} is not a readable checkpoint (it is corrupt or not a torch file)"
+        ) from None
+    except (OSError, RuntimeError, EOFError, ValueError) as exc:
+        first = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+        raise InputError(f"{str(p)!r} is not a readable checkpoint ({first})") from None
     if not isinstance(state, dict) or "episode" not in state:
         raise InputError(f"{str(p)!r} is not a checkpoint written by save_checkpoint")
     restored: dict[str, Any] = from_checkpoint(state)

@@ -5,6 +5,10 @@ most one torn last line, which the reader drops. Columns are taken from the rows
 lacks (a learner that starts reporting a new loss) rewrites the file atomically with the wider header, and
 missing values are stored empty and read back as NaN. Every runner writes its tables through this class, so
 plots and resume read them in one way.
+
+A file damaged by hand or by the disk is read as far as it can be: a row whose index cell is not a number, or
+whose number of cells does not match the header, is skipped, and a cell that does not parse in a numeric
+column reads as NaN; ``skipped`` says how many rows and cells were passed over.
 """
 
 from __future__ import annotations
@@ -45,6 +49,8 @@ class MetricsTable:
         self.index = index
         """The column that orders rows (an episode or evaluation counter); used by ``truncate``."""
         self._columns: list[str] | None = None
+        self.skipped = 0
+        """Rows and cells the last read passed over because they were damaged."""
 
     @property
     def columns(self) -> list[str]:
@@ -78,34 +84,52 @@ class MetricsTable:
         self._rewrite(columns, [{c: _cell(row.get(c)) for c in columns} for row in rows])
 
     def read_rows(self) -> list[dict[str, str]]:
-        """Every complete row as strings (a torn last line from a crash is dropped)."""
+        """Every complete, well-formed row as strings (a torn last line from a crash is dropped, and so is a row
+        whose index is not a number or whose cells do not match the header: see ``skipped``)."""
+        self.skipped = 0
         if not self.path.exists():
             return []
-        text = self.path.read_text()
-        lines = list(csv.reader(io.StringIO(text)))
+        try:
+            text = self.path.read_text()
+            lines = list(csv.reader(io.StringIO(text)))
+        except (OSError, UnicodeDecodeError, csv.Error) as exc:
+            raise InputError(f"{str(self.path)!r} is not a readable CSV table ({exc})") from None
         if not lines:
             return []
         header, body = lines[0], lines[1:]
         if body and not text.endswith("\n"):
             body = body[:-1]
-        return [dict(zip(header, line, strict=True)) for line in body if len(line) == len(header)]
+        rows = [dict(zip(header, line, strict=True)) for line in body if len(line) == len(header)]
+        good = [r for r in rows if _finite(_number(r.get(self.index, "")))]
+        self.skipped = len(body) - len(good)
+        return good
 
     def read_columns(self) -> dict[str, NDArray[np.float64]]:
-        """Numeric columns as float arrays (empty cells are NaN); non-numeric columns are left out."""
+        """Numeric columns as float arrays (empty cells are NaN); text columns are left out.
+
+        A column is numeric when most of its filled cells are numbers; its other cells read as NaN.
+        """
         rows = self.read_rows()
+        skipped = self.skipped
         out: dict[str, NDArray[np.float64]] = {}
         for c in self.columns:
-            try:
-                out[c] = np.array([float(r[c]) if r[c] != "" else np.nan for r in rows], dtype=np.float64)
-            except ValueError:
+            cells = [r[c] for r in rows]
+            values = [_number(v) if v != "" else math.nan for v in cells]
+            bad = sum(v is None for v in values)
+            if bad * 2 > sum(v != "" for v in cells):
                 continue
+            out[c] = np.array([math.nan if v is None else v for v in values], dtype=np.float64)
+            skipped += bad
+        self.skipped = skipped
         return out
 
     def truncate(self, last_index: int) -> None:
-        """Drop rows whose index is above ``last_index`` (rows written after the checkpoint we resume from)."""
+        """Drop rows whose index is above ``last_index`` (rows written after the checkpoint we resume from), and
+        any damaged ones."""
         rows = self.read_rows()
         kept = [r for r in rows if float(r[self.index]) <= last_index]
-        if len(kept) != len(rows) or (self.path.exists() and not self.path.read_text().endswith("\n")):
+        torn = self.path.exists() and not self.path.read_text().endswith("\n")
+        if self.skipped or len(kept) != len(rows) or torn:
             self._rewrite(self.columns, kept)
 
     def _read_header(self) -> list[str]:
@@ -123,6 +147,18 @@ class MetricsTable:
             writer.writerow([row.get(c, "") for c in columns])
         write_text_atomic(self.path, buf.getvalue())
         self._columns = columns
+
+
+def _number(text: str) -> float | None:
+    try:
+        value = float(text)
+    except ValueError:
+        return None
+    return value if math.isfinite(value) or math.isnan(value) else None
+
+
+def _finite(value: float | None) -> bool:
+    return value is not None and math.isfinite(value)
 
 
 def format_table(rows: Sequence[Mapping[str, Value | None]], columns: Sequence[str] | None = None) -> str:
