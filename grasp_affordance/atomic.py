@@ -40,12 +40,13 @@ def atomic_path(path: str | os.PathLike[str]) -> Iterator[Path]:
 def check_writable(path: str | os.PathLike[str]) -> None:
     """Raise ``InputError`` now, before any work, when a file cannot be written at ``path`` later.
 
-    Makes the missing parent folders (as the writers would) and creates and removes a temporary file beside
-    ``path``; an existing ``path`` is left untouched.
+    Creates and removes a temporary file beside ``path`` (and the missing parent folders it needs, which are
+    removed again); an existing ``path`` is left untouched, and nothing is left behind.
     """
     target = Path(path)
     if target.is_dir():
         raise InputError(f"cannot write {str(target)!r}: it is a directory")
+    missing = [d for d in (target.parent, *target.parent.parents) if not d.exists()]
     try:
         target.parent.mkdir(parents=True, exist_ok=True)
         fd, probe = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".probe", dir=target.parent)
@@ -53,6 +54,10 @@ def check_writable(path: str | os.PathLike[str]) -> None:
         os.unlink(probe)
     except OSError as exc:
         raise InputError(f"cannot write {str(target)!r}: {exc.strerror or exc}") from None
+    finally:
+        for folder in missing:  # deepest first
+            with contextlib.suppress(OSError):
+                folder.rmdir()
 
 
 def write_text_atomic(path: str | os.PathLike[str], text: str) -> None:

@@ -6,6 +6,7 @@ import pytest
 
 from grasp_affordance.errors import InputError
 from grasp_affordance.grasps.candidates import FORMAT_VERSION, CandidateSet
+from grasp_affordance.models.robot import ARM_JOINT_LIMITS_RAD
 from grasp_affordance.models.se3 import make_pose, rotation_about
 
 
@@ -15,7 +16,7 @@ def _tiny_set(n: int = 6) -> CandidateSet:
         [make_pose(rng.normal(size=3), rotation_about(rng.normal(size=3), rng.normal())) for _ in range(n)]
     )
     return CandidateSet(
-        qpos=rng.uniform(-1, 1, size=(n, 7)),
+        qpos=rng.uniform(ARM_JOINT_LIMITS_RAD[:, 0], ARM_JOINT_LIMITS_RAD[:, 1], size=(n, 7)),
         T_world_grasp=T,
         grasp_index=np.arange(n) // 2,
         on_moving_part=np.arange(n) % 3 == 0,
@@ -81,6 +82,7 @@ def _rewrite(tmp_path: Path, **changes: object) -> Path:
         ({"qpos": None}, "lacks the arrays"),
         ({"qpos": np.zeros((6, 6))}, "expected"),
         ({"qpos": np.full((6, 7), np.nan)}, "non-finite"),
+        ({"qpos": np.full((6, 7), 100.0)}, "outside the Panda's joint limits"),
         ({"T_world_grasp": np.zeros((6, 4, 4))}, "rigid"),
         ({"grasp_index": np.arange(5)}, "rows"),
         ({"on_moving_part": np.zeros(6)}, "boolean"),

@@ -209,6 +209,27 @@ def test_bench_workload_smoke() -> None:
     assert "current (warm) >= 2.5x HEAD" in result.format() and "current (cold)" in result.format()
 
 
+def test_usage_errors_and_odd_resumes_are_one_line(
+    trained: Trained, tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    with pytest.raises(SystemExit) as stop:
+        main(["train", "--episodes", "many"])
+    assert stop.value.code == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "invalid int value" in err and "--help" in err
+    _one_line_error(
+        capsys, ["candidates", "--mesh", str(tmp_path), "--position", "0", "0", "1"], "is a directory"
+    )
+    # A run killed before its first checkpoint: resume says it starts over.
+    _, candidates, out, _ = trained
+    fresh = tmp_path / "fresh"
+    assert main(["train", "--candidates", str(candidates), "--out", str(fresh), *TINY]) == 0
+    for checkpoint in (fresh / "checkpoints").iterdir():
+        checkpoint.unlink()
+    assert main(["train", "--out", str(fresh), "--resume", "--no-progress"]) == 0
+    assert "no checkpoint yet" in capsys.readouterr().err
+
+
 def test_an_unwritable_output_is_one_line_before_any_work(
     trained: Trained, tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:

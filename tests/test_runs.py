@@ -342,6 +342,21 @@ def test_a_run_started_before_a_setting_existed_resumes_with_its_default(tiny: T
         train(tiny_config(candidates, episodes=6, updates="worker"), old, resume=True)
 
 
+def test_a_run_is_held_by_one_process_and_never_shrinks(tiny: Tiny, tmp_path: Path) -> None:
+    from grasp_affordance.runs import train
+
+    candidates, ref = tiny
+    run = RunDir.open(ref.run.path)
+    with run.lock():
+        with pytest.raises(InputError, match="in use by another process"):
+            train(tiny_config(candidates, episodes=6), ref.run.path, resume=True)
+        with pytest.raises(InputError, match="in use"), run.lock():
+            pass
+    with pytest.raises(InputError, match="has done 4 episodes"):
+        train(tiny_config(candidates, episodes=3), ref.run.path, resume=True)
+    assert RunDir.open(ref.run.path).config()["episodes"] == 4  # config.json untouched
+
+
 def test_a_changed_candidate_file_is_refused_on_resume_and_evaluation(tiny: Tiny, tmp_path: Path) -> None:
     from grasp_affordance.grasps.candidates import CandidateSet
     from grasp_affordance.runs import load_trainer, train

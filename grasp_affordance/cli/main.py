@@ -13,6 +13,7 @@ import sys
 from collections.abc import Sequence
 from typing import Protocol, cast
 
+from grasp_affordance.cli.parser import OneLineParser
 from grasp_affordance.errors import GraspAffordanceError
 
 # name -> (module, one-line help)
@@ -43,7 +44,7 @@ def _commands() -> dict[str, tuple[_Command, str]]:
 
 def build_parser() -> tuple[argparse.ArgumentParser, dict[str, _Command]]:
     """The full parser and the command objects by name."""
-    parser = argparse.ArgumentParser(
+    parser = OneLineParser(
         prog="grasp-affordance",
         description="Learn which grasps let a manipulation skill succeed.",
     )

@@ -14,6 +14,7 @@ from __future__ import annotations
 import argparse
 import contextlib
 import os
+import sys
 from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -120,7 +121,15 @@ def build_config(given: dict[str, Any], base: TrainConfig | None) -> TrainConfig
 
 
 def run(args: argparse.Namespace) -> int:
-    from grasp_affordance.runs import CONFIG_FILE, format_table, load_candidates, stored_config, train
+    from grasp_affordance.runs import (
+        CHECKPOINT_DIR,
+        CONFIG_FILE,
+        format_table,
+        latest_checkpoint,
+        load_candidates,
+        stored_config,
+        train,
+    )
 
     given = {option: getattr(args, option) for option in OPTIONS if getattr(args, option) is not None}
     out, resume = args.out, args.resume
@@ -137,6 +146,8 @@ def run(args: argparse.Namespace) -> int:
         # One run alone on the machine: both cores (a sweep's runs update inline, one per core).
         given.setdefault("updates", "worker")
     config = build_config(given, stored_config(out) if resume else None)
+    if resume and latest_checkpoint(Path(out) / CHECKPOINT_DIR) is None:
+        print(f"note: {out} has no checkpoint yet, so the run starts again from episode 0", file=sys.stderr)
     out = out or f"runs/{config.name}"
     hooks = RerunHook(args.rerun, load_candidates(config), args.rerun_rollout_every) if args.rerun else None
     result = train(config, out, resume=resume, hooks=hooks, progress=not args.no_progress)

@@ -19,6 +19,8 @@ from numpy.typing import NDArray
 
 from grasp_affordance.atomic import atomic_path
 from grasp_affordance.errors import InputError
+from grasp_affordance.models.robot import ARM_JOINT_LIMITS_RAD
+from grasp_affordance.paths import existing_file
 
 FORMAT_VERSION = 1
 """Bumped whenever a required array or metadata key changes meaning."""
@@ -105,9 +107,7 @@ class CandidateSet:
     @classmethod
     def load(cls, path: str | Path) -> CandidateSet:
         """Read and validate a candidate file; raise ``InputError`` with the reason if it is not usable."""
-        p = Path(path)
-        if not p.is_file():
-            raise InputError(f"candidate file {str(p)!r} does not exist")
+        p = existing_file(path, "candidate file")
         try:
             with np.load(p, allow_pickle=False) as data:
                 contents = {k: data[k] for k in data.files}
@@ -183,6 +183,15 @@ def _validate(arrays: dict[str, NDArray[Any]], source: str) -> None:
         )
     if np.any(np.asarray(arrays["grasp_index"]) < 0):
         raise InputError(f"{source}: 'grasp_index' must be non-negative")
+    q = np.asarray(arrays["qpos"], dtype=np.float64)
+    low, high = ARM_JOINT_LIMITS_RAD[:, 0] - 1e-6, ARM_JOINT_LIMITS_RAD[:, 1] + 1e-6
+    outside = np.flatnonzero(np.any((q < low) | (q > high), axis=1))
+    if len(outside):
+        row = int(outside[0])
+        raise InputError(
+            f"{source}: {len(outside)} arm configurations lie outside the Panda's joint limits (first: row {row}, "
+            f"{np.round(q[row], 3).tolist()} [rad]; limits {np.round(ARM_JOINT_LIMITS_RAD, 3).tolist()})"
+        )
 
 
 __all__ = ["FORMAT_VERSION", "CandidateSet"]

@@ -20,6 +20,7 @@ from grasp_affordance.grasps.sampler import Grasps, GraspSamplerConfig, search_g
 from grasp_affordance.grasps.surface import SurfaceCloud
 from grasp_affordance.models.geometry import GeomMesh
 from grasp_affordance.models.se3 import FloatArray
+from grasp_affordance.paths import existing_file
 
 POINT_CLOUD_SUFFIXES = (".ply", ".pcd")
 """File types ``load_point_cloud`` reads."""
@@ -70,8 +71,7 @@ def load_point_cloud(
     p = Path(path)
     if p.suffix.lower() not in POINT_CLOUD_SUFFIXES:
         raise InputError(f"point-cloud files end in {' or '.join(POINT_CLOUD_SUFFIXES)}, got {str(p)!r}")
-    if not p.is_file():
-        raise InputError(f"point-cloud file {str(p)!r} does not exist")
+    existing_file(p, "point-cloud file")
     if not normal_radius_m > 0.0 or max_nn < 3:
         raise InputError(f"normal_radius_m must be > 0 m and max_nn >= 3, got {normal_radius_m}, {max_nn}")
     o3d = _open3d()

@@ -23,6 +23,7 @@ from grasp_affordance.errors import InputError
 from grasp_affordance.models.geometry import GeomMesh
 from grasp_affordance.models.mjcf_object import MJCFObject, check_compiles
 from grasp_affordance.models.table import TABLE_BODY_NAME, TABLE_GEOM_NAME, Table
+from grasp_affordance.paths import existing_file
 
 MESH_SUFFIXES = (".stl", ".obj", ".ply")
 """File types ``MeshObject.from_file`` reads."""
@@ -118,8 +119,7 @@ class MeshObject(MJCFObject):
 
 
 def _load_mesh(path: Path, scale: float) -> tuple[trimesh.Trimesh, str]:
-    if not path.is_file():
-        raise InputError(f"mesh file {str(path)!r} does not exist")
+    existing_file(path, "mesh file")
     if path.suffix.lower() not in MESH_SUFFIXES:
         raise InputError(f"mesh file {str(path)!r} must end in one of {MESH_SUFFIXES}")
     if not (np.isfinite(scale) and scale > 0):

@@ -16,6 +16,7 @@ from robosuite.models.objects import MujocoObject, MujocoXMLObject
 from grasp_affordance.errors import InputError
 from grasp_affordance.models.scene_object import JOINT_KINDS, SceneObject
 from grasp_affordance.models.table import Table
+from grasp_affordance.paths import existing_file
 
 
 @dataclass(frozen=True)
@@ -103,8 +104,7 @@ class _Joint:
 
 
 def _object_body(source: Path) -> ET.Element:
-    if not source.is_file():
-        raise InputError(f"MJCF object file {str(source)!r} does not exist")
+    existing_file(source, "MJCF object file")
     try:
         root = ET.parse(source).getroot()
     except ET.ParseError as exc:

@@ -14,9 +14,11 @@ Sweeps, plots, ``eval`` and ``--resume`` only rely on this layout, never on whic
 
 from __future__ import annotations
 
+import contextlib
+import fcntl
 import json
 import os
-from collections.abc import Iterable, Mapping
+from collections.abc import Iterable, Iterator, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -33,6 +35,8 @@ METRICS_FILE = "metrics.csv"
 EVAL_FILE = "eval.csv"
 SUMMARY_FILE = "summary.json"
 CHECKPOINT_DIR = "checkpoints"
+LOCK_FILE = ".lock"
+"""Held (``flock``) by the process that trains the run; holds its pid."""
 
 
 def _dump(obj: Mapping[str, Any]) -> str:
@@ -113,6 +117,30 @@ class RunDir:
     def evals(self) -> MetricsTable:
         """Per-evaluation rows, indexed by the training episode they were taken after."""
         return MetricsTable(self.path / EVAL_FILE, index="episode")
+
+    @contextlib.contextmanager
+    def lock(self) -> Iterator[None]:
+        """Hold the run for this process while the block runs; another process already holding it makes this
+        an ``InputError`` (two writers would interleave their rows and checkpoints)."""
+        handle = (self.path / LOCK_FILE).open("a+")
+        try:
+            fcntl.flock(handle, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            handle.seek(0)
+            holder = handle.read().strip()
+            handle.close()
+            who = f" (pid {holder})" if holder else ""
+            raise InputError(
+                f"run {str(self.path)!r} is in use by another process{who}; wait for it or choose another --out"
+            ) from None
+        try:
+            handle.truncate(0)
+            handle.write(f"{os.getpid()}\n")
+            handle.flush()
+            yield
+        finally:
+            fcntl.flock(handle, fcntl.LOCK_UN)
+            handle.close()
 
     def cache(self, name: str) -> Path:
         """Path of a per-run cache file (computed once, reused on resume)."""

@@ -19,6 +19,7 @@ stops at once (the last checkpoint stands).
 
 from __future__ import annotations
 
+import contextlib
 import json
 import time
 from dataclasses import dataclass
@@ -410,6 +411,12 @@ def open_run(out: str | Path, config: TrainConfig, resume: bool) -> RunDir:
     run = RunDir.open(out)
     if run.runner != RUNNER:
         raise InputError(f"{str(run.path)!r} holds a {run.runner!r} run, not a {RUNNER!r} one")
+    latest = latest_checkpoint(run.checkpoints)
+    if latest is not None and config.episodes < latest[0]:
+        raise InputError(
+            f"the run has done {latest[0]} episodes (its last checkpoint); --episodes must be at least that, "
+            f"got {config.episodes}"
+        )
     diffs = run.differences(
         config_to_dict(config), ignore=["episodes"], defaults=config_to_dict(TrainConfig())
     )
@@ -441,20 +448,26 @@ def train(
 
     ``hooks`` are closed when this returns or raises, whatever happened.
     """
-    try:
-        # Loaded before the run directory is made, so that a missing or broken file leaves nothing behind.
-        candidates = load_candidates(config)
-        run = open_run(out, config, resume)
-        trainer = Trainer(config, run, hooks, candidates)
-    except BaseException:
-        if hooks is not None:
-            hooks.close()
-        raise
-    try:
-        trainer.restore_latest()
-        summary = trainer.train(progress=progress)
-    finally:
-        trainer.close()
+    with contextlib.ExitStack() as held:
+        try:
+            # Loaded before the run directory is made, so that a missing or broken file leaves nothing behind.
+            candidates = load_candidates(config)
+            # The run is held (RunDir.lock) before anything in it changes, so a second process is refused.
+            if resume:
+                held.enter_context(RunDir.open(out).lock())
+            run = open_run(out, config, resume)
+            if not resume:
+                held.enter_context(run.lock())
+            trainer = Trainer(config, run, hooks, candidates)
+        except BaseException:
+            if hooks is not None:
+                hooks.close()
+            raise
+        try:
+            trainer.restore_latest()
+            summary = trainer.train(progress=progress)
+        finally:
+            trainer.close()
     return TrainResult(run, summary)
 
 

@@ -1,0 +1,24 @@
+"""Input paths checked once, with one message for every loader."""
+
+from __future__ import annotations
+
+import os
+from pathlib import Path
+
+from grasp_affordance.errors import InputError
+
+
+def existing_file(path: str | os.PathLike[str], kind: str) -> Path:
+    """``path`` as a ``Path`` if it names a file; ``InputError`` saying what is there otherwise.
+
+    ``kind`` names the file in the message (``"mesh file"``, ``"candidate file"``, ...).
+    """
+    p = Path(path)
+    if p.is_dir():
+        raise InputError(f"{kind} {str(p)!r} is a directory; give the file itself")
+    if not p.is_file():
+        raise InputError(f"{kind} {str(p)!r} does not exist")
+    return p
+
+
+__all__ = ["existing_file"]
