@@ -221,7 +221,7 @@ def test_usage_errors_and_odd_resumes_are_one_line(
         capsys, ["candidates", "--mesh", str(tmp_path), "--position", "0", "0", "1"], "is a directory"
     )
     # A run killed before its first checkpoint: resume says it starts over.
-    _, candidates, out, _ = trained
+    candidates = trained[1]
     fresh = tmp_path / "fresh"
     assert main(["train", "--candidates", str(candidates), "--out", str(fresh), *TINY]) == 0
     for checkpoint in (fresh / "checkpoints").iterdir():

@@ -10,6 +10,7 @@ from __future__ import annotations
 import hashlib
 import json
 import zipfile
+import zlib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -111,7 +112,7 @@ class CandidateSet:
         try:
             with np.load(p, allow_pickle=False) as data:
                 contents = {k: data[k] for k in data.files}
-        except (zipfile.BadZipFile, OSError, ValueError, EOFError) as exc:
+        except (zipfile.BadZipFile, zlib.error, OSError, ValueError, EOFError, UnicodeDecodeError) as exc:
             raise InputError(f"{str(p)!r} is not a readable candidate .npz file ({exc})") from None
         if "metadata" not in contents:
             raise InputError(

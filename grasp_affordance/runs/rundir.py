@@ -46,7 +46,7 @@ def _dump(obj: Mapping[str, Any]) -> str:
 def _load_json(path: Path) -> dict[str, Any]:
     try:
         data = json.loads(path.read_text())
-    except (OSError, json.JSONDecodeError) as exc:
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
         raise InputError(f"{str(path)!r} is not readable JSON ({exc})") from None
     if not isinstance(data, dict):
         raise InputError(f"{str(path)!r} must hold a JSON object")

@@ -13,6 +13,7 @@ from __future__ import annotations
 import dataclasses
 import hashlib
 import json
+import tokenize
 from collections.abc import Callable, Iterable
 from importlib import metadata
 from pathlib import Path
@@ -52,7 +53,8 @@ def start_observations_key(candidates_sha256: str, task: str, env_config: Any) -
 def _read(path: Path, shape: tuple[int, ...]) -> NDArray[np.float32] | None:
     try:
         array = np.load(path, allow_pickle=False)
-    except (OSError, ValueError, EOFError):
+    except (OSError, ValueError, EOFError, SyntaxError, tokenize.TokenError):
+        # A damaged header can fail numpy's parser in any of these ways; the cache is then only recomputed.
         return None
     if array.shape != shape or not np.all(np.isfinite(array)):
         return None
