@@ -48,9 +48,9 @@ def start_probabilities(run: Path, cs: CandidateSet) -> NDArray[np.float64]:
 
     trainer = load_trainer(run)
     try:
-        theirs = trainer.candidates
-        if len(theirs) != len(cs) or not np.array_equal(theirs.qpos, cs.qpos):
-            raise InputError(f"run {str(run)!r} was trained on another candidate set ({len(theirs)} starts)")
+        if trainer.candidates_sha256 != cs.content_hash():
+            theirs = trainer.config.candidates or "the shipped set of its task"
+            raise InputError(f"run {str(run)!r} was trained on another candidate set ({theirs})")
         return np.asarray(
             initiation_probability(trainer.learner, trainer.start_observations), dtype=np.float64
         )
