@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import copy
+import dataclasses
 from collections.abc import Iterator
 
 import numpy as np
@@ -281,6 +282,23 @@ def test_update_matches_an_autograd_reference(goal_dim: int) -> None:
     for name in ("actor", "critic", "actor_target", "critic_target"):
         for p, q in zip(getattr(agent, name).parameters(), getattr(ref, name).parameters(), strict=True):
             torch.testing.assert_close(p, q, rtol=1e-4, atol=1e-6)
+
+
+@pytest.mark.parametrize("goal_dim", [0, 3])
+def test_the_autograd_implementation_is_the_same_update(goal_dim: int) -> None:
+    cfg = TD3Config(hidden=(16, 16), batch_size=16, policy_delay=2)
+    fast = TD3(4, 2, cfg, seed=0, goal_dim=goal_dim)
+    plain = TD3(4, 2, dataclasses.replace(cfg, implementation="autograd"), seed=0, goal_dim=goal_dim)
+    rng = np.random.default_rng(5)
+    replay = _filled_replay(rng, goal_dim)
+    for _ in range(6):
+        batch = replay.sample(16, rng)
+        assert plain.update(batch) == pytest.approx(fast.update(batch), rel=1e-5)
+    for name in ("actor", "critic", "actor_target", "critic_target"):
+        for p, q in zip(getattr(fast, name).parameters(), getattr(plain, name).parameters(), strict=True):
+            torch.testing.assert_close(p, q, rtol=1e-4, atol=1e-6)
+    # Its gradients land in the flat gradient the fused Adam step reads.
+    assert plain.actor_parameters.grad is not None and plain.actor_parameters.grad.abs().sum() > 0
 
 
 def test_loading_a_different_size_raises_input_error() -> None:

@@ -6,6 +6,7 @@ timed ``repeats`` times, alternating, and the median rate is reported (the machi
 
 from __future__ import annotations
 
+import dataclasses
 import statistics
 import time
 from dataclasses import asdict, dataclass
@@ -41,6 +42,8 @@ class TD3BenchmarkResult:
     """``torch.get_num_threads()`` during the run."""
     ours_updates_per_s: float
     """Median updates per second of :class:`TD3` (replay sampling included)."""
+    autograd_updates_per_s: float
+    """Median updates per second of :class:`TD3` with ``implementation="autograd"``, the plain reference."""
     sb3_updates_per_s: float
     """Median updates per second of ``stable_baselines3.TD3.train`` (replay sampling included)."""
     ratio: float
@@ -56,7 +59,8 @@ class TD3BenchmarkResult:
         return [
             f"TD3 update, obs {self.obs_dim}, act {self.act_dim}, batch {self.batch}, "
             f"{self.n_updates} updates × {self.repeats} repeats, {self.torch_threads} torch thread(s)",
-            f"  ours  {self.ours_updates_per_s:8.1f} updates/s",
+            f"  ours  {self.ours_updates_per_s:8.1f} updates/s (hand-written passes)",
+            f"  ours  {self.autograd_updates_per_s:8.1f} updates/s (implementation='autograd', the reference)",
             f"  SB3   {self.sb3_updates_per_s:8.1f} updates/s",
             f"  ratio {self.ratio:8.3f}× ({verdict} the {TARGET_RATIO}× target)",
         ]
@@ -110,7 +114,9 @@ class UpdateTimer:
         rewards = self.rng.normal(size=replay_size).astype(np.float32)
         terminals = self.rng.random(replay_size) < 0.01
 
-        self.ours = TD3(obs_dim, act_dim, TD3Config(batch_size=batch, buffer_size=replay_size), seed=seed)
+        cfg = TD3Config(batch_size=batch, buffer_size=replay_size)
+        self.ours = TD3(obs_dim, act_dim, cfg, seed=seed)
+        self.reference = TD3(obs_dim, act_dim, dataclasses.replace(cfg, implementation="autograd"), seed=seed)
         self.replay = self.ours.make_replay()
         self.replay.add_batch(obs, actions, rewards, next_obs, terminals)
 
@@ -134,13 +140,16 @@ class UpdateTimer:
         buf.full = True
         # The first updates of each side allocate their buffers and warm the caches.
         self.time_ours(2)
+        self.time_ours(2, reference=True)
         self.time_sb3(2)
 
-    def time_ours(self, n_updates: int) -> float:
-        """Our updates per second over ``n_updates`` updates, replay sampling included."""
+    def time_ours(self, n_updates: int, reference: bool = False) -> float:
+        """Our updates per second over ``n_updates`` updates, replay sampling included (``reference``: the
+        autograd implementation)."""
+        agent = self.reference if reference else self.ours
         start = time.perf_counter()
         for _ in range(n_updates):
-            self.ours.update(self.replay.sample(self.batch, self.rng))
+            agent.update(self.replay.sample(self.batch, self.rng))
         return n_updates / (time.perf_counter() - start)
 
     def time_sb3(self, n_updates: int) -> float:
@@ -154,9 +163,10 @@ def _measure(
     obs_dim: int, act_dim: int, batch: int, n_updates: int, seed: int, repeats: int, replay_size: int
 ) -> TD3BenchmarkResult:
     timer = UpdateTimer(obs_dim, act_dim, batch, seed, replay_size)
-    ours_rates, sb3_rates = [], []
+    ours_rates, autograd_rates, sb3_rates = [], [], []
     for _ in range(repeats):
         ours_rates.append(timer.time_ours(n_updates))
+        autograd_rates.append(timer.time_ours(n_updates, reference=True))
         sb3_rates.append(timer.time_sb3(n_updates))
     ours_rate = statistics.median(ours_rates)
     sb3_rate = statistics.median(sb3_rates)
@@ -168,6 +178,7 @@ def _measure(
         repeats=repeats,
         torch_threads=torch.get_num_threads(),
         ours_updates_per_s=ours_rate,
+        autograd_updates_per_s=statistics.median(autograd_rates),
         sb3_updates_per_s=sb3_rate,
         ratio=ours_rate / sb3_rate,
     )

@@ -11,6 +11,11 @@ import torch
 from torch import Tensor
 
 
+_FUSED_ADAM = getattr(torch, "_fused_adam_", None)
+"""torch's fused Adam kernel: a private op (pyproject bounds torch to the releases checked), so its absence
+falls back to ``step()``."""
+
+
 def make_adam(params: list[Tensor], lr: float) -> torch.optim.Adam:
     """Adam with the fastest implementation this torch offers (fused, else foreach)."""
     try:
@@ -28,7 +33,8 @@ def adam_step(optimizer: torch.optim.Adam) -> None:
     group = optimizer.param_groups[0]
     params = group["params"]
     if (
-        len(optimizer.param_groups) != 1
+        _FUSED_ADAM is None
+        or len(optimizer.param_groups) != 1
         or len(params) != 1
         or not group["fused"]
         or group["amsgrad"]
@@ -45,7 +51,7 @@ def adam_step(optimizer: torch.optim.Adam) -> None:
     beta1, beta2 = group["betas"]
     # step() increments the step count before its kernel reads it for the bias corrections; so must we.
     state["step"].add_(1)
-    torch._fused_adam_(
+    _FUSED_ADAM(
         [params[0].detach()],
         [params[0].grad],
         [state["exp_avg"]],

@@ -1,17 +1,23 @@
 """TD3 (Fujimoto et al., 2018) for vector observations, optionally goal-conditioned (a UVFA on ``s ⊕ g``).
 
-Written for CPU speed: both critics run as one stacked MLP; every gradient step goes through hand-written
-forward and backward passes into buffers allocated once per batch size (:class:`MLPPass`: no autograd graph, no
-fresh tensors per step); the actor step takes only the first critic's input gradient; each network's parameters
-sit in one flat tensor, so its fused Adam step (:func:`adam_step`) and the Polyak ``_foreach_lerp_`` are one
-kernel each.
+Two implementations of the same update, chosen by ``TD3Config.implementation``:
+
+- ``autograd``, the reference: the update as it is usually written (read :meth:`TD3._update_autograd` first). Change
+  the networks here (a LayerNorm, another activation) and it keeps working.
+- ``passes``, the default, written for CPU speed: both critics run as one stacked MLP; every gradient step goes
+  through hand-written forward and backward passes into buffers allocated once per batch size (:class:`MLPPass`:
+  no autograd graph, no fresh tensors per step); the actor step takes only the first critic's input gradient.
+  It computes exactly the reference's update (tested to float rounding) for the MLPs this class builds.
+
+In both, each network's parameters sit in one flat tensor, so its fused Adam step (:func:`adam_step`) and the
+Polyak ``_foreach_lerp_`` are one kernel each.
 """
 
 from __future__ import annotations
 
 import copy
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 import torch
@@ -59,6 +65,9 @@ class TD3Config:
     """Hidden widths of the actor and of each critic."""
     max_action: float = 1.0
     """Actions lie in ``[-max_action, max_action]``."""
+    implementation: Literal["passes", "autograd"] = "passes"
+    """``passes``: hand-written forward and backward passes (fast); ``autograd``: the plain reference update
+    (about 1.7× slower at 2 threads; use it to change the networks)."""
 
     def __post_init__(self) -> None:
         positive = {
@@ -87,6 +96,10 @@ class TD3Config:
                 raise InputError(f"TD3Config.{name} must be >= 0, got {value}")
         if not self.hidden or min(self.hidden) < 1:
             raise InputError(f"TD3Config.hidden must be non-empty positive widths, got {self.hidden}")
+        if self.implementation not in ("passes", "autograd"):
+            raise InputError(
+                f"TD3Config.implementation must be 'passes' or 'autograd', got {self.implementation!r}"
+            )
 
 
 @dataclass(frozen=True)
@@ -220,6 +233,46 @@ class TD3:
 
     def update(self, batch: Batch) -> dict[str, float]:
         """One critic step (and, every ``policy_delay`` steps, an actor step and target update)."""
+        if self.cfg.implementation == "autograd":
+            return self._update_autograd(batch)
+        return self._update_passes(batch)
+
+    def _update_autograd(self, batch: Batch) -> dict[str, float]:
+        """The update as usually written, with autograd: the reference the hand-written passes are checked against."""
+        cfg = self.cfg
+        m = cfg.max_action
+        self.n_updates += 1
+        obs, goals, actions = batch.observations, batch.goals, batch.actions
+        with torch.no_grad():
+            noise = torch.randn(actions.shape, generator=self._noise, device=self.device) * (
+                cfg.policy_noise * m
+            )
+            noise = noise.clamp(-cfg.noise_clip * m, cfg.noise_clip * m)
+            next_actions = (self.actor_target(batch.next_observations, goals) + noise).clamp(-m, m)
+            next_q = self.critic_target(batch.next_observations, next_actions, goals).amin(dim=0)[:, 0]
+            target = batch.rewards + cfg.gamma * (1.0 - batch.terminals) * next_q
+        # Both critics regress on the same target: the loss is the sum of their mean squared errors.
+        q = self.critic(obs, actions, goals)[:, :, 0]
+        critic_loss = (q - target).square().mean(dim=1).sum()
+        self._step(critic_loss, self.critic, self.critic_optimizer)
+        metrics = {"critic_loss": float(critic_loss.detach())}
+        if self.n_updates % cfg.policy_delay == 0:
+            actor_loss = -self.critic(obs, self.actor(obs, goals), goals)[0].mean()
+            self._step(actor_loss, self.actor, self.actor_optimizer)
+            metrics["actor_loss"] = float(actor_loss.detach())
+            with torch.no_grad():
+                torch._foreach_lerp_(self._targets, self._online, cfg.tau)
+        return metrics
+
+    @staticmethod
+    def _step(loss: Tensor, network: torch.nn.Module, optimizer: torch.optim.Adam) -> None:
+        # The gradients of the network's parameters (views into its flat gradient) only.
+        flat = optimizer.param_groups[0]["params"][0]
+        flat.grad.zero_()
+        loss.backward(inputs=list(network.parameters()))
+        adam_step(optimizer)
+
+    def _update_passes(self, batch: Batch) -> dict[str, float]:
         cfg = self.cfg
         m = cfg.max_action
         n = batch.observations.shape[0]
