@@ -10,7 +10,6 @@ from __future__ import annotations
 import torch
 from torch import Tensor
 
-
 _FUSED_ADAM = getattr(torch, "_fused_adam_", None)
 """torch's fused Adam kernel: a private op (pyproject bounds torch to the releases checked), so its absence
 falls back to ``step()``."""
