@@ -143,7 +143,7 @@ def accuracy_experiment(
     records = []
     for _ in range(rounds):
         truth_before = success_probability(policy.p_right, mdp.horizon) > 0.5
-        admitted = learner.decide(obs0, keys=starts)
+        admitted = learner.decide(obs0, starts=starts)
         for s in starts:
             trajectory = mdp.rollout(int(s), policy.p_right, rng)
             if admitted[s]:

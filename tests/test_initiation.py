@@ -102,11 +102,11 @@ def test_count_bonus_decays_as_inverse_sqrt_of_executions() -> None:
     authors, paper = CountBonus(0.5), CountBonus(0.5, offset=0.0)
     states = np.zeros((1, 3))
     for n in range(6):
-        assert authors(states, keys=np.array([2]))[0] == pytest.approx(0.5 / np.sqrt(n + 1))
-        assert paper(states, keys=np.array([2]))[0] == pytest.approx(0.5 / np.sqrt(max(n, 1)))
+        assert authors(states, starts=np.array([2]))[0] == pytest.approx(0.5 / np.sqrt(n + 1))
+        assert paper(states, starts=np.array([2]))[0] == pytest.approx(0.5 / np.sqrt(max(n, 1)))
         for b in (authors, paper):
             b.observe(Trajectory(**_chain_fields(), start_index=2))
-    assert authors(states, keys=np.array([7]))[0] == 0.5  # another key is untouched
+    assert authors(states, starts=np.array([7]))[0] == 0.5  # another start is untouched
 
 
 def _chain_fields() -> dict[str, Any]:
@@ -121,8 +121,9 @@ def test_count_bonus_shares_counts_through_key_of_start() -> None:
     bonus = CountBonus(1.0, key_of_start=np.array([0, 0, 1]))
     bonus.observe(Trajectory(**_chain_fields(), start_index=1))
     bonus.observe(Trajectory(**_chain_fields(), start_index=-1))  # not from the start set: not counted
-    np.testing.assert_allclose(bonus(np.zeros((2, 3)), keys=np.array([0, 1])), [1 / np.sqrt(2), 1.0])
-    with pytest.raises(InputError, match="keys"):
+    # Starts 0 and 1 share grasp 0, executed once; start 2 is grasp 1, never executed.
+    np.testing.assert_allclose(bonus(np.zeros((3, 3)), starts=np.arange(3)), [1 / np.sqrt(2)] * 2 + [1.0])
+    with pytest.raises(InputError, match="starts"):
         bonus(np.zeros((2, 3)))
     with pytest.raises(InputError, match="key_of_start"):
         bonus.observe(Trajectory(**_chain_fields(), start_index=5))
@@ -463,24 +464,24 @@ def test_state_dict_round_trip_and_resume_are_exact(name: str, optimism: str) ->
     mdp = ChainMDP(6, 18)
     rng = np.random.default_rng(0)
     trajectories = [mdp.rollout(s, policy.p_right, rng) for s in [0, 1, 2, 3, 4, 0, 2, 1, 3, 0]]
-    states, keys = mdp.observe(np.arange(5)), np.arange(5)
+    states, starts = mdp.observe(np.arange(5)), np.arange(5)
 
     original = build(seed=0)
     for t in trajectories[:6]:
         original.observe(t)
     original.update()
     snapshot = copy.deepcopy(original.state_dict())
-    scores_at_snapshot = original.scores(states, keys=keys)
+    scores_at_snapshot = original.scores(states, starts=starts)
 
     def continue_run(learner: InitiationLearner) -> tuple[dict[str, float], np.ndarray]:
         for t in trajectories[6:]:
             learner.observe(t)
-        return learner.update(), learner.scores(states, keys=keys)
+        return learner.update(), learner.scores(states, starts=starts)
 
     first = continue_run(original)
     resumed = build(seed=123)
     resumed.load_state_dict(snapshot)
-    np.testing.assert_array_equal(resumed.scores(states, keys=keys), scores_at_snapshot)
+    np.testing.assert_array_equal(resumed.scores(states, starts=starts), scores_at_snapshot)
     second = continue_run(resumed)
     assert first[0] == second[0]
     np.testing.assert_array_equal(first[1], second[1])
@@ -546,7 +547,9 @@ def test_image_goal_conditioned_ivf_and_weighted_classifier_smoke() -> None:
 
 
 @pytest.mark.parametrize(("name", "optimism"), [("binary", "count"), ("ivf", "count"), ("weighted", "count")])
-def test_scores_are_probability_plus_bonus_and_gestation_probability_is_one(name: str, optimism: str) -> None:
+def test_scores_are_probability_plus_bonus_and_gestation_forwards_probability(
+    name: str, optimism: str
+) -> None:
     cfg = LearnerConfig(
         classifier=ClassifierConfig(hidden=(16,)),
         ivf=IVFConfig(hidden=(16,), learning_starts=8),
@@ -556,8 +559,11 @@ def test_scores_are_probability_plus_bonus_and_gestation_probability_is_one(name
     learner = make_learner(name, optimism, (6,), policy, action=DISCRETE, seed=0, cfg=cfg)
     mdp = ChainMDP(6, 18)
     rng = np.random.default_rng(0)
-    states, keys = mdp.observe(np.arange(5)), np.arange(5)
-    np.testing.assert_array_equal(learner.probability(states), np.ones(5))
+    states, starts = mdp.observe(np.arange(5)), np.arange(5)
+    # While gestating every state is admitted with score 1, but the probability is the learner's own estimate.
+    assert isinstance(learner, Gestation) and learner.gestating
+    np.testing.assert_array_equal(learner.scores(states, starts=starts), np.ones(5))
+    np.testing.assert_array_equal(learner.probability(states), learner.learner.probability(states))
     for s in [0, 1, 2, 3, 4, 0, 2, 1, 3, 0]:
         learner.observe(mdp.rollout(s, policy.p_right, rng))
     learner.update()
@@ -568,4 +574,4 @@ def test_scores_are_probability_plus_bonus_and_gestation_probability_is_one(name
     assert np.all((p >= 0) & (p <= 1))
     # Table 3 scales, c / sqrt(N + 1) with N the executions from each start: 3, 2, 2, 2, 1.
     expected_bonus = COUNT_BONUS_SCALES[name] / np.sqrt(np.array([3, 2, 2, 2, 1]) + 1.0)
-    np.testing.assert_allclose(learner.scores(states, keys=keys) - p, expected_bonus, rtol=1e-6)
+    np.testing.assert_allclose(learner.scores(states, starts=starts) - p, expected_bonus, rtol=1e-6)

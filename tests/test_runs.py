@@ -410,15 +410,15 @@ def test_the_replay_guard_keeps_absurd_transitions_out_and_counts_them(tiny: Tin
 
 
 def test_load_trainer_evaluates_and_ranks(tiny: Tiny) -> None:
-    from grasp_affordance.runs import initiation_probability, load_trainer, rank_starts
+    from grasp_affordance.runs import load_trainer, rank_starts
 
     _, ref = tiny
     trainer = load_trainer(ref.run.path)
     try:
         assert trainer.episode == 4
         ev = trainer.evaluate(np.arange(4))
-        p = initiation_probability(trainer.learner, trainer.start_observations)
-        scores = trainer.learner.scores(trainer.start_observations, keys=trainer.keys)
+        p = trainer.learner.probability(trainer.start_observations)
+        scores = trainer.learner.scores(trainer.start_observations, starts=trainer.starts)
     finally:
         trainer.close()
     assert ev.successes.shape == ev.decisions.shape == (4,)

@@ -31,7 +31,7 @@ def run(args: argparse.Namespace) -> int:
     import numpy as np
 
     from grasp_affordance.errors import InputError
-    from grasp_affordance.runs import MetricsTable, Value, format_table, initiation_probability, load_trainer
+    from grasp_affordance.runs import MetricsTable, Value, format_table, load_trainer
     from grasp_affordance.runs.calibration import brier_score, reliability
 
     if args.details is not None and Path(args.details).suffix != ".csv":
@@ -40,7 +40,7 @@ def run(args: argparse.Namespace) -> int:
     try:
         starts = np.arange(len(trainer.candidates)) if args.all else None
         result = trainer.evaluate(starts)
-        probabilities = initiation_probability(trainer.learner, trainer.start_observations)[result.starts]
+        probabilities = trainer.learner.probability(trainer.start_observations)[result.starts]
     finally:
         trainer.close()
     print(format_table([{"run": args.run, **result.row(trainer.episode)}]))

@@ -24,7 +24,6 @@ def run(args: argparse.Namespace) -> int:
     from grasp_affordance.runs import (
         RANKING_FILE,
         format_table,
-        initiation_probability,
         load_trainer,
         moving_precision,
         rank_starts,
@@ -37,8 +36,8 @@ def run(args: argparse.Namespace) -> int:
     trainer = load_trainer(args.run)
     try:
         states = trainer.start_observations
-        scores = trainer.learner.scores(states, keys=trainer.keys)
-        ranked = rank_starts(initiation_probability(trainer.learner, states), scores, trainer.candidates)
+        scores = trainer.learner.scores(states, starts=trainer.starts)
+        ranked = rank_starts(trainer.learner.probability(states), scores, trainer.candidates)
     finally:
         trainer.close()
     path = trainer.run.path / RANKING_FILE

@@ -44,16 +44,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def start_probabilities(run: Path, cs: CandidateSet) -> NDArray[np.float64]:
     """Learned initiation probability (no optimism bonus) of each start of ``cs`` (N,), from the run's newest
     checkpoint; ``InputError`` when the run was trained on another candidate set."""
-    from grasp_affordance.runs import initiation_probability, load_trainer
+    from grasp_affordance.runs import load_trainer
 
     trainer = load_trainer(run)
     try:
         if trainer.candidates_sha256 != cs.content_hash():
             theirs = trainer.config.candidates or "the shipped set of its task"
             raise InputError(f"run {str(run)!r} was trained on another candidate set ({theirs})")
-        return np.asarray(
-            initiation_probability(trainer.learner, trainer.start_observations), dtype=np.float64
-        )
+        return np.asarray(trainer.learner.probability(trainer.start_observations), dtype=np.float64)
     finally:
         trainer.close()
 

@@ -16,8 +16,8 @@ class InitiationLearner(Protocol):
     """Learns where an option can start.
 
     ``states`` are batches of observations ``(N, *obs_shape)``; ``goals`` (``(N, G)``) is given only to
-    goal-conditioned learners; ``keys`` (``(N,)`` ints) identify the start states for count-based bonuses
-    (a start index, or a grasp index when all IK solutions of a grasp share one count).
+    goal-conditioned learners; ``starts`` (``(N,)`` ints) are the states' indices in the runner's start set, for
+    count-based bonuses (which map them to what they count: the start, or its grasp).
     """
 
     def observe(self, trajectory: Trajectory) -> None:
@@ -27,15 +27,16 @@ class InitiationLearner(Protocol):
         """Refit on what has been observed; return scalar metrics (losses) for logging."""
 
     def probability(self, states: NDArray[Any], goals: NDArray[Any] | None = None) -> NDArray[np.float64]:
-        """The initiation probability without any bonus, shape ``(N,)``."""
+        """The learned initiation probability without any bonus, shape ``(N,)`` in ``[0, 1]`` (a gestation
+        period, which admits every state meanwhile, does not change it)."""
 
     def scores(
-        self, states: NDArray[Any], goals: NDArray[Any] | None = None, keys: NDArray[np.int64] | None = None
+        self, states: NDArray[Any], goals: NDArray[Any] | None = None, starts: NDArray[np.int64] | None = None
     ) -> NDArray[np.float64]:
         """Initiation probability plus optimism bonus, shape ``(N,)``, non-negative."""
 
     def decide(
-        self, states: NDArray[Any], goals: NDArray[Any] | None = None, keys: NDArray[np.int64] | None = None
+        self, states: NDArray[Any], goals: NDArray[Any] | None = None, starts: NDArray[np.int64] | None = None
     ) -> NDArray[np.bool_]:
         """Membership of each state in the initiation set, shape ``(N,)``."""
 

@@ -18,7 +18,7 @@ class Bonus(Protocol):
         """Take in one execution of the option."""
 
     def __call__(
-        self, states: NDArray[Any], goals: NDArray[Any] | None = None, keys: NDArray[np.int64] | None = None
+        self, states: NDArray[Any], goals: NDArray[Any] | None = None, starts: NDArray[np.int64] | None = None
     ) -> NDArray[np.float64]:
         """Bonus for each state, ``(N,)``."""
 
@@ -82,14 +82,14 @@ class CountBonus:
         self.counts[k] = self.counts.get(k, 0) + 1
 
     def __call__(
-        self, states: NDArray[Any], goals: NDArray[Any] | None = None, keys: NDArray[np.int64] | None = None
+        self, states: NDArray[Any], goals: NDArray[Any] | None = None, starts: NDArray[np.int64] | None = None
     ) -> NDArray[np.float64]:
-        if keys is None:
-            raise InputError("the count bonus needs keys (N,) identifying each state's start or grasp")
-        keys = np.asarray(keys, dtype=np.int64)
-        if keys.shape != (len(states),):
-            raise InputError(f"keys must have shape ({len(states)},), got {keys.shape}")
-        n = np.array([self.counts.get(int(k), 0) for k in keys], dtype=np.float64)
+        if starts is None:
+            raise InputError("the count bonus needs starts (N,): each state's index in the start set")
+        starts = np.asarray(starts, dtype=np.int64)
+        if starts.shape != (len(states),):
+            raise InputError(f"starts must have shape ({len(states)},), got {starts.shape}")
+        n = np.array([self.counts.get(self.key(int(s)), 0) for s in starts], dtype=np.float64)
         return self.scale / np.sqrt(np.maximum(n + self.offset, 1.0))
 
     def state_dict(self) -> dict[str, Any]:
@@ -116,7 +116,7 @@ class CompetenceProgressBonus:
         """Nothing to count: the IVF itself learns from the trajectory."""
 
     def __call__(
-        self, states: NDArray[Any], goals: NDArray[Any] | None = None, keys: NDArray[np.int64] | None = None
+        self, states: NDArray[Any], goals: NDArray[Any] | None = None, starts: NDArray[np.int64] | None = None
     ) -> NDArray[np.float64]:
         return self.scale * np.abs(self.ivf.value(states, goals) - self.ivf.target_value(states, goals))
 

@@ -15,7 +15,7 @@ from grasp_affordance.learning.trajectory import Trajectory
 class Gestation:
     """Wraps a learner: until ``period`` successful executions have been observed, every state is in the
     initiation set with score 1. The wrapped learner observes and updates all along, so it is ready when the
-    period ends.
+    period ends; ``probability`` is always the wrapped learner's own estimate.
     """
 
     def __init__(self, learner: InitiationLearner, period: int = 5) -> None:
@@ -42,23 +42,22 @@ class Gestation:
         return metrics
 
     def probability(self, states: NDArray[Any], goals: NDArray[Any] | None = None) -> NDArray[np.float64]:
-        if self.gestating:
-            return np.ones(len(states))
+        """What the wrapped learner has learned so far (gestation changes the decisions, not the estimate)."""
         return self.learner.probability(states, goals)
 
     def scores(
-        self, states: NDArray[Any], goals: NDArray[Any] | None = None, keys: NDArray[np.int64] | None = None
+        self, states: NDArray[Any], goals: NDArray[Any] | None = None, starts: NDArray[np.int64] | None = None
     ) -> NDArray[np.float64]:
         if self.gestating:
             return np.ones(len(states))
-        return self.learner.scores(states, goals, keys)
+        return self.learner.scores(states, goals, starts)
 
     def decide(
-        self, states: NDArray[Any], goals: NDArray[Any] | None = None, keys: NDArray[np.int64] | None = None
+        self, states: NDArray[Any], goals: NDArray[Any] | None = None, starts: NDArray[np.int64] | None = None
     ) -> NDArray[np.bool_]:
         if self.gestating:
             return np.ones(len(states), dtype=bool)
-        return self.learner.decide(states, goals, keys)
+        return self.learner.decide(states, goals, starts)
 
     def state_dict(self) -> dict[str, Any]:
         return {"successes": self.successes, "learner": self.learner.state_dict()}

@@ -31,19 +31,19 @@ class ThresholdedLearner(ABC):
         """The initiation probability without any bonus, ``(N,)``."""
 
     def scores(
-        self, states: NDArray[Any], goals: NDArray[Any] | None = None, keys: NDArray[np.int64] | None = None
+        self, states: NDArray[Any], goals: NDArray[Any] | None = None, starts: NDArray[np.int64] | None = None
     ) -> NDArray[np.float64]:
         """Probability plus bonus, ``(N,)``."""
         p = self.probability(states, goals)
         if self.bonus is not None:
-            p = p + self.bonus(states, goals, keys)
+            p = p + self.bonus(states, goals, starts)
         return p
 
     def decide(
-        self, states: NDArray[Any], goals: NDArray[Any] | None = None, keys: NDArray[np.int64] | None = None
+        self, states: NDArray[Any], goals: NDArray[Any] | None = None, starts: NDArray[np.int64] | None = None
     ) -> NDArray[np.bool_]:
         """``probability + bonus > threshold``, ``(N,)``."""
-        return self.scores(states, goals, keys) > self.threshold
+        return self.scores(states, goals, starts) > self.threshold
 
 
 __all__ = ["ThresholdedLearner"]

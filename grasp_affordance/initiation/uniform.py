@@ -27,12 +27,12 @@ class UniformInitiation:
         return np.ones(len(states))
 
     def scores(
-        self, states: NDArray[Any], goals: NDArray[Any] | None = None, keys: NDArray[np.int64] | None = None
+        self, states: NDArray[Any], goals: NDArray[Any] | None = None, starts: NDArray[np.int64] | None = None
     ) -> NDArray[np.float64]:
         return np.ones(len(states))
 
     def decide(
-        self, states: NDArray[Any], goals: NDArray[Any] | None = None, keys: NDArray[np.int64] | None = None
+        self, states: NDArray[Any], goals: NDArray[Any] | None = None, starts: NDArray[np.int64] | None = None
     ) -> NDArray[np.bool_]:
         return np.ones(len(states), dtype=bool)
 

@@ -39,7 +39,6 @@ from grasp_affordance.runs.metrics import MetricsTable, Value, format_table
 from grasp_affordance.runs.ranking import (
     RANKING_FILE,
     RankedStart,
-    initiation_probability,
     moving_precision,
     rank_starts,
     write_ranking,
@@ -111,7 +110,6 @@ __all__ = [
     "find_runs",
     "flatten",
     "format_table",
-    "initiation_probability",
     "latest_checkpoint",
     "list_checkpoints",
     "load_candidates",

@@ -158,14 +158,14 @@ def evaluate(
     learner: InitiationLearner,
     start_observations: NDArray[np.float32],
     starts: NDArray[np.int64],
-    keys: NDArray[np.int64],
 ) -> Evaluation:
     """Decide, roll out greedily and compare at each of ``starts`` (rows of ``start_observations``)."""
     starts = np.asarray(starts, dtype=np.int64)
     if starts.size == 0 or starts.min() < 0 or starts.max() >= len(start_observations):
         raise InputError(f"evaluated starts must be non-empty indices below {len(start_observations)}")
-    scores = np.asarray(learner.scores(start_observations, keys=keys), dtype=np.float64)
-    decisions = np.asarray(learner.decide(start_observations[starts], keys=keys[starts]), dtype=bool)
+    every = np.arange(len(start_observations), dtype=np.int64)
+    scores = np.asarray(learner.scores(start_observations, starts=every), dtype=np.float64)
+    decisions = np.asarray(learner.decide(start_observations[starts], starts=starts), dtype=bool)
     successes = np.array([run_episode(env, int(s), policy).trajectory.success for s in starts], dtype=bool)
     return Evaluation(starts, decisions, successes, scores)
 

@@ -9,19 +9,17 @@ from __future__ import annotations
 import os
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
 
 from grasp_affordance.errors import InputError
-from grasp_affordance.initiation.gestation import Gestation
 from grasp_affordance.runs.metrics import MetricsTable
 
 if TYPE_CHECKING:
     # Only for annotations: hrl imports this package and must not load the grasp pipeline.
     from grasp_affordance.grasps.candidates import CandidateSet
-    from grasp_affordance.initiation import InitiationLearner
 
 RANKING_FILE = "ranking.csv"
 
@@ -44,16 +42,6 @@ class RankedStart:
     """The geom the grasp closes on."""
     on_moving_part: bool
     """Whether that geom moves with the object joint (only such grasps can succeed)."""
-
-
-def initiation_probability(learner: InitiationLearner, states: NDArray[Any]) -> NDArray[np.float64]:
-    """The learner's initiation probability at ``states`` without optimism bonus, ``(N,)`` in ``[0, 1]``.
-
-    Not ``scores``: a count bonus would rank never-tried starts first. A gestation wrapper is looked through, so
-    a young option still shows what its learner has learned rather than the wrapper's 1 everywhere.
-    """
-    inner = learner.learner if isinstance(learner, Gestation) else learner
-    return np.clip(np.asarray(inner.probability(states), dtype=np.float64), 0.0, 1.0)
 
 
 def rank_starts(
@@ -95,7 +83,6 @@ def write_ranking(path: str | os.PathLike[str], ranked: Sequence[RankedStart]) -
 __all__ = [
     "RANKING_FILE",
     "RankedStart",
-    "initiation_probability",
     "moving_precision",
     "rank_starts",
     "write_ranking",

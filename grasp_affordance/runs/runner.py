@@ -47,7 +47,6 @@ from grasp_affordance.runs.checkpoint import (
 from grasp_affordance.runs.config import TrainConfig, config_from_dict, config_to_dict
 from grasp_affordance.runs.evaluation import Evaluation, evaluate, load_candidates, make_env, run_episode
 from grasp_affordance.runs.hooks import EpisodeEvent, EvaluationEvent, HookList, RolloutEvent, TrainHooks
-from grasp_affordance.runs.ranking import initiation_probability
 from grasp_affordance.runs.rundir import CONFIG_FILE, RunDir
 from grasp_affordance.runs.start_cache import (
     cached_start_observations,
@@ -137,8 +136,8 @@ class Trainer:
                 f"{self.agent.obs_dim} / {self.agent.act_dim}"
             )
         per_grasp = config.count_key == "grasp"
-        self.keys = self.candidates.grasp_index if per_grasp else np.arange(n, dtype=np.int64)
-        """Count-bonus key of every start (the start itself, or its grasp)."""
+        self.starts = np.arange(n, dtype=np.int64)
+        """Every start's index (what the learners' count bonuses map to their counts)."""
         subset = n if config.eval_starts is None else min(config.eval_starts, n)
         self.eval_starts = np.sort(np.random.default_rng(evals).choice(n, size=subset, replace=False))
         """The starts every evaluation rolls out from (fixed for the run)."""
@@ -260,8 +259,10 @@ class Trainer:
 
     def train_episode(self) -> EpisodeEvent:
         """Run one training episode and learn from it; returns its metrics row and the scores it used."""
-        scores = np.asarray(self.learner.scores(self.start_observations, keys=self.keys), dtype=np.float64)
-        probabilities = initiation_probability(self.learner, self.start_observations)
+        scores = np.asarray(
+            self.learner.scores(self.start_observations, starts=self.starts), dtype=np.float64
+        )
+        probabilities = self.learner.probability(self.start_observations)
         start = sample_start(scores, self.rngs["starts"])
         first_step = self.total_steps
         rejected = 0
@@ -308,7 +309,7 @@ class Trainer:
     def evaluate(self, starts: NDArray[np.int64] | None = None) -> Evaluation:
         """Appendix D's evaluation over ``starts`` (default: the run's evaluation starts); changes nothing."""
         chosen = self.eval_starts if starts is None else starts
-        return evaluate(self.env, self.greedy, self.learner, self.start_observations, chosen, self.keys)
+        return evaluate(self.env, self.greedy, self.learner, self.start_observations, chosen)
 
     def _record_evaluation(self) -> None:
         ev = self.evaluate()

@@ -56,14 +56,14 @@ class OptionIVF:
         return self.ivf.probability(states, goals)
 
     def scores(
-        self, states: NDArray[Any], goals: NDArray[Any] | None = None, keys: NDArray[np.int64] | None = None
+        self, states: NDArray[Any], goals: NDArray[Any] | None = None, starts: NDArray[np.int64] | None = None
     ) -> NDArray[np.float64]:
-        return self.ivf.scores(states, goals, keys)
+        return self.ivf.scores(states, goals, starts)
 
     def decide(
-        self, states: NDArray[Any], goals: NDArray[Any] | None = None, keys: NDArray[np.int64] | None = None
+        self, states: NDArray[Any], goals: NDArray[Any] | None = None, starts: NDArray[np.int64] | None = None
     ) -> NDArray[np.bool_]:
-        return self.ivf.decide(states, goals, keys)
+        return self.ivf.decide(states, goals, starts)
 
     def state_dict(self) -> dict[str, Any]:
         return {}
