@@ -19,4 +19,27 @@ quiet_robosuite()
 
 __version__ = "0.1.0"
 
-__all__ = ["IMPORTED_AT", "GraspAffordanceError", "InputError", "UnreachableError", "__version__"]
+_API = ("TrainConfig", "candidates_for", "evaluate_run", "rank_run", "train")
+"""The one-call jobs of ``grasp_affordance.api``, reachable from the top level without importing them early."""
+
+
+def __getattr__(name: str) -> object:
+    if name in _API:
+        from grasp_affordance import api
+
+        return getattr(api, name)
+    raise AttributeError(f"module 'grasp_affordance' has no attribute {name!r}")
+
+
+__all__ = [
+    "IMPORTED_AT",
+    "GraspAffordanceError",
+    "InputError",
+    "TrainConfig",
+    "UnreachableError",
+    "__version__",
+    "candidates_for",
+    "evaluate_run",
+    "rank_run",
+    "train",
+]

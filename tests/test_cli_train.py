@@ -254,3 +254,21 @@ def test_an_unwritable_output_is_one_line_before_any_work(
     (copy / RANKING_FILE).unlink(missing_ok=True)
     (copy / RANKING_FILE).mkdir()
     _one_line_error(capsys, ["rank", str(copy)], "cannot write")
+
+
+def test_the_one_call_api_and_version(trained: Trained, capsys: pytest.CaptureFixture[str]) -> None:
+    import subprocess
+    import sys
+
+    import grasp_affordance as ga
+
+    _, _, out, _ = trained
+    ranked = ga.rank_run(out)
+    assert sorted(r.start for r in ranked) == [0, 1, 2, 3] and ranked[0].rank == 1
+    assert len(ga.evaluate_run(out, every_start=True).starts) == 4
+    assert ga.TrainConfig().task == "door"
+    lazy = "import grasp_affordance, sys; print('torch' in sys.modules or 'robosuite' in sys.modules)"
+    assert subprocess.run([sys.executable, "-c", lazy], capture_output=True, text=True).stdout.strip() == "False"
+    with pytest.raises(SystemExit):
+        main(["--version"])
+    assert capsys.readouterr().out.strip() == f"grasp-affordance {ga.__version__}"

@@ -102,6 +102,7 @@ def test_reset_and_random_steps_give_finite_51d_observations(
     assert info == {
         "start": PERTURBED_START,
         "success": False,
+        "is_success": False,
         "object_qpos": info["object_qpos"],
         "joint_limit_hit": False,
     }
@@ -109,7 +110,7 @@ def test_reset_and_random_steps_give_finite_51d_observations(
     for _ in range(5):
         obs, reward, _, _, info = env.step(env.action_space.sample())
         assert obs.shape == (51,) and np.all(np.isfinite(obs)) and np.isfinite(float(reward))
-        assert set(info) == {"start", "success", "object_qpos", "joint_limit_hit"}
+        assert set(info) == {"start", "success", "is_success", "object_qpos", "joint_limit_hit"}
     env.close()
 
 
@@ -284,7 +285,10 @@ def test_stiffness_maps_linearly_to_kp() -> None:
 
 
 def test_bad_inputs_raise_input_error(
-    envs: dict[str, gymnasium.Env[Any, Any]], tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+    envs: dict[str, gymnasium.Env[Any, Any]],
+    candidates: dict[str, CandidateSet],
+    tmp_path: Path,
+    monkeypatch: pytest.MonkeyPatch,
 ) -> None:
     with pytest.raises(InputError, match="door, lever, slide"):
         ManipulationTaskEnv("drawer")
@@ -305,6 +309,10 @@ def test_bad_inputs_raise_input_error(
     env.reset(options={"start": HOME_START})
     with pytest.raises(InputError, match="shape"):
         env.step(np.zeros(7, dtype=np.float32))
+    fresh = ManipulationTaskEnv("door", candidates=candidates["door"])
+    with pytest.raises(gymnasium.error.ResetNeeded, match="call reset"):
+        fresh.step(zero_action())
+    fresh.close()
 
 
 def test_a_refused_first_reset_leaves_the_env_usable(candidates: dict[str, CandidateSet]) -> None:

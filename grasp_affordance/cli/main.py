@@ -13,6 +13,7 @@ import sys
 from collections.abc import Sequence
 from typing import Protocol, cast
 
+from grasp_affordance import __version__
 from grasp_affordance.cli.parser import OneLineParser
 from grasp_affordance.errors import GraspAffordanceError
 
@@ -48,6 +49,7 @@ def build_parser() -> tuple[argparse.ArgumentParser, dict[str, _Command]]:
         prog="grasp-affordance",
         description="Learn which grasps let a manipulation skill succeed.",
     )
+    parser.add_argument("--version", action="version", version=f"grasp-affordance {__version__}")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     commands: dict[str, _Command] = {}
     for name, (command, help_text) in _commands().items():

@@ -8,6 +8,7 @@ unfinished ones resumed, failed ones retried. The sweep ends with a table per ru
 from __future__ import annotations
 
 import argparse
+import sys
 from typing import Any
 
 from grasp_affordance.cli.train import count_or_all
@@ -40,6 +41,7 @@ def run(args: argparse.Namespace) -> int:
     from pathlib import Path
 
     import numpy as np
+    from tqdm.auto import tqdm
 
     from grasp_affordance.runs import (
         SweepConfig,
@@ -76,10 +78,14 @@ def run(args: argparse.Namespace) -> int:
     where = f"Ray ({args.ray})" if args.ray else f"{min(args.workers, len(jobs))} local worker(s)"
     print(f"{len(jobs)} runs into {out} on {where}")
 
-    def report(o: SweepOutcome) -> None:
-        print(f"[{o.status}] {o.job.name}" + (f": {o.error}" if o.error else ""), flush=True)
+    # disable=None: no bar when stderr is not a terminal (a cluster log), only the per-run lines.
+    with tqdm(total=len(jobs), unit="run", desc="sweep", disable=None, file=sys.stderr) as bar:
 
-    outcomes = run_sweep(train_job, jobs, cfg, on_outcome=report)
+        def report(o: SweepOutcome) -> None:
+            bar.write(f"[{o.status}] {o.job.name}" + (f": {o.error}" if o.error else ""), file=sys.stdout)
+            bar.update(1)
+
+        outcomes = run_sweep(train_job, jobs, cfg, on_outcome=report)
     rows: list[dict[str, Value | None]] = []
     for o in outcomes:
         s = o.summary or {}

@@ -14,7 +14,7 @@ from grasp_affordance.envs.controller import (
     pregrasp_action,
 )
 from grasp_affordance.envs.door import DOOR_TASK, DoorEnv
-from grasp_affordance.envs.gym_env import ManipulationTaskEnv
+from grasp_affordance.envs.gym_env import EpisodeOverError, ManipulationTaskEnv
 from grasp_affordance.envs.lever import LEVER_TASK, LeverEnv
 from grasp_affordance.envs.observation import (
     OBS_DIM,
@@ -68,6 +68,7 @@ __all__ = [
     "ControllerConfig",
     "DoorEnv",
     "EnvConfig",
+    "EpisodeOverError",
     "LeanGripper",
     "LeanOSC",
     "LeverEnv",

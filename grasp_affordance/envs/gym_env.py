@@ -5,7 +5,9 @@ is given): the arm is put at ``candidates.qpos[i]`` with open fingers and the 10
 gripper. Observations are the 51-D vectors of ``grasp_affordance.envs.observation``; actions are 13-D in
 [-1, 1] (``grasp_affordance.envs.controller``). An episode terminates on success or when an arm joint comes
 within 0.1 rad of a limit (a failure), and is truncated at the 250-step horizon (pregrasp steps included).
-``info`` carries ``start``, ``success``, ``object_qpos`` and ``joint_limit_hit``.
+``info`` carries ``start``, ``success`` (also as ``is_success``, which SB3 and gymnasium-robotics read),
+``object_qpos`` and ``joint_limit_hit``. ``step`` outside an episode raises :class:`EpisodeOverError`, a
+``gymnasium.error.ResetNeeded``.
 """
 
 from __future__ import annotations
@@ -24,6 +26,10 @@ from grasp_affordance.envs.observation import OBS_DIM
 from grasp_affordance.envs.registration import default_candidates_path, task_env_class
 from grasp_affordance.errors import InputError
 from grasp_affordance.grasps.candidates import CandidateSet
+
+
+class EpisodeOverError(InputError, gymnasium.error.ResetNeeded):
+    """``step`` after the episode ended (or before any ``reset``): gymnasium's ``ResetNeeded``, and ours."""
 
 
 class ManipulationTaskEnv(gymnasium.Env[NDArray[np.float32], NDArray[np.float32]]):
@@ -84,7 +90,7 @@ class ManipulationTaskEnv(gymnasium.Env[NDArray[np.float32], NDArray[np.float32]
         self, action: NDArray[np.float32]
     ) -> tuple[NDArray[np.float32], SupportsFloat, bool, bool, dict[str, Any]]:
         if self._done:
-            raise InputError("the episode is over (or never started); call reset() before step()")
+            raise EpisodeOverError("the episode is over (or never started); call reset() before step()")
         outcome: StepOutcome = self.robosuite_env.act(action)
         terminated = outcome.success or outcome.joint_limit_hit
         truncated = outcome.horizon_reached and not terminated
@@ -99,6 +105,8 @@ class ManipulationTaskEnv(gymnasium.Env[NDArray[np.float32], NDArray[np.float32]
         return {
             "start": self.start_index,
             "success": bool(success),
+            # The key Stable-Baselines3's EvalCallback and gymnasium-robotics read.
+            "is_success": bool(success),
             "object_qpos": float(object_qpos),
             "joint_limit_hit": bool(joint_limit_hit),
         }
@@ -115,4 +123,4 @@ def _load_candidates(task: str, candidates: CandidateSet | str | Path | None) ->
     return CandidateSet.load(path)
 
 
-__all__ = ["ManipulationTaskEnv"]
+__all__ = ["EpisodeOverError", "ManipulationTaskEnv"]

@@ -28,7 +28,7 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
-from tqdm import tqdm
+from tqdm.auto import tqdm
 
 from grasp_affordance import IMPORTED_AT
 from grasp_affordance.atomic import write_text_atomic
