@@ -133,8 +133,8 @@ def test_bad_inputs_are_one_line_errors(
     trained: Trained, tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
     _, candidates, out, _ = trained
-    _one_line_error(capsys, ["train", "--task", "dor"], "valid: door, lever, slide")
-    _one_line_error(capsys, ["train", "--learner", "svm"], "valid: random, binary, ivf, weighted")
+    _one_line_error(capsys, ["train", "--task", "dor"], "choose from 'door', 'lever', 'slide'")
+    _one_line_error(capsys, ["train", "--learner", "svm"], "choose from 'random', 'binary', 'ivf', 'weighted'")
     _one_line_error(
         capsys,
         ["train", "--candidates", str(tmp_path / "no.npz"), "--out", str(tmp_path / "r")],
@@ -212,9 +212,7 @@ def test_bench_workload_smoke() -> None:
 def test_usage_errors_and_odd_resumes_are_one_line(
     trained: Trained, tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    with pytest.raises(SystemExit) as stop:
-        main(["train", "--episodes", "many"])
-    assert stop.value.code == 2
+    assert main(["train", "--episodes", "many"]) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "invalid int value" in err and "--help" in err
     _one_line_error(
@@ -268,7 +266,8 @@ def test_the_one_call_api_and_version(trained: Trained, capsys: pytest.CaptureFi
     assert len(ga.evaluate_run(out, every_start=True).starts) == 4
     assert ga.TrainConfig().task == "door"
     lazy = "import grasp_affordance, sys; print('torch' in sys.modules or 'robosuite' in sys.modules)"
-    assert subprocess.run([sys.executable, "-c", lazy], capture_output=True, text=True).stdout.strip() == "False"
-    with pytest.raises(SystemExit):
-        main(["--version"])
+    assert (
+        subprocess.run([sys.executable, "-c", lazy], capture_output=True, text=True).stdout.strip() == "False"
+    )
+    assert main(["--version"]) == 0
     assert capsys.readouterr().out.strip() == f"grasp-affordance {ga.__version__}"

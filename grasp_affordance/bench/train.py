@@ -15,6 +15,7 @@ import dataclasses
 import statistics
 import tempfile
 import time
+import typing
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
@@ -27,6 +28,7 @@ from grasp_affordance.bench.workload import BASELINE_COMMIT, WorkloadResult, run
 from grasp_affordance.errors import InputError
 from grasp_affordance.learning import TD3Config, set_torch_threads
 from grasp_affordance.runs import RunDir, TrainConfig, Trainer, config_to_dict, make_env
+from grasp_affordance.vocabulary import TASK_NAMES, TaskName, check_one_of
 
 LOOP_TARGET = 0.8
 """The loop must reach this fraction of ``1 / (t_env + t_update)``."""
@@ -225,8 +227,9 @@ def run_train_benchmark(
     if min(steps, batch, repeats) < 1 or steps < repeats:
         raise InputError(f"need steps >= repeats >= 1 and batch >= 1, got {steps}, {repeats}, {batch}")
     buffer_size = batch + 2 * steps
+    check_one_of("task", task, TASK_NAMES)
     config = TrainConfig(
-        task=task,
+        task=typing.cast(TaskName, task),
         learner="random",
         optimism="none",
         seed=seed,

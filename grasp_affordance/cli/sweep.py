@@ -12,13 +12,22 @@ import sys
 from typing import Any
 
 from grasp_affordance.cli.train import count_or_all
+from grasp_affordance.vocabulary import LEARNER_NAMES, OPTIMISM_NAMES, TASK_NAMES
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``sweep``."""
-    parser.add_argument("--tasks", nargs="+", default=["door"], help="door lever slide")
-    parser.add_argument("--learners", nargs="+", default=["random", "binary", "ivf", "weighted"])
-    parser.add_argument("--optimism", nargs="+", default=["none", "count"], help="none count competence")
+    parser.add_argument("--tasks", nargs="+", default=["door"], choices=TASK_NAMES, help="(default: door)")
+    parser.add_argument(
+        "--learners", nargs="+", default=list(LEARNER_NAMES), choices=LEARNER_NAMES, help="(default: all)"
+    )
+    parser.add_argument(
+        "--optimism",
+        nargs="+",
+        default=["none", "count"],
+        choices=OPTIMISM_NAMES,
+        help="(default: none count)",
+    )
     parser.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2, 3])
     parser.add_argument("--episodes", type=int, default=5000)
     parser.add_argument("--eval-every", type=int, default=None, help="default: the TrainConfig default")

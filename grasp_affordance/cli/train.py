@@ -17,9 +17,18 @@ import os
 import sys
 from collections.abc import Callable
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 from grasp_affordance.errors import InputError
+from grasp_affordance.vocabulary import (
+    COUNT_KEYS,
+    DEVICES,
+    LEARNER_NAMES,
+    OPTIMISM_NAMES,
+    REWARD_NAMES,
+    TASK_NAMES,
+    UPDATE_MODES,
+)
 
 if TYPE_CHECKING:
     from grasp_affordance.grasps.candidates import CandidateSet
@@ -48,44 +57,84 @@ def count_or_all(text: str) -> int | str:
         raise argparse.ArgumentTypeError(f"expected a number or 'all', got {text!r}") from None
 
 
-# CLI option -> (TrainConfig field, or "td3.<field>"), type, help
-OPTIONS: dict[str, tuple[str, Callable[[str], Any], str]] = {
-    "task": ("task", str, "door, lever or slide"),
-    "learner": ("learner", str, "random, binary, ivf or weighted"),
-    "optimism": ("optimism", str, "none, count or competence"),
-    "seed": ("seed", int, "seed of everything"),
-    "episodes": ("episodes", int, "training episodes (a resumed run may raise it)"),
-    "eval_every": ("eval_every", int, "evaluate every this many episodes"),
-    "eval_starts": (
+class Option(NamedTuple):
+    """A ``train`` option and the ``TrainConfig`` setting it sets."""
+
+    field: str
+    """The setting: a ``TrainConfig`` field, or ``td3.<field>``."""
+    kind: Callable[[str], Any]
+    """Parses the option's text."""
+    help: str
+    """What it does (its choices and default are added to ``--help``)."""
+    choices: tuple[str, ...] | None = None
+    """The values it accepts, when it is a name."""
+    default: str | None = None
+    """The default to show in ``--help`` when it is not ``TrainConfig``'s."""
+
+
+OPTIONS: dict[str, Option] = {
+    "task": Option("task", str, "the task", TASK_NAMES),
+    "learner": Option("learner", str, "the initiation learner", LEARNER_NAMES),
+    "optimism": Option("optimism", str, "the optimism bonus (random takes none)", OPTIMISM_NAMES),
+    "seed": Option("seed", int, "seed of everything"),
+    "episodes": Option("episodes", int, "training episodes (a resumed run may raise it)"),
+    "eval_every": Option("eval_every", int, "evaluate every this many episodes"),
+    "eval_starts": Option(
         "eval_starts",
         count_or_all,
-        "evaluate on a fixed random subset of this many starts (default 50), or 'all' for the paper's "
-        "evaluation over every start",
+        "evaluate on a fixed random subset of this many starts, or 'all' for the paper's evaluation over every "
+        "start",
     ),
-    "candidates": ("candidates", str, "candidate .npz file (default: the shipped candidates/<task>.npz)"),
-    "reward": ("reward", str, "progress or dense"),
-    "count_key": ("count_key", str, "count bonus per 'start' or per 'grasp'"),
-    "checkpoint_every": ("checkpoint_every", int, "checkpoint every this many episodes"),
-    "device": ("device", str, "cpu or cuda"),
-    "threads": ("torch_threads", int, "torch threads"),
-    "max_episode_steps": ("max_episode_steps", int, "horizon override in env steps (smoke runs)"),
-    "updates": (
+    "candidates": Option("candidates", str, "candidate .npz file (empty: the shipped candidates/<task>.npz)"),
+    "reward": Option("reward", str, "the reward the skill trains on", REWARD_NAMES),
+    "count_key": Option("count_key", str, "what the count bonus counts", COUNT_KEYS),
+    "checkpoint_every": Option("checkpoint_every", int, "checkpoint every this many episodes"),
+    "device": Option("device", str, "where the networks live", DEVICES),
+    "threads": Option("torch_threads", int, "torch threads of the TD3 updates"),
+    "max_episode_steps": Option("max_episode_steps", int, "horizon override in env steps (smoke runs)"),
+    "updates": Option(
         "updates",
         str,
-        "where TD3 updates run: 'worker' (a process beside the env: both cores for one run; the default for a "
-        "new run) or 'inline' (one core, as a sweep runs them)",
+        "where TD3 updates run: worker (a process beside the env: both cores for one run) or inline (one "
+        "core, as a sweep runs them)",
+        UPDATE_MODES,
+        default="worker for a new run",
     ),
-    "learning_starts": ("td3.learning_starts", int, "env steps of random actions before TD3 updates"),
-    "batch_size": ("td3.batch_size", int, "TD3 batch size"),
-    "buffer_size": ("td3.buffer_size", int, "TD3 replay capacity"),
+    "learning_starts": Option("td3.learning_starts", int, "env steps of random actions before TD3 updates"),
+    "batch_size": Option("td3.batch_size", int, "TD3 batch size"),
+    "buffer_size": Option("td3.buffer_size", int, "TD3 replay capacity"),
 }
+
+
+class _DefaultsHelp(argparse.HelpFormatter):
+    """Appends each setting's default to its help; ``TrainConfig`` is imported only when help is shown."""
+
+    def _get_help_string(self, action: argparse.Action) -> str:
+        text = action.help or ""
+        option = OPTIONS.get(action.dest)
+        if option is None:
+            return text
+        if option.default is not None:
+            return f"{text} (default: {option.default})"
+        from grasp_affordance.runs import TrainConfig, config_to_dict
+
+        value: Any = config_to_dict(TrainConfig())
+        for part in option.field.split("."):
+            value = value[part]
+        return f"{text} (default: {'all' if value is None and action.dest == 'eval_starts' else value})"
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``train``; every one defaults to the run's stored value with --resume."""
-    for option, (_, kind, help_text) in OPTIONS.items():
+    parser.formatter_class = _DefaultsHelp
+    for name, option in OPTIONS.items():
         parser.add_argument(
-            f"--{option.replace('_', '-')}", dest=option, type=kind, default=None, help=help_text
+            f"--{name.replace('_', '-')}",
+            dest=name,
+            type=option.kind,
+            choices=option.choices,
+            default=None,
+            help=option.help,
         )
     parser.add_argument(
         "--out", default=None, help="run directory (default runs/<task>_<learner>_<optimism>_s<seed>)"
@@ -112,7 +161,7 @@ def build_config(given: dict[str, Any], base: TrainConfig | None) -> TrainConfig
 
     data = config_to_dict(base if base is not None else TrainConfig())
     for option, value in given.items():
-        field, _, _ = OPTIONS[option]
+        field = OPTIONS[option].field
         if field.startswith("td3."):
             data["td3"][field.removeprefix("td3.")] = value
         else:

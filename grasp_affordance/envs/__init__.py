@@ -1,7 +1,7 @@
 """Layer 3, the tasks: robosuite 1.5 environments DOOR, LEVER and SLIDE and their gymnasium ids
 (``grasp_affordance/Door-v0``, ``…/Lever-v0``, ``…/Slide-v0``), registered on import."""
 
-from grasp_affordance.envs.articulated import REWARDS, ArticulatedEnv, EnvConfig, StepOutcome, TaskSpec
+from grasp_affordance.envs.articulated import ArticulatedEnv, EnvConfig, StepOutcome, TaskSpec
 from grasp_affordance.envs.controller import (
     ACTION_DIM,
     BACKENDS,
@@ -56,7 +56,6 @@ __all__ = [
     "OBSERVATION_LAYOUT",
     "OBS_DIM",
     "PROPRIO_DIM",
-    "REWARDS",
     "SLIDE_TASK",
     "STIFFNESS",
     "TASK_ENVS",

@@ -40,9 +40,7 @@ from grasp_affordance.models import (
     compose_task,
 )
 from grasp_affordance.models.scene_object import SceneObject
-
-REWARDS = ("progress", "dense")
-"""Reward variants: the submission's progress reward, or the final code's ``-|goal - q|``."""
+from grasp_affordance.vocabulary import REWARD_NAMES, RewardName, check_one_of
 
 
 @dataclass(frozen=True)
@@ -63,7 +61,7 @@ class TaskSpec:
 class EnvConfig:
     """Episode settings of the tasks (the paper's values by default)."""
 
-    reward: str = "progress"
+    reward: RewardName = "progress"
     """``"progress"`` (1 on success steps, else the clipped gain over the episode's running max of q) or
     ``"dense"`` (``-|goal - q|``)."""
     horizon: int = 250
@@ -83,8 +81,7 @@ class EnvConfig:
     ``grasp_affordance.envs.observation``) or ``raw`` newtons as the authors fed them."""
 
     def __post_init__(self) -> None:
-        if self.reward not in REWARDS:
-            raise InputError(f"reward must be one of {REWARDS}, got {self.reward!r}")
+        check_one_of("reward", self.reward, REWARD_NAMES)
         if not 0 <= self.pregrasp_steps < self.horizon:
             raise InputError(
                 f"need 0 <= pregrasp_steps < horizon, got {self.pregrasp_steps} and {self.horizon}"
@@ -324,4 +321,4 @@ class ArticulatedEnv(ManipulationEnv):  # type: ignore[misc]
         return self.last_outcome
 
 
-__all__ = ["REWARDS", "ArticulatedEnv", "EnvConfig", "StepOutcome", "TaskSpec"]
+__all__ = ["ArticulatedEnv", "EnvConfig", "StepOutcome", "TaskSpec"]

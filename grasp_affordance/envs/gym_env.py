@@ -26,6 +26,7 @@ from grasp_affordance.envs.observation import OBS_DIM
 from grasp_affordance.envs.registration import default_candidates_path, task_env_class
 from grasp_affordance.errors import InputError
 from grasp_affordance.grasps.candidates import CandidateSet
+from grasp_affordance.vocabulary import RewardName
 
 
 class EpisodeOverError(InputError, gymnasium.error.ResetNeeded):
@@ -41,7 +42,7 @@ class ManipulationTaskEnv(gymnasium.Env[NDArray[np.float32], NDArray[np.float32]
         self,
         task: str,
         candidates: CandidateSet | str | Path | None = None,
-        reward: str = "progress",
+        reward: RewardName = "progress",
         config: EnvConfig | None = None,
     ) -> None:
         """``candidates``: a set or a ``.npz`` path (default: the shipped ``candidates/<task>.npz``);

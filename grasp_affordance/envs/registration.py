@@ -13,14 +13,15 @@ from grasp_affordance.envs.door import DoorEnv
 from grasp_affordance.envs.lever import LeverEnv
 from grasp_affordance.envs.slide import SlideEnv
 from grasp_affordance.errors import InputError
+from grasp_affordance.vocabulary import TASK_NAMES
 
 TaskEnvFactory = Callable[[EnvConfig | None], ArticulatedEnv]
 """Builds a task's robosuite env from its episode settings (None: the paper's)."""
 
 TASK_ENVS: dict[str, TaskEnvFactory] = {"door": DoorEnv, "lever": LeverEnv, "slide": SlideEnv}
 """robosuite env class of each task."""
-TASK_NAMES = tuple(TASK_ENVS)
-"""The paper's three tasks."""
+if tuple(TASK_ENVS) != TASK_NAMES:
+    raise RuntimeError(f"the task envs {tuple(TASK_ENVS)} and the vocabulary's {TASK_NAMES} differ")
 ENV_IDS = {task: f"grasp_affordance/{task.capitalize()}-v0" for task in TASK_NAMES}
 """gymnasium id of each task, e.g. ``"grasp_affordance/Door-v0"``."""
 

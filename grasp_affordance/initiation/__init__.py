@@ -13,7 +13,11 @@ from grasp_affordance.initiation.factory import (
     LEARNER_NAMES,
     OPTIMISM_NAMES,
     LearnerConfig,
+    LearnerName,
+    OptimismName,
+    check_learner,
     make_learner,
+    valid_learner,
 )
 from grasp_affordance.initiation.gestation import Gestation
 from grasp_affordance.initiation.ivf import (
@@ -45,6 +49,8 @@ __all__ = [
     "InitiationLearner",
     "InitiationValueFunction",
     "LearnerConfig",
+    "LearnerName",
+    "OptimismName",
     "Policy",
     "SamplerName",
     "StateView",
@@ -54,7 +60,9 @@ __all__ = [
     "WeightedClassifier",
     "WeightedConfig",
     "batch_goals",
+    "check_learner",
     "eq1_weights",
     "make_learner",
     "sample_start",
+    "valid_learner",
 ]

@@ -16,9 +16,15 @@ from grasp_affordance.initiation.gestation import Gestation
 from grasp_affordance.initiation.ivf import ActionSpec, InitiationValueFunction, IVFConfig, Policy
 from grasp_affordance.initiation.uniform import UniformInitiation
 from grasp_affordance.initiation.weighted import WeightedClassifier, WeightedConfig
+from grasp_affordance.vocabulary import (
+    LEARNER_NAMES,
+    OPTIMISM_NAMES,
+    LearnerName,
+    OptimismName,
+    check_learner,
+    valid_learner,
+)
 
-LEARNER_NAMES: tuple[str, ...] = ("random", "binary", "ivf", "weighted")
-OPTIMISM_NAMES: tuple[str, ...] = ("none", "count", "competence")
 COUNT_BONUS_SCALES: dict[str, float] = {"binary": 0.1, "ivf": 0.5, "weighted": 0.5}
 """Table 3: count-bonus scales of the robosuite runs."""
 
@@ -71,17 +77,10 @@ def make_learner(
     With ``weighted``, the count bonus is added to the decision score; competence progress enters through the
     Eq. 1 weights only, as in the authors' code.
     """
-    if name not in LEARNER_NAMES:
-        raise InputError(f"initiation learner {name!r} unknown; valid: {', '.join(LEARNER_NAMES)}")
-    if optimism not in OPTIMISM_NAMES:
-        raise InputError(f"optimism {optimism!r} unknown; valid: {', '.join(OPTIMISM_NAMES)}")
+    check_learner(name, optimism)
     cfg = cfg or LearnerConfig()
     if name == "random":
-        if optimism != "none":
-            raise InputError("the random learner takes no optimism: use optimism='none'")
         return UniformInitiation()
-    if name == "binary" and optimism == "competence":
-        raise InputError("competence progress needs an IVF: use it with 'ivf' or 'weighted', or use 'count'")
 
     scale = cfg.bonus_scale
     if scale is None:
@@ -128,4 +127,14 @@ def make_learner(
     return learner
 
 
-__all__ = ["COUNT_BONUS_SCALES", "LEARNER_NAMES", "OPTIMISM_NAMES", "LearnerConfig", "make_learner"]
+__all__ = [
+    "COUNT_BONUS_SCALES",
+    "LEARNER_NAMES",
+    "OPTIMISM_NAMES",
+    "LearnerConfig",
+    "LearnerName",
+    "OptimismName",
+    "check_learner",
+    "make_learner",
+    "valid_learner",
+]

@@ -15,10 +15,6 @@ from grasp_affordance.runs.checkpoint import (
     save_checkpoint,
 )
 from grasp_affordance.runs.config import (
-    COUNT_KEYS,
-    DEVICES,
-    REWARDS,
-    TASKS,
     TrainConfig,
     config_from_dict,
     config_to_dict,
@@ -70,17 +66,13 @@ from grasp_affordance.runs.sweep import RunFunction, SweepConfig, SweepJob, Swee
 __all__ = [
     "CHECKPOINT_DIR",
     "CONFIG_FILE",
-    "COUNT_KEYS",
-    "DEVICES",
     "EVAL_FILE",
     "INPUTS_FILE",
     "METRICS_FILE",
     "RANKING_FILE",
-    "REWARDS",
     "RUNNER",
     "START_CACHE_DIR",
     "SUMMARY_FILE",
-    "TASKS",
     "DeferredInterrupt",
     "Episode",
     "EpisodeEvent",

@@ -16,32 +16,38 @@ from typing import Any, TypeVar
 import torch
 
 from grasp_affordance.errors import InputError
-from grasp_affordance.initiation import LEARNER_NAMES, OPTIMISM_NAMES, LearnerConfig
+from grasp_affordance.initiation import LearnerConfig
 from grasp_affordance.learning import TD3Config
-from grasp_affordance.runs.updates import UPDATE_MODES, UpdatesMode
-
-# The task and reward names of grasp_affordance.envs, repeated here because importing envs loads robosuite,
-# and configs are built (and validated) by sweeps and the CLI long before any env exists.
-TASKS = ("door", "lever", "slide")
-REWARDS = ("progress", "dense")
-COUNT_KEYS = ("start", "grasp")
-DEVICES = ("cpu", "cuda")
-
-
-def _one_of(name: str, value: str, valid: tuple[str, ...]) -> None:
-    if value not in valid:
-        raise InputError(f"{name} {value!r} is not known; valid: {', '.join(valid)}")
+from grasp_affordance.vocabulary import (
+    COUNT_KEYS,
+    DEVICES,
+    LEARNER_NAMES,
+    OPTIMISM_NAMES,
+    REWARD_NAMES,
+    TASK_NAMES,
+    UPDATE_MODES,
+    CountKey,
+    DeviceName,
+    LearnerName,
+    OptimismName,
+    RewardName,
+    TaskName,
+    UpdatesMode,
+    check_learner,
+    check_one_of,
+    valid_learner,
+)
 
 
 @dataclass(frozen=True)
 class TrainConfig:
     """One run: a task's skill trained with TD3 while an initiation learner picks its start states."""
 
-    task: str = "door"
+    task: TaskName = "door"
     """Which task: ``door``, ``lever`` or ``slide``."""
-    learner: str = "weighted"
+    learner: LearnerName = "weighted"
     """Initiation learner: ``random`` (uniform starts), ``binary`` classifier, ``ivf``, ``weighted`` classifier."""
-    optimism: str = "count"
+    optimism: OptimismName = "count"
     """Optimism bonus added to the initiation probability: ``none``, ``count`` or ``competence``."""
     seed: int = 0
     """Seeds the networks, every random stream of the runner and the environment."""
@@ -55,21 +61,21 @@ class TrainConfig:
     evaluation to seconds), or ``None`` for all of them, as in the paper (250)."""
     candidates: str = ""
     """Candidate file (``.npz``) of the start states; empty for the shipped ``candidates/<task>.npz``."""
-    reward: str = "progress"
+    reward: RewardName = "progress"
     """Reward the skill is trained on: ``progress`` (the paper's max-progress reward with success bonus) or
     ``dense`` (the authors' later ``-|goal - q|``)."""
     td3: TD3Config = field(default_factory=TD3Config)
     """TD3 hyper-parameters (the paper's Table 2)."""
     initiation: LearnerConfig = field(default_factory=LearnerConfig)
     """Settings of the initiation learner (thresholds, classifier and IVF sizes, bonus scale, gestation)."""
-    count_key: str = "start"
+    count_key: CountKey = "start"
     """What the count bonus counts: executions per ``start`` configuration, or per ``grasp`` (its 5 IK
     solutions share one count)."""
     checkpoint_every: int = 250
     """Write a checkpoint every this many episodes (and at the end and on Ctrl-C)."""
     keep_checkpoints: int = 1
     """How many of the newest checkpoints to keep on disk (each holds the whole replay buffer)."""
-    device: str = "cpu"
+    device: DeviceName = "cpu"
     """Torch device of the networks: ``cpu``, or ``cuda`` where a GPU is available."""
     torch_threads: int = 1
     """Torch intra-op threads of the TD3 updates: 1 lets a sweep put one run on each core; a run alone on a
@@ -86,19 +92,12 @@ class TrainConfig:
     within about 90 (the fingertip forces enter as symlog)."""
 
     def __post_init__(self) -> None:
-        _one_of("task", self.task, TASKS)
-        _one_of("learner", self.learner, LEARNER_NAMES)
-        _one_of("optimism", self.optimism, OPTIMISM_NAMES)
-        if self.learner == "random" and self.optimism != "none":
-            raise InputError("the random learner takes no optimism bonus: use optimism 'none'")
-        if self.learner == "binary" and self.optimism == "competence":
-            raise InputError(
-                "competence progress needs an IVF: use it with 'ivf' or 'weighted', or use 'count'"
-            )
-        _one_of("reward", self.reward, REWARDS)
-        _one_of("count_key", self.count_key, COUNT_KEYS)
-        _one_of("device", self.device, DEVICES)
-        _one_of("updates", self.updates, UPDATE_MODES)
+        check_one_of("task", self.task, TASK_NAMES)
+        check_learner(self.learner, self.optimism)
+        check_one_of("reward", self.reward, REWARD_NAMES)
+        check_one_of("count_key", self.count_key, COUNT_KEYS)
+        check_one_of("device", self.device, DEVICES)
+        check_one_of("updates", self.updates, UPDATE_MODES)
         if self.updates == "worker" and self.device != "cpu":
             raise InputError("worker updates run on the CPU: use device 'cpu' or updates 'inline'")
         if self.device == "cuda" and not torch.cuda.is_available():
@@ -131,17 +130,30 @@ def train_grid(
     """Every ``task × learner × optimism × seed`` variant of ``base`` that is a valid run.
 
     The ``random`` baseline takes no bonus, so it runs once per task and seed with optimism ``none`` whatever
-    ``optimisms`` holds; ``binary`` has no IVF, so its ``competence`` variants are left out.
+    ``optimisms`` holds; other pairs that are no learner (``binary`` with ``competence``: it has no IVF) are left
+    out, and unknown names are an ``InputError``.
     """
+    unknown = sorted(set(learners) - set(LEARNER_NAMES)) + sorted(set(optimisms) - set(OPTIMISM_NAMES))
+    if unknown:
+        raise InputError(
+            f"unknown learners or optimism {unknown}; learners: {', '.join(LEARNER_NAMES)}; "
+            f"optimism: {', '.join(OPTIMISM_NAMES)}"
+        )
     configs: dict[str, TrainConfig] = {}
     for task in tasks:
         for learner in learners:
             for optimism in optimisms:
-                if learner == "binary" and optimism == "competence":
-                    continue
                 bonus = "none" if learner == "random" else optimism
+                if not valid_learner(learner, bonus):
+                    continue
                 for seed in seeds:
-                    c = dataclasses.replace(base, task=task, learner=learner, optimism=bonus, seed=seed)
+                    c = dataclasses.replace(
+                        base,
+                        task=typing.cast(TaskName, task),
+                        learner=typing.cast(LearnerName, learner),
+                        optimism=typing.cast(OptimismName, bonus),
+                        seed=seed,
+                    )
                     configs.setdefault(c.name, c)
     if not configs:
         raise InputError("the grid is empty: give at least one task, learner, optimism and seed")
@@ -196,10 +208,6 @@ def config_from_dict(cls: type[C], data: Mapping[str, Any]) -> C:
 
 
 __all__ = [
-    "COUNT_KEYS",
-    "DEVICES",
-    "REWARDS",
-    "TASKS",
     "TrainConfig",
     "config_from_dict",
     "config_to_dict",

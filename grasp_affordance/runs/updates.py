@@ -23,7 +23,7 @@ Every env step calls ``before_step`` and then either ``add`` or ``skip`` (a tran
 
 from __future__ import annotations
 
-from typing import Any, Literal, Protocol
+from typing import Any, Protocol
 
 import numpy as np
 import torch
@@ -32,9 +32,8 @@ from numpy.typing import NDArray
 from grasp_affordance.errors import InputError
 from grasp_affordance.learning import TD3
 from grasp_affordance.learning.td3_worker import WorkerProcess, store_transition, take_updates
+from grasp_affordance.vocabulary import UPDATE_MODES, UpdatesMode
 
-UpdatesMode = Literal["inline", "worker"]
-UPDATE_MODES: tuple[UpdatesMode, ...] = ("inline", "worker")
 LAG_STEPS = 1
 """How many env steps (updates) the worker mode's behaviour policy lags behind the inline one."""
 
@@ -246,10 +245,8 @@ def make_updates(
 
 __all__ = [
     "LAG_STEPS",
-    "UPDATE_MODES",
     "InlineUpdates",
     "Updates",
-    "UpdatesMode",
     "WorkerProcess",
     "WorkerUpdates",
     "make_updates",

@@ -1,0 +1,83 @@
+"""Every name the package accepts for a choice, in one place: a ``Literal`` type and its tuple of values each,
+and the one check of which learner goes with which optimism.
+
+It imports nothing heavy, so the command line draws its ``choices`` from here and ``--help`` stays instant;
+configs, factories and the tasks all check against these same tuples.
+"""
+
+from __future__ import annotations
+
+import typing
+from typing import Literal
+
+from grasp_affordance.errors import InputError
+
+TaskName = Literal["door", "lever", "slide"]
+"""The paper's three tasks."""
+RewardName = Literal["progress", "dense"]
+"""The submission's progress reward, or the authors' final ``-|goal - q|``."""
+LearnerName = Literal["random", "binary", "ivf", "weighted"]
+"""The initiation learners: uniform starts, the baseline classifier, the IVF, the IVF-weighted classifier."""
+OptimismName = Literal["none", "count", "competence"]
+"""The optimism bonuses of Section 3.3."""
+CountKey = Literal["start", "grasp"]
+"""What a count bonus counts: executions per start configuration, or per grasp."""
+DeviceName = Literal["cpu", "cuda"]
+"""Where the networks live."""
+UpdatesMode = Literal["inline", "worker"]
+"""Where a run's TD3 updates happen: in the loop, or in a worker process beside it."""
+
+TASK_NAMES: tuple[TaskName, ...] = typing.get_args(TaskName)
+REWARD_NAMES: tuple[RewardName, ...] = typing.get_args(RewardName)
+LEARNER_NAMES: tuple[LearnerName, ...] = typing.get_args(LearnerName)
+OPTIMISM_NAMES: tuple[OptimismName, ...] = typing.get_args(OptimismName)
+COUNT_KEYS: tuple[CountKey, ...] = typing.get_args(CountKey)
+DEVICES: tuple[DeviceName, ...] = typing.get_args(DeviceName)
+UPDATE_MODES: tuple[UpdatesMode, ...] = typing.get_args(UpdatesMode)
+
+
+def check_one_of(what: str, value: object, valid: tuple[str, ...]) -> None:
+    """``InputError`` naming the valid values unless ``value`` is one of them."""
+    if value not in valid:
+        raise InputError(f"{what} {value!r} is not known; valid: {', '.join(valid)}")
+
+
+def check_learner(name: str, optimism: str) -> None:
+    """``InputError`` unless ``name`` with ``optimism`` is a learner there is: both known, no bonus for ``random``
+    (it has no estimate to add one to), no competence progress for ``binary`` (it has no IVF)."""
+    check_one_of("initiation learner", name, LEARNER_NAMES)
+    check_one_of("optimism", optimism, OPTIMISM_NAMES)
+    if name == "random" and optimism != "none":
+        raise InputError("the random learner takes no optimism: use optimism 'none'")
+    if name == "binary" and optimism == "competence":
+        raise InputError("competence progress needs an IVF: use it with 'ivf' or 'weighted', or use 'count'")
+
+
+def valid_learner(name: str, optimism: str) -> bool:
+    """Whether :func:`check_learner` accepts the pair."""
+    try:
+        check_learner(name, optimism)
+    except InputError:
+        return False
+    return True
+
+
+__all__ = [
+    "COUNT_KEYS",
+    "DEVICES",
+    "LEARNER_NAMES",
+    "OPTIMISM_NAMES",
+    "REWARD_NAMES",
+    "TASK_NAMES",
+    "UPDATE_MODES",
+    "CountKey",
+    "DeviceName",
+    "LearnerName",
+    "OptimismName",
+    "RewardName",
+    "TaskName",
+    "UpdatesMode",
+    "check_learner",
+    "check_one_of",
+    "valid_learner",
+]
