@@ -134,7 +134,9 @@ def test_bad_inputs_are_one_line_errors(
 ) -> None:
     _, candidates, out, _ = trained
     _one_line_error(capsys, ["train", "--task", "dor"], "choose from 'door', 'lever', 'slide'")
-    _one_line_error(capsys, ["train", "--learner", "svm"], "choose from 'random', 'binary', 'ivf', 'weighted'")
+    _one_line_error(
+        capsys, ["train", "--learner", "svm"], "choose from 'random', 'binary', 'ivf', 'weighted'"
+    )
     _one_line_error(
         capsys,
         ["train", "--candidates", str(tmp_path / "no.npz"), "--out", str(tmp_path / "r")],
