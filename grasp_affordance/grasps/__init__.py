@@ -6,7 +6,6 @@ from grasp_affordance.grasps.cloud_object import ArmPointCheck, PointCloudObject
 from grasp_affordance.grasps.generate import CandidateConfig, GenerationStats, Progress, generate_candidates
 from grasp_affordance.grasps.hand import (
     JAW_FLIP,
-    OPEN_FINGER_Q_M,
     HandCollisionChecker,
     HandPart,
     PandaHand,
@@ -43,7 +42,6 @@ __all__ = [
     "GEOM_KINDS",
     "JAW_FLIP",
     "MISSING_OPEN3D",
-    "OPEN_FINGER_Q_M",
     "POINT_CLOUD_SUFFIXES",
     "ArmPointCheck",
     "CandidateConfig",

@@ -19,10 +19,8 @@ from numpy.typing import NDArray
 from scipy.spatial import ConvexHull, cKDTree
 
 from grasp_affordance.errors import InputError
+from grasp_affordance.models.robot import FINGER_OPEN_M
 from grasp_affordance.models.se3 import FloatArray, invert
-
-OPEN_FINGER_Q_M = 0.04
-"""Finger joint position [m] of a fully open robosuite Panda gripper (each finger, ± by side)."""
 
 JAW_FLIP = np.diag([-1.0, -1.0, 1.0, 1.0])
 """Right-multiply a grip-site pose by this to turn it 180° about its approach axis (the other jaw order)."""
@@ -186,10 +184,10 @@ def _extract_panda_hand(finger_q_m: float) -> PandaHand:
 
 
 @lru_cache(maxsize=4)
-def load_panda_hand(finger_q_m: float = OPEN_FINGER_Q_M) -> PandaHand:
+def load_panda_hand(finger_q_m: float = FINGER_OPEN_M) -> PandaHand:
     """The Panda hand's collision parts at finger opening ``finger_q_m`` [m] (cached: built once per value)."""
-    if not 0.0 <= finger_q_m <= OPEN_FINGER_Q_M:
-        raise InputError(f"finger_q_m must be within [0, {OPEN_FINGER_Q_M}] m, got {finger_q_m}")
+    if not 0.0 <= finger_q_m <= FINGER_OPEN_M:
+        raise InputError(f"finger_q_m must be within [0, {FINGER_OPEN_M}] m, got {finger_q_m}")
     return _extract_panda_hand(finger_q_m)
 
 
@@ -277,7 +275,6 @@ class HandCollisionChecker:
 
 __all__ = [
     "JAW_FLIP",
-    "OPEN_FINGER_Q_M",
     "HandCollisionChecker",
     "HandPart",
     "PandaHand",

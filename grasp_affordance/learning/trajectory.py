@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field, replace
+from dataclasses import dataclass, replace
 
 import numpy as np
 from numpy.typing import NDArray
@@ -34,8 +34,6 @@ class Trajectory:
     """The option's subgoal for goal-conditioned skills, shape ``(G,)``; ``None`` otherwise."""
     start_index: int = -1
     """Index of the start state in the runner's start set (``-1`` when not from a start set)."""
-    info: dict[str, float] = field(default_factory=dict)
-    """Free-form per-episode scalars (object joint position, return, ...)."""
 
     def __post_init__(self) -> None:
         T = len(self.rewards)
@@ -63,11 +61,6 @@ class Trajectory:
         """True when the option reached its subgoal at some step."""
         return bool(np.any(self.successes))
 
-    @property
-    def start_observation(self) -> NDArray[np.generic]:
-        """``s_0``, the state the option was initiated from."""
-        return self.observations[0]
-
     def relabelled_with_cumulant(self, timeout_terminal: bool = False) -> Trajectory:
         """The trajectory as the Initiation Value Function sees it.
 
@@ -92,12 +85,6 @@ class Trajectory:
             next_observations=self.next_observations[:end],
             terminals=terminals,
             successes=successes,
-        )
-
-    def with_goal(self, goal: NDArray[np.float32], successes: NDArray[np.bool_]) -> Trajectory:
-        """The same transitions relabelled with another goal (hindsight), given where that goal holds."""
-        return replace(
-            self, goal=np.asarray(goal, dtype=np.float32), successes=np.asarray(successes, dtype=bool)
         )
 
 

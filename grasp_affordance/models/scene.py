@@ -16,7 +16,7 @@ from robosuite.robots import ROBOT_CLASS_MAPPING
 from grasp_affordance.errors import InputError
 from grasp_affordance.models.arena import TaskArena, compose_task
 from grasp_affordance.models.gripper import TACTILE_GRIPPER_NAME
-from grasp_affordance.models.robot import ARM_JOINT_NAMES
+from grasp_affordance.models.robot import ARM_JOINT_NAMES, FINGER_OPEN_M
 from grasp_affordance.models.scene_object import SceneObject
 from grasp_affordance.models.table import TABLE_BODY_NAME
 
@@ -30,7 +30,7 @@ HAND_BODY_NAME = "robot0_right_hand"
 SCENE_FINGER_JOINT_NAMES = ("gripper0_right_finger_joint1", "gripper0_right_finger_joint2")
 """MuJoCo names of the (left, right) finger slide joints in task scenes (``robot.FINGER_JOINT_NAMES`` are the
 standalone robot model's)."""
-FINGER_OPEN_QPOS = (0.04, -0.04)
+FINGER_OPEN_QPOS = (FINGER_OPEN_M, -FINGER_OPEN_M)
 """Finger joint positions [m] with the gripper fully open (the joint limits)."""
 
 

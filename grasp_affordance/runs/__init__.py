@@ -21,9 +21,9 @@ from grasp_affordance.runs.config import (
     train_grid,
 )
 from grasp_affordance.runs.evaluation import (
+    ActionFunction,
     Episode,
     Evaluation,
-    Policy,
     StepCallback,
     evaluate,
     load_candidates,
@@ -73,6 +73,7 @@ __all__ = [
     "RUNNER",
     "START_CACHE_DIR",
     "SUMMARY_FILE",
+    "ActionFunction",
     "DeferredInterrupt",
     "Episode",
     "EpisodeEvent",
@@ -80,7 +81,6 @@ __all__ = [
     "EvaluationEvent",
     "HookList",
     "MetricsTable",
-    "Policy",
     "RankedStart",
     "RolloutEvent",
     "RunDir",

@@ -25,8 +25,9 @@ from grasp_affordance.runs.config import TrainConfig
 if TYPE_CHECKING:
     from grasp_affordance.grasps.candidates import CandidateSet
 
-Policy = Callable[[NDArray[np.float32]], NDArray[np.float32]]
-"""Observation ``(D,)`` → action ``(A,)`` in ``[-1, 1]``."""
+ActionFunction = Callable[[NDArray[np.float32]], NDArray[np.float32]]
+"""What acts in a rollout: observation ``(D,)`` → action ``(A,)`` in ``[-1, 1]`` (``initiation.Policy`` is the
+batched torch policy an IVF evaluates)."""
 
 StepCallback = Callable[[NDArray[np.float32], NDArray[np.float32], float, NDArray[np.float32], bool], None]
 """Called after every step with ``(obs, action, reward, next_obs, terminated)``, e.g. to train on the fly."""
@@ -72,7 +73,7 @@ class Episode:
 
 
 def run_episode(
-    env: gym.Env[Any, Any], start: int, policy: Policy, on_step: StepCallback | None = None
+    env: gym.Env[Any, Any], start: int, policy: ActionFunction, on_step: StepCallback | None = None
 ) -> Episode:
     """Reset ``env`` to ``start`` and act with ``policy`` until the episode terminates or is truncated."""
     obs, _ = env.reset(options={"start": start})
@@ -154,7 +155,7 @@ class Evaluation:
 
 def evaluate(
     env: gym.Env[Any, Any],
-    policy: Policy,
+    policy: ActionFunction,
     learner: InitiationLearner,
     start_observations: NDArray[np.float32],
     starts: NDArray[np.int64],
@@ -171,9 +172,9 @@ def evaluate(
 
 
 __all__ = [
+    "ActionFunction",
     "Episode",
     "Evaluation",
-    "Policy",
     "StepCallback",
     "evaluate",
     "load_candidates",
