@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+import json
 import os
 import sys
 from collections.abc import Callable
@@ -29,6 +30,7 @@ from grasp_affordance.vocabulary import (
     TASK_NAMES,
     UPDATE_MODES,
 )
+from grasp_affordance.worker_process import WorkerProcess
 
 if TYPE_CHECKING:
     from grasp_affordance.grasps.candidates import CandidateSet
@@ -170,23 +172,13 @@ def build_config(given: dict[str, Any], base: TrainConfig | None) -> TrainConfig
 
 
 def run(args: argparse.Namespace) -> int:
-    from grasp_affordance.runs import (
-        CHECKPOINT_DIR,
-        CONFIG_FILE,
-        format_table,
-        latest_checkpoint,
-        load_candidates,
-        stored_config,
-        train,
-    )
-
     given = {option: getattr(args, option) for option in OPTIONS if getattr(args, option) is not None}
     out, resume = args.out, args.resume
     if not given and not resume:
         given = dict(DEFAULT_RUN)
         if out is None:
             out = DEFAULT_OUT
-            resume = (Path(out) / CONFIG_FILE).is_file()
+            resume = (Path(out) / "config.json").is_file()
         settings = ", ".join(f"{k}={v}" for k, v in given.items())
         print(f"no training settings given: the default run ({settings}) into {out}")
     if resume and out is None:
@@ -194,12 +186,48 @@ def run(args: argparse.Namespace) -> int:
     if not resume:
         # One run alone on the machine: both cores (a sweep's runs update inline, one per core).
         given.setdefault("updates", "worker")
-    config = build_config(given, stored_config(out) if resume else None)
-    if resume and latest_checkpoint(Path(out) / CHECKPOINT_DIR) is None:
+    # A TD3 worker starts before the heavy imports below, so that its own run beside them.
+    worker = WorkerProcess() if _updates_mode(given, out, resume) == "worker" else None
+    try:
+        return _train(args, given, out, resume, worker)
+    finally:
+        if worker is not None:
+            worker.close()
+
+
+def _updates_mode(given: dict[str, Any], out: str | None, resume: bool) -> str:
+    """The run's ``updates`` setting, read without importing the runner (a resumed run's from its config)."""
+    if "updates" in given or not resume or out is None:
+        return str(given.get("updates", "inline"))
+    try:
+        stored = json.loads((Path(out) / "config.json").read_text())["config"]
+    except (OSError, ValueError, KeyError, TypeError):
+        return "inline"  # the runner itself reports what is wrong with the run directory
+    return str(stored.get("updates", "inline")) if isinstance(stored, dict) else "inline"
+
+
+def _train(
+    args: argparse.Namespace,
+    given: dict[str, Any],
+    out: str | None,
+    resume: bool,
+    worker: WorkerProcess | None,
+) -> int:
+    from grasp_affordance.runs import (
+        CHECKPOINT_DIR,
+        format_table,
+        latest_checkpoint,
+        load_candidates,
+        stored_config,
+        train,
+    )
+
+    config = build_config(given, stored_config(out) if resume and out is not None else None)
+    if resume and latest_checkpoint(Path(str(out)) / CHECKPOINT_DIR) is None:
         print(f"note: {out} has no checkpoint yet, so the run starts again from episode 0", file=sys.stderr)
     out = out or f"runs/{config.name}"
     hooks = RerunHook(args.rerun, load_candidates(config), args.rerun_rollout_every) if args.rerun else None
-    result = train(config, out, resume=resume, hooks=hooks, progress=not args.no_progress)
+    result = train(config, out, resume=resume, hooks=hooks, progress=not args.no_progress, worker=worker)
     rows = [{"metric": k, "value": v} for k, v in result.summary.items()]
     print(format_table(rows))
     from grasp_affordance.plots import figure_run  # matplotlib is slow to import: only once training is done

@@ -23,7 +23,7 @@ from grasp_affordance.learning.networks import (
 from grasp_affordance.learning.prioritized import PrioritizedConfig, PrioritizedReplayBuffer, SumTree
 from grasp_affordance.learning.replay import Batch, ReplayBuffer
 from grasp_affordance.learning.td3 import TD3, TD3Config
-from grasp_affordance.learning.td3_worker import WorkerProcess, store_transition, take_updates
+from grasp_affordance.learning.td3_worker import store_transition, take_updates
 from grasp_affordance.learning.trajectory import Trajectory
 
 __all__ = [
@@ -46,7 +46,6 @@ __all__ = [
     "TD3Config",
     "Trajectory",
     "TwinCritic",
-    "WorkerProcess",
     "adam_step",
     "as_tensor",
     "flatten_parameters",

@@ -1,8 +1,8 @@
 """A TD3 learner in a process of its own: it owns the replay buffer and the optimisation, and answers the
 process that collects experience over a socket (``grasp_affordance.runs.updates`` holds the schedule).
 
-The worker is a fresh interpreter (``python -c``), not a ``multiprocessing`` child, so that it never re-imports
-the user's main script, and it imports only this package's learning layer. Messages are plain pickles (tuples):
+The worker is a fresh interpreter started by :class:`grasp_affordance.worker_process.WorkerProcess`; it imports
+only this package's learning layer. Messages are plain pickles (tuples):
 ``("add", obs, action, reward, next_obs, terminal)`` and ``("skip",)`` for each env step, answered with the
 actor's version (actor updates so far) after writing the actor's parameters into shared-memory slot
 ``step mod 2`` when they changed; ``("sync",)`` answered with the update losses since the last sync;
@@ -12,10 +12,6 @@ actor's version (actor updates so far) after writing the actor's parameters into
 from __future__ import annotations
 
 import os
-import pickle
-import socket
-import subprocess
-import sys
 import tempfile
 from multiprocessing.connection import Connection
 from pathlib import Path
@@ -26,7 +22,9 @@ from numpy.typing import NDArray
 
 from grasp_affordance.learning.networks import set_torch_threads
 from grasp_affordance.learning.replay import ReplayBuffer
-from grasp_affordance.learning.td3 import TD3, TD3Config
+from grasp_affordance.learning.td3 import TD3
+from grasp_affordance.worker_process import receive_message as _recv
+from grasp_affordance.worker_process import send_message as _send
 
 
 def take_updates(
@@ -47,15 +45,6 @@ def store_transition(
 ) -> None:
     """Add one transition to ``replay``."""
     replay.add_batch(obs[None], action[None], np.array([reward], np.float32), nxt[None], np.array([terminal]))
-
-
-def _send(conn: Connection, obj: Any) -> None:
-    # Plain pickle: multiprocessing's own would pass torch tensors as shared file descriptors.
-    conn.send_bytes(pickle.dumps(obj, protocol=pickle.HIGHEST_PROTOCOL))
-
-
-def _recv(conn: Connection) -> Any:
-    return pickle.loads(conn.recv_bytes())
 
 
 def _slot_file(n: int) -> tuple[str, NDArray[np.float32]]:
@@ -124,73 +113,4 @@ def serve(
             _send(conn, "loaded")
 
 
-class WorkerProcess:
-    """The worker interpreter and the socket to it; started at once, configured when the run knows its agent.
-
-    Starting it before the run builds its env lets its imports overlap with that.
-    """
-
-    def __init__(self) -> None:
-        ours, theirs = socket.socketpair()
-        code = "import sys; from grasp_affordance.learning.td3_worker import serve; serve(int(sys.argv[1]))"
-        with theirs:
-            self.process = subprocess.Popen(
-                [sys.executable, "-c", code, str(theirs.fileno())], pass_fds=[theirs.fileno()]
-            )
-        self.conn = Connection(ours.detach())
-        self.configured = False
-        """True once ``configure`` sent the agent's settings."""
-        self.slots: NDArray[np.float32] | None = None
-        """The two parameter slots the worker writes, mapped once it is ready."""
-
-    def configure(
-        self,
-        obs_dim: int,
-        act_dim: int,
-        cfg: TD3Config,
-        seed: int,
-        device: str,
-        threads: int,
-        rng: np.random.Generator,
-    ) -> None:
-        """Have the worker build its agent (the same as ``TD3(obs_dim, act_dim, cfg, seed, device)``) and its
-        replay, sampling with a copy of ``rng``."""
-        self.send((obs_dim, act_dim, cfg, seed, device, threads, rng.bit_generator.state))
-        self.configured = True
-
-    def send(self, message: Any) -> None:
-        """Send one message."""
-        _send(self.conn, message)
-
-    def receive(self) -> Any:
-        """The next answer; ``RuntimeError`` if the worker died."""
-        while not self.conn.poll(1.0):
-            if self.process.poll() is not None:
-                raise RuntimeError(f"the TD3 worker process died (exit code {self.process.returncode})")
-        try:
-            return _recv(self.conn)
-        except EOFError:
-            raise RuntimeError("the TD3 worker process closed its connection") from None
-
-    def wait_ready(self) -> NDArray[np.float32]:
-        """Wait until the worker has built its agent; returns the parameter slots."""
-        if self.slots is None:
-            kind, path = self.receive()
-            if kind != "ready":
-                raise RuntimeError("the TD3 worker process did not start")
-            self.slots = np.memmap(path, dtype=np.float32, mode="r+")
-            # Both sides hold the mapping now: the name is not needed, and nothing is left behind on a crash.
-            os.unlink(path)
-        return self.slots.reshape(2, -1)
-
-    def close(self) -> None:
-        """Close the socket; the worker exits."""
-        self.conn.close()
-        try:
-            self.process.wait(timeout=10)
-        except subprocess.TimeoutExpired:
-            self.process.kill()
-            self.process.wait()
-
-
-__all__ = ["WorkerProcess", "serve", "store_transition", "take_updates"]
+__all__ = ["serve", "store_transition", "take_updates"]

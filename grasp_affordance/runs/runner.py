@@ -52,7 +52,8 @@ from grasp_affordance.runs.start_cache import (
     cached_start_observations,
     start_observations_key,
 )
-from grasp_affordance.runs.updates import Updates, WorkerProcess, make_updates
+from grasp_affordance.runs.updates import Updates, make_updates
+from grasp_affordance.worker_process import WorkerProcess
 
 if TYPE_CHECKING:
     from grasp_affordance.grasps.candidates import CandidateSet
@@ -75,9 +76,12 @@ class Trainer:
         hooks: TrainHooks | None = None,
         candidates: CandidateSet | None = None,
         training: bool = True,
+        worker: WorkerProcess | None = None,
     ) -> None:
-        """``training=False`` (inspecting a run: eval, rank, view) runs no worker process whatever the mode."""
-        worker = WorkerProcess() if training and config.updates == "worker" else None
+        """``training=False`` (inspecting a run: eval, rank, view) runs no worker process whatever the mode;
+        ``worker``: a worker process started earlier for this run (the trainer closes it)."""
+        if worker is None and training and config.updates == "worker":
+            worker = WorkerProcess()
         # Imported after the worker started, so that its start-up overlaps with this: robosuite is slow to
         # load (and hrl imports this package without ever building a manipulation task).
         from grasp_affordance.envs import ACTION_DIM, OBS_DIM
@@ -444,10 +448,12 @@ def train(
     resume: bool = False,
     hooks: TrainHooks | None = None,
     progress: bool = False,
+    worker: WorkerProcess | None = None,
 ) -> TrainResult:
     """Train a run into ``out`` (a new run directory, or the one to continue with ``resume``).
 
-    ``hooks`` are closed when this returns or raises, whatever happened.
+    ``hooks`` are closed when this returns or raises, whatever happened. ``worker``: a TD3 worker process the
+    caller started early (``config.updates == "worker"``), to overlap its start-up with this one's.
     """
     with contextlib.ExitStack() as held:
         try:
@@ -459,7 +465,7 @@ def train(
             run = open_run(out, config, resume)
             if not resume:
                 held.enter_context(run.lock())
-            trainer = Trainer(config, run, hooks, candidates)
+            trainer = Trainer(config, run, hooks, candidates, worker=worker)
         except BaseException:
             if hooks is not None:
                 hooks.close()

@@ -31,8 +31,9 @@ from numpy.typing import NDArray
 
 from grasp_affordance.errors import InputError
 from grasp_affordance.learning import TD3
-from grasp_affordance.learning.td3_worker import WorkerProcess, store_transition, take_updates
+from grasp_affordance.learning.td3_worker import store_transition, take_updates
 from grasp_affordance.vocabulary import UPDATE_MODES, UpdatesMode
+from grasp_affordance.worker_process import WorkerProcess
 
 LAG_STEPS = 1
 """How many env steps (updates) the worker mode's behaviour policy lags behind the inline one."""
@@ -247,7 +248,6 @@ __all__ = [
     "LAG_STEPS",
     "InlineUpdates",
     "Updates",
-    "WorkerProcess",
     "WorkerUpdates",
     "make_updates",
 ]
