@@ -19,6 +19,7 @@ import copy
 from dataclasses import dataclass
 from typing import Any, Literal
 
+import numba
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from robosuite.controllers import load_composite_controller_config
@@ -121,11 +122,24 @@ class TorqueRateLimiter:
         self.last = np.clip(np.asarray(torques, dtype=np.float64), self.low, self.high)
 
     def __call__(self, torques: NDArray[np.float64]) -> NDArray[np.float64]:
-        """The torques to apply now instead of ``torques``; they become the next substep's reference."""
-        self.last = np.clip(
-            np.clip(torques, self.last - self.max_delta, self.last + self.max_delta), self.low, self.high
-        )
+        """The torques to apply now instead of ``torques``; they become the next substep's reference (the
+        returned array is that reference, updated in place at the next call)."""
+        _limit_in_place(np.asarray(torques, dtype=np.float64), self.last, self.max_delta, self.low, self.high)
         return self.last
+
+
+@numba.njit(cache=True)  # type: ignore[misc]
+def _limit_in_place(
+    torques: NDArray[np.float64],
+    last: NDArray[np.float64],
+    max_delta: NDArray[np.float64],
+    low: NDArray[np.float64],
+    high: NDArray[np.float64],
+) -> None:  # pragma: no cover (compiled; tested through TorqueRateLimiter)
+    # Runs every physics substep: two np.clip calls on 7 values cost more than the rest of the limiter.
+    for i in range(torques.shape[0]):
+        limited = min(max(torques[i], last[i] - max_delta[i]), last[i] + max_delta[i])
+        last[i] = min(max(limited, low[i]), high[i])
 
 
 def pregrasp_action() -> NDArray[np.float64]:
