@@ -9,10 +9,14 @@ from __future__ import annotations
 
 import argparse
 import sys
-from typing import Any
+from collections.abc import Sequence
+from typing import TYPE_CHECKING, Any
 
 from grasp_affordance.cli.train import count_or_all
 from grasp_affordance.vocabulary import LEARNER_NAMES, OPTIMISM_NAMES, TASK_NAMES
+
+if TYPE_CHECKING:
+    from grasp_affordance.runs import SweepJob, SweepOutcome, Value
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -46,23 +50,38 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def run(args: argparse.Namespace) -> int:
+    from tqdm.auto import tqdm
+
+    from grasp_affordance.runs import SweepConfig, format_table, run_sweep, train_job
+
+    jobs = _jobs(args)
+    cfg = SweepConfig(workers=args.workers, ray_address=args.ray, retries=args.retries)
+    where = f"Ray ({args.ray})" if args.ray else f"{min(args.workers, len(jobs))} local worker(s)"
+    print(f"{len(jobs)} runs into {args.out} on {where}")
+    # disable=None: no bar when stderr is not a terminal (a cluster log), only the per-run lines.
+    with tqdm(total=len(jobs), unit="run", desc="sweep", disable=None, file=sys.stderr) as bar:
+
+        def report(o: SweepOutcome) -> None:
+            bar.write(f"[{o.status}] {o.job.name}" + (f": {o.error}" if o.error else ""), file=sys.stdout)
+            bar.update(1)
+
+        outcomes = run_sweep(train_job, jobs, cfg, on_outcome=report)
+    print(format_table(_run_rows(outcomes)))
+    grid = _grid_rows(outcomes)
+    if grid:
+        print(format_table(grid))
+    failed = [o.job.name for o in outcomes if o.status == "failed"]
+    if failed:
+        print(f"{len(failed)} run(s) failed: {', '.join(failed)}")
+    return 1 if failed else 0
+
+
+def _jobs(args: argparse.Namespace) -> list[SweepJob]:
+    """One job per valid run of the grid the arguments describe."""
     import dataclasses
     from pathlib import Path
 
-    import numpy as np
-    from tqdm.auto import tqdm
-
-    from grasp_affordance.runs import (
-        SweepConfig,
-        SweepJob,
-        SweepOutcome,
-        TrainConfig,
-        Value,
-        format_table,
-        run_sweep,
-        train_grid,
-        train_job,
-    )
+    from grasp_affordance.runs import SweepJob, TrainConfig, train_grid
 
     overrides = {
         "episodes": args.episodes,
@@ -78,23 +97,13 @@ def run(args: argparse.Namespace) -> int:
             dataclasses.replace(c, candidates=str(Path(args.candidates_dir) / f"{c.task}.npz"))
             for c in configs
         ]
-    cfg = SweepConfig(workers=args.workers, ray_address=args.ray, retries=args.retries)
     out = Path(args.out)
-    jobs = [
-        SweepJob(c.name, c, out / c.name, {"task": c.task, "learner": c.learner, "optimism": c.optimism})
-        for c in configs
-    ]
-    where = f"Ray ({args.ray})" if args.ray else f"{min(args.workers, len(jobs))} local worker(s)"
-    print(f"{len(jobs)} runs into {out} on {where}")
+    keys = ("task", "learner", "optimism")
+    return [SweepJob(c.name, c, out / c.name, {k: getattr(c, k) for k in keys}) for c in configs]
 
-    # disable=None: no bar when stderr is not a terminal (a cluster log), only the per-run lines.
-    with tqdm(total=len(jobs), unit="run", desc="sweep", disable=None, file=sys.stderr) as bar:
 
-        def report(o: SweepOutcome) -> None:
-            bar.write(f"[{o.status}] {o.job.name}" + (f": {o.error}" if o.error else ""), file=sys.stdout)
-            bar.update(1)
-
-        outcomes = run_sweep(train_job, jobs, cfg, on_outcome=report)
+def _run_rows(outcomes: Sequence[SweepOutcome]) -> list[dict[str, Value | None]]:
+    """One table row per run: its status and headline numbers."""
     rows: list[dict[str, Value | None]] = []
     for o in outcomes:
         s = o.summary or {}
@@ -110,7 +119,13 @@ def run(args: argparse.Namespace) -> int:
                 "minutes": o.seconds / 60,
             }
         )
-    print(format_table(rows))
+    return rows
+
+
+def _grid_rows(outcomes: Sequence[SweepOutcome]) -> list[dict[str, Value | None]]:
+    """One row per grid cell: the success over the last 100 episodes, mean ± standard error over seeds."""
+    import numpy as np
+
     cells: dict[tuple[str, str, str], list[float]] = {}
     for o in outcomes:
         if o.summary is not None:
@@ -130,9 +145,4 @@ def run(args: argparse.Namespace) -> int:
                 "se": se,
             }
         )
-    if grid:
-        print(format_table(grid))
-    failed = [o.job.name for o in outcomes if o.status == "failed"]
-    if failed:
-        print(f"{len(failed)} run(s) failed: {', '.join(failed)}")
-    return 1 if failed else 0
+    return grid

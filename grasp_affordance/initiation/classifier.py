@@ -107,6 +107,7 @@ class BinaryClassifier(ThresholdedLearner):
         obs_shape: tuple[int, ...],
         cfg: ClassifierConfig | None = None,
         seed: int = 0,
+        *,
         goal_shape: tuple[int, ...] | None = None,
         bonus: Bonus | None = None,
         view: StateView | None = None,

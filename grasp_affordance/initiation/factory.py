@@ -98,7 +98,13 @@ def make_learner(
     learner: InitiationLearner
     if name == "binary":
         learner = BinaryClassifier(
-            obs_shape, cfg.classifier, seed, goal_shape, count, classifier_view, device
+            obs_shape,
+            cfg.classifier,
+            seed,
+            goal_shape=goal_shape,
+            bonus=count,
+            view=classifier_view,
+            device=device,
         )
     elif name == "ivf":
         assert ivf is not None
@@ -116,11 +122,11 @@ def make_learner(
             cfg.classifier,
             cfg.weighted,
             seed,
-            goal_shape,
-            count,
-            weight_bonus,
-            classifier_view,
-            device,
+            goal_shape=goal_shape,
+            bonus=count,
+            weight_bonus=weight_bonus,
+            view=classifier_view,
+            device=device,
         )
     if cfg.gestation_period > 0:
         return Gestation(learner, cfg.gestation_period)

@@ -57,6 +57,7 @@ class WeightedClassifier(BinaryClassifier):
         cfg: ClassifierConfig | None = None,
         weighted: WeightedConfig | None = None,
         seed: int = 0,
+        *,
         goal_shape: tuple[int, ...] | None = None,
         bonus: Bonus | None = None,
         weight_bonus: Bonus | None = None,
@@ -64,7 +65,7 @@ class WeightedClassifier(BinaryClassifier):
         device: torch.device | str = "cpu",
         owns_ivf: bool = True,
     ) -> None:
-        super().__init__(obs_shape, cfg, seed, goal_shape, bonus, view, device)
+        super().__init__(obs_shape, cfg, seed, goal_shape=goal_shape, bonus=bonus, view=view, device=device)
         self.ivf = ivf
         """The IVF whose values weight the examples."""
         self.owns_ivf = owns_ivf
