@@ -29,7 +29,13 @@ def _accuracy_args(p: argparse.ArgumentParser, grid: bool = False) -> None:
         default=["binary", "ivf", "weighted"] if grid else "ivf",
         **many,
     )
-    p.add_argument("--optimism", choices=("none", "competence"), default=["none"] if grid else "none", **many)
+    p.add_argument(
+        "--optimism",
+        choices=("none", "competence"),
+        default=None,
+        help="default: the paper's Figure 2 (competence for ivf and weighted in Montezuma, none otherwise)",
+        **many,
+    )
     p.add_argument(
         "--obs",
         choices=("symbolic", "pixels"),
@@ -71,7 +77,12 @@ def _accuracy_args(p: argparse.ArgumentParser, grid: bool = False) -> None:
         default=None,
         help="IVF discount (default 0.99; the paper's timescale is 1)",
     )
-    p.add_argument("--threshold", type=float, default=None, help="IVF initiation threshold T (default 0.5)")
+    p.add_argument(
+        "--threshold",
+        type=float,
+        default=None,
+        help="IVF initiation threshold T (default 0.5; Montezuma 0.4)",
+    )
     p.add_argument(
         "--gestation", type=int, default=None, help="gestation period (default 5; authors' code 10)"
     )
@@ -79,7 +90,7 @@ def _accuracy_args(p: argparse.ArgumentParser, grid: bool = False) -> None:
         "--ivf-readout",
         choices=("policy", "max"),
         default=None,
-        help="V = Q(s, pi(s)) (paper, default) or max_a Q (code)",
+        help="V = Q(s, pi(s)) (paper; FourRooms default) or max_a Q (code; Montezuma default)",
     )
     p.add_argument(
         "--classifier-examples",
@@ -106,10 +117,10 @@ def accuracy_config(a: argparse.Namespace) -> AccuracyConfig:
     """The ``AccuracyConfig`` the ``accuracy`` command's arguments describe."""
     from hrl.accuracy.config import AccuracyConfig
 
-    cfg = AccuracyConfig(
-        env=a.env,
-        method=a.method,
-        optimism=a.optimism,
+    cfg = AccuracyConfig.paper(
+        a.env,
+        a.method,
+        a.optimism,
         seed=a.seed,
         episodes=a.episodes,
         checkpoint_every=a.checkpoint_every,
@@ -175,9 +186,7 @@ def _run_sweep(a: argparse.Namespace) -> int:
     from grasp_affordance.runs import SweepConfig, SweepOutcome
     from hrl.sweep import accuracy_grid, outcome_table, run_accuracy_sweep
 
-    first = argparse.Namespace(
-        **{**vars(a), "method": a.method[0], "optimism": a.optimism[0], "seed": a.seed[0]}
-    )
+    first = argparse.Namespace(**{**vars(a), "method": a.method[0], "optimism": None, "seed": a.seed[0]})
     jobs = accuracy_grid(accuracy_config(first), a.method, a.optimism, a.seed, a.out)
     where = f"Ray ({a.ray})" if a.ray else f"{min(a.workers, len(jobs))} local worker(s)"
     print(f"{len(jobs)} runs into {a.out} on {where}")

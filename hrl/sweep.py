@@ -13,27 +13,29 @@ from pathlib import Path
 
 from grasp_affordance.errors import InputError
 from grasp_affordance.runs import SweepConfig, SweepJob, SweepOutcome, Value, format_table, run_sweep
-from hrl.accuracy.config import AccuracyConfig
+from hrl.accuracy.config import AccuracyConfig, default_optimism
 from hrl.accuracy.runner import run_accuracy_job
 
 
 def accuracy_grid(
     base: AccuracyConfig,
     methods: Sequence[str],
-    optimisms: Sequence[str],
+    optimisms: Sequence[str] | None,
     seeds: Sequence[int],
     out: str | Path,
 ) -> list[SweepJob]:
     """One job per valid (method, optimism, seed), every other setting taken from ``base``.
 
-    Combinations the experiment does not define (the binary classifier takes no competence bonus) are left
-    out, as the manipulation grid does; a grid with no valid combination is an error.
+    ``optimisms=None`` gives each method its paper setting (:func:`default_optimism`). Combinations the
+    experiment does not define (the binary classifier takes no competence bonus) are left out, as the
+    manipulation grid does; a grid with no valid combination is an error.
     """
-    if not methods or not optimisms or not seeds:
+    if not methods or (optimisms is not None and not optimisms) or not seeds:
         raise InputError("an accuracy sweep needs at least one method, one optimism setting and one seed")
     jobs = []
     for method in dict.fromkeys(methods):
-        for optimism in dict.fromkeys(optimisms):
+        chosen = [default_optimism(base.env, method)] if optimisms is None else optimisms
+        for optimism in dict.fromkeys(chosen):
             for seed in dict.fromkeys(seeds):
                 try:
                     cfg = dataclasses.replace(base, method=method, optimism=optimism, seed=seed)
@@ -42,7 +44,7 @@ def accuracy_grid(
                 keys = {"env": cfg.env, "method": method, "optimism": optimism, "seed": seed}
                 jobs.append(SweepJob(cfg.name, cfg, Path(out) / cfg.name, keys))
     if not jobs:
-        raise InputError(f"no valid run in the grid methods={list(methods)} x optimism={list(optimisms)}")
+        raise InputError(f"no valid run in the grid methods={list(methods)} x optimism={optimisms}")
     return jobs
 
 

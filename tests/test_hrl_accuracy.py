@@ -206,7 +206,15 @@ def test_cli_flags_select_the_authors_choices() -> None:
 
     paper = accuracy_config(build_parser().parse_args(["accuracy", "--out", "x"]))
     assert paper.initiation.gestation_period == 5 and paper.initiation.ivf.threshold == 0.5
-    assert paper.initiation.ivf.discrete_readout == "policy" and paper.initiation.weighted.improvement_prior
+    assert (
+        paper.initiation.ivf.discrete_readout == "policy" and not paper.initiation.weighted.improvement_prior
+    )
+    assert paper.optimism == "none"
+    monte = accuracy_config(build_parser().parse_args(["accuracy", "--out", "x", "--env", "montezuma"]))
+    assert monte.optimism == "competence" and monte.initiation.ivf.threshold == 0.4
+    assert monte.initiation.ivf.discrete_readout == "max"
+    monte_binary = ["accuracy", "--out", "x", "--env", "montezuma", "--method", "binary"]
+    assert accuracy_config(build_parser().parse_args(monte_binary)).optimism == "none"
     argv = ["accuracy", "--out", "x", "--env", "montezuma", "--gestation", "10", "--threshold", "0.4"]
     argv += ["--ivf-readout", "max", "--ivf-gamma", "1", "--end-on-life-loss", "--no-hindsight"]
     code = accuracy_config(build_parser().parse_args(argv))

@@ -104,14 +104,16 @@ def _chain_trajectory(rng: np.random.Generator, n: int, horizon: int) -> Traject
 
 def test_rainbow_learns_to_walk_right_on_a_chain() -> None:
     n = 6
-    cfg = RainbowConfig(learning_starts=64, batch_size=32, lr=1e-3, update_every=1, target_update_interval=50)
+    cfg = RainbowConfig(
+        learning_starts=64, batch_size=32, lr=1e-3, update_every=1, target_sync_transitions=50
+    )
     agent = Rainbow((n,), 2, cfg, seed=0)
     rng = np.random.default_rng(0)
-    for _ in range(60):
+    updates = 0.0
+    for _ in range(80):
         agent.observe(_chain_trajectory(rng, n, 12))
-    agent.pending = 400
-    metrics = agent.update()
-    assert metrics["policy_updates"] == 400
+        updates += agent.update()["policy_updates"]
+    assert updates > 400 and agent.n_target_syncs == agent.n_observed // 50
     greedy = agent.greedy(torch.eye(n)[: n - 1]).numpy()
     np.testing.assert_array_equal(greedy, np.ones(n - 1))
     # Next to the goal "right" returns 1 at once; further away the value is discounted but still the best.
@@ -142,3 +144,25 @@ def test_rainbow_config_rejects_bad_values() -> None:
         RainbowConfig(n_step=0)
     with pytest.raises(InputError):
         RainbowConfig(v_min=1.0, v_max=-1.0)
+
+
+def test_target_syncs_on_observed_transitions_even_under_an_update_cap() -> None:
+    # Two gradient steps per sweep at most: counted in gradient steps the target would sync after 15 sweeps,
+    # counted in transitions (pfrl's agent steps) it syncs on the 3rd.
+    cfg = RainbowConfig(
+        learning_starts=8, batch_size=8, update_every=1, max_updates=2, target_sync_transitions=30
+    )
+    agent = Rainbow((4,), 2, cfg, seed=0)
+    rng = np.random.default_rng(1)
+
+    def synced() -> bool:
+        online = agent.online.state_dict()
+        return all(torch.equal(v, online[k]) for k, v in agent.target.state_dict().items())
+
+    for sweep in range(1, 7):
+        while len(t := _chain_trajectory(rng, 4, 10)) != 10:
+            pass
+        agent.observe(t)
+        assert agent.update()["policy_updates"] == 2
+        assert agent.n_target_syncs == sweep // 3
+        assert synced() == (sweep % 3 == 0)

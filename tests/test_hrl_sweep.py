@@ -45,3 +45,10 @@ def test_grid_with_no_valid_run_is_an_input_error(tmp_path: Path) -> None:
         accuracy_grid(AccuracyConfig(), ["binary"], ["competence"], [0], tmp_path)
     with pytest.raises(InputError, match="at least one"):
         accuracy_grid(AccuracyConfig(), [], ["none"], [0], tmp_path)
+
+
+def test_grid_without_optimism_takes_each_methods_paper_setting(tmp_path: Path) -> None:
+    base = AccuracyConfig.paper("montezuma", "binary")
+    jobs = accuracy_grid(base, ["binary", "ivf", "weighted"], None, [0], tmp_path)
+    assert [j.keys["optimism"] for j in jobs] == ["none", "competence", "competence"]
+    assert all(j.config.initiation.ivf.threshold == 0.4 for j in jobs)

@@ -25,7 +25,8 @@ class WeightedConfig:
     """What the weighted classifier adds to the binary one."""
 
     improvement_prior: bool = False
-    """Positives always get weight 1 (Sec. 3.2); Table 2: off for robosuite, on for the hrl experiments."""
+    """Positives always get weight 1 (Sec. 3.2). Table 2 has it off for robosuite and on for DSC; the accuracy
+    experiments ran the two-sided Eq. 1 (their flag had no effect), and so does ``hrl.accuracy``."""
 
 
 def eq1_weights(

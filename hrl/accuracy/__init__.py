@@ -5,6 +5,8 @@ from hrl.accuracy.config import (
     ENVS,
     AccuracyConfig,
     EnvName,
+    default_optimism,
+    domain_initiation,
     encoders_for,
     paper_initiation,
 )
@@ -48,6 +50,8 @@ __all__ = [
     "OptionInitiationSets",
     "OptionPolicy",
     "budgeted",
+    "default_optimism",
+    "domain_initiation",
     "encoders_for",
     "hindsight_trajectory",
     "list_snapshots",

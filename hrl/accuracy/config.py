@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass, field, replace
-from typing import Literal
+from typing import Any, Literal
 
 from grasp_affordance.errors import InputError
 from grasp_affordance.initiation import ClassifierConfig, IVFConfig, LearnerConfig, WeightedConfig
@@ -22,7 +22,12 @@ DEFAULT_ROLLOUT_BATCH: dict[str, int] = {"fourrooms": 2048, "montezuma": 64}
 def paper_initiation() -> LearnerConfig:
     """Initiation settings of the accuracy experiments.
 
-    Paper: gestation 5, IVF threshold 0.5, ``V(s) = Q(s, π(s))``, policy-improvement prior on (Table 2).
+    Paper: gestation 5, IVF threshold 0.5, ``V(s) = Q(s, π(s))``. The weighted classifier uses the two-sided
+    Eq. 1 (positives weighted by ``V``, negatives by ``1 − V``), as the authors' accuracy runs did: Table 2's
+    policy-improvement prior belongs to the TD3 experiments, and the accuracy code's flag changed a tensor
+    it never returned. With 1-epoch refits from scratch the prior (positives at weight 1) tilts the nearly
+    constant output above 0.5 whenever V on negatives is above 0 (measured: predicted size 0.92 against a
+    true size near 0.3 on FourRooms).
     The IVF's γ is the authors' 0.99, not the paper's timescale 1: the option horizon is not terminal (the
     IVF does not see the time left), and with γ = 1 a failed rollout that times out bootstraps
     ``V(s_T) = V(s_{T−1})``, so nothing ever pulls V towards 0 (measured: predicted size 1.0 against a true
@@ -56,10 +61,30 @@ def paper_initiation() -> LearnerConfig:
             max_updates=1250,
             discrete_readout="policy",
         ),
-        weighted=WeightedConfig(improvement_prior=True),
+        weighted=WeightedConfig(improvement_prior=False),
         gestation_period=5,
         bonus_scale=1.0,
     )
+
+
+def domain_initiation(env: str) -> LearnerConfig:
+    """:func:`paper_initiation` with the domain's own choices.
+
+    Montezuma reads the discrete IVF as ``max_a Q(s, a)`` and thresholds it at 0.4, as the authors' code and
+    their good Montezuma runs did: with the noisy, rarely-succeeding options of that domain the policy's own
+    action under-reads a value that one action achieves, and at 0.5 the predicted set empties early (the
+    paper says the optimistic IVF is necessary there). FourRooms keeps the paper's ``Q(s, π(s))`` and 0.5.
+    """
+    init = paper_initiation()
+    if env == "montezuma":
+        init = replace(init, ivf=replace(init.ivf, discrete_readout="max", threshold=0.4))
+    return init
+
+
+def default_optimism(env: str, method: str) -> str:
+    """The paper's Figure 2 setting: competence progress for the IVF-based methods in Montezuma, none elsewhere
+    (FourRooms' Figure 2 runs and every binary classifier, which takes no bonus)."""
+    return "competence" if env == "montezuma" and method != "binary" else "none"
 
 
 def encoders_for(initiation: LearnerConfig, images: bool) -> LearnerConfig:
@@ -102,7 +127,8 @@ class AccuracyConfig:
     rainbow: RainbowConfig = field(default_factory=RainbowConfig)
     """The shared goal-conditioned option policy."""
     initiation: LearnerConfig = field(default_factory=paper_initiation)
-    """Initiation learner settings; encoders left at their default are replaced by the domain's."""
+    """Initiation learner settings; encoders left at their default are replaced by the domain's. The default is
+    FourRooms' (:func:`paper_initiation`); :meth:`paper` picks the domain's (:func:`domain_initiation`)."""
     hindsight: bool = True
     """Also give the policy and the IVF each executed trajectory relabelled with its final state as goal."""
     rollout_batch: int | None = None
@@ -149,6 +175,14 @@ class AccuracyConfig:
         if not self.memory_budget_gib > 0:
             raise InputError(f"memory_budget_gib must be > 0 [GiB], got {self.memory_budget_gib}")
 
+    @classmethod
+    def paper(cls, env: EnvName, method: str, optimism: str | None = None, **settings: Any) -> AccuracyConfig:
+        """The paper's run of ``method`` on ``env``: the domain's initiation settings (:func:`domain_initiation`)
+        and, unless ``optimism`` is given, its Figure 2 optimism (:func:`default_optimism`). ``settings`` are
+        the other fields."""
+        settings.setdefault("initiation", domain_initiation(env))
+        return cls(env=env, method=method, optimism=optimism or default_optimism(env, method), **settings)
+
     @property
     def name(self) -> str:
         """``<env>_<obs>_<method>_<optimism>_s<seed>``."""
@@ -156,4 +190,13 @@ class AccuracyConfig:
         return f"{self.env}_{obs}_{self.method}_{self.optimism}_s{self.seed}"
 
 
-__all__ = ["DEFAULT_ROLLOUT_BATCH", "ENVS", "AccuracyConfig", "EnvName", "encoders_for", "paper_initiation"]
+__all__ = [
+    "DEFAULT_ROLLOUT_BATCH",
+    "ENVS",
+    "AccuracyConfig",
+    "EnvName",
+    "default_optimism",
+    "domain_initiation",
+    "encoders_for",
+    "paper_initiation",
+]

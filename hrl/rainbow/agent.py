@@ -64,8 +64,10 @@ class RainbowConfig:
     """One gradient step per this many transitions observed."""
     max_updates: int | None = None
     """Cap on the gradient steps one ``update()`` takes (``None``: no cap). A CPU budget knob."""
-    target_update_interval: int = 8_000
-    """Copy the online network to the target every this many gradient steps (pfrl's 32k agent steps / 4)."""
+    target_sync_transitions: int = 32_000
+    """Copy the online network to the target each time this many more transitions have been observed (pfrl's
+    ``target_update_interval`` of 32k agent steps). Counted in transitions, not gradient steps, so that a cap
+    on the steps per sweep (``max_updates``) does not also freeze the target."""
     replay: PrioritizedConfig = field(default_factory=_rainbow_replay)
     """Prioritized replay settings."""
 
@@ -76,7 +78,7 @@ class RainbowConfig:
             "batch_size",
             "buffer_size",
             "update_every",
-            "target_update_interval",
+            "target_sync_transitions",
         ):
             if getattr(self, name) < 1:
                 raise InputError(f"RainbowConfig.{name} must be >= 1, got {getattr(self, name)}")
@@ -144,6 +146,10 @@ class Rainbow:
         """Transitions observed since the last ``update``."""
         self.n_updates = 0
         """Gradient steps taken so far."""
+        self.n_observed = 0
+        """Transitions observed so far (the clock of the target sync)."""
+        self.n_target_syncs = 0
+        """Target copies made so far."""
 
     def _q(self, net: DuelingDistributionalQ, obs: Tensor) -> Tensor:
         return (net(obs) * self.support).sum(dim=2)
@@ -180,6 +186,7 @@ class Rainbow:
         )
         self._discounts[slots] = nt.discounts[len(nt.discounts) - len(slots) :]
         self.pending += len(trajectory)
+        self.n_observed += len(trajectory)
 
     def n_updates_due(self) -> int:
         """Gradient steps the next ``update()`` takes."""
@@ -192,12 +199,21 @@ class Rainbow:
         """Take the gradient steps due (transitions seen before learning starts earn none); returns the mean loss."""
         n = self.n_updates_due()
         self.pending = 0
-        if n == 0:
-            return {"policy_updates": 0.0}
         total = 0.0
         for _ in range(n):
             total += self._step()
-        return {"policy_updates": float(n), "policy_loss": total / n}
+        # Updates come in batches after rollouts, so the sync runs after them, once per interval crossed.
+        due_syncs = self.n_observed // self.cfg.target_sync_transitions
+        if n and due_syncs > self.n_target_syncs:
+            self.target.load_state_dict(self.online.state_dict())
+            self.n_target_syncs = due_syncs
+        if n == 0:
+            return {"policy_updates": 0.0}
+        return {
+            "policy_updates": float(n),
+            "policy_loss": total / n,
+            "target_syncs": float(self.n_target_syncs),
+        }
 
     def _step(self) -> float:
         c = self.cfg
@@ -221,8 +237,6 @@ class Rainbow:
         self.optimizer.step()
         self.replay.update_priorities(batch.indices, losses.detach().cpu().numpy())
         self.n_updates += 1
-        if self.n_updates % c.target_update_interval == 0:
-            self.target.load_state_dict(self.online.state_dict())
         return float(loss.detach())
 
     def state_dict(self) -> dict[str, Any]:
@@ -239,6 +253,8 @@ class Rainbow:
             "noise": self._noise.get_state(),
             "pending": self.pending,
             "n_updates": self.n_updates,
+            "n_observed": self.n_observed,
+            "n_target_syncs": self.n_target_syncs,
         }
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
@@ -256,6 +272,8 @@ class Rainbow:
         self._noise.set_state(state["noise"])
         self.pending = int(state["pending"])
         self.n_updates = int(state["n_updates"])
+        self.n_observed = int(state["n_observed"])
+        self.n_target_syncs = int(state["n_target_syncs"])
 
 
 __all__ = ["Rainbow", "RainbowConfig", "default_encoder"]
