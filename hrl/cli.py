@@ -12,10 +12,17 @@ from dataclasses import replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from grasp_affordance.errors import GraspAffordanceError
+from grasp_affordance import __version__
+from grasp_affordance.cli.parser import OneLineParser
+from grasp_affordance.errors import GraspAffordanceError, InputError
 
 if TYPE_CHECKING:
     from hrl.accuracy.config import AccuracyConfig
+
+SETTINGS_FREE = frozenset({"out", "resume", "episodes", "no_progress"})
+"""``accuracy`` options that are not run settings: a resumed run may be given them."""
+DEFAULT_EPISODES = 1001
+"""Sweeps of a new run when ``--episodes`` is left out (the authors ran 1001)."""
 
 
 def _accuracy_args(p: argparse.ArgumentParser, grid: bool = False) -> None:
@@ -42,7 +49,12 @@ def _accuracy_args(p: argparse.ArgumentParser, grid: bool = False) -> None:
         default=None,
         help="default: symbolic in FourRooms, pixels in Montezuma",
     )
-    p.add_argument("--episodes", type=int, default=1001)
+    p.add_argument(
+        "--episodes",
+        type=int,
+        default=None,
+        help="sweeps over starts x options (default 1001, the authors'; a resumed run keeps its own)",
+    )
     p.add_argument(
         "--seeds" if grid else "--seed", dest="seed", type=int, default=[0, 1, 2] if grid else 0, **many
     )
@@ -54,7 +66,12 @@ def _accuracy_args(p: argparse.ArgumentParser, grid: bool = False) -> None:
     else:
         p.add_argument("--out", type=Path, required=True, help="run directory")
         p.add_argument(
-            "--resume", action="store_true", help="continue the run at --out from its last checkpoint"
+            "--resume",
+            action="store_true",
+            help="continue the run at --out from its last checkpoint, with its stored settings",
+        )
+        p.add_argument(
+            "--no-progress", action="store_true", help="a line per sweep instead of a progress bar"
         )
     p.add_argument(
         "--horizon", type=int, default=None, help="option horizon (default: 50 FourRooms, 200 Montezuma)"
@@ -122,7 +139,7 @@ def accuracy_config(a: argparse.Namespace) -> AccuracyConfig:
         a.method,
         a.optimism,
         seed=a.seed,
-        episodes=a.episodes,
+        episodes=DEFAULT_EPISODES if a.episodes is None else a.episodes,
         checkpoint_every=a.checkpoint_every,
         snapshot_every=a.snapshot_every,
         memory_budget_gib=a.memory_budget_gib,
@@ -134,12 +151,12 @@ def accuracy_config(a: argparse.Namespace) -> AccuracyConfig:
             start_stride=a.start_stride,
             keep_goal_tile=a.keep_goal_tile,
         )
-        cfg = replace(cfg, fourrooms=replace(fr, horizon=a.horizon) if a.horizon else fr)
+        cfg = replace(cfg, fourrooms=fr if a.horizon is None else replace(fr, horizon=a.horizon))
     else:
         mz = replace(
             cfg.montezuma, obs=a.obs or "pixels", max_starts=a.max_starts, end_on_life_loss=a.end_on_life_loss
         )
-        cfg = replace(cfg, montezuma=replace(mz, horizon=a.horizon) if a.horizon else mz)
+        cfg = replace(cfg, montezuma=mz if a.horizon is None else replace(mz, horizon=a.horizon))
     rb = cfg.rainbow
     if a.policy_updates is not None:
         rb = replace(rb, max_updates=a.policy_updates)
@@ -163,10 +180,43 @@ def accuracy_config(a: argparse.Namespace) -> AccuracyConfig:
     return replace(cfg, rainbow=rb, initiation=init, hindsight=not a.no_hindsight)
 
 
-def _run_accuracy(a: argparse.Namespace) -> int:
-    from hrl.accuracy.runner import run_accuracy
+def _given(argv: Sequence[str]) -> set[str]:
+    """The ``accuracy`` options the command line spelled out (argparse itself cannot tell a default from a
+    value given equal to it)."""
+    bare = OneLineParser(prog="python -m hrl accuracy", add_help=False)
+    _accuracy_args(bare)
+    for action in bare._actions:
+        action.default = argparse.SUPPRESS
+    return set(vars(bare.parse_args(argv[1:])))
 
-    cfg = accuracy_config(a)
+
+def resumed_config(a: argparse.Namespace, given: set[str]) -> AccuracyConfig:
+    """The configuration ``accuracy --resume`` continues: the stored one, ``--episodes`` applied.
+
+    A missing run is an error (a fresh run starts without ``--resume``); settings given on the command line must
+    be the stored ones.
+    """
+    from grasp_affordance.runs.config import config_to_dict
+    from grasp_affordance.runs.rundir import RunDir
+    from hrl.accuracy.runner import load_config
+
+    run = RunDir.open(a.out)
+    stored = load_config(run)
+    if given - SETTINGS_FREE:
+        diff = run.differences(config_to_dict(accuracy_config(a)), ignore=("episodes",))
+        if diff:
+            raise InputError(
+                "--resume continues the run with its stored settings; leave out the options that differ "
+                f"({', '.join(diff)})"
+            )
+    return stored if a.episodes is None else replace(stored, episodes=a.episodes)
+
+
+def _run_accuracy(a: argparse.Namespace, given: set[str]) -> int:
+    from grasp_affordance.runs import format_table
+    from hrl.accuracy.runner import SUMMARY_WINDOW, run_accuracy
+
+    cfg = resumed_config(a, given) if a.resume else accuracy_config(a)
 
     def log(episode: int, row: Mapping[str, float]) -> None:
         print(
@@ -176,9 +226,15 @@ def _run_accuracy(a: argparse.Namespace) -> int:
             flush=True,
         )
 
-    summary = run_accuracy(cfg, a.out, resume=a.resume, log=log)
-    print(f"{summary['name']}: done after {summary['episodes']} episodes -> {a.out}")
-    print(f"memory plan: {summary['memory']}")
+    progress = not a.no_progress
+    summary = run_accuracy(cfg, a.out, resume=a.resume, log=None if progress else log, progress=progress)
+    final = summary["final"]
+    row = {"run": summary["name"], "episodes": summary["episodes"]}
+    row.update({k: final[k] for k in ("accuracy", "true_size", "predicted_size") if k in final})
+    row.update({k: v for k, v in summary.items() if k.endswith(f"_last{SUMMARY_WINDOW}")})
+    print(format_table([row]))
+    memory = summary["memory"]
+    print(f"memory plan: {memory['total_gib']:.2f} of {memory['budget_gib']:.1f} GiB -> {a.out}")
     return 0
 
 
@@ -204,16 +260,20 @@ def _run_sweep(a: argparse.Namespace) -> int:
 
 
 def _run_fig11(a: argparse.Namespace) -> int:
+    from grasp_affordance.atomic import check_writable
     from hrl.accuracy.fig11 import write_fig11
 
+    check_writable(a.out or Path(a.run) / "fig11.png")
     path = write_fig11(a.run, a.out, option=a.option, episodes=a.episodes)
     print(path)
     return 0
 
 
 def _run_starts(a: argparse.Namespace) -> int:
+    from grasp_affordance.atomic import check_writable
     from hrl.montezuma.starts import generate_starts
 
+    check_writable(a.out)
     starts = generate_starts(x_step=a.x_step, max_starts=a.max_starts, seed=a.seed)
     starts.save(a.out)
     print(f"{len(starts)} start states -> {a.out}")
@@ -230,7 +290,8 @@ def _run_bench(a: argparse.Namespace) -> int:
 
 def build_parser() -> argparse.ArgumentParser:
     """The parser of ``python -m hrl``."""
-    parser = argparse.ArgumentParser(prog="python -m hrl", description="Initiation-set accuracy experiments.")
+    parser = OneLineParser(prog="python -m hrl", description="Initiation-set accuracy experiments.")
+    parser.add_argument("--version", action="version", version=f"hrl (grasp-affordance {__version__})")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     p = sub.add_parser("accuracy", help="Algorithm 1: accuracy and true size of learned initiation sets")
     _accuracy_args(p)
@@ -261,16 +322,27 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point; returns the exit code."""
+    argv = list(sys.argv[1:] if argv is None else argv)
     parser = build_parser()
-    args = parser.parse_args(argv)
+    try:
+        args = parser.parse_args(argv)
+    except SystemExit as stop:  # --help, --version, or a usage error already printed as one line
+        return stop.code if isinstance(stop.code, int) else 2
     if args.command is None:
         parser.print_help()
         return 2
     try:
-        code: int = args.func(args)
+        if args.command == "accuracy":
+            code: int = _run_accuracy(args, _given(argv))
+        else:
+            code = args.func(args)
         return code
     except GraspAffordanceError as exc:
         print(f"hrl {args.command}: error: {exc}", file=sys.stderr)
+        return 2
+    except OSError as exc:
+        where = f" {exc.filename!r}" if exc.filename else ""
+        print(f"hrl {args.command}: error: cannot write{where}: {exc.strerror or exc}", file=sys.stderr)
         return 2
     except KeyboardInterrupt:
         print(f"hrl {args.command}: interrupted", file=sys.stderr)

@@ -31,6 +31,7 @@ from grasp_affordance.runs.evaluation import (
     run_episode,
 )
 from grasp_affordance.runs.hooks import EpisodeEvent, EvaluationEvent, HookList, RolloutEvent, TrainHooks
+from grasp_affordance.runs.loop import run_episodes
 from grasp_affordance.runs.metrics import MetricsTable, Value, format_table
 from grasp_affordance.runs.ranking import (
     RANKING_FILE,
@@ -113,6 +114,7 @@ __all__ = [
     "rank_starts",
     "restore_rng",
     "run_episode",
+    "run_episodes",
     "run_sweep",
     "save_checkpoint",
     "stored_config",

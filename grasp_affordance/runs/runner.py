@@ -28,7 +28,6 @@ from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
-from tqdm.auto import tqdm
 
 from grasp_affordance import IMPORTED_AT
 from grasp_affordance.atomic import write_text_atomic
@@ -37,7 +36,6 @@ from grasp_affordance.errors import InputError
 from grasp_affordance.initiation import ActionSpec, make_learner, sample_start
 from grasp_affordance.learning import TD3, set_torch_threads
 from grasp_affordance.runs.checkpoint import (
-    DeferredInterrupt,
     capture_rng,
     latest_checkpoint,
     load_checkpoint,
@@ -47,6 +45,7 @@ from grasp_affordance.runs.checkpoint import (
 from grasp_affordance.runs.config import TrainConfig, config_from_dict, config_to_dict
 from grasp_affordance.runs.evaluation import Evaluation, evaluate, load_candidates, make_env, run_episode
 from grasp_affordance.runs.hooks import EpisodeEvent, EvaluationEvent, HookList, RolloutEvent, TrainHooks
+from grasp_affordance.runs.loop import run_episodes
 from grasp_affordance.runs.rundir import CONFIG_FILE, RunDir
 from grasp_affordance.runs.start_cache import (
     cached_start_observations,
@@ -163,7 +162,6 @@ class Trainer:
         self.successes: list[bool] = []
         self.last_eval: dict[str, float | int] | None = None
         self._segment_start = time.perf_counter()
-        self._at_boundary = True
         self.startup_s: float | None = None
         """Seconds from this process's import of ``grasp_affordance`` until training could start."""
 
@@ -329,34 +327,30 @@ class Trainer:
     # -- the loop -----------------------------------------------------------------------------------------
     def train(self, progress: bool = False) -> dict[str, Any]:
         """Train until ``config.episodes``; returns the summary (also written to ``summary.json``)."""
-        total = self.config.episodes
         self.updates.wait_ready()
         self.startup_s = time.monotonic() - IMPORTED_AT
-        bar = tqdm(total=total, initial=self.episode, unit="ep", disable=not progress, dynamic_ncols=True)
-        try:
-            with DeferredInterrupt("finishing this episode, then a checkpoint") as interrupt:
-                while self.episode < total:
-                    if interrupt.requested:
-                        raise KeyboardInterrupt
-                    self._at_boundary = False
-                    event = self.train_episode()
-                    self.run.metrics.append([event.row])
-                    if self.episode % self.config.eval_every == 0 or self.episode == total:
-                        self._record_evaluation()
-                    self._at_boundary = True
-                    if self.episode % self.config.checkpoint_every == 0 or self.episode == total:
-                        self.save()
-                    self.hooks.on_episode(event)
-                    recent = self.successes[-100:]
-                    bar.set_postfix(success=f"{np.mean(recent):.2f}", steps=self.total_steps, refresh=False)
-                    bar.update(1)
-        except KeyboardInterrupt:
-            latest = latest_checkpoint(self.run.checkpoints)
-            if self._at_boundary and (latest is None or latest[0] != self.episode):
-                self.save()
-            raise
-        finally:
-            bar.close()
+
+        events: list[EpisodeEvent] = []
+
+        def episode(n: int) -> dict[str, str]:
+            event = self.train_episode()
+            self.run.metrics.append([event.row])
+            if n % self.config.eval_every == 0 or n == self.config.episodes:
+                self._record_evaluation()
+            events.append(event)
+            return {"success": f"{np.mean(self.successes[-100:]):.2f}", "steps": str(self.total_steps)}
+
+        latest = latest_checkpoint(self.run.checkpoints)
+        run_episodes(
+            self.episode,
+            self.config.episodes,
+            episode,
+            lambda n: self.save(),
+            self.config.checkpoint_every,
+            progress=progress,
+            saved=None if latest is None else latest[0],
+            after=lambda n: self.hooks.on_episode(events.pop()),
+        )
         summary = self.summary()
         self.run.write_summary(summary)
         return summary

@@ -11,6 +11,7 @@
 
 from __future__ import annotations
 
+import contextlib
 import os
 import resource
 from collections.abc import Callable, Mapping
@@ -24,6 +25,7 @@ from grasp_affordance.errors import InputError
 from grasp_affordance.learning.networks import set_torch_threads
 from grasp_affordance.runs.checkpoint import latest_checkpoint, load_checkpoint, save_checkpoint
 from grasp_affordance.runs.config import config_from_dict, config_to_dict
+from grasp_affordance.runs.loop import run_episodes
 from grasp_affordance.runs.rundir import RunDir
 from hrl.accuracy.config import AccuracyConfig
 from hrl.accuracy.experiment import AccuracyExperiment
@@ -69,6 +71,12 @@ def _open(cfg: AccuracyConfig, out: Path, resume: bool) -> RunDir:
     diff = run.differences(config_to_dict(cfg), ignore=("episodes",))
     if diff:
         raise InputError(f"--resume with settings that differ from the stored run: {', '.join(diff)}")
+    latest = latest_checkpoint(run.checkpoints)
+    if latest is not None and cfg.episodes < latest[0]:
+        raise InputError(
+            f"the run has done {latest[0]} episodes (its last checkpoint); episodes must be at least that, "
+            f"got {cfg.episodes}"
+        )
     if cfg.episodes != stored.episodes:
         run.write_config(RUNNER, config_to_dict(cfg))
     return run
@@ -90,15 +98,37 @@ def run_accuracy(
     out: str | os.PathLike[str],
     resume: bool = False,
     log: Callable[[int, Mapping[str, float]], None] | None = None,
+    progress: bool = False,
 ) -> dict[str, Any]:
     """Run (or with ``resume``, continue from its last checkpoint) the experiment into ``out``.
 
-    ``log(episode, row)`` is called after each episode's row is on disk. Returns the summary.
+    ``log(episode, row)`` is called after each episode's row is on disk. Ctrl-C or SIGTERM finishes the
+    sweep under way, checkpoints and raises ``KeyboardInterrupt`` (:func:`grasp_affordance.runs.run_episodes`).
+    Returns the summary.
     """
     set_torch_threads(cfg.torch_threads)
     # Built first: a budget the buffers cannot fit is an InputError before anything is written.
     experiment = AccuracyExperiment(cfg)
-    run = _open(cfg, Path(out), resume)
+    out = Path(out)
+    with contextlib.ExitStack() as held:
+        # The run is held (RunDir.lock) before anything in it changes, so a second process is refused.
+        existing = resume and (out / "config.json").is_file()
+        if existing:
+            held.enter_context(RunDir.open(out).lock())
+        run = _open(cfg, out, resume)
+        if not existing:
+            held.enter_context(run.lock())
+        return _run(experiment, run, cfg, resume, log, progress)
+
+
+def _run(
+    experiment: AccuracyExperiment,
+    run: RunDir,
+    cfg: AccuracyConfig,
+    resume: bool,
+    log: Callable[[int, Mapping[str, float]], None] | None,
+    progress: bool,
+) -> dict[str, Any]:
     done = 0
     found = latest_checkpoint(run.checkpoints) if resume else None
     if found is not None:
@@ -106,19 +136,23 @@ def run_accuracy(
         experiment.load_state_dict(load_checkpoint(path))
     run.metrics.truncate(done)
     run.clear_summary()
-    for episode in range(done + 1, cfg.episodes + 1):
-        row: dict[str, float] = {"episode": episode, **experiment.episode(), "max_rss_gib": max_rss_gib()}
+
+    def episode(n: int) -> dict[str, str]:
+        row: dict[str, float] = {"episode": n, **experiment.episode(), "max_rss_gib": max_rss_gib()}
         run.metrics.append([row])
-        last = episode == cfg.episodes
-        if episode == 1 or episode % cfg.snapshot_every == 0 or last:
-            path = snapshot_path(run, episode)
+        if n == 1 or n % cfg.snapshot_every == 0 or n == cfg.episodes:
+            path = snapshot_path(run, n)
             path.parent.mkdir(exist_ok=True)
             with atomic_path(path) as tmp, open(tmp, "wb") as f:
                 np.savez_compressed(f, allow_pickle=False, **experiment.snapshot())
-        if episode % cfg.checkpoint_every == 0 or last:
-            save_checkpoint(run.checkpoints, episode, experiment.state_dict(), cfg.keep_checkpoints)
         if log is not None:
-            log(episode, row)
+            log(n, row)
+        return {k: f"{row[k]:.2f}" for k in ("accuracy", "true_size", "predicted_size")}
+
+    def save(n: int) -> None:
+        save_checkpoint(run.checkpoints, n, experiment.state_dict(), cfg.keep_checkpoints)
+
+    run_episodes(done, cfg.episodes, episode, save, cfg.checkpoint_every, progress=progress)
     summary = {**_summary(run, cfg), "memory": experiment.memory.as_dict()}
     run.write_summary(summary)
     return summary
