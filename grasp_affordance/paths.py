@@ -3,9 +3,23 @@
 from __future__ import annotations
 
 import os
+import zipfile
+import zlib
 from pathlib import Path
 
 from grasp_affordance.errors import InputError
+
+NPZ_READ_ERRORS: tuple[type[Exception], ...] = (
+    zipfile.BadZipFile,
+    zlib.error,
+    OSError,
+    ValueError,
+    EOFError,
+    KeyError,
+    TypeError,
+)
+"""What reading a damaged ``.npz`` raises (truncation, bit flips, bad headers, missing members, a member of the
+wrong kind converted to a scalar); a loader turns these into one ``InputError``."""
 
 
 def existing_file(path: str | os.PathLike[str], kind: str) -> Path:
@@ -21,4 +35,4 @@ def existing_file(path: str | os.PathLike[str], kind: str) -> Path:
     return p
 
 
-__all__ = ["existing_file"]
+__all__ = ["NPZ_READ_ERRORS", "existing_file"]

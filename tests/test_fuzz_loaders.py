@@ -154,3 +154,33 @@ def test_a_candidate_file_with_one_damaged_member(tmp_path: Path, member: str) -
             dst.writestr(item, data[: len(data) // 2] if item.filename == member else data)
     with pytest.raises(GraspAffordanceError):
         CandidateSet.load(damaged)
+
+
+def test_montezuma_start_state_files(tmp_path: Path) -> None:
+    from hrl.montezuma import OPTIONS, StartStates
+
+    rng = np.random.default_rng(5)
+    n, k = 2, len(OPTIONS)
+    good = StartStates(
+        states=rng.integers(0, 255, (n, 32), dtype=np.uint8),
+        state_lengths=np.array([32, 20]),
+        frames=rng.integers(0, 255, (n, 4, 84, 84), dtype=np.uint8),
+        positions=np.array([[77, 235], [20, 148]]),
+        skull_x=np.array([60, 61]),
+        goal_frames=np.zeros((k, 84, 84), np.uint8),
+        goal_positions=np.zeros((k, 2), np.int64),
+    )
+    path = good.save(tmp_path / "good.npz")
+    assert StartStates.load(path).state(1) == good.state(1)
+    blobs = _mutations(path.read_bytes(), rng)
+    arrays = dict(np.load(path, allow_pickle=False))
+    for name, bad in [
+        ("frames", arrays["frames"].astype(np.float32)),
+        ("states", arrays["states"][:, :0]),
+        ("state_lengths", np.array([33, 0])),
+        ("positions", arrays["positions"][:1]),
+        ("format_version", np.array([1, 2])),
+    ]:
+        np.savez(tmp_path / "variant.npz", **{**arrays, name: bad})
+        blobs.append((tmp_path / "variant.npz").read_bytes())
+    assert _assert_clean(StartStates.load, tmp_path / "bad.npz", blobs) < len(blobs)

@@ -9,8 +9,6 @@ from __future__ import annotations
 
 import hashlib
 import json
-import zipfile
-import zlib
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -21,7 +19,7 @@ from numpy.typing import NDArray
 from grasp_affordance.atomic import atomic_path
 from grasp_affordance.errors import InputError
 from grasp_affordance.models.robot import ARM_JOINT_LIMITS_RAD
-from grasp_affordance.paths import existing_file
+from grasp_affordance.paths import NPZ_READ_ERRORS, existing_file
 
 FORMAT_VERSION = 1
 """Bumped whenever a required array or metadata key changes meaning."""
@@ -112,7 +110,7 @@ class CandidateSet:
         try:
             with np.load(p, allow_pickle=False) as data:
                 contents = {k: data[k] for k in data.files}
-        except (zipfile.BadZipFile, zlib.error, OSError, ValueError, EOFError, UnicodeDecodeError) as exc:
+        except NPZ_READ_ERRORS as exc:
             raise InputError(f"{str(p)!r} is not a readable candidate .npz file ({exc})") from None
         if "metadata" not in contents:
             raise InputError(

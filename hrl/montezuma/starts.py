@@ -18,6 +18,7 @@ from numpy.typing import NDArray
 
 from grasp_affordance.atomic import atomic_path
 from grasp_affordance.errors import InputError
+from grasp_affordance.paths import NPZ_READ_ERRORS, existing_file
 from hrl.montezuma.emulator import FIRE, FRAME_SIZE, FRAME_STACK, NOOP, Emulator
 from hrl.montezuma.options import OPTIONS
 
@@ -62,12 +63,19 @@ class StartStates:
 
     def __post_init__(self) -> None:
         n = len(self.states)
+        for name in ("states", "frames", "goal_frames"):
+            if getattr(self, name).dtype != np.uint8:
+                raise InputError(f"{name} must be uint8, got {getattr(self, name).dtype}")
+        if self.states.ndim != 2 or n == 0:
+            raise InputError(f"states must be a non-empty (N, L) array, got shape {self.states.shape}")
         if self.frames.shape != (n, FRAME_STACK, FRAME_SIZE, FRAME_SIZE):
             raise InputError(
                 f"frames must be ({n}, {FRAME_STACK}, {FRAME_SIZE}, {FRAME_SIZE}), got {self.frames.shape}"
             )
         if self.positions.shape != (n, 2) or self.state_lengths.shape != (n,) or self.skull_x.shape != (n,):
             raise InputError("positions (N, 2), state_lengths (N,) and skull_x (N,) must match the states")
+        if np.any(self.state_lengths < 1) or np.any(self.state_lengths > self.states.shape[1]):
+            raise InputError(f"state_lengths must lie in 1..{self.states.shape[1]} (the row width)")
         if self.goal_frames.shape != (len(OPTIONS), FRAME_SIZE, FRAME_SIZE) or self.goal_positions.shape != (
             len(OPTIONS),
             2,
@@ -103,7 +111,7 @@ class StartStates:
     @classmethod
     def load(cls, path: str | os.PathLike[str] = DEFAULT_FILE) -> StartStates:
         """Read a file written by :meth:`save`; ``InputError`` when it is missing or of another version."""
-        p = Path(path)
+        p = existing_file(path, "Montezuma start-state file")
         try:
             with np.load(p, allow_pickle=False) as data:
                 version = int(data["format_version"])
@@ -121,7 +129,7 @@ class StartStates:
                     goal_positions=data["goal_positions"].astype(np.int64),
                     command=str(data["command"]),
                 )
-        except (OSError, KeyError, ValueError) as exc:
+        except NPZ_READ_ERRORS as exc:
             raise InputError(f"{str(p)!r} is not a Montezuma start-state file ({exc})") from None
 
 
