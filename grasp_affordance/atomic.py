@@ -11,6 +11,10 @@ from pathlib import Path
 from grasp_affordance.errors import InputError
 
 
+TEMP_MARK = ".tmp"
+"""Part of every temporary name :func:`atomic_path` makes (``.<name>.<random>.tmp<suffix>``)."""
+
+
 @contextlib.contextmanager
 def atomic_path(path: str | os.PathLike[str]) -> Iterator[Path]:
     """Yield a temporary path beside ``path``; rename it onto ``path`` only if the block succeeds.
@@ -21,7 +25,7 @@ def atomic_path(path: str | os.PathLike[str]) -> Iterator[Path]:
     target = Path(path)
     target.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp_name = tempfile.mkstemp(
-        prefix=f".{target.name}.", suffix=f".tmp{target.suffix}", dir=target.parent
+        prefix=f".{target.name}.", suffix=f"{TEMP_MARK}{target.suffix}", dir=target.parent
     )
     os.close(fd)
     tmp = Path(tmp_name)
@@ -66,4 +70,20 @@ def write_text_atomic(path: str | os.PathLike[str], text: str) -> None:
         tmp.write_text(text)
 
 
-__all__ = ["atomic_path", "check_writable", "write_text_atomic"]
+def remove_stale_temporaries(folder: str | os.PathLike[str]) -> list[Path]:
+    """Delete what :func:`atomic_path` left in ``folder`` (not below it) when its process was killed (a
+    ``kill -9`` mid-write leaves a temporary as large as the file, a replay buffer's size for a checkpoint).
+
+    Only for a folder no other process writes into at the moment, e.g. a run directory under its lock.
+    Returns the paths removed.
+    """
+    base = Path(folder)
+    if not base.is_dir():
+        return []
+    stale = [p for p in base.iterdir() if p.is_file() and p.name.startswith(".") and TEMP_MARK in p.name]
+    for p in stale:
+        p.unlink(missing_ok=True)
+    return stale
+
+
+__all__ = ["TEMP_MARK", "atomic_path", "check_writable", "remove_stale_temporaries", "write_text_atomic"]

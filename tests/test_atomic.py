@@ -34,3 +34,25 @@ def test_written_file_has_ordinary_permissions(tmp_path: Path) -> None:
     finally:
         os.umask(umask)
     assert (tmp_path / "f.txt").stat().st_mode & 0o777 == 0o644
+
+
+def test_taking_a_run_removes_what_a_killed_writer_left(tmp_path: Path) -> None:
+    import subprocess
+    import sys
+
+    from grasp_affordance.runs.rundir import RunDir
+
+    run = RunDir.create(tmp_path / "run", "test", {})
+    target = run.checkpoints / "ckpt_0000001.pt"
+    # A writer killed inside atomic_path (kill -9: no finally clause runs) leaves its temporary behind.
+    code = (
+        "import os, sys\nfrom grasp_affordance.atomic import atomic_path\n"
+        f"with atomic_path({str(target)!r}) as tmp:\n    tmp.write_bytes(b'x' * 4096)\n    os._exit(9)\n"
+    )
+    assert subprocess.run([sys.executable, "-c", code]).returncode == 9
+    left = [p for p in run.checkpoints.iterdir()]
+    assert len(left) == 1 and left[0].name.startswith(".ckpt_0000001.pt.") and not target.exists()
+    keep = run.checkpoints / "ckpt_0000002.pt"
+    keep.write_bytes(b"kept")
+    with run.lock():
+        assert [p.name for p in run.checkpoints.iterdir()] == [keep.name]

@@ -23,7 +23,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from grasp_affordance.atomic import write_text_atomic
+from grasp_affordance.atomic import remove_stale_temporaries, write_text_atomic
 from grasp_affordance.errors import InputError
 from grasp_affordance.runs.metrics import MetricsTable
 
@@ -137,6 +137,9 @@ class RunDir:
             handle.truncate(0)
             handle.write(f"{os.getpid()}\n")
             handle.flush()
+            # Held alone now, so whatever temporaries are here belong to a writer that was killed.
+            for folder in (self.path, self.checkpoints):
+                remove_stale_temporaries(folder)
             yield
         finally:
             fcntl.flock(handle, fcntl.LOCK_UN)
