@@ -10,7 +10,6 @@ from pathlib import Path
 
 from grasp_affordance.errors import InputError
 
-
 TEMP_MARK = ".tmp"
 """Part of every temporary name :func:`atomic_path` makes (``.<name>.<random>.tmp<suffix>``)."""
 
