@@ -30,7 +30,7 @@ def _accuracy_args(p: argparse.ArgumentParser, grid: bool = False) -> None:
     many: dict[str, Any] = {"nargs": "+"} if grid else {}
     p.add_argument("--env", choices=("fourrooms", "montezuma"), default="fourrooms")
     p.add_argument(
-        "--methods" if grid else "--method",
+        *(("--learners", "--methods") if grid else ("--learner", "--method")),
         dest="method",
         choices=("binary", "ivf", "weighted"),
         default=["binary", "ivf", "weighted"] if grid else "ivf",

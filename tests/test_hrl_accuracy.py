@@ -210,6 +210,11 @@ def test_cli_flags_select_the_authors_choices() -> None:
         paper.initiation.ivf.discrete_readout == "policy" and not paper.initiation.weighted.improvement_prior
     )
     assert paper.optimism == "none"
+    for spelling in ("--learner", "--method"):  # the manipulation CLI's name, and the old one
+        assert (
+            accuracy_config(build_parser().parse_args(["accuracy", "--out", "x", spelling, "binary"])).method
+            == "binary"
+        )
     monte = accuracy_config(build_parser().parse_args(["accuracy", "--out", "x", "--env", "montezuma"]))
     assert monte.optimism == "competence" and monte.initiation.ivf.threshold == 0.4
     assert monte.initiation.ivf.discrete_readout == "max"
