@@ -6,15 +6,14 @@ count bonus, 60 episodes, evaluated every 20 on a 10-start subset; one to three 
 into ``--out``, or into ``runs/default`` (continued there if it exists). Every run ends with a summary table
 and a PNG of its curves (``training.png`` in the run directory). ``--rerun FILE.rrd`` records, while
 training, each start's initiation probability at its grasp position, the episode outcomes and now and then
-a rollout.
+a rollout with the arm, fingers and object joint as they moved (``grasp_affordance.viz.RerunHook``);
+``--rerun-spawn`` shows the same live in a new rerun viewer and ``--rerun-connect [ADDR]`` in a running one.
 """
 
 from __future__ import annotations
 
 import argparse
-import contextlib
 import json
-import os
 import sys
 from collections.abc import Callable
 from pathlib import Path
@@ -33,8 +32,7 @@ from grasp_affordance.vocabulary import (
 from grasp_affordance.worker_process import WorkerProcess
 
 if TYPE_CHECKING:
-    from grasp_affordance.grasps.candidates import CandidateSet
-    from grasp_affordance.runs import EpisodeEvent, EvaluationEvent, RolloutEvent, TrainConfig
+    from grasp_affordance.runs import TrainConfig
 
 DEFAULT_OUT = "runs/default"
 DEFAULT_RUN: dict[str, Any] = {
@@ -145,7 +143,20 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--resume", action="store_true", help="continue the run in --out from its last checkpoint"
     )
     parser.add_argument(
-        "--rerun", metavar="FILE.rrd", default=None, help="also record a rerun view of the run"
+        "--rerun", metavar="FILE.rrd", default=None, help="also record a rerun view of the run to this file"
+    )
+    viewer = parser.add_mutually_exclusive_group()
+    viewer.add_argument(
+        "--rerun-spawn", action="store_true", help="show the run live in a newly spawned rerun viewer"
+    )
+    viewer.add_argument(
+        "--rerun-connect",
+        metavar="ADDR",
+        nargs="?",
+        const="",
+        default=None,
+        help="show the run live in the rerun viewer at ADDR (rerun+http://HOST:PORT/proxy, HOST:PORT or PORT; "
+        "without ADDR the one plain `rerun` starts on this machine)",
     )
     parser.add_argument(
         "--rerun-rollout-every",
@@ -226,7 +237,17 @@ def _train(
     if resume and latest_checkpoint(Path(str(out)) / CHECKPOINT_DIR) is None:
         print(f"note: {out} has no checkpoint yet, so the run starts again from episode 0", file=sys.stderr)
     out = out or f"runs/{config.name}"
-    hooks = RerunHook(args.rerun, load_candidates(config), args.rerun_rollout_every) if args.rerun else None
+    hooks = None
+    if args.rerun or args.rerun_spawn or args.rerun_connect is not None:
+        from grasp_affordance.viz import RerunHook
+
+        hooks = RerunHook(
+            load_candidates(config),
+            out=args.rerun,
+            spawn=args.rerun_spawn,
+            connect=args.rerun_connect,
+            rollout_every=args.rerun_rollout_every,
+        )
     result = train(config, out, resume=resume, hooks=hooks, progress=not args.no_progress, worker=worker)
     rows = [{"metric": k, "value": v} for k, v in result.summary.items()]
     print(format_table(rows))
@@ -239,79 +260,3 @@ def _train(
     if args.rerun:
         print(f"rerun recording: {args.rerun}")
     return 0
-
-
-class RerunHook:
-    """A ``TrainHooks`` that logs a run to a rerun ``.rrd`` file (renamed into place when the run ends or is
-    interrupted, so a crash leaves no half-written recording).
-
-    Static: the task's object and table (when the candidate file says how it was made) and the arm's link
-    meshes. Timeline ``episode``: ``world/initiation/starts`` (a point at every start's grasp position,
-    coloured red → green by its learned initiation probability), ``episode/*`` and ``eval/*`` scalars, and
-    every ``rollout_every`` episodes the rollout's grip-site path ``world/rollout/eef_path``. Timeline
-    ``env_step`` (run-wide): that rollout's arm poses and ``rollout/joints/j<i>`` joint angles [rad].
-    """
-
-    def __init__(
-        self, path: str | os.PathLike[str], candidates: CandidateSet, rollout_every: int = 10
-    ) -> None:
-        from grasp_affordance.atomic import atomic_path
-        from grasp_affordance.cli.view import draw_object
-        from grasp_affordance.viz import open_recording
-
-        if Path(path).suffix != ".rrd":
-            raise InputError(f"--rerun expects a .rrd file name, got {str(path)!r}")
-        if rollout_every < 1:
-            raise InputError(f"rollout_every must be at least 1, got {rollout_every}")
-        self.rollout_every = rollout_every
-        self.positions = candidates.T_world_grasp[:, :3, 3]
-        self._exit = contextlib.ExitStack()
-        self.rec = open_recording("grasp_affordance_train", out=self._exit.enter_context(atomic_path(path)))
-        draw_object(self.rec, candidates.metadata)
-        self.arm: Any = None
-
-    def on_episode(self, event: EpisodeEvent) -> None:
-        import rerun as rr
-
-        from grasp_affordance.viz import WORLD, probability_colors
-
-        self.rec.set_time("episode", sequence=event.episode)
-        colors = probability_colors(event.probabilities)
-        self.rec.log(f"{WORLD}/initiation/starts", rr.Points3D(self.positions, colors=colors, radii=0.004))
-        for key in ("success", "return", "length", "score", "probability", "object_qpos_max"):
-            self.rec.log(f"episode/{key}", rr.Scalars(float(event.row[key])))
-
-    def on_evaluation(self, event: EvaluationEvent) -> None:
-        import rerun as rr
-
-        self.rec.set_time("episode", sequence=event.episode)
-        for key in ("accuracy", "true_size", "predicted_size", "success_rate"):
-            self.rec.log(f"eval/{key}", rr.Scalars(float(event.row[key])))
-
-    def on_rollout(self, event: RolloutEvent) -> None:
-        if event.episode % self.rollout_every:
-            return
-        import numpy as np
-        import rerun as rr
-
-        from grasp_affordance.envs import OBSERVATION_LAYOUT, arm_qpos_from_obs
-        from grasp_affordance.viz import WORLD, ArmLogger
-
-        traj = event.trajectory
-        states = np.concatenate([traj.observations[:1], traj.next_observations])
-        self.rec.set_time("episode", sequence=event.episode)
-        color = (40, 180, 80) if traj.success else (200, 60, 50)
-        eef = states[:, OBSERVATION_LAYOUT["eef_pos"]]
-        self.rec.log(f"{WORLD}/rollout/eef_path", rr.LineStrips3D([eef], colors=[color], radii=0.002))
-        q = arm_qpos_from_obs(states)
-        steps = [rr.TimeColumn("env_step", sequence=event.first_step + np.arange(len(states)))]
-        if self.arm is None:
-            self.arm = ArmLogger(self.rec)
-        self.arm.log_timeline(q, "env_step", first_step=event.first_step)
-        for j in range(q.shape[1]):
-            self.rec.send_columns(f"rollout/joints/j{j + 1}", steps, rr.Scalars.columns(scalars=q[:, j]))
-
-    def close(self) -> None:
-        self.rec.flush()
-        self.rec.disconnect()
-        self._exit.close()

@@ -9,7 +9,6 @@ each start's configuration and that start's marker, labelled, so scrubbing walks
 from __future__ import annotations
 
 import argparse
-import shlex
 import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
@@ -17,7 +16,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
-from grasp_affordance.errors import GraspAffordanceError, InputError
+from grasp_affordance.errors import InputError
 
 if TYPE_CHECKING:
     import rerun as rr
@@ -56,33 +55,6 @@ def start_probabilities(run: Path, cs: CandidateSet) -> NDArray[np.float64]:
         trainer.close()
 
 
-def draw_object(rec: rr.RecordingStream, metadata: dict[str, object]) -> str | None:
-    """Log the object and table the set was made for; return why not, when they cannot be rebuilt."""
-    from grasp_affordance.cli import candidates
-    from grasp_affordance.grasps.cloud_object import PointCloudObject
-    from grasp_affordance.viz import log_meshes, log_points
-
-    command = metadata.get("command")
-    if not isinstance(command, str):
-        return "the file stores no command to rebuild the object from"
-    parser = argparse.ArgumentParser(exit_on_error=False)
-    candidates.add_arguments(parser)
-    try:
-        args = parser.parse_args(shlex.split(command)[2:])
-        obj = candidates.build_object(args)
-    except (argparse.ArgumentError, GraspAffordanceError, ValueError) as exc:
-        return f"could not rebuild it from the stored command ({exc})"
-    if isinstance(obj, PointCloudObject):
-        log_points(rec, obj.points_world)
-        if obj.table is not None:
-            from grasp_affordance.models import GeomMesh
-
-            log_meshes(rec, [GeomMesh("table_collision", "table", False, obj.table.mesh(), kind="table")])
-    else:
-        log_meshes(rec, obj.collision_meshes())
-    return None
-
-
 def log_candidates(
     rec: rr.RecordingStream, cs: CandidateSet, probability: NDArray[np.float64] | None
 ) -> None:
@@ -119,15 +91,14 @@ def run(args: argparse.Namespace) -> int:
     """Load and check everything first, then write the recording (atomically) or stream it to a viewer."""
     from grasp_affordance.atomic import atomic_path, check_writable
     from grasp_affordance.grasps.candidates import CandidateSet
-    from grasp_affordance.viz import open_recording
+    from grasp_affordance.viz import close_recording, open_recording
 
     cs = CandidateSet.load(args.file)
     probability = start_probabilities(args.run, cs) if args.run is not None else None
     if args.spawn:
         rec = open_recording("grasp_affordance_view", spawn=True)
-        note = draw_object(rec, cs.metadata)
-        log_candidates(rec, cs, probability)
-        rec.flush()
+        note = _log(rec, cs, probability)
+        close_recording(rec)
         out_text = "a spawned viewer"
     else:
         out = args.out if args.out is not None else DEFAULT_OUT_DIR / f"{args.file.stem}.rrd"
@@ -136,13 +107,24 @@ def run(args: argparse.Namespace) -> int:
         check_writable(out)
         with atomic_path(out) as tmp:
             rec = open_recording("grasp_affordance_view", out=tmp)
-            note = draw_object(rec, cs.metadata)
-            log_candidates(rec, cs, probability)
-            rec.flush()
-            rec.disconnect()
+            note = _log(rec, cs, probability)
+            close_recording(rec)
         out_text = str(out)
     if note is not None:
         print(f"grasp-affordance view: object not drawn: {note}", file=sys.stderr)
     colour = "learned initiation probability" if probability is not None else "moving (green) / fixed (red)"
     print(f"{len(cs)} starts, {cs.n_grasps} grasps, coloured by {colour} -> {out_text}")
     return 0
+
+
+def _log(rec: rr.RecordingStream, cs: CandidateSet, probability: NDArray[np.float64] | None) -> str | None:
+    """Log the object (when it can be rebuilt) and the candidates; return why the object is missing, if it is."""
+    from grasp_affordance.viz import ObjectLogger, rebuild_object
+
+    note = None
+    try:
+        ObjectLogger(rec, rebuild_object(cs.metadata))
+    except InputError as exc:
+        note = str(exc)
+    log_candidates(rec, cs, probability)
+    return note

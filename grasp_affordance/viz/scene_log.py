@@ -3,13 +3,13 @@
 Everything is in the tasks' world frame (z up, Panda base at (-0.56, 0, 0.912)). The arm is drawn from the
 visual meshes of robosuite's Panda MJCF, posed by MuJoCo's forward kinematics: each body is an entity with a
 (possibly time-varying) transform and its meshes are static children, so a pose costs one transform per
-body. Used by ``view`` (a candidate set on a "start" timeline) and reusable by live training views.
+body. Used by ``view`` (a candidate set on a "start" timeline) and by the training recording (rollouts on an
+"env_step" timeline, fingers as they moved).
 """
 
 from __future__ import annotations
 
 from collections.abc import Sequence
-from pathlib import Path
 
 import mujoco
 import numpy as np
@@ -21,34 +21,14 @@ from grasp_affordance.grasps.hand import load_panda_hand
 from grasp_affordance.models.geometry import GeomMesh
 from grasp_affordance.models.robot import ARM_JOINT_NAMES, BASE_POS_WORLD, FINGER_JOINT_NAMES, FINGER_OPEN_M
 from grasp_affordance.models.se3 import FloatArray
+from grasp_affordance.viz.recording import WORLD
 
-WORLD = "world"
-"""Root entity of every logged scene."""
 MOVING_RGB = (40, 180, 80)
 """Marker colour of grasps on the moving part."""
 FIXED_RGB = (200, 60, 50)
 """Marker colour of grasps on fixed geoms."""
 _MID_RGB = (230, 200, 40)
 _KIND_RGBA = {"object": (190, 160, 110, 255), "table": (170, 170, 160, 255)}
-
-
-def open_recording(
-    application_id: str, out: str | Path | None = None, spawn: bool = False
-) -> rr.RecordingStream:
-    """A recording that streams to ``out`` (an ``.rrd`` file) or to a spawned viewer; exactly one of the two."""
-    if (out is None) == (not spawn):
-        raise InputError("give exactly one of an output .rrd file or spawn=True")
-    rec = rr.RecordingStream(application_id)
-    if out is not None:
-        path = Path(out)
-        if path.suffix != ".rrd":
-            raise InputError(f"rerun recordings end in .rrd, got {str(path)!r}")
-        path.parent.mkdir(parents=True, exist_ok=True)
-        rec.save(path)
-    else:
-        rec.spawn()
-    rec.log(WORLD, rr.ViewCoordinates.RIGHT_HAND_Z_UP, static=True)
-    return rec
 
 
 def log_meshes(rec: rr.RecordingStream, meshes: Sequence[GeomMesh], root: str = f"{WORLD}/scene") -> None:
@@ -119,7 +99,7 @@ def log_points(
 
 
 class ArmLogger:
-    """The Panda's visual link meshes as rerun entities, posed per arm configuration (fingers open)."""
+    """The Panda's visual link meshes as rerun entities, posed per arm configuration and finger opening."""
 
     def __init__(self, rec: rr.RecordingStream, root: str = f"{WORLD}/robot") -> None:
         from grasp_affordance.models.robot import panda_mjcf
@@ -129,8 +109,7 @@ class ArmLogger:
         self.data = mujoco.MjData(self.model)
         m = self.model
         self._arm = [m.jnt_qposadr[m.joint(n).id] for n in ARM_JOINT_NAMES]
-        fingers = [m.jnt_qposadr[m.joint(n).id] for n in FINGER_JOINT_NAMES]
-        self.data.qpos[fingers] = (FINGER_OPEN_M, -FINGER_OPEN_M)
+        self._fingers = [m.jnt_qposadr[m.joint(n).id] for n in FINGER_JOINT_NAMES]
         visual = [
             g
             for g in range(m.ngeom)
@@ -162,30 +141,40 @@ class ArmLogger:
             static=True,
         )
 
-    def body_poses(self, qpos: ArrayLike) -> tuple[FloatArray, FloatArray]:
-        """World positions (N, B, 3) and rotations (N, B, 3, 3) of the drawn bodies at arm configurations (N, 7)."""
+    def body_poses(
+        self, qpos: ArrayLike, finger_qpos_m: ArrayLike | None = None
+    ) -> tuple[FloatArray, FloatArray]:
+        """World positions (N, B, 3) and rotations (N, B, 3, 3) of the drawn bodies at arm configurations (N, 7)
+        [rad] and finger joint positions (N, 2) [m] (left opens towards +, right towards −; open when None)."""
         Q = np.asarray(qpos, dtype=np.float64).reshape(-1, len(self._arm))
-        if not np.all(np.isfinite(Q)):
-            raise InputError("arm configurations must be finite joint angles [rad]")
+        if finger_qpos_m is None:
+            F = np.tile((FINGER_OPEN_M, -FINGER_OPEN_M), (len(Q), 1))
+        else:
+            F = np.asarray(finger_qpos_m, dtype=np.float64).reshape(-1, len(self._fingers))
+            if len(F) != len(Q):
+                raise InputError(f"got {len(Q)} arm configurations but {len(F)} finger positions")
+        if not (np.all(np.isfinite(Q)) and np.all(np.isfinite(F))):
+            raise InputError("arm configurations [rad] and finger positions [m] must be finite")
         pos = np.empty((len(Q), len(self.bodies), 3))
         rot = np.empty((len(Q), len(self.bodies), 3, 3))
-        for i, q in enumerate(Q):
+        for i, (q, f) in enumerate(zip(Q, F, strict=True)):
             self.data.qpos[self._arm] = q
+            self.data.qpos[self._fingers] = f
             mujoco.mj_kinematics(self.model, self.data)
             pos[i] = self.data.xpos[self.bodies]
             rot[i] = self.data.xmat[self.bodies].reshape(-1, 3, 3)
         return pos, rot
 
-    def log(self, qpos: ArrayLike) -> None:
-        """Pose the arm at one configuration (7,) [rad] at the recording's current time."""
-        pos, rot = self.body_poses(qpos)
-        for b, body in enumerate(self.bodies):
-            self.rec.log(self._body_path(body), rr.Transform3D(translation=pos[0, b], mat3x3=rot[0, b]))
-
-    def log_timeline(self, qpos: ArrayLike, timeline: str = "start", first_step: int = 0) -> None:
-        """Pose the arm at configurations (N, 7) [rad] at steps ``first_step`` .. ``first_step + N − 1`` of the
-        sequence ``timeline``."""
-        pos, rot = self.body_poses(qpos)
+    def log_timeline(
+        self,
+        qpos: ArrayLike,
+        timeline: str = "start",
+        first_step: int = 0,
+        finger_qpos_m: ArrayLike | None = None,
+    ) -> None:
+        """Pose the arm at configurations (N, 7) [rad] with fingers at (N, 2) [m] (open when None) at steps
+        ``first_step`` .. ``first_step + N − 1`` of the sequence ``timeline``."""
+        pos, rot = self.body_poses(qpos, finger_qpos_m)
         steps = rr.TimeColumn(timeline, sequence=first_step + np.arange(len(pos)))
         for b, body in enumerate(self.bodies):
             self.rec.send_columns(
@@ -198,13 +187,11 @@ class ArmLogger:
 __all__ = [
     "FIXED_RGB",
     "MOVING_RGB",
-    "WORLD",
     "ArmLogger",
     "gripper_strips",
     "log_grasps",
     "log_meshes",
     "log_points",
     "moving_colors",
-    "open_recording",
     "probability_colors",
 ]
