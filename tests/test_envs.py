@@ -23,6 +23,7 @@ from grasp_affordance.envs import (
     EnvConfig,
     ManipulationTaskEnv,
     ObservationReader,
+    agent_steps,
     arm_qpos_from_obs,
     symlog,
     tip_forces_newton,
@@ -209,6 +210,20 @@ def test_horizon_counts_pregrasp_steps_and_truncates(candidates: dict[str, Candi
     flags = [env.step(zero_action())[2:4] for _ in range(3)]
     assert flags == [(False, False), (False, False), (False, True)]
     env.close()
+
+
+def test_spec_holds_the_horizon_in_agent_steps(envs: dict[str, gymnasium.Env[Any, Any]]) -> None:
+    assert agent_steps(EnvConfig()) == 240  # the paper's 250-step horizon less the 10 pregrasp steps
+    for env_id in ENV_IDS.values():
+        assert gymnasium.spec(env_id).max_episode_steps == 240
+    env = envs["door"]
+    assert env.spec is not None and env.spec.max_episode_steps == 240
+    env.reset(options={"start": HOME_START})
+    flags = [env.step(zero_action())[2:4] for _ in range(240)]
+    assert flags[-1] == (False, True) and set(flags[:-1]) == {(False, False)}
+    # The env itself ends the episode there too (TimeLimit alone would let a further step through).
+    with pytest.raises(InputError, match="reset"):
+        env.unwrapped.step(zero_action())
 
 
 def test_reset_keeps_the_compiled_model(envs: dict[str, gymnasium.Env[Any, Any]]) -> None:

@@ -4,7 +4,9 @@
 is given): the arm is put at ``candidates.qpos[i]`` with open fingers and the 10 pregrasp steps close the
 gripper. Observations are the 51-D vectors of ``grasp_affordance.envs.observation``; actions are 13-D in
 [-1, 1] (``grasp_affordance.envs.controller``). An episode terminates on success or when an arm joint comes
-within 0.1 rad of a limit (a failure), and is truncated at the 250-step horizon (pregrasp steps included).
+within 0.1 rad of a limit (a failure), and is truncated at the 250-step horizon (pregrasp steps included):
+240 ``step`` calls, the registered ids' ``spec.max_episode_steps``. With a ``config`` of another horizon, pass
+``gym.make(..., max_episode_steps=agent_steps(config))`` so that gymnasium's TimeLimit agrees.
 ``info`` carries ``start``, ``success`` (also as ``is_success``, which SB3 and gymnasium-robotics read),
 ``object_qpos`` and ``joint_limit_hit``. ``step`` outside an episode raises :class:`EpisodeOverError`, a
 ``gymnasium.error.ResetNeeded``.

@@ -42,15 +42,25 @@ def default_candidates_path(task: str) -> Path:
     return Path(grasp_affordance.__file__).resolve().parents[1] / "candidates" / f"{task}.npz"
 
 
+def agent_steps(config: EnvConfig) -> int:
+    """``step`` calls in a full episode of ``config``: its horizon less the pregrasp steps ``reset`` runs."""
+    return config.horizon - config.pregrasp_steps
+
+
 def register_envs() -> None:
-    """Register the three gymnasium ids (idempotent)."""
+    """Register the three gymnasium ids (idempotent), each with the paper's horizon in ``max_episode_steps``."""
     for task, env_id in ENV_IDS.items():
         if env_id not in gymnasium.registry:
-            # No TimeLimit wrapper: the env truncates at its own horizon, which counts the pregrasp steps. No
-            # passive env checker by default: after a refused first reset (a bad start index) it fails every
-            # later step with a TypeError of its own; the tests run gymnasium's full check_env instead.
+            # The env truncates at its own horizon; the spec says the same for the tools that read it (SB3,
+            # gymnasium's TimeLimit, which gym.make adds and which then truncates on the same step). No passive
+            # env checker by default: after a refused first reset (a bad start index) it fails every later step
+            # with a TypeError of its own; the tests run gymnasium's full check_env instead.
             gymnasium.register(
-                id=env_id, entry_point=_ENTRY_POINT, kwargs={"task": task}, disable_env_checker=True
+                id=env_id,
+                entry_point=_ENTRY_POINT,
+                kwargs={"task": task},
+                max_episode_steps=agent_steps(EnvConfig()),
+                disable_env_checker=True,
             )
 
 
@@ -59,6 +69,7 @@ __all__ = [
     "TASK_ENVS",
     "TASK_NAMES",
     "TaskEnvFactory",
+    "agent_steps",
     "default_candidates_path",
     "register_envs",
     "task_env_class",

@@ -54,7 +54,12 @@ def make_env(config: TrainConfig, candidates: CandidateSet | None = None) -> gym
         env_config = envs.EnvConfig(reward=config.reward, horizon=horizon)
     except InputError as exc:
         raise InputError(f"max_episode_steps {horizon} does not fit the task: {exc}") from None
-    return gym.make(envs.ENV_IDS[config.task], candidates=candidates, config=env_config)
+    return gym.make(
+        envs.ENV_IDS[config.task],
+        max_episode_steps=envs.agent_steps(env_config),  # gymnasium's TimeLimit at the run's horizon
+        candidates=candidates,
+        config=env_config,
+    )
 
 
 @dataclass(frozen=True)
