@@ -138,6 +138,44 @@ def test_bilinear_resize_keeps_constants_and_linear_ramps() -> None:
     np.testing.assert_allclose(out[:, 1, 2], 2 * (np.arange(8) * 2 + 0.5))
 
 
+def _centre_aligned_bilinear(image: np.ndarray, height: int, width: int) -> np.ndarray:
+    """The hand-written resize FourRooms images were made with before OpenCV's: centre-aligned, edges clipped."""
+
+    def axis(n_in: int, n_out: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        src = np.clip((np.arange(n_out) + 0.5) * (n_in / n_out) - 0.5, 0.0, n_in - 1.0)
+        lo = np.floor(src).astype(np.int64)
+        return lo, np.minimum(lo + 1, n_in - 1), src - lo
+
+    img = np.asarray(image, dtype=np.float64)
+    y0, y1, wy = axis(img.shape[0], height)
+    x0, x1, wx = axis(img.shape[1], width)
+    wy_, wx_ = wy.reshape((-1,) + (1,) * (img.ndim - 1)), wx.reshape((-1,) + (1,) * (img.ndim - 2))
+    top = img[y0][:, x0] * (1 - wx_) + img[y0][:, x1] * wx_
+    bottom = img[y1][:, x0] * (1 - wx_) + img[y1][:, x1] * wx_
+    return top * (1 - wy_) + bottom * wy_
+
+
+def test_opencv_resize_equals_the_former_hand_written_one() -> None:
+    rng = np.random.default_rng(0)
+    for shape, size in (((152, 152, 3), (84, 84)), ((7, 9), (3, 5)), ((16, 4, 3), (40, 2))):
+        image = rng.integers(0, 256, shape).astype(np.uint8)
+        np.testing.assert_allclose(
+            resize_bilinear(image, *size), _centre_aligned_bilinear(image, *size), atol=1e-9
+        )
+
+
+def test_observations_are_those_of_the_former_resize(domain: FourRoomsDomain) -> None:
+    env = make_minigrid_env()
+    env.reset(seed=domain.layout.seed)  # type: ignore[attr-defined]
+    for x, y in domain.layout.free_cells(True)[::40]:
+        env.agent_pos, env.agent_dir = (int(x), int(y)), int(x + y) % 4  # type: ignore[attr-defined]
+        frame = env.get_frame(highlight=True, tile_size=8)  # type: ignore[attr-defined]
+        former = np.clip(np.rint(_centre_aligned_bilinear(frame, 84, 84).mean(axis=2)), 0, 255).astype(
+            np.uint8
+        )
+        np.testing.assert_array_equal(to_observation(frame), former)
+
+
 def test_symbolic_encodings_and_input_errors(domain: FourRoomsDomain) -> None:
     s = domain.start_states()
     assert s.shape == (260, 42) and np.all(s.sum(axis=1) == 3)

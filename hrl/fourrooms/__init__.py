@@ -12,7 +12,7 @@ from hrl.fourrooms.domain import (
 )
 from hrl.fourrooms.layout import DIRECTIONS, OPTION_NAMES, ROOM_CENTRES, FourRoomsLayout, load_layout
 from hrl.fourrooms.oracle import distances_to, shortest_path_actions
-from hrl.fourrooms.render import IMAGE_SIZE, PoseImages, render_table, resize_bilinear, to_observation
+from hrl.fourrooms.render import IMAGE_SIZE, PoseImages, resize_bilinear, to_observation
 
 __all__ = [
     "DIRECTIONS",
@@ -30,7 +30,6 @@ __all__ = [
     "PoseImages",
     "distances_to",
     "load_layout",
-    "render_table",
     "resize_bilinear",
     "shortest_path_actions",
     "step_poses",

@@ -16,25 +16,14 @@ IMAGE_SIZE = 84
 """Side of the observation image [pixels]."""
 
 
-def _axis_weights(n_in: int, n_out: int) -> tuple[NDArray[np.int64], NDArray[np.int64], NDArray[np.float64]]:
-    # Pixel centres are aligned (half-pixel offsets), as OpenCV's INTER_LINEAR does.
-    src = (np.arange(n_out) + 0.5) * (n_in / n_out) - 0.5
-    src = np.clip(src, 0.0, n_in - 1.0)
-    lo = np.floor(src).astype(np.int64)
-    hi = np.minimum(lo + 1, n_in - 1)
-    return lo, hi, src - lo
-
-
 def resize_bilinear(image: NDArray[np.generic], height: int, width: int) -> NDArray[np.float64]:
-    """Bilinear resize of ``(H, W[, C])`` to ``(height, width[, C])`` as floats."""
+    """Bilinear resize of ``(H, W[, C])`` to ``(height, width[, C])`` as floats (OpenCV's ``INTER_LINEAR``:
+    pixel centres aligned, edges replicated)."""
+    import cv2  # robosuite's dependency already; imported here so that symbolic FourRooms runs never load it
+
+    # On floats OpenCV interpolates exactly; on uint8 it would round its weights to 11 bits.
     img = np.asarray(image, dtype=np.float64)
-    y0, y1, wy = _axis_weights(img.shape[0], height)
-    x0, x1, wx = _axis_weights(img.shape[1], width)
-    wy_ = wy.reshape((-1,) + (1,) * (img.ndim - 1))
-    wx_ = wx.reshape((-1,) + (1,) * (img.ndim - 2))
-    top = img[y0][:, x0] * (1 - wx_) + img[y0][:, x1] * wx_
-    bottom = img[y1][:, x0] * (1 - wx_) + img[y1][:, x1] * wx_
-    return np.asarray(top * (1 - wy_) + bottom * wy_)
+    return np.asarray(cv2.resize(img, (width, height), interpolation=cv2.INTER_LINEAR), dtype=np.float64)
 
 
 def to_observation(rgb: NDArray[np.uint8]) -> NDArray[np.uint8]:
@@ -80,16 +69,4 @@ class PoseImages:
         return self.table[cells[:, 1], cells[:, 0], dirs]
 
 
-def render_table(layout: FourRoomsLayout, keep_goal_tile: bool, tile_size: int = 8) -> NDArray[np.uint8]:
-    """The observation of every agent pose, ``(height, width, 4, 84, 84)`` indexed ``[y, x, direction]``.
-
-    Wall cells (and the Goal tile when kept) hold black images (the agent never stands there).
-    """
-    images = PoseImages(layout, keep_goal_tile, tile_size)
-    cells = layout.free_cells(keep_goal_tile)
-    for d in range(4):
-        images(cells, np.full(len(cells), d, dtype=np.int64))
-    return images.table
-
-
-__all__ = ["IMAGE_SIZE", "PoseImages", "render_table", "resize_bilinear", "to_observation"]
+__all__ = ["IMAGE_SIZE", "PoseImages", "resize_bilinear", "to_observation"]
