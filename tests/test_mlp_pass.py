@@ -8,10 +8,10 @@ from torch import nn
 
 from grasp_affordance.errors import InputError
 from grasp_affordance.learning import (
+    CriticEnsemble,
     FlattenEncoder,
     MLPPass,
     StackedMLP,
-    TwinCritic,
     adam_step,
     flatten_parameters,
     make_adam,
@@ -96,7 +96,7 @@ def test_pass_contracts() -> None:
 
 def test_flat_parameters_are_shared_with_the_module() -> None:
     with seeded_torch(2):
-        critic = TwinCritic(FlattenEncoder((3,)), act_dim=1, hidden=(6,))
+        critic = CriticEnsemble(FlattenEncoder((3,)), act_dim=1, hidden=(6,))
     obs, act = torch.randn(5, 3), torch.randn(5, 1)
     before = critic(obs, act).detach()
     state = {k: v.clone() for k, v in critic.state_dict().items()}

@@ -15,12 +15,12 @@ from grasp_affordance.errors import InputError
 from grasp_affordance.learning import (
     TD3,
     Batch,
+    CriticEnsemble,
     EncoderConfig,
     FlattenEncoder,
     ReplayBuffer,
     StackedMLP,
     TD3Config,
-    TwinCritic,
     make_adam,
     make_encoder,
     seeded_torch,
@@ -55,7 +55,7 @@ def test_stacked_mlp_member_equals_its_own_mlp() -> None:
 
 def test_twin_critics_are_independent_and_take_actions() -> None:
     with seeded_torch(1):
-        critic = TwinCritic(FlattenEncoder((4,)), act_dim=2, hidden=(8,), n_critics=2)
+        critic = CriticEnsemble(FlattenEncoder((4,)), act_dim=2, hidden=(8,), n_critics=2)
     obs, act = torch.randn(5, 4), torch.randn(5, 2)
     q = critic(obs, act)
     assert q.shape == (2, 5, 1)

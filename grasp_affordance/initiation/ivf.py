@@ -28,8 +28,8 @@ from grasp_affordance.initiation.bonus import Bonus
 from grasp_affordance.initiation.scored import ThresholdedLearner
 from grasp_affordance.learning.adam import make_adam
 from grasp_affordance.learning.networks import (
+    CriticEnsemble,
     EncoderConfig,
-    TwinCritic,
     as_tensor,
     make_encoder,
     seeded_torch,
@@ -176,8 +176,10 @@ class InitiationValueFunction(ThresholdedLearner):
         n_out = action.dim if action.discrete else 1
         with seeded_torch(seed):
             encoder = make_encoder(self.cfg.encoder, self.obs_shape, self.goal_shape)
-            self.q = TwinCritic(encoder, act_in, self.cfg.hidden, self.cfg.n_critics, n_out).to(self.device)
-            self.q_target = TwinCritic(
+            self.q = CriticEnsemble(encoder, act_in, self.cfg.hidden, self.cfg.n_critics, n_out).to(
+                self.device
+            )
+            self.q_target = CriticEnsemble(
                 make_encoder(self.cfg.encoder, self.obs_shape, self.goal_shape),
                 act_in,
                 self.cfg.hidden,
@@ -235,7 +237,7 @@ class InitiationValueFunction(ThresholdedLearner):
             total += self._step()
         return {"ivf_updates": float(n), "ivf_loss": float(total) / n}
 
-    def _values(self, net: TwinCritic, obs: Tensor, goals: Tensor | None) -> Tensor:
+    def _values(self, net: CriticEnsemble, obs: Tensor, goals: Tensor | None) -> Tensor:
         """``min_k Q_k(s, π(s))`` ``(B,)`` from ``net``."""
         if self.action.discrete:
             q = torch.sigmoid(net(obs, None, goals))
@@ -272,7 +274,7 @@ class InitiationValueFunction(ThresholdedLearner):
         return loss.detach()
 
     def _evaluate(
-        self, net: TwinCritic, states: NDArray[Any], goals: NDArray[Any] | None
+        self, net: CriticEnsemble, states: NDArray[Any], goals: NDArray[Any] | None
     ) -> NDArray[np.float64]:
         states = np.asarray(states)
         if states.shape[1:] != self.obs_shape:

@@ -217,8 +217,9 @@ class StackedMLP(nn.Module):
         return h
 
 
-class TwinCritic(nn.Module):
-    """``n_critics`` Q-functions (two for TD3) sharing one encoder and computed in one batched pass.
+class CriticEnsemble(nn.Module):
+    """``n_critics`` Q-functions sharing one encoder and computed in one batched pass: TD3's twin critics, the
+    IVF's single one (the name says "ensemble", not "twin", because the IVF holds one).
 
     With ``act_dim > 0`` the action is appended to the features and each critic has ``n_outputs`` (usually one)
     outputs; with ``act_dim = 0`` (discrete actions) each critic outputs one value per action.
@@ -280,6 +281,7 @@ def as_tensor(array: np.ndarray, device: torch.device | str = "cpu") -> Tensor:
 __all__ = [
     "ENCODER_KINDS",
     "Actor",
+    "CriticEnsemble",
     "Encoder",
     "EncoderConfig",
     "EncoderKind",
@@ -287,7 +289,6 @@ __all__ = [
     "MLPEncoder",
     "NatureCNNEncoder",
     "StackedMLP",
-    "TwinCritic",
     "as_tensor",
     "make_encoder",
     "mlp",

@@ -28,7 +28,7 @@ from grasp_affordance.errors import InputError
 from grasp_affordance.learning.adam import adam_step, make_adam
 from grasp_affordance.learning.flat_params import flatten_parameters
 from grasp_affordance.learning.mlp_pass import MLPPass
-from grasp_affordance.learning.networks import Actor, FlattenEncoder, TwinCritic, seeded_torch
+from grasp_affordance.learning.networks import Actor, CriticEnsemble, FlattenEncoder, seeded_torch
 from grasp_affordance.learning.replay import Batch, ReplayBuffer
 
 
@@ -165,7 +165,7 @@ class TD3:
             self.actor = Actor(
                 FlattenEncoder((obs_dim,), goal_shape), act_dim, self.cfg.hidden, self.cfg.max_action
             )
-            self.critic = TwinCritic(
+            self.critic = CriticEnsemble(
                 FlattenEncoder((obs_dim,), goal_shape), act_dim, self.cfg.hidden, n_critics=2
             )
         self.actor.to(self.device)
