@@ -26,8 +26,6 @@ from grasp_affordance.runs.evaluation import (
     Evaluation,
     StepCallback,
     evaluate,
-    load_candidates,
-    make_env,
     run_episode,
 )
 from grasp_affordance.runs.hooks import EpisodeEvent, EvaluationEvent, HookList, RolloutEvent, TrainHooks
@@ -63,6 +61,7 @@ from grasp_affordance.runs.runner import (
     train_job,
 )
 from grasp_affordance.runs.sweep import RunFunction, SweepConfig, SweepJob, SweepOutcome, run_sweep
+from grasp_affordance.runs.task_env import load_candidates, make_env
 
 __all__ = [
     "CHECKPOINT_DIR",

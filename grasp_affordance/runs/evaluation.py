@@ -1,4 +1,4 @@
-"""The task env: building it for a run, rolling a policy out from a start state, and Appendix D's evaluation.
+"""Rolling a policy out from a start state of the task env, and Appendix D's evaluation.
 
 Evaluation resets the task to each evaluated start, records the learner's initiation decision there, runs the
 greedy policy once and compares: accuracy is the agreement of decision and outcome, the true initiation-set
@@ -10,8 +10,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
-from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -20,10 +19,6 @@ from numpy.typing import NDArray
 from grasp_affordance.errors import InputError
 from grasp_affordance.initiation import InitiationLearner
 from grasp_affordance.learning import Trajectory
-from grasp_affordance.runs.config import TrainConfig
-
-if TYPE_CHECKING:
-    from grasp_affordance.grasps.candidates import CandidateSet
 
 ActionFunction = Callable[[NDArray[np.float32]], NDArray[np.float32]]
 """What acts in a rollout: observation ``(D,)`` → action ``(A,)`` in ``[-1, 1]`` (``initiation.Policy`` is the
@@ -31,35 +26,6 @@ batched torch policy an IVF evaluates)."""
 
 StepCallback = Callable[[NDArray[np.float32], NDArray[np.float32], float, NDArray[np.float32], bool], None]
 """Called after every step with ``(obs, action, reward, next_obs, terminated)``, e.g. to train on the fly."""
-
-
-def load_candidates(config: TrainConfig) -> CandidateSet:
-    """The start states of ``config``: its candidate file, or the task's shipped one."""
-    # Imported here, not at the top: robosuite and the grasp pipeline are slow to load, and the hrl runners
-    # import this package without ever building a manipulation env.
-    from grasp_affordance.envs import default_candidates_path
-    from grasp_affordance.grasps.candidates import CandidateSet
-
-    path = Path(config.candidates) if config.candidates else default_candidates_path(config.task)
-    return CandidateSet.load(path)
-
-
-def make_env(config: TrainConfig, candidates: CandidateSet | None = None) -> gym.Env[Any, Any]:
-    """The task env of ``config`` with its reward and horizon, on ``candidates`` (default: the config's)."""
-    import grasp_affordance.envs as envs
-
-    candidates = candidates if candidates is not None else load_candidates(config)
-    horizon = config.max_episode_steps if config.max_episode_steps is not None else envs.EnvConfig().horizon
-    try:
-        env_config = envs.EnvConfig(reward=config.reward, horizon=horizon)
-    except InputError as exc:
-        raise InputError(f"max_episode_steps {horizon} does not fit the task: {exc}") from None
-    return gym.make(
-        envs.ENV_IDS[config.task],
-        max_episode_steps=envs.agent_steps(env_config),  # gymnasium's TimeLimit at the run's horizon
-        candidates=candidates,
-        config=env_config,
-    )
 
 
 @dataclass(frozen=True)
@@ -182,7 +148,5 @@ __all__ = [
     "Evaluation",
     "StepCallback",
     "evaluate",
-    "load_candidates",
-    "make_env",
     "run_episode",
 ]

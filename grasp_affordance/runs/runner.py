@@ -43,7 +43,7 @@ from grasp_affordance.runs.checkpoint import (
     save_checkpoint,
 )
 from grasp_affordance.runs.config import TrainConfig, config_from_dict, config_to_dict
-from grasp_affordance.runs.evaluation import Evaluation, evaluate, load_candidates, make_env, run_episode
+from grasp_affordance.runs.evaluation import Evaluation, evaluate, run_episode
 from grasp_affordance.runs.hooks import EpisodeEvent, EvaluationEvent, HookList, RolloutEvent, TrainHooks
 from grasp_affordance.runs.loop import run_episodes
 from grasp_affordance.runs.rundir import CONFIG_FILE, RunDir
@@ -51,6 +51,7 @@ from grasp_affordance.runs.start_cache import (
     cached_start_observations,
     start_observations_key,
 )
+from grasp_affordance.runs.task_env import load_candidates, make_env
 from grasp_affordance.runs.updates import Updates, make_updates
 from grasp_affordance.worker_process import WorkerProcess
 
