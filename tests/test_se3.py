@@ -47,6 +47,9 @@ def test_pose_error_and_angle() -> None:
     assert np.isclose(pos, 0.5)
     assert np.isclose(rot, 0.25)
     assert np.isclose(rotation_angle(rotation_about([0, 1, 0], np.pi)), np.pi)
+    # IK residuals are tiny rotations: the angle stays exact there (bench ik reports them through pose_error).
+    for angle in (1e-10, 1e-7, 3.0):
+        assert rotation_angle(rotation_about([0.3, -1, 2], angle)) == pytest.approx(angle, rel=1e-9)
 
 
 def test_bad_quaternion_raises() -> None:

@@ -20,7 +20,7 @@ import pinocchio as pin
 
 from grasp_affordance.errors import InputError
 from grasp_affordance.kinematics import IKConfig, PandaKinematics, solve_ik
-from grasp_affordance.models.se3 import FloatArray
+from grasp_affordance.models.se3 import FloatArray, pose_error
 
 
 @dataclass(frozen=True)
@@ -107,11 +107,6 @@ def _stats(
     )
 
 
-def _pose_errors(T_a: FloatArray, T_b: FloatArray) -> tuple[float, float]:
-    pos = float(np.linalg.norm(T_a[:3, 3] - T_b[:3, 3]))
-    return pos, float(np.linalg.norm(pin.log3(T_a[:3, :3].T @ T_b[:3, :3])))
-
-
 def ikpy_chain(kin: PandaKinematics, margin_rad: float) -> Any:
     """An ikpy Chain (base frame → grip frame) from Pinocchio's joint placements; bounds shrunk by the margin."""
     try:
@@ -156,7 +151,7 @@ def _ikpy_solve(
             sol = chain.inverse_kinematics_frame(
                 T_base_target, initial_position=np.r_[0.0, rng.uniform(lo, hi), 0.0], orientation_mode="all"
             )
-        pos, rot = _pose_errors(chain.forward_kinematics(sol), T_base_target)
+        pos, rot = (float(e) for e in pose_error(chain.forward_kinematics(sol), T_base_target))
         if pos < cfg.pos_tol_m and rot < cfg.rot_tol_rad:
             return True, pos, rot, n
         if pos + rot < sum(best):

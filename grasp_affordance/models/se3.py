@@ -82,8 +82,13 @@ def rotation_about(axis: ArrayLike, angle_rad: float) -> FloatArray:
 def rotation_angle(R: ArrayLike) -> FloatArray:
     """Angle [rad] of rotation matrices (..., 3, 3), in [0, pi]."""
     m = np.asarray(R, dtype=np.float64)
+    # atan2 of sine and cosine rather than arccos of the cosine alone: exact to rounding at small angles too
+    # (arccos cannot resolve angles below about 1e-8 rad, the scale of IK residuals).
     c = (np.trace(m, axis1=-2, axis2=-1) - 1.0) / 2.0
-    return np.arccos(np.clip(c, -1.0, 1.0))
+    axis = np.stack(
+        [m[..., 2, 1] - m[..., 1, 2], m[..., 0, 2] - m[..., 2, 0], m[..., 1, 0] - m[..., 0, 1]], -1
+    )
+    return np.arctan2(np.linalg.norm(axis, axis=-1) / 2.0, c)
 
 
 def pose_error(T_a: ArrayLike, T_b: ArrayLike) -> tuple[FloatArray, FloatArray]:
