@@ -20,13 +20,11 @@ from numpy.typing import NDArray
 
 from grasp_affordance.atomic import atomic_path
 from grasp_affordance.errors import InputError
-from grasp_affordance.models.robot import ARM_JOINT_LIMITS_RAD
+from grasp_affordance.models.robot import ARM_JOINT_LIMITS_RAD, N_ARM_JOINTS
 from grasp_affordance.paths import existing_file
 
 FORMAT_VERSION = 1
 """Bumped whenever a required array or metadata key changes meaning."""
-
-ARM_DOF = 7
 
 
 @dataclass(frozen=True)
@@ -139,7 +137,7 @@ class CandidateSet:
 
 # name -> (dtype, per-row shape)
 _SPEC: dict[str, tuple[Any, tuple[int, ...]]] = {
-    "qpos": (np.float64, (ARM_DOF,)),
+    "qpos": (np.float64, (N_ARM_JOINTS,)),
     "T_world_grasp": (np.float64, (4, 4)),
     "grasp_index": (np.int64, ()),
     "on_moving_part": (np.bool_, ()),

@@ -4,7 +4,6 @@ from grasp_affordance.kinematics.collision import CollisionChecker
 from grasp_affordance.kinematics.ik import IKConfig, IKResult, diverse_solutions, joint_distance_rad, solve_ik
 from grasp_affordance.kinematics.model import (
     MAX_FINGER_OPEN_M,
-    N_ARM_JOINTS,
     PandaKinematics,
     as_config,
     as_pose,
@@ -12,7 +11,6 @@ from grasp_affordance.kinematics.model import (
 
 __all__ = [
     "MAX_FINGER_OPEN_M",
-    "N_ARM_JOINTS",
     "CollisionChecker",
     "IKConfig",
     "IKResult",

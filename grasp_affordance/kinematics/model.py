@@ -15,13 +15,12 @@ from grasp_affordance.models.robot import (
     FINGER_JOINT_NAMES,
     FINGER_OPEN_M,
     GRIP_FRAME,
+    N_ARM_JOINTS,
     T_WORLD_BASE,
     write_panda_mjcf,
 )
 from grasp_affordance.models.se3 import FloatArray, invert
 
-N_ARM_JOINTS = 7
-"""Number of actuated arm joints; every configuration ``q`` here has shape (7,)."""
 MAX_FINGER_OPEN_M = 0.05
 """Largest finger opening [m] accepted: the paper checks collisions with the fingers at 0.05, past the 0.04 limit."""
 
@@ -135,4 +134,4 @@ class PandaKinematics:
         return rng.uniform(lo, hi, size=(n, N_ARM_JOINTS))
 
 
-__all__ = ["MAX_FINGER_OPEN_M", "N_ARM_JOINTS", "PandaKinematics", "as_config", "as_pose"]
+__all__ = ["MAX_FINGER_OPEN_M", "PandaKinematics", "as_config", "as_pose"]

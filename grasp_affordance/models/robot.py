@@ -30,6 +30,8 @@ T_WORLD_BASE: FloatArray = make_pose(BASE_POS_WORLD)
 
 ARM_JOINT_NAMES: tuple[str, ...] = tuple(f"robot0_joint{i}" for i in range(1, 8))
 """The seven revolute arm joints, base to wrist."""
+N_ARM_JOINTS = len(ARM_JOINT_NAMES)
+"""Number of actuated arm joints; every arm configuration ``q`` has shape (7,)."""
 FINGER_JOINT_NAMES: tuple[str, str] = ("gripper0_finger_joint1", "gripper0_finger_joint2")
 """The two finger slides; joint1 opens towards +, joint2 towards -."""
 ARM_JOINT_LIMITS_RAD: FloatArray = np.array(
@@ -100,6 +102,7 @@ __all__ = [
     "GRIP_FRAME",
     "GRIP_SITE",
     "INIT_QPOS",
+    "N_ARM_JOINTS",
     "T_WORLD_BASE",
     "panda_mjcf",
     "write_panda_mjcf",
