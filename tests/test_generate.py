@@ -12,7 +12,13 @@ import trimesh
 from grasp_affordance.errors import InputError, UnreachableError
 from grasp_affordance.grasps.candidates import CandidateSet
 from grasp_affordance.grasps.cloud_object import ArmPointCheck, PointCloudObject
-from grasp_affordance.grasps.generate import CandidateConfig, _reach_m, generate_candidates
+from grasp_affordance.grasps.generate import (
+    CandidateConfig,
+    GenerationStats,
+    _ArmChecks,
+    _reach_m,
+    generate_candidates,
+)
 from grasp_affordance.grasps.hand import HandCollisionChecker, load_panda_hand
 from grasp_affordance.grasps.sampler import GraspSamplerConfig
 from grasp_affordance.kinematics import CollisionChecker, PandaKinematics, joint_distance_rad
@@ -87,6 +93,21 @@ def test_pregrasp_offset_keeps_the_approach_clear() -> None:
     checker = HandCollisionChecker(load_panda_hand(), [g.mesh for g in lever.collision_meshes()])
     assert not checker.collides(cs.T_world_grasp @ make_pose([0.0, 0.0, -0.05])).any()
     assert not checker.collides(cs.T_world_grasp).any()
+
+
+def test_a_rejected_ik_solution_is_counted_under_the_first_check_it_fails() -> None:
+    q = np.zeros(7)
+    stats = GenerationStats()
+    assert _ArmChecks(lambda q: False, lambda q: False, lambda q: False).accept(q, stats)
+    assert not _ArmChecks(lambda q: True, lambda q: True).accept(q, stats)
+    assert not _ArmChecks(lambda q: False, lambda q: True, lambda q: True).accept(q, stats)
+    assert not _ArmChecks(lambda q: False, cloud_points=lambda q: True).accept(q, stats)
+    counts = (
+        stats.ik_rejected_arm_collision,
+        stats.ik_rejected_mujoco_contact,
+        stats.ik_rejected_cloud_points,
+    )
+    assert counts == (1, 1, 1)
 
 
 def test_reach_bound_holds_for_random_configurations(kin: PandaKinematics) -> None:

@@ -11,6 +11,7 @@ check because a pad resting on the handle at reset already pushes the object bef
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
 import importlib.metadata
 import time
@@ -26,7 +27,7 @@ from scipy.spatial import cKDTree
 from grasp_affordance.errors import InputError, UnreachableError
 from grasp_affordance.grasps.candidates import FORMAT_VERSION, CandidateSet
 from grasp_affordance.grasps.cloud_object import ArmPointCheck, PointCloudObject
-from grasp_affordance.grasps.hand import HandCollisionChecker, load_panda_hand
+from grasp_affordance.grasps.hand import HandCollisionChecker, PandaHand, load_panda_hand
 from grasp_affordance.grasps.pointcloud import sample_grasps_from_points
 from grasp_affordance.grasps.sampler import Grasps, GraspSamplerConfig, sample_grasps
 from grasp_affordance.kinematics import (
@@ -148,79 +149,123 @@ class _Kept:
     solutions: list[IKResult]
 
 
-@dataclass
+@dataclass(frozen=True)
+class _ArmChecks:
+    """The checks a converged IK solution must pass, in order; each rejection is counted under its own name."""
+
+    arm_collision: Callable[[FloatArray], bool]
+    """coal: self, object and table (or only the table for a point cloud)."""
+    mujoco_contact: Callable[[FloatArray], bool] | None = None
+    """MuJoCo's contacts in the full task scene (objects with a model)."""
+    cloud_points: Callable[[FloatArray], bool] | None = None
+    """Cloud points inside an arm link (point clouds)."""
+
+    def accept(self, q: FloatArray, stats: GenerationStats) -> bool:
+        """Whether ``q`` passes every check; the first one it fails is counted in ``stats``."""
+        if self.arm_collision(q):
+            stats.ik_rejected_arm_collision += 1
+            return False
+        if self.mujoco_contact is not None and self.mujoco_contact(q):
+            stats.ik_rejected_mujoco_contact += 1
+            return False
+        if self.cloud_points is not None and self.cloud_points(q):
+            stats.ik_rejected_cloud_points += 1
+            return False
+        return True
+
+
+@dataclass(frozen=True)
 class _Setup:
     """What the search needs from one kind of input."""
 
     sample: Callable[[np.random.Generator], Grasps]
-    arm_checks: list[tuple[str, Callable[[FloatArray], bool]]]
+    """Samples collision-free open-hand grasps."""
+    arm_checks: _ArmChecks
+    """Checks of each converged IK solution."""
     hand_blocked: Callable[[FloatArray], NDArray[np.bool_]] | None
+    """Whether the open hand collides at poses (N, 4, 4); None when there is no pre-grasp check."""
 
 
-def _search(
-    kin: PandaKinematics, setup: _Setup, cfg: CandidateConfig, seed: int, progress: Progress | None
-) -> tuple[list[_Kept], GenerationStats]:
-    """The kept grasps, in the order found, and the run's counts."""
-    sample_rng, order_rng, ik_rng = (np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(3))
-    stats = GenerationStats()
-    shoulder, reach = _reach_m(kin)
+class _Search:
+    """The grasps kept from sampling rounds, in the order found, and the run's counts."""
 
-    def accept(q: FloatArray) -> bool:
-        for reason, collides in setup.arm_checks:
-            if collides(q):
-                setattr(stats, reason, getattr(stats, reason) + 1)
-                return False
-        return True
-
-    kept: list[_Kept] = []
-    offset, before = 0, -1
-    # A round that adds no grasp means fresh seeds on the same surface will not either (e.g. out of reach).
-    while len(kept) < cfg.n_grasps and stats.sampling_rounds < cfg.max_sampling_rounds and len(kept) > before:
-        before = len(kept)
-        grasps = setup.sample(sample_rng)
-        stats.sampling_rounds += 1
-        stats.grasps_sampled += len(grasps)
-        T = grasps.T_world_grasp
-        far = np.linalg.norm(
-            (kin.T_base_world[:3, :3] @ T[:, :3, 3].T).T + kin.T_base_world[:3, 3] - shoulder, axis=1
+    def __init__(
+        self, kin: PandaKinematics, setup: _Setup, cfg: CandidateConfig, seed: int, progress: Progress | None
+    ) -> None:
+        self.kin, self.setup, self.cfg, self.progress = kin, setup, cfg, progress
+        self.sample_rng, self.order_rng, self.ik_rng = (
+            np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(3)
         )
+        self.stats = GenerationStats()
+        self.shoulder, self.reach = _reach_m(kin)
+        self.kept: list[_Kept] = []
+
+    def run(self) -> tuple[list[_Kept], GenerationStats]:
+        offset, before = 0, -1
+        # A round that adds no grasp means fresh seeds on the same surface will not either (e.g. out of reach).
+        while (
+            len(self.kept) < self.cfg.n_grasps
+            and self.stats.sampling_rounds < self.cfg.max_sampling_rounds
+            and len(self.kept) > before
+        ):
+            before = len(self.kept)
+            grasps = self.setup.sample(self.sample_rng)
+            self.stats.sampling_rounds += 1
+            self.stats.grasps_sampled += len(grasps)
+            self._round(grasps, offset)
+            offset += len(grasps)
+        self.stats.grasps_kept = len(self.kept)
+        return self.kept, self.stats
+
+    def _round(self, grasps: Grasps, offset: int) -> None:
+        """Try one sampler output's grasps in a random order until enough are kept."""
+        cfg, stats, T = self.cfg, self.stats, grasps.T_world_grasp
+        far = self._shoulder_distance_m(T) > self.reach
         blocked = np.zeros(len(T), dtype=bool)
-        if setup.hand_blocked is not None and len(T):
-            blocked = setup.hand_blocked(T @ make_pose([0.0, 0.0, -cfg.pregrasp_offset_m]))
+        if self.setup.hand_blocked is not None and len(T):
+            blocked = self.setup.hand_blocked(T @ make_pose([0.0, 0.0, -cfg.pregrasp_offset_m]))
         kept_hands: set[int] = set()
-        for row in order_rng.permutation(len(T)):
-            if cfg.one_grasp_per_hand and int(grasps.hand_index[row]) in kept_hands:
+        for row in self.order_rng.permutation(len(T)):
+            hand = int(grasps.hand_index[row])
+            if cfg.one_grasp_per_hand and hand in kept_hands:
                 stats.skipped_twin += 1
-                continue
-            if far[row] > reach:
+            elif far[row]:
                 stats.rejected_out_of_reach += 1
-                continue
-            if blocked[row]:
+            elif blocked[row]:
                 stats.rejected_pregrasp += 1
-                continue
-            stats.grasps_tried += 1
-            sols = diverse_solutions(
-                kin,
-                T[row],
-                cfg.ik_per_grasp,
-                ik_rng,
-                cfg.ik,
-                cfg.min_separation_rad,
-                accept,
-                cfg.ik_attempts_per_grasp,
-            )
-            if len(sols) == cfg.ik_per_grasp:
-                kept.append(_Kept(grasps, int(row), offset + int(row), sols))
-                kept_hands.add(int(grasps.hand_index[row]))
-            else:
-                stats.rejected_few_solutions += 1
-            if progress is not None:
-                progress(len(kept), stats.grasps_tried)
-            if len(kept) == cfg.n_grasps:
-                break
-        offset += len(T)
-    stats.grasps_kept = len(kept)
-    return kept, stats
+            elif self._try(grasps, int(row), offset):
+                kept_hands.add(hand)
+                if len(self.kept) == cfg.n_grasps:
+                    break
+
+    def _shoulder_distance_m(self, T_world_grasp: FloatArray) -> FloatArray:
+        """Distance [m] from the shoulder to each grasp position (N,)."""
+        T_base_world = self.kin.T_base_world
+        p_base = (T_base_world[:3, :3] @ T_world_grasp[:, :3, 3].T).T + T_base_world[:3, 3]
+        return np.asarray(np.linalg.norm(p_base - self.shoulder, axis=1))
+
+    def _try(self, grasps: Grasps, row: int, offset: int) -> bool:
+        """Run IK for one grasp; keep it (and say so) when it gets ``ik_per_grasp`` accepted solutions."""
+        cfg, stats = self.cfg, self.stats
+        stats.grasps_tried += 1
+        sols = diverse_solutions(
+            self.kin,
+            grasps.T_world_grasp[row],
+            cfg.ik_per_grasp,
+            self.ik_rng,
+            cfg.ik,
+            cfg.min_separation_rad,
+            lambda q: self.setup.arm_checks.accept(q, stats),
+            cfg.ik_attempts_per_grasp,
+        )
+        kept = len(sols) == cfg.ik_per_grasp
+        if kept:
+            self.kept.append(_Kept(grasps, row, offset + row, sols))
+        else:
+            stats.rejected_few_solutions += 1
+        if self.progress is not None:
+            self.progress(len(self.kept), stats.grasps_tried)
+        return kept
 
 
 def _sha256(path: Path | None) -> str | None:
@@ -256,6 +301,91 @@ def _object_metadata(obj: SceneObject | PointCloudObject, source: Path | None) -
     return meta
 
 
+def _object_setup(obj: SceneObject, cfg: CandidateConfig, kin: PandaKinematics, hand: PandaHand) -> _Setup:
+    """Sampling on the object's collision surface; the arm checked by coal, then by MuJoCo in the task scene."""
+    meshes = obj.collision_meshes()
+    # The arm check uses the geoms MuJoCo collides (a user mesh's convex parts, not its exact surface).
+    coal = CollisionChecker(kin, object_geom_meshes(*obj.compile(), obj), margin_m=cfg.clearance_m)
+    scene = build_scene(obj)
+    return _Setup(
+        sample=lambda rng: sample_grasps(meshes, cfg.sampler, rng),
+        arm_checks=_ArmChecks(
+            arm_collision=coal.in_collision,
+            mujoco_contact=lambda q: bool(robot_contacts(scene, q, cfg.max_contact_depth_m)),
+        ),
+        hand_blocked=HandCollisionChecker(hand, [g.mesh for g in meshes]).collides,
+    )
+
+
+def _cloud_setup(
+    obj: PointCloudObject, cfg: CandidateConfig, kin: PandaKinematics, hand: PandaHand
+) -> _Setup:
+    """Sampling on the cloud; the arm checked against the table (coal) and against the points."""
+    table = (
+        GeomMesh(TABLE_GEOM_NAME, TABLE_BODY_NAME, False, obj.table.mesh(), "table") if obj.table else None
+    )
+    coal = CollisionChecker(kin, [table] if table else [], margin_m=cfg.clearance_m)
+    cloud = ArmPointCheck(kin, obj.points_world)
+    tree = cKDTree(obj.points_world)
+    table_check = HandCollisionChecker(hand, [table.mesh]) if table else None
+
+    def hand_blocked(T: FloatArray) -> NDArray[np.bool_]:
+        hit = hand.touches_points(T, obj.points_world, tree)
+        return hit | table_check.collides(T) if table_check is not None else hit
+
+    return _Setup(
+        sample=lambda rng: sample_grasps_from_points(
+            obj.points_world, obj.normals_world, cfg.sampler, rng, table
+        ),
+        arm_checks=_ArmChecks(arm_collision=coal.in_collision, cloud_points=cloud.hits),
+        hand_blocked=hand_blocked,
+    )
+
+
+def _metadata(
+    obj: SceneObject | PointCloudObject,
+    cfg: CandidateConfig,
+    seed: int,
+    command: str | None,
+    source: Path | None,
+    stats: GenerationStats,
+) -> dict[str, Any]:
+    """Everything a set records about how it was made (the wall time is added by the caller)."""
+    return {
+        "format_version": FORMAT_VERSION,
+        "object": _object_metadata(obj, source),
+        "object_pose": {"position": list(obj.position), "quat_wxyz": list(obj.quat_wxyz)},
+        "table": asdict(obj.table) if obj.table is not None else None,
+        "robot": {"name": "panda", "gripper": "PandaGripper (tactile)", "finger_open_m": FINGER_OPEN_M},
+        "seed": int(seed),
+        "generator": {"candidates": asdict(cfg)},
+        "n_grasps_requested": cfg.n_grasps,
+        "command": command,
+        "versions": _versions(),
+        "counts": asdict(stats),
+    }
+
+
+def _candidate_set(
+    kin: PandaKinematics, kept: list[_Kept], ik_per_grasp: int, metadata: dict[str, Any]
+) -> CandidateSet:
+    """The kept grasps' solutions as rows of a candidate set, ``ik_per_grasp`` consecutive rows per grasp."""
+    sols = [r for g in kept for r in g.solutions]
+    qpos = np.array([r.q for r in sols])
+    rows = np.repeat(np.arange(len(kept)), ik_per_grasp)
+    return CandidateSet(
+        qpos=qpos,
+        T_world_grasp=kin.fk_batch(qpos),
+        grasp_index=np.array([g.index for g in kept], dtype=np.int64)[rows],
+        on_moving_part=np.array([bool(g.grasps.on_moving_part[g.row]) for g in kept], dtype=bool)[rows],
+        grasp_geom=np.array([str(g.grasps.geom[g.row]) for g in kept], dtype=np.str_)[rows],
+        grasp_body=np.array([str(g.grasps.body[g.row]) for g in kept], dtype=np.str_)[rows],
+        ik_pos_err_m=np.array([r.pos_err_m for r in sols]),
+        ik_rot_err_rad=np.array([r.rot_err_rad for r in sols]),
+        metadata=metadata,
+    )
+
+
 def generate_candidates(
     obj: SceneObject | PointCloudObject,
     cfg: CandidateConfig = CandidateConfig(),
@@ -276,50 +406,12 @@ def generate_candidates(
     kin = PandaKinematics(finger_open_m=FINGER_OPEN_M)
     hand = load_panda_hand()
     if isinstance(obj, SceneObject):
-        meshes = obj.collision_meshes()
-        # The arm check uses the geoms MuJoCo collides (a user mesh's convex parts, not its exact surface).
-        coal = CollisionChecker(kin, object_geom_meshes(*obj.compile(), obj), margin_m=cfg.clearance_m)
-        scene = build_scene(obj)
-        hand_check = HandCollisionChecker(hand, [g.mesh for g in meshes])
-        setup = _Setup(
-            sample=lambda rng: sample_grasps(meshes, cfg.sampler, rng),
-            arm_checks=[
-                ("ik_rejected_arm_collision", coal.in_collision),
-                (
-                    "ik_rejected_mujoco_contact",
-                    lambda q: bool(robot_contacts(scene, q, cfg.max_contact_depth_m)),
-                ),
-            ],
-            hand_blocked=hand_check.collides,
-        )
+        setup = _object_setup(obj, cfg, kin, hand)
     else:
-        table = (
-            GeomMesh(TABLE_GEOM_NAME, TABLE_BODY_NAME, False, obj.table.mesh(), "table")
-            if obj.table
-            else None
-        )
-        coal = CollisionChecker(kin, [table] if table else [], margin_m=cfg.clearance_m)
-        cloud = ArmPointCheck(kin, obj.points_world)
-        tree = cKDTree(obj.points_world)
-        table_check = HandCollisionChecker(hand, [table.mesh]) if table else None
-
-        def hand_blocked(T: FloatArray) -> NDArray[np.bool_]:
-            hit = hand.touches_points(T, obj.points_world, tree)
-            return hit | table_check.collides(T) if table_check is not None else hit
-
-        setup = _Setup(
-            sample=lambda rng: sample_grasps_from_points(
-                obj.points_world, obj.normals_world, cfg.sampler, rng, table
-            ),
-            arm_checks=[
-                ("ik_rejected_arm_collision", coal.in_collision),
-                ("ik_rejected_cloud_points", cloud.hits),
-            ],
-            hand_blocked=hand_blocked,
-        )
+        setup = _cloud_setup(obj, cfg, kin, hand)
     if cfg.pregrasp_offset_m == 0:
-        setup.hand_blocked = None
-    kept, stats = _search(kin, setup, cfg, seed, progress)
+        setup = dataclasses.replace(setup, hand_blocked=None)
+    kept, stats = _Search(kin, setup, cfg, seed, progress).run()
     if not kept:
         raise UnreachableError(
             f"no grasp on {obj.name!r} has {cfg.ik_per_grasp} collision-free arm configurations "
@@ -327,34 +419,9 @@ def generate_candidates(
             f"{stats.grasps_tried} tried): the object is out of the arm's reach or blocked; move it closer "
             f"to the robot base at world ({BASE_POS_WORLD[0]:g}, {BASE_POS_WORLD[1]:g}, {BASE_POS_WORLD[2]:g})"
         )
-    sols = [r for g in kept for r in g.solutions]
-    qpos = np.array([r.q for r in sols])
-    rows = np.repeat(np.arange(len(kept)), cfg.ik_per_grasp)
-    metadata = {
-        "format_version": FORMAT_VERSION,
-        "object": _object_metadata(obj, Path(source) if source is not None else None),
-        "object_pose": {"position": list(obj.position), "quat_wxyz": list(obj.quat_wxyz)},
-        "table": asdict(obj.table) if obj.table is not None else None,
-        "robot": {"name": "panda", "gripper": "PandaGripper (tactile)", "finger_open_m": FINGER_OPEN_M},
-        "seed": int(seed),
-        "generator": {"candidates": asdict(cfg)},
-        "n_grasps_requested": cfg.n_grasps,
-        "command": command,
-        "versions": _versions(),
-        "counts": asdict(stats),
-        "wall_time_s": time.perf_counter() - start,
-    }
-    return CandidateSet(
-        qpos=qpos,
-        T_world_grasp=kin.fk_batch(qpos),
-        grasp_index=np.array([g.index for g in kept], dtype=np.int64)[rows],
-        on_moving_part=np.array([bool(g.grasps.on_moving_part[g.row]) for g in kept], dtype=bool)[rows],
-        grasp_geom=np.array([str(g.grasps.geom[g.row]) for g in kept], dtype=np.str_)[rows],
-        grasp_body=np.array([str(g.grasps.body[g.row]) for g in kept], dtype=np.str_)[rows],
-        ik_pos_err_m=np.array([r.pos_err_m for r in sols]),
-        ik_rot_err_rad=np.array([r.rot_err_rad for r in sols]),
-        metadata=metadata,
-    )
+    metadata = _metadata(obj, cfg, seed, command, Path(source) if source is not None else None, stats)
+    metadata["wall_time_s"] = time.perf_counter() - start
+    return _candidate_set(kin, kept, cfg.ik_per_grasp, metadata)
 
 
 __all__ = ["CandidateConfig", "GenerationStats", "Progress", "generate_candidates"]
