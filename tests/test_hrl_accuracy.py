@@ -221,3 +221,31 @@ def test_cli_flags_select_the_authors_choices() -> None:
     assert code.initiation.gestation_period == 10 and code.initiation.ivf.threshold == 0.4
     assert code.initiation.ivf.discrete_readout == "max" and code.initiation.ivf.gamma == 1.0
     assert code.montezuma.end_on_life_loss and code.montezuma.obs == "pixels" and not code.hindsight
+
+
+def test_option_trajectory_is_cut_after_the_first_success_with_the_goal_stacked() -> None:
+    from hrl.accuracy.relabel import option_trajectory
+    from hrl.domain import OptionRollout
+
+    T = 5
+    states = np.arange((T + 1) * 2, dtype=np.float32).reshape(T + 1, 2)
+    rollout = OptionRollout(
+        start_index=7,
+        option=1,
+        states=states,
+        actions=np.arange(T, dtype=np.int64),
+        reached=np.array([False, False, True, False, False]),
+        ended=np.array([False, True, False, False, False]),
+        achieved=states,
+        positions=np.zeros((T + 1, 2)),
+    )
+    traj = option_trajectory(rollout, np.array([9.0, 9.0], dtype=np.float32))
+    assert len(traj) == 3 and traj.start_index == 7
+    np.testing.assert_array_equal(traj.observations, np.c_[states[:3], np.full((3, 2), 9.0)])
+    np.testing.assert_array_equal(traj.next_observations[:, :2], states[1:4])
+    np.testing.assert_array_equal(traj.rewards, [0.0, 0.0, 1.0])
+    np.testing.assert_array_equal(traj.terminals, [False, True, True])
+    np.testing.assert_array_equal(traj.successes, [False, False, True])
+    np.testing.assert_array_equal(traj.actions, [0, 1, 2])
+    rollout.actions[0] = 99  # the trajectory does not share the rollout's arrays
+    assert traj.actions[0] == 0

@@ -515,6 +515,13 @@ def test_evaluation_measures() -> None:
     # Starts drawn ∝ score among the evaluated ones: p = (3, 1, 0) / 4, only start 0 succeeds.
     assert ev.success_rate == pytest.approx(0.75)
     assert ev.row(10)["episode"] == 10 and ev.row(10)["n_starts"] == 3
+    with pytest.raises(InputError, match=r"two \(M,\) arrays"):
+        Evaluation(
+            decisions=np.array([True]),
+            successes=np.array([True, False]),
+            starts=np.zeros(1),
+            scores=np.ones(1),
+        )
 
 
 def test_rank_starts_orders_and_writes(tmp_path: Path) -> None:

@@ -15,12 +15,13 @@ _FUSED_ADAM = getattr(torch, "_fused_adam_", None)
 falls back to ``step()``."""
 
 
-def make_adam(params: list[Tensor], lr: float) -> torch.optim.Adam:
-    """Adam with the fastest implementation this torch offers (fused, else foreach)."""
+def make_adam(params: list[Tensor], lr: float, eps: float = 1e-8) -> torch.optim.Adam:
+    """Adam with learning rate ``lr`` and ε ``eps`` (torch's default unless given), in the fastest
+    implementation this torch offers (fused, else foreach)."""
     try:
-        return torch.optim.Adam(params, lr=lr, fused=True)
+        return torch.optim.Adam(params, lr=lr, eps=eps, fused=True)
     except (RuntimeError, TypeError):
-        return torch.optim.Adam(params, lr=lr, foreach=True)
+        return torch.optim.Adam(params, lr=lr, eps=eps, foreach=True)
 
 
 def adam_step(optimizer: torch.optim.Adam) -> None:

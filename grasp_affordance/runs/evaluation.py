@@ -77,32 +77,49 @@ def run_episode(
 
 
 @dataclass(frozen=True)
-class Evaluation:
-    """Initiation decisions against greedy outcomes over the evaluated starts."""
+class InitiationAgreement:
+    """Initiation decisions against outcomes at some starts: Appendix D's accuracy and the two set sizes."""
 
-    starts: NDArray[np.int64]
-    """Evaluated starts, ``(M,)``."""
     decisions: NDArray[np.bool_]
-    """The learner's membership decision at each, ``(M,)``."""
+    """The learner's membership decision at each start, ``(M,)``."""
     successes: NDArray[np.bool_]
-    """Whether the greedy rollout from each succeeded, ``(M,)``."""
-    scores: NDArray[np.float64]
-    """The learner's scores (probability plus bonus) at every start, ``(N,)``."""
+    """Whether the rollout from each start succeeded, ``(M,)``."""
+
+    def __post_init__(self) -> None:
+        if np.shape(self.decisions) != np.shape(self.successes) or np.ndim(self.decisions) != 1:
+            raise InputError(
+                f"decisions and successes must be two (M,) arrays, got shapes {np.shape(self.decisions)} and "
+                f"{np.shape(self.successes)}"
+            )
 
     @property
     def accuracy(self) -> float:
-        """Fraction of evaluated starts where decision and outcome agree."""
+        """Fraction of starts where decision and outcome agree."""
         return float(np.mean(self.decisions == self.successes))
 
     @property
     def true_size(self) -> float:
-        """Fraction of evaluated starts from which the greedy policy succeeds (the true initiation set)."""
+        """Fraction of starts from which the rollout succeeds (the true initiation set)."""
         return float(np.mean(self.successes))
 
     @property
     def predicted_size(self) -> float:
-        """Fraction of evaluated starts the learner puts in the initiation set."""
+        """Fraction of starts the learner puts in the initiation set."""
         return float(np.mean(self.decisions))
+
+    def measures(self) -> dict[str, float]:
+        """``accuracy``, ``true_size`` and ``predicted_size``, in that order (the metrics tables' columns)."""
+        return {"accuracy": self.accuracy, "true_size": self.true_size, "predicted_size": self.predicted_size}
+
+
+@dataclass(frozen=True)
+class Evaluation(InitiationAgreement):
+    """Initiation decisions against greedy outcomes over the evaluated starts."""
+
+    starts: NDArray[np.int64]
+    """Evaluated starts, ``(M,)``."""
+    scores: NDArray[np.float64]
+    """The learner's scores (probability plus bonus) at every start, ``(N,)``."""
 
     @property
     def success_rate(self) -> float:
@@ -116,9 +133,7 @@ class Evaluation:
         """The ``eval.csv`` row for an evaluation taken after ``episode`` training episodes."""
         return {
             "episode": episode,
-            "accuracy": self.accuracy,
-            "true_size": self.true_size,
-            "predicted_size": self.predicted_size,
+            **self.measures(),
             "success_rate": self.success_rate,
             "n_starts": len(self.starts),
         }
@@ -139,13 +154,14 @@ def evaluate(
     scores = np.asarray(learner.scores(start_observations, starts=every), dtype=np.float64)
     decisions = np.asarray(learner.decide(start_observations[starts], starts=starts), dtype=bool)
     successes = np.array([run_episode(env, int(s), policy).trajectory.success for s in starts], dtype=bool)
-    return Evaluation(starts, decisions, successes, scores)
+    return Evaluation(decisions=decisions, successes=successes, starts=starts, scores=scores)
 
 
 __all__ = [
     "ActionFunction",
     "Episode",
     "Evaluation",
+    "InitiationAgreement",
     "StepCallback",
     "evaluate",
     "run_episode",

@@ -18,6 +18,7 @@ from torch import Tensor
 
 from grasp_affordance.learning.trajectory import Trajectory
 from grasp_affordance.runs.checkpoint import capture_rng, restore_rng
+from grasp_affordance.runs.evaluation import InitiationAgreement
 from hrl.accuracy.config import DEFAULT_ROLLOUT_BATCH, AccuracyConfig, encoders_for
 from hrl.accuracy.initiation import OptionInitiationSets
 from hrl.accuracy.memory import MemoryPlan, budgeted, plan_memory
@@ -143,17 +144,13 @@ class AccuracyExperiment:
                 self.initiation.observe(r.option, traj, her)
         t1 = time.perf_counter()
         row: dict[str, float] = {
-            "accuracy": float(np.mean(x == y)),
-            "true_size": float(np.mean(y)),
-            "predicted_size": float(np.mean(x)),
+            **InitiationAgreement(x, y).measures(),
             "executed": float(executed),
             "env_steps": float(steps),
         }
         for o in range(d.n_options):
             sel = self.pair_options == o
-            row[f"accuracy_o{o}"] = float(np.mean(x[sel] == y[sel]))
-            row[f"true_size_o{o}"] = float(np.mean(y[sel]))
-            row[f"predicted_size_o{o}"] = float(np.mean(x[sel]))
+            row |= {f"{k}_o{o}": v for k, v in InitiationAgreement(x[sel], y[sel]).measures().items()}
             row[f"gestating_o{o}"] = float(self.initiation.gestating(o))
         row.update(self.agent.update())
         row.update(self.initiation.update())

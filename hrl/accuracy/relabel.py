@@ -29,20 +29,18 @@ def stack_goal(states: NDArray[Any], goal: NDArray[Any]) -> NDArray[Any]:
 def _trajectory(
     rollout: OptionRollout, goal: NDArray[Any], successes: NDArray[np.bool_], ended: NDArray[np.bool_]
 ) -> Trajectory:
-    # Cut after the first success: it is terminal for the policy (reward 1) and for the IVF (cumulant 1).
-    hits = np.flatnonzero(successes)
-    T = int(hits[0]) + 1 if len(hits) else len(rollout)
-    joint = stack_goal(rollout.states[: T + 1], goal)
-    done = successes[:T]
+    # The policy's reward is the cumulant too, so the rollout with ``goal`` is already the IVF's view once
+    # relabelled: cut after the first success, which is terminal for both (reward and cumulant 1).
+    joint = stack_goal(rollout.states, goal)
     return Trajectory(
         observations=joint[:-1],
-        actions=rollout.actions[:T].copy(),
-        rewards=done.astype(np.float32),
+        actions=rollout.actions.copy(),
+        rewards=successes.astype(np.float32),
         next_observations=joint[1:],
-        terminals=done | ended[:T],
-        successes=done.copy(),
+        terminals=ended.copy(),
+        successes=successes.copy(),
         start_index=rollout.start_index,
-    )
+    ).relabelled_with_cumulant()
 
 
 def option_trajectory(rollout: OptionRollout, goal: NDArray[Any]) -> Trajectory:

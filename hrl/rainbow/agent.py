@@ -16,6 +16,7 @@ from numpy.typing import DTypeLike, NDArray
 from torch import Tensor
 
 from grasp_affordance.errors import InputError
+from grasp_affordance.learning.adam import make_adam
 from grasp_affordance.learning.networks import EncoderConfig, as_tensor, make_encoder, seeded_torch
 from grasp_affordance.learning.prioritized import PrioritizedConfig, PrioritizedReplayBuffer
 from grasp_affordance.learning.trajectory import Trajectory
@@ -92,13 +93,6 @@ class RainbowConfig:
             raise InputError("RainbowConfig.learning_starts and max_updates must be >= 0")
 
 
-def _adam(params: list[Tensor], lr: float, eps: float) -> torch.optim.Adam:
-    try:
-        return torch.optim.Adam(params, lr=lr, eps=eps, fused=True)
-    except (RuntimeError, TypeError):
-        return torch.optim.Adam(params, lr=lr, eps=eps, foreach=True)
-
-
 def default_encoder(input_shape: tuple[int, ...]) -> EncoderConfig:
     """An MLP for vectors, the Nature CNN (FC 512) for ``(C, H, W)`` images."""
     if len(input_shape) == 3:
@@ -134,7 +128,7 @@ class Rainbow:
         self.target.load_state_dict(self.online.state_dict())
         self.target.requires_grad_(False)
         self.support = torch.linspace(c.v_min, c.v_max, c.n_atoms, device=self.device)
-        self.optimizer = _adam(list(self.online.parameters()), c.lr, c.adam_eps)
+        self.optimizer = make_adam(list(self.online.parameters()), c.lr, c.adam_eps)
         self.replay = PrioritizedReplayBuffer(
             c.buffer_size, self.input_shape, (), c.replay, obs_dtype=input_dtype, action_dtype=np.int64
         )
