@@ -26,6 +26,9 @@ from grasp_affordance.grasps.candidates import CandidateSet
 from grasp_affordance.models import FINGER_OPEN_M, get_object, rotation_angle
 from grasp_affordance.viz import ArmLogger, ObjectLogger, RerunHook, viewer_url
 
+# A stream saved by a headless rerun as it arrives has no footer; rerun warns when reading it back.
+pytestmark = pytest.mark.filterwarnings("ignore:RRD file has no footer")
+
 RERUN_BINARY = Path(rerun_cli.__file__).parent / "rerun"
 """The rerun executable itself (the ``rerun`` on PATH is a Python wrapper that starts it as a child)."""
 
@@ -41,6 +44,22 @@ def _entities(path: Path) -> dict[str, list[rr.chunk.Chunk]]:
     for chunk in RrdReader(path).stream():
         out.setdefault(chunk.entity_path, []).append(chunk)
     return out
+
+
+def _received(
+    path: Path, entity: str, rows: int = 1, timeout_s: float = 20.0
+) -> dict[str, list[rr.chunk.Chunk]]:
+    """The entities of the file a headless rerun saves to, once it holds ``rows`` rows of ``entity`` (it
+    writes what arrives asynchronously, after the sender's flush has returned)."""
+    deadline = time.monotonic() + timeout_s
+    while True:
+        try:
+            entities = _entities(path)
+        except Exception:  # not there yet, or cut in the middle of a chunk
+            entities = {}
+        if sum(c.num_rows for c in entities.get(entity, [])) >= rows or time.monotonic() > deadline:
+            return entities
+        time.sleep(0.1)
 
 
 def _timed_rows(chunks: list[rr.chunk.Chunk], timeline: str) -> int:
@@ -91,9 +110,7 @@ def test_a_tiny_run_records_joint_fingers_and_arm_to_a_file_and_a_viewer(
     result = train(config, tmp_path / "run", hooks=hook, progress=False)
     steps = sum(int(row["length"]) + 1 for row in result.run.metrics.read_rows())  # each with its first state
     for path in (rrd, received):
-        if path == received:
-            time.sleep(0.5)  # the viewer writes as data arrives
-        entities = _entities(path)
+        entities = _entities(rrd) if path == rrd else _received(received, "/rollout/object_joint", steps)
         for scalar in ("object_joint", "fingers/left", "fingers/right", "joints/j1", "joints/j7"):
             assert _timed_rows(entities[f"/rollout/{scalar}"], "env_step") == steps, (path, scalar)
         moving = [
@@ -178,11 +195,18 @@ def test_spawn_without_a_viewer_is_one_line_exit_2(
     tmp_path: Path, capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch
 ) -> None:
     candidates = door_candidates(tmp_path / "door.npz")
-    monkeypatch.setenv("PATH", str(tmp_path))  # no rerun executable to spawn
     argv = ["train", "--candidates", str(candidates), "--out", str(tmp_path / "run"), "--rerun-spawn"]
+    monkeypatch.delenv("DISPLAY", raising=False)
+    monkeypatch.delenv("WAYLAND_DISPLAY", raising=False)
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "without a display" in err[0]
+    monkeypatch.setenv("DISPLAY", ":0")
+    monkeypatch.setenv("PATH", str(tmp_path))  # no rerun executable to spawn
     assert main(argv) == 2
     err = capsys.readouterr().err.strip().splitlines()
     assert len(err) == 1 and "could not start a rerun viewer" in err[0]
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["door.npz"]
 
 
 def test_spawn_streams_to_the_spawned_viewer(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
@@ -195,11 +219,13 @@ def test_spawn_streams_to_the_spawned_viewer(tmp_path: Path, monkeypatch: pytest
     )
     fake.chmod(0o755)
     monkeypatch.setenv("PATH", f"{fake.parent}:{os.environ['PATH']}")
+    monkeypatch.setenv("DISPLAY", ":0")  # the stand-in opens no window
     monkeypatch.setattr(recording, "VIEWER_PORT", port)
     try:
         rec = recording.open_recording("test_spawn", spawn=True)
         rec.log("world/probe", rr.Points3D([[0.0, 0.0, 1.0]]))
         recording.close_recording(rec)
+        entities = _received(saved, "/world/probe")
     finally:
         if pid_file.exists():
             pid = int(pid_file.read_text())
@@ -207,7 +233,7 @@ def test_spawn_streams_to_the_spawned_viewer(tmp_path: Path, monkeypatch: pytest
             deadline = time.monotonic() + 20
             while time.monotonic() < deadline and _alive(pid):
                 time.sleep(0.1)
-    assert "/world/probe" in _entities(saved)
+    assert "/world/probe" in entities
 
 
 def _alive(pid: int) -> bool:

@@ -8,6 +8,7 @@ one is an ``InputError`` before any work starts.
 
 from __future__ import annotations
 
+import os
 import socket
 import sys
 from pathlib import Path
@@ -82,14 +83,21 @@ def open_recording(
         sinks.append(rr.GrpcSink(url))
     rec = rr.RecordingStream(application_id)
     if spawn:
+        if sys.platform.startswith("linux") and not (
+            os.environ.get("DISPLAY") or os.environ.get("WAYLAND_DISPLAY")
+        ):
+            # The viewer would start, fail to open a window and exit, and rerun would only warn.
+            raise InputError(
+                "cannot spawn a rerun viewer without a display (DISPLAY and WAYLAND_DISPLAY are unset); record "
+                "to a file, or connect to a viewer running elsewhere"
+            )
         try:
             # connect=False: the sinks are set together below, so that a file and a viewer can both get the data.
             rec.spawn(port=VIEWER_PORT, connect=False)
         except RuntimeError as exc:  # rerun's message, on several lines, says how to install the viewer
             raise InputError(f"could not start a rerun viewer: {str(exc).splitlines()[0]}") from None
         url = f"rerun+http://127.0.0.1:{VIEWER_PORT}/proxy"
-        # A viewer that cannot open a window (no display) exits, and rerun only warns.
-        check_listening(url)
+        check_listening(url)  # a viewer that failed to start is only a warning of rerun's
         sinks.append(rr.GrpcSink(url))
     if out is not None:
         path = Path(out)
