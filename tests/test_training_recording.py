@@ -244,3 +244,14 @@ def _alive(pid: int) -> bool:
     except ProcessLookupError:
         return False
     return True
+
+
+def test_a_set_that_cannot_rebuild_its_object_is_recorded_without_it(tmp_path: Path) -> None:
+    cs = CandidateSet.load(write_tiny_candidates(tmp_path / "door.npz"))  # no stored command
+    hook = RerunHook(cs, out=tmp_path / "run.rrd")
+    hook.close()
+    assert hook.object is None and hook.object_missing is not None and "no command" in hook.object_missing
+    assert "/world/scene/table_collision" not in _entities(tmp_path / "run.rrd")
+    with pytest.raises(InputError, match=r"\.rrd"):
+        RerunHook(cs, out=tmp_path / "run.txt")
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["door.npz", "run.rrd"]

@@ -259,4 +259,9 @@ def _train(
     print(f"run directory: {result.run.path}\nplot: {figure}")
     if args.rerun:
         print(f"rerun recording: {args.rerun}")
+    if hooks is not None and hooks.object_missing is not None:
+        print(
+            f"grasp-affordance train: rerun recording without the object: {hooks.object_missing}",
+            file=sys.stderr,
+        )
     return 0

@@ -13,7 +13,6 @@ from __future__ import annotations
 
 import contextlib
 import os
-import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -61,11 +60,13 @@ class RerunHook:
         with contextlib.ExitStack() as stack:  # on a failure below, the temporary file goes again
             tmp = stack.enter_context(atomic_path(out)) if out is not None else None
             self.rec = open_recording("grasp_affordance_train", out=tmp, spawn=spawn, connect=connect)
+            self.object: ObjectLogger | None = None
+            self.object_missing: str | None = None
+            """Why the object is not in the recording, when it is not (for the caller to tell)."""
             try:
-                self.object: ObjectLogger | None = ObjectLogger(self.rec, rebuild_object(candidates.metadata))
+                self.object = ObjectLogger(self.rec, rebuild_object(candidates.metadata))
             except InputError as exc:
-                print(f"rerun recording: object not drawn: {exc}", file=sys.stderr)
-                self.object = None
+                self.object_missing = str(exc)
             self._exit = stack.pop_all()
         self.arm: ArmLogger | None = None
 
