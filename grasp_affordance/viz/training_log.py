@@ -37,9 +37,12 @@ _EVAL_SCALARS = ("accuracy", "true_size", "predicted_size", "success_rate")
 
 
 class RerunHook:
-    """A ``TrainHooks`` (by its four methods) that records a run. A file is written to a temporary name and renamed into place when
-    the run ends or is interrupted, so a crash leaves no half-written recording; a viewer (spawned, or
-    running at ``connect``) sees the run as it trains."""
+    """A ``TrainHooks`` (by its four methods) that records a run to ``out`` and/or a viewer.
+
+    The file is written under a temporary name and renamed into place when the run ends or is interrupted, so
+    a crash leaves no half-written recording; a viewer (spawned, or running at ``connect``) sees the run as it
+    trains.
+    """
 
     def __init__(
         self,
