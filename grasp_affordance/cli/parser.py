@@ -1,5 +1,6 @@
 """The command line's argument parser: a usage mistake is one line on stderr and exit code 2, like every other
-bad input, with a pointer to ``--help`` instead of argparse's usage block."""
+bad input, with a pointer to ``--help`` instead of argparse's usage block; and the argument types several
+commands share."""
 
 from __future__ import annotations
 
@@ -14,4 +15,14 @@ class OneLineParser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
 
 
-__all__ = ["OneLineParser"]
+def count_or_all(text: str) -> int | str:
+    """A positive count, or ``"all"``."""
+    if text == "all":
+        return text
+    try:
+        return int(text)
+    except ValueError:
+        raise argparse.ArgumentTypeError(f"expected a number or 'all', got {text!r}") from None
+
+
+__all__ = ["OneLineParser", "count_or_all"]

@@ -12,7 +12,7 @@ import sys
 from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any
 
-from grasp_affordance.cli.train import count_or_all
+from grasp_affordance.cli.parser import count_or_all
 from grasp_affordance.vocabulary import LEARNER_NAMES, OPTIMISM_NAMES, TASK_NAMES
 
 if TYPE_CHECKING:

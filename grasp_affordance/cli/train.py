@@ -19,6 +19,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, NamedTuple
 
+from grasp_affordance.cli.parser import count_or_all
 from grasp_affordance.errors import InputError
 from grasp_affordance.vocabulary import (
     COUNT_KEYS,
@@ -45,16 +46,6 @@ DEFAULT_RUN: dict[str, Any] = {
     "checkpoint_every": 20,
 }
 """The embedded default run (the arguments it stands for)."""
-
-
-def count_or_all(text: str) -> int | str:
-    """A positive count, or ``"all"``."""
-    if text == "all":
-        return text
-    try:
-        return int(text)
-    except ValueError:
-        raise argparse.ArgumentTypeError(f"expected a number or 'all', got {text!r}") from None
 
 
 class Option(NamedTuple):
