@@ -24,10 +24,9 @@ from grasp_affordance.runs.evaluation import (
     ActionFunction,
     Episode,
     Evaluation,
+    InitiationAgreement,
     StepCallback,
     evaluate,
-    load_candidates,
-    make_env,
     run_episode,
 )
 from grasp_affordance.runs.hooks import EpisodeEvent, EvaluationEvent, HookList, RolloutEvent, TrainHooks
@@ -63,6 +62,7 @@ from grasp_affordance.runs.runner import (
     train_job,
 )
 from grasp_affordance.runs.sweep import RunFunction, SweepConfig, SweepJob, SweepOutcome, run_sweep
+from grasp_affordance.runs.task_env import load_candidates, make_env
 
 __all__ = [
     "CHECKPOINT_DIR",
@@ -81,6 +81,7 @@ __all__ = [
     "Evaluation",
     "EvaluationEvent",
     "HookList",
+    "InitiationAgreement",
     "MetricsTable",
     "RankedStart",
     "RolloutEvent",

@@ -1,4 +1,4 @@
-"""The task env: building it for a run, rolling a policy out from a start state, and Appendix D's evaluation.
+"""Rolling a policy out from a start state of the task env, and Appendix D's evaluation.
 
 Evaluation resets the task to each evaluated start, records the learner's initiation decision there, runs the
 greedy policy once and compares: accuracy is the agreement of decision and outcome, the true initiation-set
@@ -10,8 +10,7 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
-from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -20,10 +19,6 @@ from numpy.typing import NDArray
 from grasp_affordance.errors import InputError
 from grasp_affordance.initiation import InitiationLearner
 from grasp_affordance.learning import Trajectory
-from grasp_affordance.runs.config import TrainConfig
-
-if TYPE_CHECKING:
-    from grasp_affordance.grasps.candidates import CandidateSet
 
 ActionFunction = Callable[[NDArray[np.float32]], NDArray[np.float32]]
 """What acts in a rollout: observation ``(D,)`` → action ``(A,)`` in ``[-1, 1]`` (``initiation.Policy`` is the
@@ -31,30 +26,6 @@ batched torch policy an IVF evaluates)."""
 
 StepCallback = Callable[[NDArray[np.float32], NDArray[np.float32], float, NDArray[np.float32], bool], None]
 """Called after every step with ``(obs, action, reward, next_obs, terminated)``, e.g. to train on the fly."""
-
-
-def load_candidates(config: TrainConfig) -> CandidateSet:
-    """The start states of ``config``: its candidate file, or the task's shipped one."""
-    # Imported here, not at the top: robosuite and the grasp pipeline are slow to load, and the hrl runners
-    # import this package without ever building a manipulation env.
-    from grasp_affordance.envs import default_candidates_path
-    from grasp_affordance.grasps.candidates import CandidateSet
-
-    path = Path(config.candidates) if config.candidates else default_candidates_path(config.task)
-    return CandidateSet.load(path)
-
-
-def make_env(config: TrainConfig, candidates: CandidateSet | None = None) -> gym.Env[Any, Any]:
-    """The task env of ``config`` with its reward and horizon, on ``candidates`` (default: the config's)."""
-    import grasp_affordance.envs as envs
-
-    candidates = candidates if candidates is not None else load_candidates(config)
-    horizon = config.max_episode_steps if config.max_episode_steps is not None else envs.EnvConfig().horizon
-    try:
-        env_config = envs.EnvConfig(reward=config.reward, horizon=horizon)
-    except InputError as exc:
-        raise InputError(f"max_episode_steps {horizon} does not fit the task: {exc}") from None
-    return gym.make(envs.ENV_IDS[config.task], candidates=candidates, config=env_config)
 
 
 @dataclass(frozen=True)
@@ -106,32 +77,49 @@ def run_episode(
 
 
 @dataclass(frozen=True)
-class Evaluation:
-    """Initiation decisions against greedy outcomes over the evaluated starts."""
+class InitiationAgreement:
+    """Initiation decisions against outcomes at some starts: Appendix D's accuracy and the two set sizes."""
 
-    starts: NDArray[np.int64]
-    """Evaluated starts, ``(M,)``."""
     decisions: NDArray[np.bool_]
-    """The learner's membership decision at each, ``(M,)``."""
+    """The learner's membership decision at each start, ``(M,)``."""
     successes: NDArray[np.bool_]
-    """Whether the greedy rollout from each succeeded, ``(M,)``."""
-    scores: NDArray[np.float64]
-    """The learner's scores (probability plus bonus) at every start, ``(N,)``."""
+    """Whether the rollout from each start succeeded, ``(M,)``."""
+
+    def __post_init__(self) -> None:
+        if np.shape(self.decisions) != np.shape(self.successes) or np.ndim(self.decisions) != 1:
+            raise InputError(
+                f"decisions and successes must be two (M,) arrays, got shapes {np.shape(self.decisions)} and "
+                f"{np.shape(self.successes)}"
+            )
 
     @property
     def accuracy(self) -> float:
-        """Fraction of evaluated starts where decision and outcome agree."""
+        """Fraction of starts where decision and outcome agree."""
         return float(np.mean(self.decisions == self.successes))
 
     @property
     def true_size(self) -> float:
-        """Fraction of evaluated starts from which the greedy policy succeeds (the true initiation set)."""
+        """Fraction of starts from which the rollout succeeds (the true initiation set)."""
         return float(np.mean(self.successes))
 
     @property
     def predicted_size(self) -> float:
-        """Fraction of evaluated starts the learner puts in the initiation set."""
+        """Fraction of starts the learner puts in the initiation set."""
         return float(np.mean(self.decisions))
+
+    def measures(self) -> dict[str, float]:
+        """``accuracy``, ``true_size`` and ``predicted_size``, in that order (the metrics tables' columns)."""
+        return {"accuracy": self.accuracy, "true_size": self.true_size, "predicted_size": self.predicted_size}
+
+
+@dataclass(frozen=True)
+class Evaluation(InitiationAgreement):
+    """Initiation decisions against greedy outcomes over the evaluated starts."""
+
+    starts: NDArray[np.int64]
+    """Evaluated starts, ``(M,)``."""
+    scores: NDArray[np.float64]
+    """The learner's scores (probability plus bonus) at every start, ``(N,)``."""
 
     @property
     def success_rate(self) -> float:
@@ -145,9 +133,7 @@ class Evaluation:
         """The ``eval.csv`` row for an evaluation taken after ``episode`` training episodes."""
         return {
             "episode": episode,
-            "accuracy": self.accuracy,
-            "true_size": self.true_size,
-            "predicted_size": self.predicted_size,
+            **self.measures(),
             "success_rate": self.success_rate,
             "n_starts": len(self.starts),
         }
@@ -168,16 +154,15 @@ def evaluate(
     scores = np.asarray(learner.scores(start_observations, starts=every), dtype=np.float64)
     decisions = np.asarray(learner.decide(start_observations[starts], starts=starts), dtype=bool)
     successes = np.array([run_episode(env, int(s), policy).trajectory.success for s in starts], dtype=bool)
-    return Evaluation(starts, decisions, successes, scores)
+    return Evaluation(decisions=decisions, successes=successes, starts=starts, scores=scores)
 
 
 __all__ = [
     "ActionFunction",
     "Episode",
     "Evaluation",
+    "InitiationAgreement",
     "StepCallback",
     "evaluate",
-    "load_candidates",
-    "make_env",
     "run_episode",
 ]
