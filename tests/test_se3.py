@@ -4,7 +4,6 @@ import pytest
 from grasp_affordance.models.se3 import (
     invert,
     make_pose,
-    matrix_to_quat,
     pose_error,
     quat_to_matrix,
     rotation_about,
@@ -17,11 +16,10 @@ def _random_rotation(rng: np.random.Generator) -> np.ndarray:
     return quat_to_matrix(q / np.linalg.norm(q))
 
 
-def test_quaternion_round_trip() -> None:
+def test_quaternions_give_rotations() -> None:
     rng = np.random.default_rng(0)
     for _ in range(200):
         R = _random_rotation(rng)
-        assert np.allclose(quat_to_matrix(matrix_to_quat(R)), R, atol=1e-12)
         assert np.allclose(R.T @ R, np.eye(3), atol=1e-12)
         assert np.isclose(np.linalg.det(R), 1.0)
 

@@ -28,26 +28,6 @@ def quat_to_matrix(quat_wxyz: ArrayLike) -> FloatArray:
     )
 
 
-def matrix_to_quat(R: ArrayLike) -> FloatArray:
-    """Unit quaternion ``(w, x, y, z)`` with ``w >= 0`` of a rotation matrix (3, 3)."""
-    m = np.asarray(R, dtype=np.float64)
-    trace = np.trace(m)
-    if trace > 0:
-        s = 2.0 * np.sqrt(trace + 1.0)
-        q = np.array([0.25 * s, (m[2, 1] - m[1, 2]) / s, (m[0, 2] - m[2, 0]) / s, (m[1, 0] - m[0, 1]) / s])
-    else:
-        i = int(np.argmax(np.diag(m)))
-        j, k = (i + 1) % 3, (i + 2) % 3
-        s = 2.0 * np.sqrt(1.0 + m[i, i] - m[j, j] - m[k, k])
-        q = np.empty(4)
-        q[0] = (m[k, j] - m[j, k]) / s
-        q[1 + i] = 0.25 * s
-        q[1 + j] = (m[j, i] + m[i, j]) / s
-        q[1 + k] = (m[k, i] + m[i, k]) / s
-    q /= np.linalg.norm(q)
-    return q if q[0] >= 0 else -q
-
-
 def make_pose(position: ArrayLike, rotation: ArrayLike | None = None) -> FloatArray:
     """Homogeneous transform (4, 4) from a position [m] (3,) and a rotation matrix (3, 3) or quaternion (4,)."""
     T = np.eye(4)
@@ -104,7 +84,6 @@ __all__ = [
     "FloatArray",
     "invert",
     "make_pose",
-    "matrix_to_quat",
     "pose_error",
     "quat_to_matrix",
     "rotation_about",
