@@ -69,8 +69,14 @@ def test_torques_equal_robosuites_on_random_states_and_actions(reference_env: Ar
         env.osc.set_goal(data, action)
         got = env.osc.torques(data).copy()
         worst = max(worst, float(np.linalg.norm(got - expected) / np.linalg.norm(expected)))
+        # 1e-9 relative to the torque vector's size: a single small entry of it carries the rounding of the
+        # whole 7x7 solve (2.6e-9 of one entry, 2.9e-10 of the vector, with numpy 2.4's and scipy 1.17's
+        # LAPACK builds), so an entry-wise relative bound would test the LAPACK build, not the control law.
         np.testing.assert_allclose(
-            np.clip(got, env.osc.ctrl_low, env.osc.ctrl_high), applied, rtol=1e-9, atol=1e-9
+            np.clip(got, env.osc.ctrl_low, env.osc.ctrl_high),
+            applied,
+            rtol=0,
+            atol=1e-9 * np.linalg.norm(expected),
         )
     assert worst < 1e-9
 
