@@ -231,7 +231,7 @@ def run(args: argparse.Namespace) -> int:
     obj = build_object(args)
     argv = command_line(args, out)
     kind = source_kind(args)
-    source = Path(getattr(args, kind)) if kind in ("mesh", "point_cloud") else None
+    source = Path(args.point_cloud) if kind == "point_cloud" else None
     # disable=None: no bar when stderr is not a terminal, so errors there stay one line.
     with tqdm(
         total=cfg.n_grasps, desc="grasps", unit="grasp", disable=None, leave=False, file=sys.stderr

@@ -11,7 +11,6 @@ check because a pad resting on the handle at reset already pushes the object bef
 
 from __future__ import annotations
 
-import hashlib
 import importlib.metadata
 import time
 from collections.abc import Callable
@@ -37,16 +36,16 @@ from grasp_affordance.kinematics import (
     diverse_solutions,
 )
 from grasp_affordance.models import (
-    OBJECT_NAMES,
     TABLE_BODY_NAME,
     TABLE_GEOM_NAME,
     GeomMesh,
     SceneObject,
     build_scene,
-    get_object,
+    file_sha256,
     make_pose,
     object_geom_meshes,
     robot_contacts,
+    scene_metadata,
 )
 from grasp_affordance.models.robot import BASE_POS_WORLD, FINGER_OPEN_M
 from grasp_affordance.models.se3 import FloatArray
@@ -223,10 +222,6 @@ def _search(
     return kept, stats
 
 
-def _sha256(path: Path | None) -> str | None:
-    return hashlib.sha256(path.read_bytes()).hexdigest() if path is not None and path.is_file() else None
-
-
 def _versions() -> dict[str, str]:
     out = {}
     for dist in ("grasp-affordance", "mujoco", "pin", "robosuite", "numpy", "trimesh", "python-fcl"):
@@ -237,23 +232,24 @@ def _versions() -> dict[str, str]:
     return out
 
 
-def _object_metadata(obj: SceneObject | PointCloudObject, source: Path | None) -> dict[str, Any]:
-    meta: dict[str, Any] = {"name": obj.name, "class": type(obj).__name__}
+def _scene_metadata(obj: SceneObject | PointCloudObject, source: Path | None) -> dict[str, Any]:
+    """The ``object``, ``object_pose`` and ``table`` entries (``models.object_from_metadata`` reads them back)."""
     if isinstance(obj, SceneObject):
-        builtin = [n for n in OBJECT_NAMES if type(get_object(n)) is type(obj) and get_object(n) == obj]
-        meta |= {
-            "builtin": builtin[0] if builtin else None,
-            "joint": obj.joint_name,
-            "moving_body": obj.moving_body_name,
-            "handle_site": obj.handle_site_name,
-        }
-        if source is None:
-            file = getattr(obj.mujoco_object(), "file", None)
-            source = Path(file) if file else None
-    else:
-        meta["n_points"] = len(obj.points_world)
-    meta |= {"source": str(source) if source is not None else None, "source_sha256": _sha256(source)}
-    return meta
+        return scene_metadata(obj)
+    path = source.resolve() if source is not None else None
+    record = {
+        "kind": "point_cloud",
+        "name": obj.name,
+        "class": type(obj).__name__,
+        "n_points": len(obj.points_world),
+        "source": str(path) if path is not None else None,
+        "source_sha256": file_sha256(path) if path is not None and path.is_file() else None,
+    }
+    return {
+        "object": record,
+        "object_pose": {"position": list(obj.position), "quat_wxyz": list(obj.quat_wxyz)},
+        "table": asdict(obj.table) if obj.table is not None else None,
+    }
 
 
 def generate_candidates(
@@ -266,8 +262,9 @@ def generate_candidates(
 ) -> CandidateSet:
     """The candidate set of ``obj``: ``cfg.n_grasps`` grasps x ``cfg.ik_per_grasp`` arm configurations.
 
-    ``command`` (the command line that asked for the set) and ``source`` (the file the object was read
-    from; by default the object's own MJCF file) go into the metadata. Deterministic in ``seed``. Fewer
+    ``command`` (the command line that asked for the set) goes into the metadata, and so does the scene
+    (``models.scene_metadata``: object kind, source file and sha256, pose, table, joint, moving body, handle
+    site); ``source`` is the file a point cloud was read from (scene objects know their own). Deterministic in ``seed``. Fewer
     grasps than asked are a result (``metadata["counts"]`` says why); none at all raises ``UnreachableError``.
     For a :class:`PointCloudObject` the arm is checked against the table (coal) and the cloud points (inside
     the arm's convex parts); there is no object model for MuJoCo to verify against.
@@ -332,9 +329,7 @@ def generate_candidates(
     rows = np.repeat(np.arange(len(kept)), cfg.ik_per_grasp)
     metadata = {
         "format_version": FORMAT_VERSION,
-        "object": _object_metadata(obj, Path(source) if source is not None else None),
-        "object_pose": {"position": list(obj.position), "quat_wxyz": list(obj.quat_wxyz)},
-        "table": asdict(obj.table) if obj.table is not None else None,
+        **_scene_metadata(obj, Path(source) if source is not None else None),
         "robot": {"name": "panda", "gripper": "PandaGripper (tactile)", "finger_open_m": FINGER_OPEN_M},
         "seed": int(seed),
         "generator": {"candidates": asdict(cfg)},

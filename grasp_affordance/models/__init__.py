@@ -1,5 +1,6 @@
 """Layer 1, the world as data: SE(3) helpers, the Panda's MJCF and constants, the task objects and their collision geometry, the table, the arena,
-the tactile Panda gripper and the offline MuJoCo scene."""
+the tactile Panda gripper and the offline MuJoCo scene, and the
+scene record of a candidate set (``object_from_metadata``)."""
 
 from grasp_affordance.models.arena import ROBOT_MOUNT_XPOS_WORLD, TaskArena, compose_task
 from grasp_affordance.models.door import DoorObject
@@ -14,6 +15,18 @@ from grasp_affordance.models.mesh_object import (
     default_cache_dir,
 )
 from grasp_affordance.models.mjcf_object import MJCFObject
+from grasp_affordance.models.object_record import (
+    OBJECT_KINDS,
+    describe_object,
+    file_sha256,
+    object_from_metadata,
+    object_kind,
+    object_record,
+    record_kind,
+    same_object,
+    scene_metadata,
+    source_file,
+)
 from grasp_affordance.models.registry import OBJECT_NAMES, get_object
 from grasp_affordance.models.robot import (
     ARM_JOINT_LIMITS_RAD,
@@ -86,6 +99,7 @@ __all__ = [
     "LEVER_TABLE",
     "LEVER_XML",
     "MESH_SUFFIXES",
+    "OBJECT_KINDS",
     "OBJECT_NAMES",
     "OBJECT_QUAT_WXYZ",
     "ROBOT_MOUNT_XPOS_WORLD",
@@ -115,18 +129,27 @@ __all__ = [
     "compose_task",
     "convex_parts",
     "default_cache_dir",
+    "describe_object",
+    "file_sha256",
     "geom_trimesh",
     "get_object",
     "invert",
     "make_pose",
     "matrix_to_quat",
+    "object_from_metadata",
     "object_geom_meshes",
+    "object_kind",
+    "object_record",
     "panda_mjcf",
     "pose_error",
     "quat_to_matrix",
+    "record_kind",
     "robot_contacts",
     "rotation_about",
     "rotation_angle",
+    "same_object",
+    "scene_metadata",
     "set_configuration",
+    "source_file",
     "write_panda_mjcf",
 ]

@@ -65,6 +65,12 @@ class MeshObject(MJCFObject):
     """The exact user mesh [m] in the object's root frame."""
     n_convex_parts: int
     """How many convex parts MuJoCo collides with (geoms ``f"{name}_part_{k:03d}"``)."""
+    mesh_file: Path
+    """The user's mesh file (absolute) the object was read from; candidate sets record it and its hash."""
+    scale: float
+    """Mesh units to metres: the file's vertices times ``scale`` give ``mesh_local``."""
+    decomposition: ConvexDecompositionConfig
+    """The V-HACD settings that made the convex parts."""
 
     _duplicate_collision_geoms: ClassVar[bool] = False
 
@@ -113,6 +119,9 @@ class MeshObject(MJCFObject):
             source=xml_path,
             mesh_local=mesh,
             n_convex_parts=n_parts,
+            mesh_file=Path(path).resolve(),
+            scale=float(scale),
+            decomposition=config,
         )
         check_compiles(obj)
         return obj
