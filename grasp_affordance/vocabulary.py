@@ -14,6 +14,11 @@ from grasp_affordance.errors import InputError
 
 TaskName = Literal["door", "lever", "slide"]
 """The paper's three tasks."""
+RunTaskName = Literal["door", "lever", "slide", "candidates"]
+"""What a run trains: one of the paper's tasks, or ``candidates``, the task a candidate set's own object makes
+(open its joint past a threshold, or lift it)."""
+CANDIDATES_TASK: Literal["candidates"] = "candidates"
+"""The task built from a candidate set's object."""
 RewardName = Literal["progress", "dense"]
 """The submission's progress reward, or the authors' final ``-|goal - q|``."""
 LearnerName = Literal["random", "binary", "ivf", "weighted"]
@@ -28,6 +33,7 @@ UpdatesMode = Literal["inline", "worker"]
 """Where a run's TD3 updates happen: in the loop, or in a worker process beside it."""
 
 TASK_NAMES: tuple[TaskName, ...] = typing.get_args(TaskName)
+RUN_TASK_NAMES: tuple[RunTaskName, ...] = typing.get_args(RunTaskName)
 REWARD_NAMES: tuple[RewardName, ...] = typing.get_args(RewardName)
 LEARNER_NAMES: tuple[LearnerName, ...] = typing.get_args(LearnerName)
 OPTIMISM_NAMES: tuple[OptimismName, ...] = typing.get_args(OptimismName)
@@ -63,11 +69,13 @@ def valid_learner(name: str, optimism: str) -> bool:
 
 
 __all__ = [
+    "CANDIDATES_TASK",
     "COUNT_KEYS",
     "DEVICES",
     "LEARNER_NAMES",
     "OPTIMISM_NAMES",
     "REWARD_NAMES",
+    "RUN_TASK_NAMES",
     "TASK_NAMES",
     "UPDATE_MODES",
     "CountKey",
@@ -75,6 +83,7 @@ __all__ = [
     "LearnerName",
     "OptimismName",
     "RewardName",
+    "RunTaskName",
     "TaskName",
     "UpdatesMode",
     "check_learner",

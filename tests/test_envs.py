@@ -29,7 +29,14 @@ from grasp_affordance.envs import (
 )
 from grasp_affordance.errors import InputError
 from grasp_affordance.grasps.candidates import CandidateSet
-from grasp_affordance.models import build_scene, get_object, pose_error, robot_contacts, set_configuration
+from grasp_affordance.models import (
+    build_scene,
+    get_object,
+    pose_error,
+    robot_contacts,
+    scene_metadata,
+    set_configuration,
+)
 
 HOME = np.array([0, np.pi / 16, 0, -np.pi / 2 - np.pi / 3, 0, np.pi - 0.2, np.pi / 4])
 NEAR_LIMIT = HOME.copy()
@@ -60,6 +67,7 @@ def candidate_set(task: str) -> CandidateSet:
         grasp_body=np.array(["none"] * n),
         ik_pos_err_m=np.zeros(n),
         ik_rot_err_rad=np.zeros(n),
+        metadata=scene_metadata(get_object(task)),
     )
 
 

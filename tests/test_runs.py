@@ -171,6 +171,7 @@ HOME_QPOS = np.array([0, np.pi / 16, 0, -np.pi / 2 - np.pi / 3, 0, np.pi - 0.2, 
 def write_tiny_candidates(path: Path) -> Path:
     """Four door starts around a free arm pose (two "grasps"); synthetic grasp poses, identity rotations."""
     from grasp_affordance.grasps.candidates import CandidateSet
+    from grasp_affordance.models import get_object, scene_metadata
 
     qpos = np.stack([HOME_QPOS, HOME_QPOS + 0.05, HOME_QPOS - 0.05, HOME_QPOS + np.eye(7)[0] * 0.1])
     T = np.repeat(np.eye(4)[None], 4, axis=0)
@@ -184,6 +185,7 @@ def write_tiny_candidates(path: Path) -> Path:
         grasp_body=np.array(["door", "door", "frame", "frame"]),
         ik_pos_err_m=np.zeros(4),
         ik_rot_err_rad=np.zeros(4),
+        metadata=scene_metadata(get_object("door")),
     ).save(path)
 
 

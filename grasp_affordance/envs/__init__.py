@@ -1,7 +1,23 @@
-"""Layer 3, the tasks: robosuite 1.5 environments DOOR, LEVER and SLIDE and their gymnasium ids
-(``grasp_affordance/Door-v0``, ``…/Lever-v0``, ``…/Slide-v0``), registered on import."""
+"""Layer 3, the tasks: robosuite 1.5 environments DOOR, LEVER and SLIDE and the task any candidate set makes of
+its own object, with their gymnasium ids (``grasp_affordance/Door-v0``, ``…/Lever-v0``, ``…/Slide-v0``,
+``…/FromCandidates-v0``), registered on import."""
 
-from grasp_affordance.envs.articulated import ArticulatedEnv, EnvConfig, StepOutcome, TaskSpec
+from grasp_affordance.envs.articulated import (
+    MEASURES,
+    ArticulatedEnv,
+    EnvConfig,
+    Measure,
+    StepOutcome,
+    TaskSpec,
+    joint_rest,
+)
+from grasp_affordance.envs.candidates_task import (
+    DEFAULT_LIFT_HEIGHT_M,
+    candidates_task,
+    check_builtin_candidates,
+    default_success_threshold,
+    task_of_candidates,
+)
 from grasp_affordance.envs.controller import (
     ACTION_DIM,
     BACKENDS,
@@ -32,8 +48,10 @@ from grasp_affordance.envs.observation import (
 from grasp_affordance.envs.osc import NULLSPACE_KP, LeanGripper, LeanOSC
 from grasp_affordance.envs.registration import (
     ENV_IDS,
+    FROM_CANDIDATES_ENV_ID,
     TASK_ENVS,
     TASK_NAMES,
+    TASK_SPECS,
     TaskEnvFactory,
     default_candidates_path,
     register_envs,
@@ -46,12 +64,15 @@ register_envs()
 __all__ = [
     "ACTION_DIM",
     "BACKENDS",
+    "DEFAULT_LIFT_HEIGHT_M",
     "DELTA_POSE",
     "DOOR_TASK",
     "ENV_IDS",
     "FORK_TORQUE_RATE_LIMIT",
+    "FROM_CANDIDATES_ENV_ID",
     "GRIPPER",
     "LEVER_TASK",
+    "MEASURES",
     "NULLSPACE_KP",
     "OBSERVATION_LAYOUT",
     "OBS_DIM",
@@ -60,6 +81,7 @@ __all__ = [
     "STIFFNESS",
     "TASK_ENVS",
     "TASK_NAMES",
+    "TASK_SPECS",
     "TIP_FORCES",
     "TIP_FORCE_MODES",
     "TIP_FORCE_SENSORS",
@@ -72,6 +94,7 @@ __all__ = [
     "LeanOSC",
     "LeverEnv",
     "ManipulationTaskEnv",
+    "Measure",
     "ObservationReader",
     "SlideEnv",
     "StepOutcome",
@@ -80,10 +103,15 @@ __all__ = [
     "TipForces",
     "TorqueRateLimiter",
     "arm_qpos_from_obs",
+    "candidates_task",
+    "check_builtin_candidates",
     "default_candidates_path",
+    "default_success_threshold",
+    "joint_rest",
     "pregrasp_action",
     "register_envs",
     "symlog",
     "task_env_class",
+    "task_of_candidates",
     "tip_forces_newton",
 ]

@@ -1,7 +1,9 @@
-"""``ArticulatedEnv``: the robosuite 1.5 environment shared by DOOR, LEVER and SLIDE.
+"""``ArticulatedEnv``: the robosuite 1.5 environment shared by DOOR, LEVER, SLIDE and the tasks built from a
+candidate set.
 
-One Panda (``TactilePandaGripper``, OSC pose with variable kp) and one jointed object at its fixed pose, built
-by ``compose_task``. The XML is compiled once: resets only call ``sim.reset`` (``hard_reset=False``) and write
+One Panda (``TactilePandaGripper``, OSC pose with variable kp) and one object at its pose, built by
+``compose_task``: a jointed object welded to the world (a ``joint`` task: open it past a threshold) or a rigid
+one loose on the table (a ``lift`` task: raise it). The XML is compiled once: resets only call ``sim.reset`` (``hard_reset=False``) and write
 the start configuration. An episode is started with ``start_episode(arm_qpos)``: reset, write the arm joints
 and open fingers, re-target the controller (goal = current pose, nullspace target = ``arm_qpos``), then run
 the pregrasp steps, which count toward the horizon. Rewards, success and termination follow the paper's code.
@@ -17,7 +19,7 @@ from __future__ import annotations
 from collections import OrderedDict
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Literal
 
 import mujoco
 import numpy as np
@@ -42,19 +44,44 @@ from grasp_affordance.models import (
 from grasp_affordance.models.scene_object import SceneObject
 from grasp_affordance.vocabulary import REWARD_NAMES, RewardName, check_one_of
 
+Measure = Literal["joint", "lift"]
+"""What a task's object coordinate q is: the object joint's position ([rad] hinge, [m] slide), or for a loose
+rigid object the height [m] of its root body above where it rests at the start."""
+MEASURES: tuple[Measure, ...] = ("joint", "lift")
+
 
 @dataclass(frozen=True)
 class TaskSpec:
-    """What makes a task: its object, when it is solved, and the dense reward's goal."""
+    """What makes a task: its object, what its coordinate q measures, when it is solved, the dense goal."""
 
     name: str
-    """Task name (``"door"``, ``"lever"``, ``"slide"``)."""
+    """Task name (``"door"``, ``"lever"``, ``"slide"``, ``"candidates"``)."""
     make_object: Callable[[], SceneObject]
-    """Builds the task's object at its fixed pose."""
+    """Builds the task's object at its pose."""
     success_threshold: float
-    """Success when the object joint position exceeds this ([rad] hinge, [m] slide)."""
+    """Success when q passes this, going from q's rest value (0 for a joint, clipped into its range; 0 for a
+    lift) toward it: [rad] hinge, [m] slide or lift height."""
     dense_goal: float
-    """Joint position the dense reward ``-|goal - q|`` aims at (same unit)."""
+    """The value of q the dense reward ``-|goal - q|`` aims at (same unit)."""
+    measure: Measure = "joint"
+    """``joint`` (the object's joint, an articulated object welded to the world) or ``lift`` (a rigid object
+    loose on a free joint; q is its height above its start)."""
+
+    def __post_init__(self) -> None:
+        check_one_of("task measure", self.measure, MEASURES)
+        if not (np.isfinite(self.success_threshold) and np.isfinite(self.dense_goal)):
+            raise InputError(
+                f"success_threshold and dense_goal must be finite, got {self.success_threshold!r}, "
+                f"{self.dense_goal!r}"
+            )
+        if self.measure == "lift" and not self.success_threshold > 0:
+            raise InputError(f"a lift task's success height must be > 0 m, got {self.success_threshold!r}")
+
+
+def joint_rest(joint_range: tuple[float, float]) -> float:
+    """Where an object joint rests at a task's start: position 0, clipped into ``joint_range``."""
+    lo, hi = joint_range
+    return float(min(max(0.0, lo), hi))
 
 
 @dataclass(frozen=True)
@@ -105,11 +132,11 @@ class StepOutcome:
     reward: float
     """Reward of the step."""
     success: bool
-    """Object joint beyond the task's threshold."""
+    """Object coordinate beyond the task's threshold."""
     joint_limit_hit: bool
     """An arm joint within the margin of its limit (a failure)."""
     object_qpos: float
-    """Object joint position after the step."""
+    """Object coordinate after the step (joint position, or lift height [m])."""
     horizon_reached: bool
     """The episode used all its steps."""
 
@@ -119,17 +146,30 @@ def _no_robot_only_model(self: RobotModel, mujoco_model: Any = None) -> None:
 
 
 class ArticulatedEnv(ManipulationEnv):  # type: ignore[misc]
-    """robosuite task env for one jointed object; see the module docstring for the episode protocol."""
+    """robosuite task env for one object (jointed, or loose to lift); see the module docstring for the episode
+    protocol."""
 
     def __init__(self, spec: TaskSpec, config: EnvConfig | None = None) -> None:
         self.task_spec = spec
         self.config = config or EnvConfig()
         self.obj = spec.make_object()
-        lo, hi = self.obj.joint_range or (np.nan, np.nan)
-        if not lo < spec.success_threshold < hi:
-            raise InputError(
-                f"success threshold {spec.success_threshold} lies outside the joint range ({lo}, {hi})"
-            )
+        if spec.measure == "joint":
+            if self.obj.joint_range is None:
+                raise InputError(
+                    f"object {self.obj.name!r} has no joint for a joint task; a rigid object lifts"
+                )
+            lo, hi = self.obj.joint_range
+            rest = joint_rest(self.obj.joint_range)
+            if not (lo < spec.success_threshold < hi and spec.success_threshold != rest):
+                raise InputError(
+                    f"success threshold {spec.success_threshold} lies outside the joint range ({lo}, {hi}) or at "
+                    f"its rest position {rest}; give a value in ({lo}, {hi}) other than {rest}"
+                )
+            opening = 1.0 if spec.success_threshold > rest else -1.0
+        else:
+            opening = 1.0
+        self._opening = opening
+        """+1 when opening raises q, -1 when it lowers it (a joint whose threshold lies below its rest)."""
         self._q_max = 0.0
         self.last_outcome: StepOutcome | None = None
         super().__init__(
@@ -152,7 +192,12 @@ class ArticulatedEnv(ManipulationEnv):  # type: ignore[misc]
     # robosuite hooks
     def _load_model(self) -> None:
         super()._load_model()
-        self.model = compose_task(TaskArena(self.obj.table), self.robots[0].robot_model, self.obj)
+        self.model = compose_task(
+            TaskArena(self.obj.table),
+            self.robots[0].robot_model,
+            self.obj,
+            free_object=self.task_spec.measure == "lift",
+        )
 
     def _load_robots(self) -> None:
         # robosuite also compiles each robot's model on its own (for whole-body IK, which these tasks never use):
@@ -176,7 +221,7 @@ class ArticulatedEnv(ManipulationEnv):  # type: ignore[misc]
     def _setup_references(self) -> None:
         super()._setup_references()
         raw = self.sim.model._model
-        self.reader = ObservationReader(raw, self.obj, self.config.tip_forces)
+        self.reader = ObservationReader(raw, self.obj, self.config.tip_forces, self.task_spec.measure)
         arm = self.robots[0]
         self.arm_qpos_adr = np.asarray(arm._ref_joint_pos_indexes, dtype=np.int64)
         self.arm_limits_rad = np.array([raw.jnt_range[j] for j in arm._ref_joint_indexes], dtype=np.float64)
@@ -237,21 +282,24 @@ class ArticulatedEnv(ManipulationEnv):  # type: ignore[misc]
             self.step(action)
 
     def reward(self, action: ArrayLike | None = None) -> float:
-        """Reward of the current state against the running max of the object joint (not updated here)."""
+        """Reward of the current state against the running max of the opening (not updated here)."""
         q = self.object_qpos
         if self.config.reward == "dense":
             return -abs(self.task_spec.dense_goal - q)
         if self._check_success():
             return 1.0
-        return float(np.clip(max(0.0, q - self._q_max), 0.0, self.config.progress_clip))
+        return float(np.clip(max(0.0, self._opening * q - self._q_max), 0.0, self.config.progress_clip))
 
     def _check_success(self) -> bool:
-        return self.object_qpos > self.task_spec.success_threshold
+        q = self.object_qpos
+        if self.task_spec.measure == "lift":
+            return q >= self.task_spec.success_threshold
+        return self._opening * q > self._opening * self.task_spec.success_threshold
 
     def _post_action(self, action: ArrayLike) -> tuple[float, bool, dict[str, Any]]:
         reward, done, info = super()._post_action(action)
         q = self.object_qpos
-        self._q_max = max(self._q_max, q)
+        self._q_max = max(self._q_max, self._opening * q)
         self.last_outcome = StepOutcome(
             reward=float(reward),
             success=self._check_success(),
@@ -264,12 +312,13 @@ class ArticulatedEnv(ManipulationEnv):  # type: ignore[misc]
     # task API
     @property
     def object_qpos(self) -> float:
-        """Object joint position ([rad] hinge, [m] slide)."""
-        return float(self.sim.data._data.qpos[self.reader.object_qpos_adr])
+        """The object coordinate q: joint position ([rad] hinge, [m] slide) or lift height [m]."""
+        return self.reader.object_coordinate(self.sim.data._data)
 
     @property
     def running_max_qpos(self) -> float:
-        """Largest object joint position of the episode so far (the progress reward's reference)."""
+        """Largest opening of the episode so far, q times the opening direction (+1 or -1; the progress
+        reward's reference)."""
         return self._q_max
 
     def joint_limit_hit(self) -> bool:
@@ -302,7 +351,7 @@ class ArticulatedEnv(ManipulationEnv):  # type: ignore[misc]
             arm.gripper["right"].current_action = np.zeros(arm.gripper["right"].dof)
             if self._robosuite_limiter is not None:
                 self._robosuite_limiter.reset(data.qfrc_bias[self.osc.dof])
-        self._q_max = self.object_qpos
+        self._q_max = self._opening * self.object_qpos
         self.last_outcome = None
 
     def start_episode(self, arm_qpos: ArrayLike) -> None:
@@ -321,4 +370,4 @@ class ArticulatedEnv(ManipulationEnv):  # type: ignore[misc]
         return self.last_outcome
 
 
-__all__ = ["ArticulatedEnv", "EnvConfig", "StepOutcome", "TaskSpec"]
+__all__ = ["MEASURES", "ArticulatedEnv", "EnvConfig", "Measure", "StepOutcome", "TaskSpec", "joint_rest"]

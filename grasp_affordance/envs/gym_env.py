@@ -21,12 +21,17 @@ from gymnasium import spaces
 from numpy.typing import NDArray
 
 from grasp_affordance.envs.articulated import ArticulatedEnv, EnvConfig, StepOutcome
+from grasp_affordance.envs.candidates_task import (
+    DEFAULT_LIFT_HEIGHT_M,
+    candidates_task,
+    check_builtin_candidates,
+)
 from grasp_affordance.envs.controller import ACTION_DIM
 from grasp_affordance.envs.observation import OBS_DIM
-from grasp_affordance.envs.registration import default_candidates_path, task_env_class
+from grasp_affordance.envs.registration import TASK_SPECS, default_candidates_path, task_env_class
 from grasp_affordance.errors import InputError
 from grasp_affordance.grasps.candidates import CandidateSet
-from grasp_affordance.vocabulary import RewardName
+from grasp_affordance.vocabulary import CANDIDATES_TASK, RewardName
 
 
 class EpisodeOverError(InputError, gymnasium.error.ResetNeeded):
@@ -34,7 +39,7 @@ class EpisodeOverError(InputError, gymnasium.error.ResetNeeded):
 
 
 class ManipulationTaskEnv(gymnasium.Env[NDArray[np.float32], NDArray[np.float32]]):
-    """gymnasium face of a DOOR / LEVER / SLIDE robosuite env."""
+    """gymnasium face of a DOOR / LEVER / SLIDE robosuite env, or of the task a candidate set's object makes."""
 
     metadata: dict[str, Any] = {"render_modes": []}  # noqa: RUF012 (gymnasium's class attribute)
 
@@ -44,13 +49,39 @@ class ManipulationTaskEnv(gymnasium.Env[NDArray[np.float32], NDArray[np.float32]
         candidates: CandidateSet | str | Path | None = None,
         reward: RewardName = "progress",
         config: EnvConfig | None = None,
+        success_threshold: float | None = None,
+        lift_height_m: float = DEFAULT_LIFT_HEIGHT_M,
     ) -> None:
-        """``candidates``: a set or a ``.npz`` path (default: the shipped ``candidates/<task>.npz``);
+        """``task``: a built-in task, whose set must be of its object at its pose over its table, or
+        ``"candidates"``, the task the set's own object makes (``grasp_affordance.envs.candidates_task``; then
+        ``success_threshold`` [rad or m] and ``lift_height_m`` [m] set its success test);
+        ``candidates``: a set or a ``.npz`` path (default for a built-in task: its shipped set);
         ``reward``: ``"progress"`` or ``"dense"``, used when ``config`` is not given."""
-        env_class = task_env_class(task)
-        self.candidates = _load_candidates(task, candidates)
+        env_config = config or EnvConfig(reward=reward)
+        if task == CANDIDATES_TASK:
+            if candidates is None:
+                raise InputError(
+                    f"task {CANDIDATES_TASK!r} is made from a candidate set: pass candidates=PATH.npz or a CandidateSet"
+                )
+            self.candidates = _load_candidates(task, candidates)
+            spec = candidates_task(self.candidates.metadata, success_threshold, lift_height_m)
+            self.robosuite_env: ArticulatedEnv = ArticulatedEnv(spec, env_config)
+        else:
+            env_class = task_env_class(task)
+            if success_threshold is not None or lift_height_m != DEFAULT_LIFT_HEIGHT_M:
+                raise InputError(
+                    f"task {task!r} has its own success test; success_threshold and lift_height_m belong to task "
+                    f"{CANDIDATES_TASK!r}"
+                )
+            self.candidates = _load_candidates(task, candidates)
+            where = (
+                "the given candidate set"
+                if isinstance(candidates, CandidateSet)
+                else f"candidate set {str(candidates or default_candidates_path(task))!r}"
+            )
+            check_builtin_candidates(TASK_SPECS[task], self.candidates, where)
+            self.robosuite_env = env_class(env_config)
         self.task = task
-        self.robosuite_env: ArticulatedEnv = env_class(config or EnvConfig(reward=reward))
         self.observation_space = spaces.Box(-np.inf, np.inf, shape=(OBS_DIM,), dtype=np.float32)
         self.action_space = spaces.Box(-1.0, 1.0, shape=(ACTION_DIM,), dtype=np.float32)
         self.start_index: int | None = None

@@ -113,17 +113,25 @@ def arm_qpos_from_obs(obs: NDArray[np.floating]) -> NDArray[np.float64]:
 
 
 class ObservationReader:
-    """Addresses of everything the observation reads in one compiled task model, and the read itself."""
+    """Addresses of everything the observation reads in one compiled task model, and the read itself.
 
-    def __init__(self, model: mujoco.MjModel, obj: SceneObject, tip_forces: TipForces = "symlog") -> None:
+    For a ``lift`` task (a rigid object loose on a free joint) the object entries are its root body's origin
+    (``object_pos``), its centre of mass (``handle_pos``) and its height above where it starts
+    (``object_joint_pos``). An articulated object without a handle site gives its moving body's origin as
+    ``handle_pos``.
+    """
+
+    def __init__(
+        self,
+        model: mujoco.MjModel,
+        obj: SceneObject,
+        tip_forces: TipForces = "symlog",
+        measure: str = "joint",
+    ) -> None:
         if tip_forces not in TIP_FORCE_MODES:
             raise InputError(f"tip_forces must be one of {', '.join(TIP_FORCE_MODES)}, got {tip_forces!r}")
         self.tip_forces = tip_forces
         """How the fingertip forces enter the observation."""
-        if obj.joint_name is None or obj.moving_body_name is None or obj.handle_site_name is None:
-            raise InputError(
-                f"object {obj.name!r} needs a joint, a moving body and a handle site for the task"
-            )
         self._arm_q = np.array([model.jnt_qposadr[model.joint(n).id] for n in ARM_JOINT_NAMES])
         self._arm_v = np.array([model.jnt_dofadr[model.joint(n).id] for n in ARM_JOINT_NAMES])
         self._finger_q = np.array([model.jnt_qposadr[model.joint(n).id] for n in SCENE_FINGER_JOINT_NAMES])
@@ -133,10 +141,39 @@ class ObservationReader:
         )
         self._grip = model.site(GRIP_SITE_NAME).id
         self._hand = model.body(HAND_BODY_NAME).id
-        self._moving = model.body(obj.moving_body_name).id
-        self._handle = model.site(obj.handle_site_name).id
-        self.object_qpos_adr = int(model.jnt_qposadr[model.joint(obj.joint_name).id])
-        """``qpos`` address of the object joint."""
+        if measure == "lift":
+            root = model.body(obj.root_body_name).id
+            if (
+                model.body_jntnum[root] != 1
+                or model.jnt_type[model.body_jntadr[root]] != mujoco.mjtJoint.mjJNT_FREE
+            ):
+                raise InputError(f"object {obj.name!r} is not loose on one free joint, as a lift task needs")
+            self._moving = root
+            self._handle: tuple[str, int] = ("body_com", root)
+            # The free joint's z coordinate; the object starts (qpos0) at its recorded pose.
+            self.object_qpos_adr = int(model.jnt_qposadr[model.body_jntadr[root]]) + 2
+            """``qpos`` address of the object coordinate (the joint, or the free joint's z)."""
+            self.object_qpos_rest = float(model.qpos0[self.object_qpos_adr])
+            """Value of ``qpos[object_qpos_adr]`` the coordinate counts from (0 for a joint)."""
+        elif measure == "joint":
+            if obj.joint_name is None or obj.moving_body_name is None:
+                raise InputError(
+                    f"object {obj.name!r} needs a joint and a moving body for a joint task; a rigid object lifts"
+                )
+            self._moving = model.body(obj.moving_body_name).id
+            self._handle = (
+                ("site", model.site(obj.handle_site_name).id)
+                if obj.handle_site_name is not None
+                else ("body", self._moving)
+            )
+            self.object_qpos_adr = int(model.jnt_qposadr[model.joint(obj.joint_name).id])
+            self.object_qpos_rest = 0.0
+        else:
+            raise InputError(f"measure must be 'joint' or 'lift', got {measure!r}")
+
+    def object_coordinate(self, data: mujoco.MjData) -> float:
+        """The task's object coordinate q at ``data``: joint position, or height above the start [m]."""
+        return float(data.qpos[self.object_qpos_adr] - self.object_qpos_rest)
 
     def read(self, data: mujoco.MjData) -> NDArray[np.float32]:
         """The observation (51,) at ``data``'s current state."""
@@ -155,10 +192,17 @@ class ObservationReader:
         forces = data.sensordata[self._tips]
         out[32:38] = symlog(forces) if self.tip_forces == "symlog" else forces
         out[38:41] = data.xpos[self._moving]
-        out[41:44] = data.site_xpos[self._handle]
+        kind, handle = self._handle
+        out[41:44] = (
+            data.site_xpos[handle]
+            if kind == "site"
+            else data.xipos[handle]
+            if kind == "body_com"
+            else data.xpos[handle]
+        )
         out[44:47] = out[38:41] - eef
         out[47:50] = out[41:44] - eef
-        out[50] = data.qpos[self.object_qpos_adr]
+        out[50] = data.qpos[self.object_qpos_adr] - self.object_qpos_rest
         return out.astype(np.float32)
 
 

@@ -8,22 +8,26 @@ from pathlib import Path
 import gymnasium
 
 import grasp_affordance
-from grasp_affordance.envs.articulated import ArticulatedEnv, EnvConfig
-from grasp_affordance.envs.door import DoorEnv
-from grasp_affordance.envs.lever import LeverEnv
-from grasp_affordance.envs.slide import SlideEnv
+from grasp_affordance.envs.articulated import ArticulatedEnv, EnvConfig, TaskSpec
+from grasp_affordance.envs.door import DOOR_TASK, DoorEnv
+from grasp_affordance.envs.lever import LEVER_TASK, LeverEnv
+from grasp_affordance.envs.slide import SLIDE_TASK, SlideEnv
 from grasp_affordance.errors import InputError
-from grasp_affordance.vocabulary import TASK_NAMES
+from grasp_affordance.vocabulary import CANDIDATES_TASK, TASK_NAMES
 
 TaskEnvFactory = Callable[[EnvConfig | None], ArticulatedEnv]
 """Builds a task's robosuite env from its episode settings (None: the paper's)."""
 
 TASK_ENVS: dict[str, TaskEnvFactory] = {"door": DoorEnv, "lever": LeverEnv, "slide": SlideEnv}
 """robosuite env class of each task."""
+TASK_SPECS: dict[str, TaskSpec] = {"door": DOOR_TASK, "lever": LEVER_TASK, "slide": SLIDE_TASK}
+"""Object, success test and dense goal of each built-in task."""
 if tuple(TASK_ENVS) != TASK_NAMES:
     raise RuntimeError(f"the task envs {tuple(TASK_ENVS)} and the vocabulary's {TASK_NAMES} differ")
 ENV_IDS = {task: f"grasp_affordance/{task.capitalize()}-v0" for task in TASK_NAMES}
 """gymnasium id of each task, e.g. ``"grasp_affordance/Door-v0"``."""
+FROM_CANDIDATES_ENV_ID = "grasp_affordance/FromCandidates-v0"
+"""gymnasium id of the task any candidate set makes of its own object (``candidates=`` is required)."""
 
 _ENTRY_POINT = "grasp_affordance.envs.gym_env:ManipulationTaskEnv"
 
@@ -43,8 +47,8 @@ def default_candidates_path(task: str) -> Path:
 
 
 def register_envs() -> None:
-    """Register the three gymnasium ids (idempotent)."""
-    for task, env_id in ENV_IDS.items():
+    """Register the gymnasium ids of the three tasks and ``FROM_CANDIDATES_ENV_ID`` (idempotent)."""
+    for task, env_id in (*ENV_IDS.items(), (CANDIDATES_TASK, FROM_CANDIDATES_ENV_ID)):
         if env_id not in gymnasium.registry:
             # No TimeLimit wrapper: the env truncates at its own horizon, which counts the pregrasp steps. No
             # passive env checker by default: after a refused first reset (a bad start index) it fails every
@@ -56,8 +60,10 @@ def register_envs() -> None:
 
 __all__ = [
     "ENV_IDS",
+    "FROM_CANDIDATES_ENV_ID",
     "TASK_ENVS",
     "TASK_NAMES",
+    "TASK_SPECS",
     "TaskEnvFactory",
     "default_candidates_path",
     "register_envs",

@@ -56,10 +56,13 @@ def _table_body(table: Table) -> ET.Element:
     return body
 
 
-def compose_task(arena: TaskArena, robot_model: RobotModel | None, obj: SceneObject) -> ManipulationTask:
+def compose_task(
+    arena: TaskArena, robot_model: RobotModel | None, obj: SceneObject, free_object: bool = False
+) -> ManipulationTask:
     """The MJCF task: ``arena`` + the robot (its mount placed at ``ROBOT_MOUNT_XPOS_WORLD``) + ``obj``.
 
-    The object is placed at its fixed pose (``obj.position``, ``obj.quat_wxyz``); nothing is randomised.
+    The object is placed at its pose (``obj.position``, ``obj.quat_wxyz``), welded there or, with
+    ``free_object`` (a rigid object only), loose on a free joint that starts there; nothing is randomised.
     ``robot_model`` may be None for an object-only scene (used to read the object's collision geometry);
     it is modified in place (its base position is set).
     """
@@ -67,7 +70,9 @@ def compose_task(arena: TaskArena, robot_model: RobotModel | None, obj: SceneObj
     if robot_model is not None:
         robot_model.set_base_xpos(np.asarray(ROBOT_MOUNT_XPOS_WORLD))
         robots.append(robot_model)
-    return ManipulationTask(mujoco_arena=arena, mujoco_robots=robots, mujoco_objects=[obj.mujoco_object()])
+    return ManipulationTask(
+        mujoco_arena=arena, mujoco_robots=robots, mujoco_objects=[obj.mujoco_object(free_object)]
+    )
 
 
 __all__ = ["ROBOT_MOUNT_XPOS_WORLD", "TaskArena", "compose_task"]

@@ -50,7 +50,8 @@ class DoorObject(SceneObject):
                 f"door damping and frictionloss must be >= 0, got {self.damping!r} and {self.frictionloss!r}"
             )
 
-    def _new_mujoco_object(self) -> MujocoObject:
+    def _new_mujoco_object(self, free: bool) -> MujocoObject:
+        # The door has its hinge, so it is never loose (mujoco_object refuses that first).
         return RobosuiteDoor(name=self.name, friction=self.frictionloss, damping=self.damping, lock=False)
 
 

@@ -29,11 +29,12 @@ class MJCFObject(SceneObject):
     _duplicate_collision_geoms: ClassVar[bool] = True
     """Whether robosuite adds a visible copy of each group-0 (collision) geom."""
 
-    def _new_mujoco_object(self) -> MujocoObject:
+    def _new_mujoco_object(self, free: bool) -> MujocoObject:
         return _GroupedXMLObject(
             str(self.source),
             name=self.name,
-            joints=None,
+            # robosuite's "default": one free joint on the root body, named f"{name}_joint0".
+            joints="default" if free else None,
             obj_type="all",
             duplicate_collision_geoms=self._duplicate_collision_geoms,
         )

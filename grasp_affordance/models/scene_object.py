@@ -94,12 +94,17 @@ class SceneObject(abc.ABC):
         return make_pose(self.position, np.asarray(self.quat_wxyz))
 
     @abc.abstractmethod
-    def _new_mujoco_object(self) -> MujocoObject:
-        """A fresh robosuite object with no free joint, not yet placed."""
+    def _new_mujoco_object(self, free: bool) -> MujocoObject:
+        """A fresh robosuite object, not yet placed, with a free joint on its root body when ``free``."""
 
-    def mujoco_object(self) -> MujocoObject:
-        """A fresh robosuite object welded to the world at (``position``, ``quat_wxyz``)."""
-        mj_obj = self._new_mujoco_object()
+    def mujoco_object(self, free: bool = False) -> MujocoObject:
+        """A fresh robosuite object at (``position``, ``quat_wxyz``): welded to the world, or with ``free`` loose
+        (a free joint on its root body, starting there), as the lift task moves a rigid object."""
+        if free and self.joint_name is not None:
+            raise InputError(
+                f"object {self.name!r} has joint {self.joint_name!r}; only a rigid object (no joint) can be loose"
+            )
+        mj_obj = self._new_mujoco_object(free)
         root = mj_obj.get_obj()
         root.set("pos", array_to_string(self.position))
         root.set("quat", array_to_string(self.quat_wxyz))

@@ -1,0 +1,106 @@
+"""The task a candidate set's own object makes, and the check that a built-in task's set is of its object.
+
+An articulated object (one hinge or slide joint) makes a ``joint`` task: success when the joint passes
+``success_threshold`` in the joint's units, by default halfway from where it rests (0, clipped into its range)
+to the farther limit; the paper's progress reward counts the opening toward it, and the dense reward's goal is
+that limit. A rigid object (a mesh, or an MJCF file without a joint) makes a ``lift`` task: it rests loose on the
+table and succeeds when raised ``lift_height_m`` above where it starts.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from typing import Any
+
+from grasp_affordance.envs.articulated import TaskSpec, joint_rest
+from grasp_affordance.errors import InputError
+from grasp_affordance.grasps.candidates import CandidateSet
+from grasp_affordance.models import describe_object, object_from_metadata, record_kind, same_object
+from grasp_affordance.vocabulary import CANDIDATES_TASK, TASK_NAMES
+
+DEFAULT_LIFT_HEIGHT_M = 0.1
+"""Height [m] a rigid object must be raised above its start for a lift task's success."""
+
+
+def default_success_threshold(joint_range: tuple[float, float]) -> float:
+    """Halfway from the joint's rest position to its farther limit ([rad] hinge, [m] slide)."""
+    lo, hi = joint_range
+    rest = joint_rest(joint_range)
+    far = hi if hi - rest >= rest - lo else lo
+    return rest + 0.5 * (far - rest)
+
+
+def candidates_task(
+    metadata: Mapping[str, Any],
+    success_threshold: float | None = None,
+    lift_height_m: float = DEFAULT_LIFT_HEIGHT_M,
+) -> TaskSpec:
+    """The task of the object a candidate set records (rebuilt by ``models.object_from_metadata``).
+
+    ``success_threshold`` is for an articulated object (None: the default above); ``lift_height_m`` [m] for a
+    rigid one. ``InputError`` names the valid values when a setting does not fit the object.
+    """
+    obj = object_from_metadata(metadata)
+    if obj.joint_range is None:
+        if success_threshold is not None:
+            raise InputError(
+                f"object {obj.name!r} is rigid, so its task is a lift: give a lift height, not a success threshold"
+            )
+        if not lift_height_m > 0:
+            raise InputError(f"lift height must be > 0 m, got {lift_height_m!r}")
+        return TaskSpec(
+            name=CANDIDATES_TASK,
+            make_object=lambda: obj,
+            success_threshold=float(lift_height_m),
+            dense_goal=float(lift_height_m),
+            measure="lift",
+        )
+    lo, hi = obj.joint_range
+    rest = joint_rest(obj.joint_range)
+    threshold = (
+        default_success_threshold(obj.joint_range) if success_threshold is None else float(success_threshold)
+    )
+    unit = "rad" if obj.joint_kind == "hinge" else "m"
+    if not (lo < threshold < hi) or threshold == rest:
+        raise InputError(
+            f"success threshold {threshold:g} {unit} does not fit joint {obj.joint_name!r}: give a value in "
+            f"({lo:g}, {hi:g}) {unit} other than its rest position {rest:g} (default "
+            f"{default_success_threshold(obj.joint_range):g})"
+        )
+    return TaskSpec(
+        name=CANDIDATES_TASK,
+        make_object=lambda: obj,
+        success_threshold=threshold,
+        dense_goal=hi if threshold > rest else lo,
+        measure="joint",
+    )
+
+
+def task_of_candidates(metadata: Mapping[str, Any]) -> str:
+    """The task a set trains without naming one: the built-in task whose object it records at that task's pose
+    and table, else ``candidates``."""
+    kind = record_kind(metadata)
+    record = metadata["object"]
+    return kind if kind in TASK_NAMES and record.get("builtin") == kind else CANDIDATES_TASK
+
+
+def check_builtin_candidates(spec: TaskSpec, candidates: CandidateSet, where: str) -> None:
+    """``InputError`` unless ``candidates`` were made for ``spec``'s own object, pose and table."""
+    obj = object_from_metadata(candidates.metadata)
+    mine = spec.make_object()
+    difference = same_object(obj, mine)
+    if difference is not None:
+        raise InputError(
+            f"{where} was made for {describe_object(obj)}, not for task {spec.name!r}'s object ({difference}); "
+            f"train it as task {CANDIDATES_TASK!r} (grasp_affordance/FromCandidates-v0) or use a set made with "
+            f"--object {spec.name}"
+        )
+
+
+__all__ = [
+    "DEFAULT_LIFT_HEIGHT_M",
+    "candidates_task",
+    "check_builtin_candidates",
+    "default_success_threshold",
+    "task_of_candidates",
+]
