@@ -27,7 +27,7 @@ from grasp_affordance.vocabulary import (
     LEARNER_NAMES,
     OPTIMISM_NAMES,
     REWARD_NAMES,
-    TASK_NAMES,
+    RUN_TASK_NAMES,
     UPDATE_MODES,
 )
 from grasp_affordance.worker_process import WorkerProcess
@@ -75,7 +75,13 @@ class Option(NamedTuple):
 
 
 OPTIONS: dict[str, Option] = {
-    "task": Option("task", str, "the task", TASK_NAMES),
+    "task": Option(
+        "task",
+        str,
+        "the task: a built-in one, or candidates, the task of the candidate set's own object",
+        RUN_TASK_NAMES,
+        default="door; with --candidates, the set's built-in task, else candidates",
+    ),
     "learner": Option("learner", str, "the initiation learner", LEARNER_NAMES),
     "optimism": Option("optimism", str, "the optimism bonus (random takes none)", OPTIMISM_NAMES),
     "seed": Option("seed", int, "seed of everything"),
@@ -88,6 +94,15 @@ OPTIONS: dict[str, Option] = {
         "start",
     ),
     "candidates": Option("candidates", str, "candidate .npz file (empty: the shipped candidates/<task>.npz)"),
+    "success_threshold": Option(
+        "success_threshold",
+        float,
+        "task candidates, articulated object: success when the joint passes this [rad or m]",
+        default="halfway from its rest to its farther limit",
+    ),
+    "lift_height": Option(
+        "lift_height_m", float, "task candidates, rigid object: success when raised this far [m]"
+    ),
     "reward": Option("reward", str, "the reward the skill trains on", REWARD_NAMES),
     "count_key": Option("count_key", str, "what the count bonus counts", COUNT_KEYS),
     "checkpoint_every": Option("checkpoint_every", int, "checkpoint every this many episodes"),
@@ -222,6 +237,11 @@ def _train(
         train,
     )
 
+    if not resume and "candidates" in given and "task" not in given:
+        from grasp_affordance.envs import task_of_candidates
+        from grasp_affordance.grasps.candidates import CandidateSet
+
+        given["task"] = task_of_candidates(CandidateSet.load(given["candidates"]).metadata)
     config = build_config(given, stored_config(out) if resume and out is not None else None)
     if resume and latest_checkpoint(Path(str(out)) / CHECKPOINT_DIR) is None:
         print(f"note: {out} has no checkpoint yet, so the run starts again from episode 0", file=sys.stderr)

@@ -1,6 +1,6 @@
 """``grasp-affordance view``: a rerun recording of a candidate set, one step of the "start" timeline per start.
 
-Static: the object and table meshes (rebuilt from the command stored in the file), and one gripper marker per
+Static: the object and table meshes (rebuilt from the set's scene record by ``models.object_from_metadata``), and one gripper marker per
 grasp, green on the moving part and red on fixed geoms, or coloured by a run's learned initiation probability
 (red 0 → green 1, averaged over the grasp's starts; from the run's newest checkpoint) with ``--run``. On the timeline: the arm's link meshes at
 each start's configuration and that start's marker, labelled, so scrubbing walks through the starts.
@@ -9,15 +9,13 @@ each start's configuration and that start's marker, labelled, so scrubbing walks
 from __future__ import annotations
 
 import argparse
-import shlex
-import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
 
-from grasp_affordance.errors import GraspAffordanceError, InputError
+from grasp_affordance.errors import InputError
 
 if TYPE_CHECKING:
     import rerun as rr
@@ -56,31 +54,31 @@ def start_probabilities(run: Path, cs: CandidateSet) -> NDArray[np.float64]:
         trainer.close()
 
 
-def draw_object(rec: rr.RecordingStream, metadata: dict[str, object]) -> str | None:
-    """Log the object and table the set was made for; return why not, when they cannot be rebuilt."""
-    from grasp_affordance.cli import candidates
-    from grasp_affordance.grasps.cloud_object import PointCloudObject
+def draw_object(rec: rr.RecordingStream, metadata: dict[str, object]) -> None:
+    """Log the object and table the set records, rebuilt by ``models.object_from_metadata`` (a point cloud:
+    its points, read again from its file); ``InputError`` when its source is missing or changed."""
+    from grasp_affordance.models import (
+        GeomMesh,
+        make_pose,
+        object_from_metadata,
+        record_kind,
+        recorded_pose,
+        recorded_source,
+        recorded_table,
+    )
     from grasp_affordance.viz import log_meshes, log_points
 
-    command = metadata.get("command")
-    if not isinstance(command, str):
-        return "the file stores no command to rebuild the object from"
-    parser = argparse.ArgumentParser(exit_on_error=False)
-    candidates.add_arguments(parser)
-    try:
-        args = parser.parse_args(shlex.split(command)[2:])
-        obj = candidates.build_object(args)
-    except (argparse.ArgumentError, GraspAffordanceError, ValueError) as exc:
-        return f"could not rebuild it from the stored command ({exc})"
-    if isinstance(obj, PointCloudObject):
-        log_points(rec, obj.points_world)
-        if obj.table is not None:
-            from grasp_affordance.models import GeomMesh
+    if record_kind(metadata) != "point_cloud":
+        log_meshes(rec, object_from_metadata(metadata).collision_meshes())
+        return
+    from grasp_affordance.grasps import load_point_cloud
 
-            log_meshes(rec, [GeomMesh("table_collision", "table", False, obj.table.mesh(), kind="table")])
-    else:
-        log_meshes(rec, obj.collision_meshes())
-    return None
+    cloud = load_point_cloud(recorded_source(metadata))
+    T = make_pose(*recorded_pose(metadata))
+    log_points(rec, cloud.points @ T[:3, :3].T + T[:3, 3])
+    table = recorded_table(metadata)
+    if table is not None:
+        log_meshes(rec, [GeomMesh("table_collision", "table", False, table.mesh(), kind="table")])
 
 
 def log_candidates(
@@ -125,7 +123,7 @@ def run(args: argparse.Namespace) -> int:
     probability = start_probabilities(args.run, cs) if args.run is not None else None
     if args.spawn:
         rec = open_recording("grasp_affordance_view", spawn=True)
-        note = draw_object(rec, cs.metadata)
+        draw_object(rec, cs.metadata)
         log_candidates(rec, cs, probability)
         rec.flush()
         out_text = "a spawned viewer"
@@ -136,13 +134,11 @@ def run(args: argparse.Namespace) -> int:
         check_writable(out)
         with atomic_path(out) as tmp:
             rec = open_recording("grasp_affordance_view", out=tmp)
-            note = draw_object(rec, cs.metadata)
+            draw_object(rec, cs.metadata)
             log_candidates(rec, cs, probability)
             rec.flush()
             rec.disconnect()
         out_text = str(out)
-    if note is not None:
-        print(f"grasp-affordance view: object not drawn: {note}", file=sys.stderr)
     colour = "learned initiation probability" if probability is not None else "moving (green) / fixed (red)"
     print(f"{len(cs)} starts, {cs.n_grasps} grasps, coloured by {colour} -> {out_text}")
     return 0

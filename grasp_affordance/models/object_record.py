@@ -172,6 +172,27 @@ def object_from_metadata(meta: Mapping[str, Any]) -> SceneObject:
     return obj
 
 
+def recorded_source(meta: Mapping[str, Any]) -> Path:
+    """The source file a candidate set's object record names, checked to exist and to have the recorded sha256
+    (for every kind; a built-in's is its model file wherever it is installed now)."""
+    kind = record_kind(meta)
+    record: Mapping[str, Any] = meta["object"]
+    builtin = source_file(get_object(kind)) if kind in OBJECT_NAMES else None
+    return _check_source(record, builtin, f"built-in {kind} model" if builtin else f"{kind} source")
+
+
+def recorded_pose(
+    meta: Mapping[str, Any],
+) -> tuple[tuple[float, float, float], tuple[float, float, float, float]]:
+    """The object pose a candidate set records: world position [m] and orientation (w, x, y, z)."""
+    return _pose(meta)
+
+
+def recorded_table(meta: Mapping[str, Any]) -> Table | None:
+    """The table a candidate set records, or None."""
+    return _table(meta)
+
+
 def same_object(a: SceneObject, b: SceneObject) -> str | None:
     """None when ``a`` and ``b`` are the same object at the same pose over the same table, else what differs."""
     if type(a) is not type(b) or a.name != b.name:
@@ -320,6 +341,9 @@ __all__ = [
     "object_kind",
     "object_record",
     "record_kind",
+    "recorded_pose",
+    "recorded_source",
+    "recorded_table",
     "same_object",
     "scene_metadata",
     "source_file",

@@ -28,6 +28,7 @@ from grasp_affordance.runs.evaluation import (
     evaluate,
     load_candidates,
     make_env,
+    resolve_task,
     run_episode,
 )
 from grasp_affordance.runs.hooks import EpisodeEvent, EvaluationEvent, HookList, RolloutEvent, TrainHooks
@@ -112,6 +113,7 @@ __all__ = [
     "moving_precision",
     "open_run",
     "rank_starts",
+    "resolve_task",
     "restore_rng",
     "run_episode",
     "run_episodes",

@@ -7,10 +7,12 @@ optional values), so the ``hrl`` runners store their configs in ``config.json`` 
 from __future__ import annotations
 
 import dataclasses
+import math
 import types
 import typing
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any, TypeVar
 
 import torch
@@ -19,19 +21,20 @@ from grasp_affordance.errors import InputError
 from grasp_affordance.initiation import LearnerConfig
 from grasp_affordance.learning import TD3Config
 from grasp_affordance.vocabulary import (
+    CANDIDATES_TASK,
     COUNT_KEYS,
     DEVICES,
     LEARNER_NAMES,
     OPTIMISM_NAMES,
     REWARD_NAMES,
-    TASK_NAMES,
+    RUN_TASK_NAMES,
     UPDATE_MODES,
     CountKey,
     DeviceName,
     LearnerName,
     OptimismName,
     RewardName,
-    TaskName,
+    RunTaskName,
     UpdatesMode,
     check_learner,
     check_one_of,
@@ -43,8 +46,9 @@ from grasp_affordance.vocabulary import (
 class TrainConfig:
     """One run: a task's skill trained with TD3 while an initiation learner picks its start states."""
 
-    task: TaskName = "door"
-    """Which task: ``door``, ``lever`` or ``slide``."""
+    task: RunTaskName = "door"
+    """Which task: ``door``, ``lever`` or ``slide``, or ``candidates``: the task the candidate set's own object
+    makes (open its joint past ``success_threshold``, or lift it ``lift_height_m``)."""
     learner: LearnerName = "weighted"
     """Initiation learner: ``random`` (uniform starts), ``binary`` classifier, ``ivf``, ``weighted`` classifier."""
     optimism: OptimismName = "count"
@@ -60,7 +64,14 @@ class TrainConfig:
     run from the seed (one greedy rollout is up to 240 steps per start, so 50 keeps a smoke run's final
     evaluation to seconds), or ``None`` for all of them, as in the paper (250)."""
     candidates: str = ""
-    """Candidate file (``.npz``) of the start states; empty for the shipped ``candidates/<task>.npz``."""
+    """Candidate file (``.npz``) of the start states; empty for the shipped ``candidates/<task>.npz`` (task
+    ``candidates`` needs one)."""
+    success_threshold: float | None = None
+    """Task ``candidates`` with an articulated object: success when its joint passes this ([rad] hinge, [m]
+    slide); None before the run starts means halfway from its rest to its farther limit, and the run stores
+    the value it used. The built-in tasks have their own (door 0.3 rad, lever 0.5 rad, slide 0.2 m)."""
+    lift_height_m: float = 0.1
+    """Task ``candidates`` with a rigid object: success when it is raised this far above its start [m]."""
     reward: RewardName = "progress"
     """Reward the skill is trained on: ``progress`` (the paper's max-progress reward with success bonus) or
     ``dense`` (the authors' later ``-|goal - q|``)."""
@@ -92,7 +103,19 @@ class TrainConfig:
     within about 90 (the fingertip forces enter as symlog)."""
 
     def __post_init__(self) -> None:
-        check_one_of("task", self.task, TASK_NAMES)
+        check_one_of("task", self.task, RUN_TASK_NAMES)
+        if self.task == CANDIDATES_TASK and not self.candidates:
+            raise InputError(
+                f"task {CANDIDATES_TASK!r} is made from a candidate set: give candidates (a .npz file)"
+            )
+        if self.task != CANDIDATES_TASK and self.success_threshold is not None:
+            raise InputError(
+                f"task {self.task!r} has its own success test; success_threshold belongs to task {CANDIDATES_TASK!r}"
+            )
+        if self.success_threshold is not None and not math.isfinite(self.success_threshold):
+            raise InputError(f"success_threshold must be a finite number, got {self.success_threshold!r}")
+        if not (math.isfinite(self.lift_height_m) and self.lift_height_m > 0):
+            raise InputError(f"lift_height_m must be a finite number > 0 [m], got {self.lift_height_m!r}")
         check_learner(self.learner, self.optimism)
         check_one_of("reward", self.reward, REWARD_NAMES)
         check_one_of("count_key", self.count_key, COUNT_KEYS)
@@ -116,8 +139,10 @@ class TrainConfig:
 
     @property
     def name(self) -> str:
-        """A short run name: ``<task>_<learner>_<optimism>_s<seed>``."""
-        return f"{self.task}_{self.learner}_{self.optimism}_s{self.seed}"
+        """A short run name: ``<task>_<learner>_<optimism>_s<seed>``, the candidate file's stem standing for
+        task ``candidates``."""
+        task = Path(self.candidates).stem if self.task == CANDIDATES_TASK else self.task
+        return f"{task}_{self.learner}_{self.optimism}_s{self.seed}"
 
 
 def train_grid(
@@ -149,7 +174,7 @@ def train_grid(
                 for seed in seeds:
                     c = dataclasses.replace(
                         base,
-                        task=typing.cast(TaskName, task),
+                        task=typing.cast(RunTaskName, task),
                         learner=typing.cast(LearnerName, learner),
                         optimism=typing.cast(OptimismName, bonus),
                         seed=seed,

@@ -8,6 +8,7 @@ random stream of the runner, so a run evaluated more often trains exactly the sa
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
@@ -21,6 +22,7 @@ from grasp_affordance.errors import InputError
 from grasp_affordance.initiation import InitiationLearner
 from grasp_affordance.learning import Trajectory
 from grasp_affordance.runs.config import TrainConfig
+from grasp_affordance.vocabulary import CANDIDATES_TASK
 
 if TYPE_CHECKING:
     from grasp_affordance.grasps.candidates import CandidateSet
@@ -54,7 +56,28 @@ def make_env(config: TrainConfig, candidates: CandidateSet | None = None) -> gym
         env_config = envs.EnvConfig(reward=config.reward, horizon=horizon)
     except InputError as exc:
         raise InputError(f"max_episode_steps {horizon} does not fit the task: {exc}") from None
+    if config.task == CANDIDATES_TASK:
+        return gym.make(
+            envs.FROM_CANDIDATES_ENV_ID,
+            candidates=candidates,
+            config=env_config,
+            success_threshold=config.success_threshold,
+            lift_height_m=config.lift_height_m,
+        )
     return gym.make(envs.ENV_IDS[config.task], candidates=candidates, config=env_config)
+
+
+def resolve_task(config: TrainConfig, candidates: CandidateSet) -> TrainConfig:
+    """``config`` with task ``candidates``'s default success threshold filled in from the set's object, so that
+    the run's ``config.json`` states the threshold it trains with (other configs come back unchanged)."""
+    from grasp_affordance.envs import candidates_task
+
+    if config.task != CANDIDATES_TASK or config.success_threshold is not None:
+        return config
+    spec = candidates_task(candidates.metadata, None, config.lift_height_m)
+    if spec.measure != "joint":
+        return config
+    return dataclasses.replace(config, success_threshold=spec.success_threshold)
 
 
 @dataclass(frozen=True)
@@ -179,5 +202,6 @@ __all__ = [
     "evaluate",
     "load_candidates",
     "make_env",
+    "resolve_task",
     "run_episode",
 ]

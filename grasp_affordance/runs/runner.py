@@ -43,7 +43,14 @@ from grasp_affordance.runs.checkpoint import (
     save_checkpoint,
 )
 from grasp_affordance.runs.config import TrainConfig, config_from_dict, config_to_dict
-from grasp_affordance.runs.evaluation import Evaluation, evaluate, load_candidates, make_env, run_episode
+from grasp_affordance.runs.evaluation import (
+    Evaluation,
+    evaluate,
+    load_candidates,
+    make_env,
+    resolve_task,
+    run_episode,
+)
 from grasp_affordance.runs.hooks import EpisodeEvent, EvaluationEvent, HookList, RolloutEvent, TrainHooks
 from grasp_affordance.runs.loop import run_episodes
 from grasp_affordance.runs.rundir import CONFIG_FILE, RunDir
@@ -453,6 +460,7 @@ def train(
         try:
             # Loaded before the run directory is made, so that a missing or broken file leaves nothing behind.
             candidates = load_candidates(config)
+            config = resolve_task(config, candidates)
             # The run is held (RunDir.lock) before anything in it changes, so a second process is refused.
             if resume:
                 held.enter_context(RunDir.open(out).lock())
