@@ -12,7 +12,9 @@ import gymnasium
 import numpy as np
 import pytest
 import trimesh
+from test_cli_train import TINY
 
+from grasp_affordance.cli.main import main
 from grasp_affordance.envs import (
     ENV_IDS,
     FROM_CANDIDATES_ENV_ID,
@@ -37,6 +39,7 @@ from grasp_affordance.models import (
     scene_metadata,
     set_configuration,
 )
+from grasp_affordance.runs import RunDir
 
 SHIPPED = Path(__file__).resolve().parents[1] / "candidates"
 HOME = np.array([0, np.pi / 16, 0, -np.pi / 2 - np.pi / 3, 0, np.pi - 0.2, np.pi / 4])
@@ -241,3 +244,58 @@ def test_rigid_mesh_lifts_from_the_table(tmp_path: Path) -> None:
 def test_the_candidates_task_needs_a_set() -> None:
     with pytest.raises(InputError, match="pass candidates="):
         gymnasium.make(FROM_CANDIDATES_ENV_ID)
+
+
+# -- the command line on a set's own task -------------------------------------------------------------------
+def _one_line_exit_2(capsys: pytest.CaptureFixture[str], argv: list[str], expected: str) -> None:
+    assert main(argv) == 2
+    err = capsys.readouterr().err.strip()
+    assert len(err.splitlines()) == 1 and "Traceback" not in err, err
+    assert expected in err, err
+
+
+def test_train_eval_rank_and_view_a_drawer_set_without_a_task(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    path = home_set(drawer(tmp_path)).save(tmp_path / "drawer.npz")
+    out = tmp_path / "run"
+    assert main(["train", "--candidates", str(path), "--out", str(out), *TINY]) == 0
+    config = RunDir.open(out).config()
+    assert config["task"] == "candidates" and config["success_threshold"] == pytest.approx(0.1)
+    assert main(["eval", str(out)]) == 0
+    assert main(["rank", str(out), "--top", "2"]) == 0
+    assert main(["view", str(path), "--run", str(out), "--out", str(tmp_path / "drawer.rrd")]) == 0
+    assert "learned initiation probability" in capsys.readouterr().out
+    assert main(["train", "--out", str(out), "--resume", "--episodes", "3", "--no-progress"]) == 0
+    assert RunDir.open(out).config()["success_threshold"] == pytest.approx(0.1)
+
+
+def test_train_lifts_a_mesh_set_to_the_given_height(tmp_path: Path) -> None:
+    path = home_set(block(tmp_path)).save(tmp_path / "block.npz")
+    out = tmp_path / "run"
+    assert main(["train", "--candidates", str(path), "--lift-height", "0.05", "--out", str(out), *TINY]) == 0
+    config = RunDir.open(out).config()
+    assert config["task"] == "candidates" and config["lift_height_m"] == 0.05
+    assert config["success_threshold"] is None
+
+
+def test_train_refuses_mismatched_sets_and_settings_in_one_line(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    lever = str(SHIPPED / "lever.npz")
+    drawer_set = str(home_set(drawer(tmp_path)).save(tmp_path / "drawer.npz"))
+    block_set = str(home_set(block(tmp_path)).save(tmp_path / "block.npz"))
+    # Inline updates: no worker process whose own exit could write to stderr after the error line.
+    run = ["--out", str(tmp_path / "r"), "--updates", "inline", *TINY]
+    _one_line_exit_2(capsys, ["train", "--task", "door", "--candidates", lever, *run], "not for task 'door'")
+    _one_line_exit_2(
+        capsys, ["train", "--candidates", drawer_set, "--success-threshold", "0.3", *run], "(0, 0.2) m"
+    )
+    _one_line_exit_2(
+        capsys, ["train", "--candidates", block_set, "--success-threshold", "0.3", *run], "is a lift"
+    )
+    _one_line_exit_2(
+        capsys, ["train", "--task", "lever", "--success-threshold", "0.3", *run], "own success test"
+    )
+    _one_line_exit_2(capsys, ["train", "--task", "candidates", *run], "give candidates")
+    assert not (tmp_path / "r").exists()

@@ -15,7 +15,7 @@ from typing import Any
 from grasp_affordance.envs.articulated import TaskSpec, joint_rest
 from grasp_affordance.errors import InputError
 from grasp_affordance.grasps.candidates import CandidateSet
-from grasp_affordance.models import describe_object, object_from_metadata, record_kind, same_object
+from grasp_affordance.models import object_from_metadata, record_kind, same_object
 from grasp_affordance.vocabulary import CANDIDATES_TASK, TASK_NAMES
 
 DEFAULT_LIFT_HEIGHT_M = 0.1
@@ -87,12 +87,11 @@ def task_of_candidates(metadata: Mapping[str, Any]) -> str:
 def check_builtin_candidates(spec: TaskSpec, candidates: CandidateSet, where: str) -> None:
     """``InputError`` unless ``candidates`` were made for ``spec``'s own object, pose and table."""
     obj = object_from_metadata(candidates.metadata)
-    mine = spec.make_object()
-    difference = same_object(obj, mine)
+    difference = same_object(obj, spec.make_object())
     if difference is not None:
         raise InputError(
-            f"{where} was made for {describe_object(obj)}, not for task {spec.name!r}'s object ({difference}); "
-            f"train it as task {CANDIDATES_TASK!r} (grasp_affordance/FromCandidates-v0) or use a set made with "
+            f"{where} is not of task {spec.name!r}'s object ({difference}, the set's against the task's); train "
+            f"it as task {CANDIDATES_TASK!r} (grasp_affordance/FromCandidates-v0) or use a set made with "
             f"--object {spec.name}"
         )
 

@@ -62,7 +62,12 @@ def serve(
 ) -> None:  # pragma: no cover (runs in the worker process; tested through WorkerUpdates)
     """The worker process: answer the loop's messages on the socket ``fd`` until it closes."""
     conn = Connection(fd)
-    obs_dim, act_dim, cfg, seed, device, threads, rng_state = _recv(conn)
+    try:
+        obs_dim, act_dim, cfg, seed, device, threads, rng_state = _recv(conn)
+    except EOFError:
+        # The run failed before configuring the worker (bad input): exit quietly, so that its one-line error
+        # stays the only thing on stderr.
+        return
     set_torch_threads(threads)
     agent = TD3(obs_dim, act_dim, cfg, seed=seed, device=device)
     replay = agent.make_replay()

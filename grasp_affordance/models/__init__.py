@@ -17,7 +17,6 @@ from grasp_affordance.models.mesh_object import (
 from grasp_affordance.models.mjcf_object import MJCFObject
 from grasp_affordance.models.object_record import (
     OBJECT_KINDS,
-    describe_object,
     file_sha256,
     object_from_metadata,
     object_kind,
@@ -132,7 +131,6 @@ __all__ = [
     "compose_task",
     "convex_parts",
     "default_cache_dir",
-    "describe_object",
     "file_sha256",
     "geom_trimesh",
     "get_object",

@@ -216,14 +216,6 @@ def same_object(a: SceneObject, b: SceneObject) -> str | None:
     return None
 
 
-def describe_object(obj: SceneObject) -> str:
-    """One phrase naming ``obj``, its pose and its table, for messages."""
-    return (
-        f"{obj.name} ({type(obj).__name__}) at {_fmt(obj.position)} m, orientation {_fmt(obj.quat_wxyz)}, "
-        f"table {_table_text(obj.table)}"
-    )
-
-
 def _fmt(values: tuple[float, ...]) -> str:
     return "(" + ", ".join(f"{v:.4g}" for v in values) + ")"
 
@@ -335,7 +327,6 @@ __all__ = [
     "OBJECT_KINDS",
     "POSE_TOL_M",
     "QUAT_TOL",
-    "describe_object",
     "file_sha256",
     "object_from_metadata",
     "object_kind",

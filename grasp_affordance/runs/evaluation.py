@@ -68,14 +68,20 @@ def make_env(config: TrainConfig, candidates: CandidateSet | None = None) -> gym
 
 
 def resolve_task(config: TrainConfig, candidates: CandidateSet) -> TrainConfig:
-    """``config`` with task ``candidates``'s default success threshold filled in from the set's object, so that
-    the run's ``config.json`` states the threshold it trains with (other configs come back unchanged)."""
-    from grasp_affordance.envs import candidates_task
+    """``config`` once ``candidates`` are checked to fit its task (a built-in task's set is of its object, pose
+    and table; task ``candidates``'s settings fit the set's object), with task ``candidates``'s default success
+    threshold filled in from the object, so that the run's ``config.json`` states the threshold it trains with.
 
-    if config.task != CANDIDATES_TASK or config.success_threshold is not None:
+    A run calls it before its directory is made, so a mismatch leaves nothing behind.
+    """
+    from grasp_affordance.envs import TASK_SPECS, candidates_task, check_builtin_candidates
+
+    where = f"candidate set {config.candidates!r}" if config.candidates else f"the shipped {config.task} set"
+    if config.task != CANDIDATES_TASK:
+        check_builtin_candidates(TASK_SPECS[config.task], candidates, where)
         return config
-    spec = candidates_task(candidates.metadata, None, config.lift_height_m)
-    if spec.measure != "joint":
+    spec = candidates_task(candidates.metadata, config.success_threshold, config.lift_height_m)
+    if spec.measure != "joint" or config.success_threshold is not None:
         return config
     return dataclasses.replace(config, success_threshold=spec.success_threshold)
 
