@@ -287,7 +287,9 @@ def test_train_refuses_mismatched_sets_and_settings_in_one_line(
     block_set = str(home_set(block(tmp_path)).save(tmp_path / "block.npz"))
     # Inline updates: no worker process whose own exit could write to stderr after the error line.
     run = ["--out", str(tmp_path / "r"), "--updates", "inline", *TINY]
-    _one_line_exit_2(capsys, ["train", "--task", "door", "--candidates", lever, *run], "not for task 'door'")
+    _one_line_exit_2(
+        capsys, ["train", "--task", "door", "--candidates", lever, *run], "is not of task 'door''s object"
+    )
     _one_line_exit_2(
         capsys, ["train", "--candidates", drawer_set, "--success-threshold", "0.3", *run], "(0, 0.2) m"
     )
