@@ -301,3 +301,15 @@ def test_train_refuses_mismatched_sets_and_settings_in_one_line(
     )
     _one_line_exit_2(capsys, ["train", "--task", "candidates", *run], "give candidates")
     assert not (tmp_path / "r").exists()
+
+
+def test_sweep_and_plot_a_sets_own_task(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    path = home_set(drawer(tmp_path)).save(tmp_path / "drawer.npz")
+    out = tmp_path / "sweep"
+    argv = ["sweep", "--candidates", str(path), "--learners", "random", "--optimism", "none", "--seeds", "0"]
+    argv += ["--episodes", "1", "--eval-every", "1", "--eval-starts", "1", "--max-episode-steps", "12"]
+    assert main([*argv, "--out", str(out)]) == 0
+    assert RunDir.open(out / "drawer_random_none_s0").config()["task"] == "candidates"
+    assert main(["plot", str(out), "--out", str(tmp_path / "figs"), "--window", "1"]) == 0
+    assert len(list((tmp_path / "figs").glob("fig3_*.png"))) == 1
+    _one_line_exit_2(capsys, [*argv, "--tasks", "door", "--out", str(out)], "without --tasks")

@@ -13,6 +13,7 @@ from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any
 
 from grasp_affordance.cli.train import count_or_all
+from grasp_affordance.errors import InputError
 from grasp_affordance.vocabulary import LEARNER_NAMES, OPTIMISM_NAMES, TASK_NAMES
 
 if TYPE_CHECKING:
@@ -21,7 +22,9 @@ if TYPE_CHECKING:
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``sweep``."""
-    parser.add_argument("--tasks", nargs="+", default=["door"], choices=TASK_NAMES, help="(default: door)")
+    parser.add_argument(
+        "--tasks", nargs="+", default=None, choices=TASK_NAMES, help="(default: door; not with --candidates)"
+    )
     parser.add_argument(
         "--learners", nargs="+", default=list(LEARNER_NAMES), choices=LEARNER_NAMES, help="(default: all)"
     )
@@ -43,6 +46,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     parser.add_argument("--max-episode-steps", type=int, default=None, help="horizon override (smoke runs)")
     parser.add_argument("--candidates-dir", default=None, help="folder with <task>.npz (default: shipped)")
+    parser.add_argument(
+        "--candidates",
+        default=None,
+        metavar="FILE",
+        help="sweep one candidate set instead of --tasks: its built-in task, or the task of its own object",
+    )
     parser.add_argument("--out", required=True, help="folder of the sweep's runs")
     parser.add_argument("--workers", type=int, default=1, help="runs at once on the local process pool")
     parser.add_argument("--ray", default=None, metavar="auto|ADDRESS|local", help="run on Ray instead")
@@ -90,8 +99,19 @@ def _jobs(args: argparse.Namespace) -> list[SweepJob]:
         "max_episode_steps": args.max_episode_steps,
     }
     given: dict[str, Any] = {k: None if v == "all" else v for k, v in overrides.items() if v is not None}
+    tasks = args.tasks or ["door"]
+    if args.candidates is not None:
+        if args.tasks is not None or args.candidates_dir is not None:
+            raise InputError(
+                "--candidates sweeps one set's own task: give it without --tasks and --candidates-dir"
+            )
+        from grasp_affordance.envs import task_of_candidates
+        from grasp_affordance.grasps.candidates import CandidateSet
+
+        tasks = [task_of_candidates(CandidateSet.load(args.candidates).metadata)]
+        given["candidates"] = args.candidates
     base = dataclasses.replace(TrainConfig(), **given)
-    configs = train_grid(base, args.tasks, args.learners, args.optimism, args.seeds)
+    configs = train_grid(base, tasks, args.learners, args.optimism, args.seeds)
     if args.candidates_dir:
         configs = [
             dataclasses.replace(c, candidates=str(Path(args.candidates_dir) / f"{c.task}.npz"))
