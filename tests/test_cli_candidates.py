@@ -181,3 +181,26 @@ def test_bad_input_is_one_line_exit_2_and_leaves_no_file(
     line = _error_line(capsys, argv)
     assert re.search(message, line), line
     assert sorted(p.name for p in tmp_path.iterdir()) == before, "nothing may be left behind"
+
+
+def test_moving_share_puts_that_share_of_grasps_on_the_moving_part(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    path = tmp_path / "flap.xml"
+    path.write_text(FLAP)
+    out = tmp_path / "flap.npz"
+    argv = ["candidates", "--mjcf", str(path), "--position", "0", "-0.3", "1.0", "--grasps", "4"]
+    assert main([*argv, "--ik-per-grasp", "1", "--moving-share", "0.5", "--out", str(out)]) == 0
+    cs = CandidateSet.load(out)
+    assert cs.moving_fraction >= 0.5 and np.array_equal(cs.on_moving_part, cs.grasp_geom == "flap_leaf")
+    command = shlex.split(cs.metadata["command"])
+    assert command[command.index("--moving-share") + 1] == "0.5"
+    assert cs.metadata["generator"]["candidates"]["moving_share"] == 0.5
+    mesh = tmp_path / "block.stl"
+    trimesh.creation.box((0.04, 0.03, 0.06)).export(mesh)
+    line = _error_line(
+        capsys, ["candidates", "--mesh", str(mesh), "--position", "0", "0", "1.05", "--moving-share", "0.3"]
+    )
+    assert "has no moving part" in line
+    line = _error_line(capsys, [*argv, "--moving-share", "1.5"])
+    assert "moving_share must be a fraction in [0, 1]" in line

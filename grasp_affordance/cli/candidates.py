@@ -62,6 +62,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--pregrasp-offset", type=float, default=0.0, help="also check the hand this far back [m]"
     )
+    parser.add_argument(
+        "--moving-share",
+        type=float,
+        default=0.0,
+        metavar="F",
+        help="at least this fraction of the kept grasps on parts that move with the joint (default 0: as sampled)",
+    )
     parser.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     parser.add_argument("--out", type=Path, help=f"output .npz (default {DEFAULT_OUT_DIR}/<name>.npz)")
 
@@ -185,6 +192,8 @@ def command_line(args: argparse.Namespace, out: Path) -> list[str]:
     argv += [
         "--pregrasp-offset",
         repr(float(args.pregrasp_offset)),
+        "--moving-share",
+        repr(float(args.moving_share)),
         "--seed",
         str(args.seed),
         "--out",
@@ -203,7 +212,8 @@ def summary(cs: CandidateSet, out: Path) -> list[str]:
         f"  grasps: {counts['grasps_sampled']} sampled in {counts['sampling_rounds']} round(s), "
         f"{counts['grasps_tried']} tried; rejected: {counts['rejected_few_solutions']} with < {k} solutions, "
         f"{counts['rejected_out_of_reach']} out of reach, {counts['rejected_pregrasp']} pre-grasp collision, "
-        f"{counts['skipped_twin']} jaw-flip twins skipped",
+        f"{counts['skipped_twin']} jaw-flip twins skipped, {counts['skipped_for_moving_share']} fixed-part grasps "
+        "left out for the moving share",
         f"  IK solutions rejected: {counts['ik_rejected_arm_collision']} arm collision (coal), "
         f"{counts['ik_rejected_mujoco_contact']} MuJoCo contact, {counts['ik_rejected_cloud_points']} cloud points",
     ]
@@ -226,7 +236,10 @@ def run(args: argparse.Namespace) -> int:
         raise InputError(f"--out must end in .npz, got {str(out)!r}")
     check_writable(out)
     cfg = CandidateConfig(
-        n_grasps=args.grasps, ik_per_grasp=args.ik_per_grasp, pregrasp_offset_m=args.pregrasp_offset
+        n_grasps=args.grasps,
+        ik_per_grasp=args.ik_per_grasp,
+        pregrasp_offset_m=args.pregrasp_offset,
+        moving_share=args.moving_share,
     )
     obj = build_object(args)
     argv = command_line(args, out)

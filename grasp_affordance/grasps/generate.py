@@ -11,7 +11,9 @@ check because a pad resting on the handle at reset already pushes the object bef
 
 from __future__ import annotations
 
+import dataclasses
 import importlib.metadata
+import math
 import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
@@ -77,6 +79,10 @@ class CandidateConfig:
     max_sampling_rounds: int = 4
     """Most sampler runs (fresh seeds each) while grasps run out before ``n_grasps`` are kept; a run that adds
     no grasp ends the search."""
+    moving_share: float = 0.0
+    """At least this fraction of the kept grasps lie on bodies that move with the object joint: fixed-part grasps
+    beyond the share are skipped (and, when moving grasps run out, dropped); the sampler draws this share of its
+    seeds on moving geoms, and all of them once the fixed-part grasps are complete. 0 keeps grasps as they come (the paper's door set has 0.40 by chance)."""
     sampler: GraspSamplerConfig = field(default_factory=GraspSamplerConfig)
     """Grasp sampler settings."""
     ik: IKConfig = field(default_factory=IKConfig)
@@ -97,6 +103,8 @@ class CandidateConfig:
             value = getattr(self, name)
             if not (isinstance(value, int | float) and np.isfinite(value) and value >= 0):
                 raise InputError(f"{name} must be a finite number >= 0, got {value!r}")
+        if not (isinstance(self.moving_share, int | float) and 0.0 <= self.moving_share <= 1.0):
+            raise InputError(f"moving_share must be a fraction in [0, 1], got {self.moving_share!r}")
         if not isinstance(self.sampler, GraspSamplerConfig) or not isinstance(self.ik, IKConfig):
             raise InputError("sampler must be a GraspSamplerConfig and ik an IKConfig")
 
@@ -121,6 +129,8 @@ class GenerationStats:
     """Grasps that got fewer than ``ik_per_grasp`` accepted IK solutions."""
     skipped_twin: int = 0
     """Grasps skipped because the other jaw order of their hand was already kept."""
+    skipped_for_moving_share: int = 0
+    """Fixed-part grasps skipped or dropped so that ``moving_share`` of the kept grasps lie on moving parts."""
     ik_rejected_arm_collision: int = 0
     """Converged IK solutions rejected by the coal check (self, object, table)."""
     ik_rejected_mujoco_contact: int = 0
@@ -151,7 +161,8 @@ class _Kept:
 class _Setup:
     """What the search needs from one kind of input."""
 
-    sample: Callable[[np.random.Generator], Grasps]
+    sample: Callable[[np.random.Generator, bool], Grasps]
+    """Grasps from a generator; with True, seeded on moving geoms only (no more fixed-part grasps are wanted)."""
     arm_checks: list[tuple[str, Callable[[FloatArray], bool]]]
     hand_blocked: Callable[[FloatArray], NDArray[np.bool_]] | None
 
@@ -172,11 +183,14 @@ def _search(
         return True
 
     kept: list[_Kept] = []
+    # Fixed-part grasps beyond this count would leave less than moving_share of n_grasps on moving parts.
+    fixed_cap = math.floor((1.0 - cfg.moving_share) * cfg.n_grasps + 1e-9)
+    fixed_kept = 0
     offset, before = 0, -1
     # A round that adds no grasp means fresh seeds on the same surface will not either (e.g. out of reach).
     while len(kept) < cfg.n_grasps and stats.sampling_rounds < cfg.max_sampling_rounds and len(kept) > before:
         before = len(kept)
-        grasps = setup.sample(sample_rng)
+        grasps = setup.sample(sample_rng, cfg.moving_share > 0 and fixed_kept >= fixed_cap)
         stats.sampling_rounds += 1
         stats.grasps_sampled += len(grasps)
         T = grasps.T_world_grasp
@@ -197,6 +211,9 @@ def _search(
             if blocked[row]:
                 stats.rejected_pregrasp += 1
                 continue
+            if not grasps.on_moving_part[row] and fixed_kept >= fixed_cap:
+                stats.skipped_for_moving_share += 1
+                continue
             stats.grasps_tried += 1
             sols = diverse_solutions(
                 kin,
@@ -211,6 +228,7 @@ def _search(
             if len(sols) == cfg.ik_per_grasp:
                 kept.append(_Kept(grasps, int(row), offset + int(row), sols))
                 kept_hands.add(int(grasps.hand_index[row]))
+                fixed_kept += not bool(grasps.on_moving_part[row])
             else:
                 stats.rejected_few_solutions += 1
             if progress is not None:
@@ -218,8 +236,25 @@ def _search(
             if len(kept) == cfg.n_grasps:
                 break
         offset += len(T)
+    if cfg.moving_share > 0:
+        kept = _moving_share(kept, cfg.moving_share, stats)
     stats.grasps_kept = len(kept)
     return kept, stats
+
+
+def _moving_share(kept: list[_Kept], share: float, stats: GenerationStats) -> list[_Kept]:
+    """``kept`` without its last fixed-part grasps where too few moving ones were found to make ``share``."""
+    moving = sum(bool(k.grasps.on_moving_part[k.row]) for k in kept)
+    allowed = math.floor(moving * (1.0 - share) / share + 1e-9)
+    out, fixed = [], 0
+    for k in kept:
+        if not k.grasps.on_moving_part[k.row]:
+            fixed += 1
+            if fixed > allowed:
+                stats.skipped_for_moving_share += 1
+                continue
+        out.append(k)
+    return out
 
 
 def _versions() -> dict[str, str]:
@@ -272,14 +307,26 @@ def generate_candidates(
     start = time.perf_counter()
     kin = PandaKinematics(finger_open_m=FINGER_OPEN_M)
     hand = load_panda_hand()
+    if cfg.moving_share > 0 and (not isinstance(obj, SceneObject) or obj.joint_name is None):
+        raise InputError(
+            f"object {obj.name!r} has no moving part, so no share of its grasps can be on one; use moving_share 0 "
+            "or an object with a joint"
+        )
     if isinstance(obj, SceneObject):
         meshes = obj.collision_meshes()
+        share = (
+            cfg.sampler.moving_seed_share if cfg.sampler.moving_seed_share is not None else cfg.moving_share
+        )
+        samplers = {
+            False: dataclasses.replace(cfg.sampler, moving_seed_share=share) if share > 0 else cfg.sampler,
+            True: dataclasses.replace(cfg.sampler, moving_seed_share=1.0),
+        }
         # The arm check uses the geoms MuJoCo collides (a user mesh's convex parts, not its exact surface).
         coal = CollisionChecker(kin, object_geom_meshes(*obj.compile(), obj), margin_m=cfg.clearance_m)
         scene = build_scene(obj)
         hand_check = HandCollisionChecker(hand, [g.mesh for g in meshes])
         setup = _Setup(
-            sample=lambda rng: sample_grasps(meshes, cfg.sampler, rng),
+            sample=lambda rng, moving_only: sample_grasps(meshes, samplers[moving_only], rng),
             arm_checks=[
                 ("ik_rejected_arm_collision", coal.in_collision),
                 (
@@ -305,7 +352,8 @@ def generate_candidates(
             return hit | table_check.collides(T) if table_check is not None else hit
 
         setup = _Setup(
-            sample=lambda rng: sample_grasps_from_points(
+            # A point cloud has no moving part, so moving_only never holds (moving_share is 0 here).
+            sample=lambda rng, moving_only: sample_grasps_from_points(
                 obj.points_world, obj.normals_world, cfg.sampler, rng, table
             ),
             arm_checks=[

@@ -71,6 +71,10 @@ class GraspSamplerConfig:
     """Contact points one side needs (normal inside the cone) to count as antipodal."""
     check_collisions: bool = True
     """Run the exact open-hand collision check (off only for timing the GPG stage alone)."""
+    moving_seed_share: float | None = None
+    """If set, this fraction of the seeds is drawn from the cloud points on moving geoms (as many as there are),
+    the same number on each moving geom, and the rest from the fixed ones; None draws them uniformly over the
+    cloud, by area, as the paper did."""
 
     def __post_init__(self) -> None:
         for name in ("num_samples", "max_cloud_points", "num_orientations", "num_finger_placements"):
@@ -101,6 +105,9 @@ class GraspSamplerConfig:
             )
         if not 0.0 < self.friction_cone_rad < math.pi / 2:
             raise InputError(f"friction_cone_rad must lie in (0, pi/2), got {self.friction_cone_rad!r}")
+        share = self.moving_seed_share
+        if share is not None and not (isinstance(share, int | float) and 0.0 <= share <= 1.0):
+            raise InputError(f"moving_seed_share must be None or a fraction in [0, 1], got {share!r}")
 
     @property
     def reach_m(self) -> float:
@@ -187,7 +194,7 @@ def search_grasps(
     if cfg.voxel_m is not None:
         cloud = voxel_downsample(cloud, cfg.voxel_m)
     tree = cKDTree(cloud.points)
-    seeds = rng.choice(len(cloud), size=min(cfg.num_samples, len(cloud)), replace=False).astype(np.int64)
+    seeds = _seeds(cloud, cfg, rng)
     hands = search_hands(cloud, seeds, cfg, tree)
     T = gpg_to_site(hands.palm, hands.frame, load_panda_hand())
     index = np.arange(len(T), dtype=np.int64)
@@ -218,6 +225,22 @@ def search_grasps(
         jaw_flipped=flipped,
         stats=stats,
     )
+
+
+def _seeds(cloud: SurfaceCloud, cfg: GraspSamplerConfig, rng: np.random.Generator) -> NDArray[np.int64]:
+    """Rows of ``cloud`` to grow hands from: uniform, or ``cfg.moving_seed_share`` of them on moving geoms."""
+    n = min(cfg.num_samples, len(cloud))
+    if cfg.moving_seed_share is None:
+        return rng.choice(len(cloud), size=n, replace=False).astype(np.int64)
+    moving = np.asarray(cloud.geom_moving, dtype=bool)[cloud.geom_index]
+    on_moving, on_fixed = np.flatnonzero(moving), np.flatnonzero(~moving)
+    n_moving = min(len(on_moving), math.ceil(cfg.moving_seed_share * n))
+    n_fixed = min(len(on_fixed), n - n_moving)
+    picked = [
+        rng.choice(on_moving, size=n_moving, replace=False),
+        rng.choice(on_fixed, size=n_fixed, replace=False),
+    ]
+    return np.concatenate(picked).astype(np.int64)
 
 
 def sample_grasps(meshes: Sequence[GeomMesh], cfg: GraspSamplerConfig, rng: np.random.Generator) -> Grasps:
