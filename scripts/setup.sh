@@ -14,6 +14,14 @@ if [[ ",$EXTRAS," == *",pointcloud,"* ]] && ! ldconfig -p 2>/dev/null | grep -q 
         echo "setup: point-cloud input needs Debian's libusb-1.0-0 (apt-get install libusb-1.0-0)" >&2
     fi
 fi
+# Rendering without a display (env.render(), task frames) uses MuJoCo's OSMesa backend: Debian's libosmesa6.
+if ! ldconfig -p 2>/dev/null | grep -q libOSMesa; then
+    if [ "$(id -u)" = 0 ] && command -v apt-get >/dev/null; then
+        apt-get update -qq && apt-get install -y -qq libosmesa6 >/dev/null
+    else
+        echo "setup: rendering without a display needs Debian's libosmesa6 (apt-get install libosmesa6)" >&2
+    fi
+fi
 if [ ! -x .venv/bin/python ]; then
     "$PYTHON" -m venv .venv
     .venv/bin/python -m pip install --quiet --upgrade pip

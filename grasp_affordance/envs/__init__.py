@@ -30,6 +30,7 @@ from grasp_affordance.envs.controller import (
     pregrasp_action,
 )
 from grasp_affordance.envs.door import DOOR_TASK, DoorEnv
+from grasp_affordance.envs.frames import CameraConfig, FrameRenderer
 from grasp_affordance.envs.gym_env import EpisodeOverError, ManipulationTaskEnv
 from grasp_affordance.envs.lever import LEVER_TASK, LeverEnv
 from grasp_affordance.envs.observation import (
@@ -86,10 +87,12 @@ __all__ = [
     "TIP_FORCE_MODES",
     "TIP_FORCE_SENSORS",
     "ArticulatedEnv",
+    "CameraConfig",
     "ControllerConfig",
     "DoorEnv",
     "EnvConfig",
     "EpisodeOverError",
+    "FrameRenderer",
     "LeanGripper",
     "LeanOSC",
     "LeverEnv",

@@ -27,6 +27,7 @@ from grasp_affordance.envs.candidates_task import (
     check_builtin_candidates,
 )
 from grasp_affordance.envs.controller import ACTION_DIM
+from grasp_affordance.envs.frames import CameraConfig, FrameRenderer
 from grasp_affordance.envs.observation import OBS_DIM
 from grasp_affordance.envs.registration import TASK_SPECS, default_candidates_path, task_env_class
 from grasp_affordance.errors import InputError
@@ -41,7 +42,7 @@ class EpisodeOverError(InputError, gymnasium.error.ResetNeeded):
 class ManipulationTaskEnv(gymnasium.Env[NDArray[np.float32], NDArray[np.float32]]):
     """gymnasium face of a DOOR / LEVER / SLIDE robosuite env, or of the task a candidate set's object makes."""
 
-    metadata: dict[str, Any] = {"render_modes": []}  # noqa: RUF012 (gymnasium's class attribute)
+    metadata: dict[str, Any] = {"render_modes": ["rgb_array"], "render_fps": EnvConfig().control_freq}  # noqa: RUF012 (gymnasium's class attribute)
 
     def __init__(
         self,
@@ -51,12 +52,21 @@ class ManipulationTaskEnv(gymnasium.Env[NDArray[np.float32], NDArray[np.float32]
         config: EnvConfig | None = None,
         success_threshold: float | None = None,
         lift_height_m: float = DEFAULT_LIFT_HEIGHT_M,
+        render_mode: str | None = None,
+        camera: CameraConfig | None = None,
     ) -> None:
         """``task``: a built-in task, whose set must be of its object at its pose over its table, or
         ``"candidates"``, the task the set's own object makes (``grasp_affordance.envs.candidates_task``; then
         ``success_threshold`` [rad or m] and ``lift_height_m`` [m] set its success test);
         ``candidates``: a set or a ``.npz`` path (default for a built-in task: its shipped set);
-        ``reward``: ``"progress"`` or ``"dense"``, used when ``config`` is not given."""
+        ``reward``: ``"progress"`` or ``"dense"``, used when ``config`` is not given; ``render_mode``: None or
+        ``"rgb_array"`` (``render()`` returns the frame of ``camera``, see ``grasp_affordance.envs.frames``)."""
+        if render_mode not in (None, *self.metadata["render_modes"]):
+            raise InputError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
+        self.render_mode = render_mode
+        self.camera = camera or CameraConfig()
+        """Image size and viewing direction of ``render()``."""
+        self._frames: FrameRenderer | None = None
         env_config = config or EnvConfig(reward=reward)
         if task == CANDIDATES_TASK:
             if candidates is None:
@@ -130,7 +140,24 @@ class ManipulationTaskEnv(gymnasium.Env[NDArray[np.float32], NDArray[np.float32]
         info = self._info(outcome.success, outcome.joint_limit_hit, outcome.object_qpos)
         return self.robosuite_env.observation(), outcome.reward, terminated, truncated, info
 
+    def render(self) -> NDArray[np.uint8] | None:  # type: ignore[override]
+        """The current frame ``(height, width, 3)`` uint8 with ``render_mode="rgb_array"``; None without one."""
+        if self.render_mode is None:
+            gymnasium.logger.warn(
+                "render() called without a render_mode; make the env with render_mode='rgb_array'"
+            )
+            return None
+        env = self.robosuite_env
+        if self._frames is None:
+            self._frames = FrameRenderer(
+                env.sim.model._model, env.reader.object_body_id, env.reader.grip_site_id, self.camera
+            )
+        return self._frames.render(env.sim.data._data)
+
     def close(self) -> None:
+        if self._frames is not None:
+            self._frames.close()
+            self._frames = None
         self.robosuite_env.close()
 
     def _info(self, success: bool, joint_limit_hit: bool, object_qpos: float) -> dict[str, Any]:

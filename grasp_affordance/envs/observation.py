@@ -171,6 +171,16 @@ class ObservationReader:
         else:
             raise InputError(f"measure must be 'joint' or 'lift', got {measure!r}")
 
+    @property
+    def object_body_id(self) -> int:
+        """Body whose origin is ``object_pos``: the object's moving body, or a loose object's root."""
+        return int(self._moving)
+
+    @property
+    def grip_site_id(self) -> int:
+        """Site id of the grip site (``eef_pos``)."""
+        return int(self._grip)
+
     def object_coordinate(self, data: mujoco.MjData) -> float:
         """The task's object coordinate q at ``data``: joint position, or height above the start [m]."""
         return float(data.qpos[self.object_qpos_adr] - self.object_qpos_rest)

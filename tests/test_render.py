@@ -1,0 +1,82 @@
+"""Frames of the tasks (``render_mode="rgb_array"``) and the headless choice of MuJoCo's GL backend."""
+
+from __future__ import annotations
+
+import ctypes.util
+from pathlib import Path
+
+import gymnasium
+import numpy as np
+import pytest
+from test_candidates_task import block, home_set
+
+from grasp_affordance.envs import ENV_IDS, FROM_CANDIDATES_ENV_ID, CameraConfig, ManipulationTaskEnv
+from grasp_affordance.errors import InputError
+from grasp_affordance.gl_backend import choose_gl_backend
+
+HEADLESS_GL = bool(ctypes.util.find_library("OSMesa") or ctypes.util.find_library("EGL"))
+
+
+def test_no_display_picks_osmesa_then_egl_and_tells_pyopengl() -> None:
+    env: dict[str, str] = {}
+    assert choose_gl_backend(env, lambda name: f"lib{name}.so", "linux") == "osmesa"
+    assert env == {"MUJOCO_GL": "osmesa", "PYOPENGL_PLATFORM": "osmesa"}
+    env = {}
+    assert choose_gl_backend(env, lambda name: "libEGL.so" if name == "EGL" else None, "linux") == "egl"
+    assert env == {"MUJOCO_GL": "egl", "PYOPENGL_PLATFORM": "egl"}
+
+
+def test_a_display_or_a_users_choice_is_left_alone() -> None:
+    found = lambda name: f"lib{name}.so"  # noqa: E731
+    for env in ({"DISPLAY": ":0"}, {"WAYLAND_DISPLAY": "wayland-0"}, {"MUJOCO_GL": "glfw"}):
+        before = dict(env)
+        assert choose_gl_backend(env, found, "linux") is None and env == before
+    assert choose_gl_backend({}, found, "darwin") is None
+    env = {"MUJOCO_GL": "egl"}
+    assert choose_gl_backend(env, found, "linux") is None and env["PYOPENGL_PLATFORM"] == "egl"
+    assert choose_gl_backend({}, lambda name: None, "linux") is None
+
+
+def test_render_mode_and_camera_are_checked() -> None:
+    with pytest.raises(InputError, match="render_mode must be None or 'rgb_array'"):
+        ManipulationTaskEnv("door", render_mode="human")
+    with pytest.raises(InputError, match="integer >= 16 px"):
+        CameraConfig(width=4)
+
+
+@pytest.mark.skipif(
+    not HEADLESS_GL, reason="needs libOSMesa or libEGL (scripts/setup.sh installs libosmesa6)"
+)
+def test_every_task_renders_rgb_frames_that_follow_the_state(tmp_path: Path) -> None:
+    camera = CameraConfig(width=160, height=120)
+    made = [gymnasium.make(ENV_IDS["door"], render_mode="rgb_array", camera=camera)]
+    made.append(
+        gymnasium.make(
+            FROM_CANDIDATES_ENV_ID,
+            candidates=home_set(block(tmp_path)),
+            render_mode="rgb_array",
+            camera=camera,
+        )
+    )
+    try:
+        for env in made:
+            env.reset(seed=0, options={"start": 0})
+            first = env.render()
+            assert isinstance(first, np.ndarray) and first.shape == (120, 160, 3) and first.dtype == np.uint8
+            assert first.std() > 10  # a scene, not a blank image
+            for _ in range(3):
+                env.step(np.ones(13, dtype=np.float32))
+            after = env.render()
+            assert after is not None and np.abs(after.astype(int) - first).mean() > 0.5  # the arm moved
+    finally:
+        for env in made:
+            env.close()
+
+
+def test_render_without_a_mode_is_none() -> None:
+    env = ManipulationTaskEnv("lever")
+    try:
+        env.reset(options={"start": 0})
+        assert env.render() is None
+    finally:
+        env.close()
