@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import importlib.resources
 from collections.abc import Callable
 from pathlib import Path
 
@@ -29,6 +30,9 @@ ENV_IDS = {task: f"grasp_affordance/{task.capitalize()}-v0" for task in TASK_NAM
 FROM_CANDIDATES_ENV_ID = "grasp_affordance/FromCandidates-v0"
 """gymnasium id of the task any candidate set makes of its own object (``candidates=`` is required)."""
 
+SHIPPED_PACKAGE_DIR = "shipped_candidates"
+"""Folder of the package that a wheel's build fills with the shipped sets (``setup.py`` copies them)."""
+
 _ENTRY_POINT = "grasp_affordance.envs.gym_env:ManipulationTaskEnv"
 
 
@@ -41,8 +45,13 @@ def task_env_class(task: str) -> TaskEnvFactory:
 
 
 def default_candidates_path(task: str) -> Path:
-    """Where the shipped candidate set of ``task`` lives: ``candidates/<task>.npz`` at the repository root."""
+    """Where the shipped candidate set of ``task`` lives: in the installed package
+    (``grasp_affordance/shipped_candidates/<task>.npz``, which a wheel carries), else at the repository root
+    (``candidates/<task>.npz``, a source checkout or an editable install)."""
     task_env_class(task)
+    packaged = importlib.resources.files(grasp_affordance) / SHIPPED_PACKAGE_DIR / f"{task}.npz"
+    if packaged.is_file():
+        return Path(str(packaged))
     return Path(grasp_affordance.__file__).resolve().parents[1] / "candidates" / f"{task}.npz"
 
 
@@ -61,6 +70,7 @@ def register_envs() -> None:
 __all__ = [
     "ENV_IDS",
     "FROM_CANDIDATES_ENV_ID",
+    "SHIPPED_PACKAGE_DIR",
     "TASK_ENVS",
     "TASK_NAMES",
     "TASK_SPECS",
