@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 from test_candidates_task import block, home_set
 
+from grasp_affordance.cli.main import main
 from grasp_affordance.envs import ENV_IDS, FROM_CANDIDATES_ENV_ID, CameraConfig, ManipulationTaskEnv
 from grasp_affordance.errors import InputError
 from grasp_affordance.gl_backend import choose_gl_backend
@@ -80,3 +81,36 @@ def test_render_without_a_mode_is_none() -> None:
         assert env.render() is None
     finally:
         env.close()
+
+
+@pytest.mark.skipif(
+    not HEADLESS_GL, reason="needs libOSMesa or libEGL (scripts/setup.sh installs libosmesa6)"
+)
+def test_view_records_rollout_frames_and_writes_a_picture(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    from matplotlib.image import imread
+    from rerun.chunk import RrdReader
+    from test_candidates_task import drawer
+    from test_cli_train import TINY
+
+    path = home_set(drawer(tmp_path)).save(tmp_path / "drawer.npz")
+    run = tmp_path / "run"
+    assert main(["train", "--candidates", str(path), "--out", str(run), "--updates", "inline", *TINY]) == 0
+    out, picture = tmp_path / "drawer.rrd", tmp_path / "drawer.png"
+    argv = ["view", str(path), "--out", str(out), "--rollouts", "0", "1", "--rollout-steps", "3"]
+    assert main([*argv, "--run", str(run), "--picture", str(picture)]) == 0
+    printed = capsys.readouterr().out
+    assert "rollouts from starts 0, 1:" in printed and "picture of starts 0, 1" in printed
+    frames = [c for c in RrdReader(out).stream() if c.entity_path == "/rollouts/start_1"]
+    assert sum(c.num_rows for c in frames) == 4 and all("frame" in c.timeline_names for c in frames)
+    assert imread(picture).shape[:2] == (300, 800)  # two starts side by side
+    for bad, expected in (
+        (["--rollouts", "7"], "--rollouts starts must lie in [0, 2)"),
+        (["--rollouts", "0", "--rollout-steps", "0"], "--rollout-steps takes a count >= 1"),
+        (["--picture", str(tmp_path / "x.jpg")], "--picture must end in .png"),
+    ):
+        assert main(["view", str(path), "--out", str(tmp_path / "bad.rrd"), *bad]) == 2
+        err = capsys.readouterr().err.strip()
+        assert len(err.splitlines()) == 1 and expected in err, err
+    assert not (tmp_path / "bad.rrd").exists()

@@ -1,14 +1,17 @@
 """``grasp-affordance view``: a rerun recording of a candidate set, one step of the "start" timeline per start.
 
-Static: the object and table meshes (rebuilt from the set's scene record by ``models.object_from_metadata``), and one gripper marker per
-grasp, green on the moving part and red on fixed geoms, or coloured by a run's learned initiation probability
-(red 0 → green 1, averaged over the grasp's starts; from the run's newest checkpoint) with ``--run``. On the timeline: the arm's link meshes at
-each start's configuration and that start's marker, labelled, so scrubbing walks through the starts.
+Static: the object and table meshes (rebuilt from the set's scene record by ``models.object_from_metadata``),
+and one gripper marker per grasp, green on the moving part and red on fixed geoms, or coloured by a run's
+learned initiation probability (red 0 → green 1, averaged over the grasp's starts; from the run's newest
+checkpoint) with ``--run``. On the timeline: the arm's link meshes at each start's configuration and that
+start's marker, labelled, so scrubbing walks through the starts. ``--rollouts`` adds the task camera's frames
+of a rollout from each chosen start (timeline ``frame``), ``--picture`` a PNG of the camera at a few starts.
 """
 
 from __future__ import annotations
 
 import argparse
+import contextlib
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -18,14 +21,27 @@ from numpy.typing import NDArray
 from grasp_affordance.errors import InputError
 
 if TYPE_CHECKING:
+    from collections.abc import Iterator
+
     import rerun as rr
 
+    from grasp_affordance.envs import FrameRenderer, ManipulationTaskEnv
     from grasp_affordance.grasps.candidates import CandidateSet
+    from grasp_affordance.runs import Trainer
+    from grasp_affordance.runs.evaluation import ActionFunction
 
 DEFAULT_OUT_DIR = Path("runs") / "views"
 """Where the recording goes without ``--out``."""
 TIMELINE = "start"
 """Sequence timeline indexed by start (row of the candidate set)."""
+FRAME_TIMELINE = "frame"
+"""Sequence timeline of the rollouts' camera frames (env steps since the reset)."""
+PICTURE_STARTS = 4
+"""Starts a ``--picture`` shows without ``--rollouts``, two per row."""
+ROLLOUT_FRAME_PX = (320, 240)
+"""Width and height [px] of the recorded rollout frames (JPEG-compressed in the recording)."""
+PICTURE_FRAME_PX = (400, 300)
+"""Width and height [px] of each start's image in a ``--picture``."""
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -37,21 +53,110 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     )
     sink.add_argument("--spawn", action="store_true", help="stream to a newly spawned rerun viewer instead")
     parser.add_argument("--run", type=Path, help="colour grasps by this run's learned initiation probability")
+    parser.add_argument(
+        "--rollouts",
+        nargs="+",
+        type=int,
+        metavar="START",
+        help="also record camera frames of a rollout from each of these starts (timeline 'frame'): the run's "
+        "greedy policy with --run, else the arm holding its start with the gripper closed",
+    )
+    parser.add_argument(
+        "--rollout-steps", type=int, default=None, help="most steps per rollout (default: the task's horizon)"
+    )
+    parser.add_argument(
+        "--picture",
+        type=Path,
+        metavar="FILE.png",
+        help=f"also write a picture: the task's camera at {PICTURE_STARTS} starts (the --rollouts ones, else spread "
+        "over the moving and fixed parts) once the gripper has closed",
+    )
 
 
 def start_probabilities(run: Path, cs: CandidateSet) -> NDArray[np.float64]:
     """Learned initiation probability (no optimism bonus) of each start of ``cs`` (N,), from the run's newest
     checkpoint; ``InputError`` when the run was trained on another candidate set."""
-    from grasp_affordance.runs import load_trainer
-
-    trainer = load_trainer(run)
+    trainer = run_trainer(run, cs)
     try:
-        if trainer.candidates_sha256 != cs.content_hash():
-            theirs = trainer.config.candidates or "the shipped set of its task"
-            raise InputError(f"run {str(run)!r} was trained on another candidate set ({theirs})")
         return np.asarray(trainer.learner.probability(trainer.start_observations), dtype=np.float64)
     finally:
         trainer.close()
+
+
+def run_trainer(run: Path, cs: CandidateSet) -> Trainer:
+    """The run's trainer at its newest checkpoint; ``InputError`` when it was trained on another set than ``cs``."""
+    from grasp_affordance.runs import load_trainer
+
+    trainer = load_trainer(run)
+    if trainer.candidates_sha256 != cs.content_hash():
+        trainer.close()
+        theirs = trainer.config.candidates or "the shipped set of its task"
+        raise InputError(f"run {str(run)!r} was trained on another candidate set ({theirs})")
+    return trainer
+
+
+def picture_starts(cs: CandidateSet, n: int = PICTURE_STARTS) -> list[int]:
+    """``n`` starts spread over the set, half on the moving part and half on fixed parts where both exist."""
+    moving, fixed = np.flatnonzero(cs.on_moving_part), np.flatnonzero(~cs.on_moving_part)
+    if len(moving) and len(fixed):
+        k = min(len(moving), max(n - len(fixed), n // 2))
+        parts = [(moving, k), (fixed, min(len(fixed), n - k))]
+    else:
+        parts = [(moving if len(moving) else fixed, min(n, len(cs)))]
+    picked = [
+        rows[np.linspace(0, len(rows) - 1, count).round().astype(int)] for rows, count in parts if count
+    ]
+    return sorted(int(i) for i in np.unique(np.concatenate(picked)))
+
+
+def log_rollouts(
+    rec: rr.RecordingStream,
+    env: ManipulationTaskEnv,
+    frames: FrameRenderer,
+    starts: list[int],
+    policy: ActionFunction,
+    max_steps: int | None,
+) -> list[bool]:
+    """Camera frames of one rollout per start on ``FRAME_TIMELINE`` (``rollouts/start_<i>``, with its outcome);
+    returns whether each succeeded."""
+    import rerun as rr
+
+    data = env.robosuite_env.sim.data._data
+    outcomes = []
+    for start in starts:
+        obs, info = env.reset(options={"start": start})
+        path, step, done = f"rollouts/start_{start}", 0, False
+        while True:
+            rec.set_time(FRAME_TIMELINE, sequence=step)
+            rec.log(path, rr.Image(frames.render(data)).compress(jpeg_quality=85))
+            if done or (max_steps is not None and step >= max_steps):
+                break
+            obs, _, terminated, truncated, info = env.step(policy(obs))
+            done, step = terminated or truncated, step + 1
+        outcome = "succeeded" if info["success"] else "did not succeed"
+        rec.log(f"{path}/outcome", rr.TextDocument(f"start {start} {outcome} after {step} steps"))
+        outcomes.append(bool(info["success"]))
+    return outcomes
+
+
+def write_picture(path: Path, env: ManipulationTaskEnv, frames: FrameRenderer, starts: list[int]) -> None:
+    """A PNG of the camera at each start once the gripper has closed, two per row (written atomically)."""
+    from matplotlib.image import imsave
+
+    from grasp_affordance.atomic import atomic_path
+
+    data = env.robosuite_env.sim.data._data
+    images = []
+    for start in starts:
+        env.reset(options={"start": start})
+        images.append(frames.render(data))
+    blank = np.full_like(images[0], 255)
+    rows = [
+        np.concatenate([*images[i : i + 2], *[blank] * (i + 2 - len(images))][:2], axis=1)
+        for i in range(0, len(images), 2)
+    ]
+    with atomic_path(path) as tmp:
+        imsave(tmp, np.concatenate(rows, axis=0))
 
 
 def draw_object(rec: rr.RecordingStream, metadata: dict[str, object]) -> None:
@@ -113,6 +218,17 @@ def log_candidates(
         rec.log(f"{WORLD}/current_start/info", rr.TextDocument(label))
 
 
+def _check(args: argparse.Namespace, cs: CandidateSet) -> None:
+    """The rollout and picture options fit ``cs``: starts in range, a positive step count, a .png name."""
+    bad = [i for i in args.rollouts or [] if not 0 <= i < len(cs)]
+    if bad:
+        raise InputError(f"--rollouts starts must lie in [0, {len(cs)}), got {bad}")
+    if args.rollout_steps is not None and (args.rollout_steps < 1 or not args.rollouts):
+        raise InputError("--rollout-steps takes a count >= 1 and goes with --rollouts")
+    if args.picture is not None and args.picture.suffix != ".png":
+        raise InputError(f"--picture must end in .png, got {str(args.picture)!r}")
+
+
 def run(args: argparse.Namespace) -> int:
     """Load and check everything first, then write the recording (atomically) or stream it to a viewer."""
     from grasp_affordance.atomic import atomic_path, check_writable
@@ -120,25 +236,94 @@ def run(args: argparse.Namespace) -> int:
     from grasp_affordance.viz import open_recording
 
     cs = CandidateSet.load(args.file)
-    probability = start_probabilities(args.run, cs) if args.run is not None else None
-    if args.spawn:
-        rec = open_recording("grasp_affordance_view", spawn=True)
-        draw_object(rec, cs.metadata)
-        log_candidates(rec, cs, probability)
-        rec.flush()
-        out_text = "a spawned viewer"
-    else:
-        out = args.out if args.out is not None else DEFAULT_OUT_DIR / f"{args.file.stem}.rrd"
-        if out.suffix != ".rrd":
-            raise InputError(f"--out must end in .rrd, got {str(out)!r}")
-        check_writable(out)
-        with atomic_path(out) as tmp:
-            rec = open_recording("grasp_affordance_view", out=tmp)
-            draw_object(rec, cs.metadata)
-            log_candidates(rec, cs, probability)
+    _check(args, cs)
+    if args.picture is not None:
+        check_writable(args.picture)
+    with contextlib.ExitStack() as held:
+        trainer = run_trainer(args.run, cs) if args.run is not None else None
+        if trainer is not None:
+            held.callback(trainer.close)
+        probability = (
+            np.asarray(trainer.learner.probability(trainer.start_observations), dtype=np.float64)
+            if trainer is not None
+            else None
+        )
+        env = None
+        if args.rollouts or args.picture is not None:
+            env = _task_env(cs, trainer)
+            if trainer is None:
+                held.callback(env.close)
+        if args.spawn:
+            rec = open_recording("grasp_affordance_view", spawn=True)
+            outcomes = _record(rec, args, cs, probability, env, trainer)
             rec.flush()
-            rec.disconnect()
-        out_text = str(out)
+            out_text = "a spawned viewer"
+        else:
+            out = args.out if args.out is not None else DEFAULT_OUT_DIR / f"{args.file.stem}.rrd"
+            if out.suffix != ".rrd":
+                raise InputError(f"--out must end in .rrd, got {str(out)!r}")
+            check_writable(out)
+            with atomic_path(out) as tmp:
+                rec = open_recording("grasp_affordance_view", out=tmp)
+                outcomes = _record(rec, args, cs, probability, env, trainer)
+                rec.flush()
+                rec.disconnect()
+            out_text = str(out)
+        if args.picture is not None and env is not None:
+            starts = args.rollouts or picture_starts(cs)
+            with _frames(env, PICTURE_FRAME_PX) as frames:
+                write_picture(args.picture, env, frames, starts)
+            print(f"picture of starts {', '.join(map(str, starts))} -> {args.picture}")
     colour = "learned initiation probability" if probability is not None else "moving (green) / fixed (red)"
     print(f"{len(cs)} starts, {cs.n_grasps} grasps, coloured by {colour} -> {out_text}")
+    if outcomes:
+        print(
+            f"rollouts from starts {', '.join(map(str, args.rollouts))}: {sum(outcomes)} of {len(outcomes)} succeeded"
+        )
     return 0
+
+
+def _task_env(cs: CandidateSet, trainer: Trainer | None) -> ManipulationTaskEnv:
+    """The run's own env (its task and success test), or the task the set's object makes."""
+    from grasp_affordance.envs import ManipulationTaskEnv, task_of_candidates
+
+    if trainer is not None:
+        env: ManipulationTaskEnv = trainer.env.unwrapped  # type: ignore[assignment]
+        return env
+    return ManipulationTaskEnv(task_of_candidates(cs.metadata), candidates=cs)
+
+
+@contextlib.contextmanager
+def _frames(env: ManipulationTaskEnv, size: tuple[int, int]) -> Iterator[FrameRenderer]:
+    from grasp_affordance.envs import CameraConfig, FrameRenderer
+
+    camera = CameraConfig(width=size[0], height=size[1])
+    task = env.robosuite_env
+    frames = FrameRenderer(
+        task.sim.model._model, task.reader.object_body_id, task.reader.grip_site_id, camera
+    )
+    try:
+        yield frames
+    finally:
+        frames.close()
+
+
+def _record(
+    rec: rr.RecordingStream,
+    args: argparse.Namespace,
+    cs: CandidateSet,
+    probability: NDArray[np.float64] | None,
+    env: ManipulationTaskEnv | None,
+    trainer: Trainer | None,
+) -> list[bool]:
+    """Everything the recording holds; the rollouts' outcomes (empty without ``--rollouts``)."""
+    draw_object(rec, cs.metadata)
+    log_candidates(rec, cs, probability)
+    if not args.rollouts or env is None:
+        return []
+    from grasp_affordance.envs import pregrasp_action
+
+    hold = pregrasp_action().astype(np.float32)
+    policy: ActionFunction = trainer.greedy if trainer is not None else (lambda obs: hold)
+    with _frames(env, ROLLOUT_FRAME_PX) as frames:
+        return log_rollouts(rec, env, frames, list(args.rollouts), policy, args.rollout_steps)
