@@ -313,3 +313,26 @@ def test_sweep_and_plot_a_sets_own_task(tmp_path: Path, capsys: pytest.CaptureFi
     assert main(["plot", str(out), "--out", str(tmp_path / "figs"), "--window", "1"]) == 0
     assert len(list((tmp_path / "figs").glob("fig3_*.png"))) == 1
     _one_line_exit_2(capsys, [*argv, "--tasks", "door", "--out", str(out)], "without --tasks")
+
+
+def test_the_candidates_task_passes_gymnasiums_checker(tmp_path: Path) -> None:
+    from gymnasium.utils.env_checker import check_env
+
+    env = gymnasium.make(FROM_CANDIDATES_ENV_ID, candidates=home_set(drawer(tmp_path)))
+    try:
+        check_env(env.unwrapped, skip_render_check=True)
+    finally:
+        env.close()
+
+
+def test_an_object_with_two_joints_names_them(tmp_path: Path) -> None:
+    path = tmp_path / "two.xml"
+    path.write_text(
+        DRAWER.format(lo=0, hi=0.2).replace(
+            '<site name="handle"',
+            '<body name="flap"><joint name="pin" range="0 1"/></body><site name="handle"',
+        )
+    )
+    with pytest.raises(InputError, match=r"2 joints \('rail', 'pin'\)") as exc:
+        MJCFObject.from_file(path, (0.0, -0.3, 0.9), (1.0, 0.0, 0.0, 0.0), TABLE)
+    one_line(exc)

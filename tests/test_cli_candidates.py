@@ -126,6 +126,9 @@ def test_point_cloud_input_gets_a_set(tmp_path: Path) -> None:
     )
     cs = CandidateSet.load(out)
     assert len(cs) == 6 and cs.metadata["object"]["class"] == "PointCloudObject"
+    assert cs.metadata["object"]["kind"] == "point_cloud"
+    # No object model to simulate, but the view draws the recorded cloud again from its file.
+    assert main(["view", str(out), "--out", str(tmp_path / "cloud.rrd")]) == 0
 
 
 def test_point_cloud_without_open3d_says_how_to_install_it(

@@ -130,7 +130,11 @@ def _read_joint(source: Path) -> _Joint | None:
         raise InputError(f"{str(source)!r} has a free joint; scene objects are welded to the world")
     owners = [(owner, j) for owner in body.iter("body") for j in owner.findall("joint")]
     if len(owners) > 1:
-        raise InputError(f"{str(source)!r} has {len(owners)} joints; an object may have at most one")
+        names = ", ".join(repr(j.get("name", "(unnamed)")) for _, j in owners)
+        raise InputError(
+            f"{str(source)!r} has {len(owners)} joints ({names}); an object may have at most one hinge or slide: "
+            "keep the one the task should open and remove the others"
+        )
     if not owners:
         return None
     owner, joint = owners[0]
