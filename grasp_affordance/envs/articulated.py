@@ -3,10 +3,10 @@ candidate set.
 
 One Panda (``TactilePandaGripper``, OSC pose with variable kp) and one object at its pose, built by
 ``compose_task``: a jointed object welded to the world (a ``joint`` task: open it past a threshold) or a rigid
-one loose on the table (a ``lift`` task: raise it). The XML is compiled once: resets only call ``sim.reset`` (``hard_reset=False``) and write
-the start configuration. An episode is started with ``start_episode(arm_qpos)``: reset, write the arm joints
-and open fingers, re-target the controller (goal = current pose, nullspace target = ``arm_qpos``), then run
-the pregrasp steps, which count toward the horizon. Rewards, success and termination follow the paper's code.
+one loose on the table (a ``lift`` task: raise it). The XML is compiled once: resets only call ``sim.reset``
+(``hard_reset=False``) and write the start configuration. An episode is started with
+``start_episode(arm_qpos)``: reset, write the arm joints and open fingers, re-target the controller (goal =
+current pose, nullspace target = ``arm_qpos``), then run the pregrasp steps, which count toward the horizon. Rewards, success and termination follow the paper's code.
 
 With the default ``lean`` controller an env step runs its 25 physics substeps itself (``mj_step1``, the arm and
 gripper commands of :mod:`grasp_affordance.envs.osc`, ``mj_step2``) and keeps robosuite's step bookkeeping

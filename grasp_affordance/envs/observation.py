@@ -15,10 +15,10 @@ entry                        size   meaning
 ``left_tip_force``           3      left fingertip force sensor, site frame (symlog of [N], see below)
 ``right_tip_force``          3      right fingertip force sensor, site frame (symlog of [N])
 ``object_pos``               3      origin of the object's moving body, world frame [m]
-``handle_pos``               3      handle site position, world frame [m]
+``handle_pos``               3      handle site position (see ``ObservationReader``), world frame [m]
 ``object_minus_eef_pos``     3      ``object_pos - eef_pos`` [m]
 ``handle_minus_eef_pos``     3      ``handle_pos - eef_pos`` [m]
-``object_joint_pos``         1      object joint position ([rad] hinge, [m] slide)
+``object_joint_pos``         1      object joint position ([rad] hinge, [m] slide; a lift: height [m])
 ===========================  =====  ============================================================
 
 38 + 13 = 51 entries. The paper states 52 dimensions, but its code builds exactly these 51 for all three
