@@ -19,6 +19,8 @@ RunTaskName = Literal["door", "lever", "slide", "candidates"]
 (open its joint past a threshold, or lift it)."""
 CANDIDATES_TASK: Literal["candidates"] = "candidates"
 """The task built from a candidate set's object."""
+DEFAULT_LIFT_HEIGHT_M = 0.1
+"""Height [m] a rigid object must be raised above its start for success in its lift task."""
 RewardName = Literal["progress", "dense"]
 """The submission's progress reward, or the authors' final ``-|goal - q|``."""
 LearnerName = Literal["random", "binary", "ivf", "weighted"]
@@ -71,6 +73,7 @@ def valid_learner(name: str, optimism: str) -> bool:
 __all__ = [
     "CANDIDATES_TASK",
     "COUNT_KEYS",
+    "DEFAULT_LIFT_HEIGHT_M",
     "DEVICES",
     "LEARNER_NAMES",
     "OPTIMISM_NAMES",

@@ -299,6 +299,7 @@ def test_train_refuses_mismatched_sets_and_settings_in_one_line(
     _one_line_exit_2(
         capsys, ["train", "--task", "lever", "--success-threshold", "0.3", *run], "own success test"
     )
+    _one_line_exit_2(capsys, ["train", "--task", "lever", "--lift-height", "0.3", *run], "own success test")
     _one_line_exit_2(capsys, ["train", "--task", "candidates", *run], "give candidates")
     assert not (tmp_path / "r").exists()
 

@@ -212,8 +212,12 @@ def summary(cs: CandidateSet, out: Path) -> list[str]:
         f"  grasps: {counts['grasps_sampled']} sampled in {counts['sampling_rounds']} round(s), "
         f"{counts['grasps_tried']} tried; rejected: {counts['rejected_few_solutions']} with < {k} solutions, "
         f"{counts['rejected_out_of_reach']} out of reach, {counts['rejected_pregrasp']} pre-grasp collision, "
-        f"{counts['skipped_twin']} jaw-flip twins skipped, {counts['skipped_for_moving_share']} fixed-part grasps "
-        "left out for the moving share",
+        f"{counts['skipped_twin']} jaw-flip twins skipped"
+        + (
+            f", {counts['skipped_for_moving_share']} fixed-part grasps left out for the moving share"
+            if counts["skipped_for_moving_share"]
+            else ""
+        ),
         f"  IK solutions rejected: {counts['ik_rejected_arm_collision']} arm collision (coal), "
         f"{counts['ik_rejected_mujoco_contact']} MuJoCo contact, {counts['ik_rejected_cloud_points']} cloud points",
     ]

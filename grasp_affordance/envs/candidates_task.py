@@ -16,10 +16,7 @@ from grasp_affordance.envs.articulated import TaskSpec, joint_rest
 from grasp_affordance.errors import InputError
 from grasp_affordance.grasps.candidates import CandidateSet
 from grasp_affordance.models import object_from_metadata, record_kind, same_object
-from grasp_affordance.vocabulary import CANDIDATES_TASK, TASK_NAMES
-
-DEFAULT_LIFT_HEIGHT_M = 0.1
-"""Height [m] a rigid object must be raised above its start for a lift task's success."""
+from grasp_affordance.vocabulary import CANDIDATES_TASK, DEFAULT_LIFT_HEIGHT_M, TASK_NAMES
 
 
 def default_success_threshold(joint_range: tuple[float, float]) -> float:

@@ -23,6 +23,7 @@ from grasp_affordance.learning import TD3Config
 from grasp_affordance.vocabulary import (
     CANDIDATES_TASK,
     COUNT_KEYS,
+    DEFAULT_LIFT_HEIGHT_M,
     DEVICES,
     LEARNER_NAMES,
     OPTIMISM_NAMES,
@@ -70,7 +71,7 @@ class TrainConfig:
     """Task ``candidates`` with an articulated object: success when its joint passes this ([rad] hinge, [m]
     slide); None before the run starts means halfway from its rest to its farther limit, and the run stores
     the value it used. The built-in tasks have their own (door 0.3 rad, lever 0.5 rad, slide 0.2 m)."""
-    lift_height_m: float = 0.1
+    lift_height_m: float = DEFAULT_LIFT_HEIGHT_M
     """Task ``candidates`` with a rigid object: success when it is raised this far above its start [m]."""
     reward: RewardName = "progress"
     """Reward the skill is trained on: ``progress`` (the paper's max-progress reward with success bonus) or
@@ -108,9 +109,12 @@ class TrainConfig:
             raise InputError(
                 f"task {CANDIDATES_TASK!r} is made from a candidate set: give candidates (a .npz file)"
             )
-        if self.task != CANDIDATES_TASK and self.success_threshold is not None:
+        if self.task != CANDIDATES_TASK and (
+            self.success_threshold is not None or self.lift_height_m != DEFAULT_LIFT_HEIGHT_M
+        ):
             raise InputError(
-                f"task {self.task!r} has its own success test; success_threshold belongs to task {CANDIDATES_TASK!r}"
+                f"task {self.task!r} has its own success test; success_threshold and lift_height_m belong to task "
+                f"{CANDIDATES_TASK!r}"
             )
         if self.success_threshold is not None and not math.isfinite(self.success_threshold):
             raise InputError(f"success_threshold must be a finite number, got {self.success_threshold!r}")
