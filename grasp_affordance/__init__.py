@@ -12,13 +12,10 @@ IMPORTED_AT = time.monotonic()
 """When this package was first imported (``time.monotonic()``): runs count their start-up from here."""
 
 from grasp_affordance.errors import GraspAffordanceError, InputError, UnreachableError  # noqa: E402
-from grasp_affordance.gl_backend import choose_gl_backend  # noqa: E402
 from grasp_affordance.quiet import quiet_robosuite  # noqa: E402
 
 # Before any subpackage imports robosuite, so its import-time notices stay out of the terminal.
 quiet_robosuite()
-# Before any subpackage imports MuJoCo, which reads its GL backend once: headless rendering needs one chosen.
-choose_gl_backend()
 
 __version__ = "0.1.0"
 

@@ -12,30 +12,23 @@ from test_candidates_task import block, home_set
 
 from grasp_affordance.cli.main import main
 from grasp_affordance.envs import ENV_IDS, FROM_CANDIDATES_ENV_ID, CameraConfig, ManipulationTaskEnv
+from grasp_affordance.envs.gl_backend import headless_backend
 from grasp_affordance.errors import InputError
-from grasp_affordance.gl_backend import choose_gl_backend
 
 HEADLESS_GL = bool(ctypes.util.find_library("OSMesa") or ctypes.util.find_library("EGL"))
 
 
-def test_no_display_picks_osmesa_then_egl_and_tells_pyopengl() -> None:
-    env: dict[str, str] = {}
-    assert choose_gl_backend(env, lambda name: f"lib{name}.so", "linux") == "osmesa"
-    assert env == {"MUJOCO_GL": "osmesa", "PYOPENGL_PLATFORM": "osmesa"}
-    env = {}
-    assert choose_gl_backend(env, lambda name: "libEGL.so" if name == "EGL" else None, "linux") == "egl"
-    assert env == {"MUJOCO_GL": "egl", "PYOPENGL_PLATFORM": "egl"}
+def test_no_display_picks_osmesa_then_egl() -> None:
+    assert headless_backend({}, lambda name: f"lib{name}.so", "linux") == "osmesa"
+    assert headless_backend({}, lambda name: "libEGL.so" if name == "EGL" else None, "linux") == "egl"
+    assert headless_backend({}, lambda name: None, "linux") is None
 
 
-def test_a_display_or_a_users_choice_is_left_alone() -> None:
+def test_a_display_or_another_system_keeps_mujocos_choice() -> None:
     found = lambda name: f"lib{name}.so"  # noqa: E731
-    for env in ({"DISPLAY": ":0"}, {"WAYLAND_DISPLAY": "wayland-0"}, {"MUJOCO_GL": "glfw"}):
-        before = dict(env)
-        assert choose_gl_backend(env, found, "linux") is None and env == before
-    assert choose_gl_backend({}, found, "darwin") is None
-    env = {"MUJOCO_GL": "egl"}
-    assert choose_gl_backend(env, found, "linux") is None and env["PYOPENGL_PLATFORM"] == "egl"
-    assert choose_gl_backend({}, lambda name: None, "linux") is None
+    assert headless_backend({"DISPLAY": ":0"}, found, "linux") is None
+    assert headless_backend({"WAYLAND_DISPLAY": "wayland-0"}, found, "linux") is None
+    assert headless_backend({}, found, "darwin") is None
 
 
 def test_render_mode_and_camera_are_checked() -> None:
@@ -69,6 +62,11 @@ def test_every_task_renders_rgb_frames_that_follow_the_state(tmp_path: Path) -> 
                 env.step(np.ones(13, dtype=np.float32))
             after = env.render()
             assert after is not None and np.abs(after.astype(int) - first).mean() > 0.5  # the arm moved
+        from mujoco import gl_context
+
+        # Without a display the renderer runs on the headless backend, not on MuJoCo's GLFW default.
+        if headless_backend() is not None:
+            assert not gl_context.GLContext.__module__.startswith("mujoco.glfw")
     finally:
         for env in made:
             env.close()

@@ -3,7 +3,7 @@
 The camera looks at the midpoint of the object's moving body (or loose root body) and the grip site, from far
 enough to hold both, at a fixed azimuth and elevation; so every task, built-in or made from a candidate set,
 gets a useful view without a camera of its own. Rendering needs an OpenGL backend: without a display,
-``grasp_affordance.gl_backend`` picks OSMesa or EGL before MuJoCo is imported.
+``grasp_affordance.envs.gl_backend`` switches MuJoCo to OSMesa or EGL when the first renderer is made.
 """
 
 from __future__ import annotations
@@ -14,6 +14,7 @@ import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
+from grasp_affordance.envs.gl_backend import ensure_headless_gl
 from grasp_affordance.errors import GraspAffordanceError, InputError
 
 
@@ -66,6 +67,7 @@ class FrameRenderer:
                 f"{buffer[0]}x{buffer[1]}; ask for at most that"
             )
         try:
+            ensure_headless_gl()
             self._renderer = mujoco.Renderer(model, self.config.height, self.config.width)
         except Exception as exc:  # MuJoCo's GL contexts fail with many types when no backend works
             raise GraspAffordanceError(
