@@ -95,11 +95,18 @@ def test_view_records_rollout_frames_and_writes_a_picture(
     path = home_set(drawer(tmp_path)).save(tmp_path / "drawer.npz")
     run = tmp_path / "run"
     assert main(["train", "--candidates", str(path), "--out", str(run), "--updates", "inline", *TINY]) == 0
-    out, picture = tmp_path / "drawer.rrd", tmp_path / "drawer.png"
+    out, picture, video = tmp_path / "drawer.rrd", tmp_path / "drawer.png", tmp_path / "drawer.mp4"
     argv = ["view", str(path), "--out", str(out), "--rollouts", "0", "1", "--rollout-steps", "3"]
-    assert main([*argv, "--run", str(run), "--picture", str(picture)]) == 0
+    assert main([*argv, "--run", str(run), "--picture", str(picture), "--video", str(video)]) == 0
     printed = capsys.readouterr().out
     assert "rollouts from starts 0, 1:" in printed and "picture of starts 0, 1" in printed
+    import cv2
+
+    reader = cv2.VideoCapture(str(video))
+    count = 0
+    while reader.read()[0]:
+        count += 1
+    assert count == 2 * 4  # two starts, the reset frame and three steps each
     frames = [c for c in RrdReader(out).stream() if c.entity_path == "/rollouts/start_1"]
     assert sum(c.num_rows for c in frames) == 4 and all("frame" in c.timeline_names for c in frames)
     assert imread(picture).shape[:2] == (300, 800)  # two starts side by side
@@ -107,6 +114,7 @@ def test_view_records_rollout_frames_and_writes_a_picture(
         (["--rollouts", "7"], "--rollouts starts must lie in [0, 2)"),
         (["--rollouts", "0", "--rollout-steps", "0"], "--rollout-steps takes a count >= 1"),
         (["--picture", str(tmp_path / "x.jpg")], "--picture must end in .png"),
+        (["--video", str(tmp_path / "x.avi")], "--video must end in .mp4"),
     ):
         assert main(["view", str(path), "--out", str(tmp_path / "bad.rrd"), *bad]) == 2
         err = capsys.readouterr().err.strip()

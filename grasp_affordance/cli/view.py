@@ -5,7 +5,8 @@ and one gripper marker per grasp, green on the moving part and red on fixed geom
 learned initiation probability (red 0 → green 1, averaged over the grasp's starts; from the run's newest
 checkpoint) with ``--run``. On the timeline: the arm's link meshes at each start's configuration and that
 start's marker, labelled, so scrubbing walks through the starts. ``--rollouts`` adds the task camera's frames
-of a rollout from each chosen start (timeline ``frame``), ``--picture`` a PNG of the camera at a few starts.
+of a rollout from each chosen start (timeline ``frame``), ``--video`` writes them as an MP4 and ``--picture``
+a PNG of the camera at a few starts.
 """
 
 from __future__ import annotations
@@ -18,7 +19,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
-from grasp_affordance.errors import InputError
+from grasp_affordance.errors import GraspAffordanceError, InputError
 
 if TYPE_CHECKING:
     from collections.abc import Iterator
@@ -65,6 +66,13 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--rollout-steps", type=int, default=None, help="most steps per rollout (default: the task's horizon)"
     )
     parser.add_argument(
+        "--video",
+        type=Path,
+        metavar="FILE.mp4",
+        help="also write the rollouts as an MP4 video at the task's 20 frames/s (without --rollouts: from "
+        f"{PICTURE_STARTS} starts spread over the set)",
+    )
+    parser.add_argument(
         "--picture",
         type=Path,
         metavar="FILE.png",
@@ -109,6 +117,31 @@ def picture_starts(cs: CandidateSet, n: int = PICTURE_STARTS) -> list[int]:
     return sorted(int(i) for i in np.unique(np.concatenate(picked)))
 
 
+class VideoWriter:
+    """RGB frames into an MP4 file (OpenCV's writer; robosuite depends on OpenCV), each labelled in a corner."""
+
+    def __init__(self, path: Path, size: tuple[int, int], fps: float) -> None:
+        import cv2
+
+        self._cv2 = cv2
+        self._writer = cv2.VideoWriter(str(path), cv2.VideoWriter.fourcc(*"mp4v"), fps, size)
+        if not self._writer.isOpened():
+            raise GraspAffordanceError(
+                f"OpenCV cannot write an MP4 video to {str(path)!r} here (no mp4v encoder)"
+            )
+
+    def write(self, frame: NDArray[np.uint8], label: str) -> None:
+        """Append ``frame`` (H, W, 3) RGB with ``label`` drawn on it."""
+        cv2 = self._cv2
+        bgr = np.ascontiguousarray(frame[..., ::-1])
+        cv2.putText(bgr, label, (8, 20), cv2.FONT_HERSHEY_SIMPLEX, 0.5, (255, 255, 255), 1, cv2.LINE_AA)
+        self._writer.write(bgr)
+
+    def close(self) -> None:
+        """Finish the file."""
+        self._writer.release()
+
+
 def log_rollouts(
     rec: rr.RecordingStream,
     env: ManipulationTaskEnv,
@@ -116,9 +149,10 @@ def log_rollouts(
     starts: list[int],
     policy: ActionFunction,
     max_steps: int | None,
+    video: VideoWriter | None = None,
 ) -> list[bool]:
-    """Camera frames of one rollout per start on ``FRAME_TIMELINE`` (``rollouts/start_<i>``, with its outcome);
-    returns whether each succeeded."""
+    """Camera frames of one rollout per start on ``FRAME_TIMELINE`` (``rollouts/start_<i>``, with its outcome),
+    and into ``video`` one start after another; returns whether each succeeded."""
     import rerun as rr
 
     data = env.robosuite_env.sim.data._data
@@ -127,8 +161,11 @@ def log_rollouts(
         obs, info = env.reset(options={"start": start})
         path, step, done = f"rollouts/start_{start}", 0, False
         while True:
+            frame = frames.render(data)
             rec.set_time(FRAME_TIMELINE, sequence=step)
-            rec.log(path, rr.Image(frames.render(data)).compress(jpeg_quality=85))
+            rec.log(path, rr.Image(frame).compress(jpeg_quality=85))
+            if video is not None:
+                video.write(frame, f"start {start}, step {step}" + (", success" if info["success"] else ""))
             if done or (max_steps is not None and step >= max_steps):
                 break
             obs, _, terminated, truncated, info = env.step(policy(obs))
@@ -223,10 +260,12 @@ def _check(args: argparse.Namespace, cs: CandidateSet) -> None:
     bad = [i for i in args.rollouts or [] if not 0 <= i < len(cs)]
     if bad:
         raise InputError(f"--rollouts starts must lie in [0, {len(cs)}), got {bad}")
-    if args.rollout_steps is not None and (args.rollout_steps < 1 or not args.rollouts):
-        raise InputError("--rollout-steps takes a count >= 1 and goes with --rollouts")
+    if args.rollout_steps is not None and (args.rollout_steps < 1 or not (args.rollouts or args.video)):
+        raise InputError("--rollout-steps takes a count >= 1 and goes with --rollouts or --video")
     if args.picture is not None and args.picture.suffix != ".png":
         raise InputError(f"--picture must end in .png, got {str(args.picture)!r}")
+    if args.video is not None and args.video.suffix != ".mp4":
+        raise InputError(f"--video must end in .mp4, got {str(args.video)!r}")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -237,8 +276,10 @@ def run(args: argparse.Namespace) -> int:
 
     cs = CandidateSet.load(args.file)
     _check(args, cs)
-    if args.picture is not None:
-        check_writable(args.picture)
+    for path in (args.picture, args.video):
+        if path is not None:
+            check_writable(path)
+    starts = list(args.rollouts or (picture_starts(cs) if args.video is not None else []))
     with contextlib.ExitStack() as held:
         trainer = run_trainer(args.run, cs) if args.run is not None else None
         if trainer is not None:
@@ -249,13 +290,19 @@ def run(args: argparse.Namespace) -> int:
             else None
         )
         env = None
-        if args.rollouts or args.picture is not None:
+        if starts or args.picture is not None:
             env = _task_env(cs, trainer)
             if trainer is None:
                 held.callback(env.close)
+        video = None
+        if args.video is not None and env is not None:
+            # Entered last, so it is finished first (released, then renamed into place) when all went well.
+            tmp_video = held.enter_context(atomic_path(args.video))
+            video = VideoWriter(tmp_video, ROLLOUT_FRAME_PX, float(env.metadata["render_fps"]))
+            held.callback(video.close)
         if args.spawn:
             rec = open_recording("grasp_affordance_view", spawn=True)
-            outcomes = _record(rec, args, cs, probability, env, trainer)
+            outcomes = _record(rec, args, cs, probability, env, trainer, starts, video)
             rec.flush()
             out_text = "a spawned viewer"
         else:
@@ -265,7 +312,7 @@ def run(args: argparse.Namespace) -> int:
             check_writable(out)
             with atomic_path(out) as tmp:
                 rec = open_recording("grasp_affordance_view", out=tmp)
-                outcomes = _record(rec, args, cs, probability, env, trainer)
+                outcomes = _record(rec, args, cs, probability, env, trainer, starts, video)
                 rec.flush()
                 rec.disconnect()
             out_text = str(out)
@@ -278,8 +325,10 @@ def run(args: argparse.Namespace) -> int:
     print(f"{len(cs)} starts, {cs.n_grasps} grasps, coloured by {colour} -> {out_text}")
     if outcomes:
         print(
-            f"rollouts from starts {', '.join(map(str, args.rollouts))}: {sum(outcomes)} of {len(outcomes)} succeeded"
+            f"rollouts from starts {', '.join(map(str, starts))}: {sum(outcomes)} of {len(outcomes)} succeeded"
         )
+    if args.video is not None:
+        print(f"video of the rollouts -> {args.video}")
     return 0
 
 
@@ -315,15 +364,17 @@ def _record(
     probability: NDArray[np.float64] | None,
     env: ManipulationTaskEnv | None,
     trainer: Trainer | None,
+    starts: list[int],
+    video: VideoWriter | None,
 ) -> list[bool]:
-    """Everything the recording holds; the rollouts' outcomes (empty without ``--rollouts``)."""
+    """Everything the recording holds; the rollouts' outcomes (empty without rollouts)."""
     draw_object(rec, cs.metadata)
     log_candidates(rec, cs, probability)
-    if not args.rollouts or env is None:
+    if not starts or env is None:
         return []
     from grasp_affordance.envs import pregrasp_action
 
     hold = pregrasp_action().astype(np.float32)
     policy: ActionFunction = trainer.greedy if trainer is not None else (lambda obs: hold)
     with _frames(env, ROLLOUT_FRAME_PX) as frames:
-        return log_rollouts(rec, env, frames, list(args.rollouts), policy, args.rollout_steps)
+        return log_rollouts(rec, env, frames, starts, policy, args.rollout_steps, video)
