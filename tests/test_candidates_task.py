@@ -337,3 +337,15 @@ def test_an_object_with_two_joints_names_them(tmp_path: Path) -> None:
     with pytest.raises(InputError, match=r"2 joints \('rail', 'pin'\)") as exc:
         MJCFObject.from_file(path, (0.0, -0.3, 0.9), (1.0, 0.0, 0.0, 0.0), TABLE)
     one_line(exc)
+
+
+def test_a_set_whose_source_is_gone_is_one_line_exit_2_everywhere(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    obj = block(tmp_path)
+    path = str(home_set(obj).save(tmp_path / "block.npz"))
+    obj.mesh_file.unlink()
+    run = ["--out", str(tmp_path / "r"), "--updates", "inline", *TINY]
+    _one_line_exit_2(capsys, ["train", "--candidates", path, *run], "is missing; restore it")
+    _one_line_exit_2(capsys, ["view", path, "--out", str(tmp_path / "v.rrd")], "is missing; restore it")
+    assert not (tmp_path / "r").exists() and not (tmp_path / "v.rrd").exists()
