@@ -196,33 +196,6 @@ def write_picture(path: Path, env: ManipulationTaskEnv, frames: FrameRenderer, s
         imsave(tmp, np.concatenate(rows, axis=0))
 
 
-def draw_object(rec: rr.RecordingStream, metadata: dict[str, object]) -> None:
-    """Log the object and table the set records, rebuilt by ``models.object_from_metadata`` (a point cloud:
-    its points, read again from its file); ``InputError`` when its source is missing or changed."""
-    from grasp_affordance.models import (
-        GeomMesh,
-        make_pose,
-        object_from_metadata,
-        record_kind,
-        recorded_pose,
-        recorded_source,
-        recorded_table,
-    )
-    from grasp_affordance.viz import log_meshes, log_points
-
-    if record_kind(metadata) != "point_cloud":
-        log_meshes(rec, object_from_metadata(metadata).collision_meshes())
-        return
-    from grasp_affordance.grasps import load_point_cloud
-
-    cloud = load_point_cloud(recorded_source(metadata))
-    T = make_pose(*recorded_pose(metadata))
-    log_points(rec, cloud.points @ T[:3, :3].T + T[:3, 3])
-    table = recorded_table(metadata)
-    if table is not None:
-        log_meshes(rec, [GeomMesh("table_collision", "table", False, table.mesh(), kind="table")])
-
-
 def log_candidates(
     rec: rr.RecordingStream, cs: CandidateSet, probability: NDArray[np.float64] | None
 ) -> None:
@@ -272,7 +245,7 @@ def run(args: argparse.Namespace) -> int:
     """Load and check everything first, then write the recording (atomically) or stream it to a viewer."""
     from grasp_affordance.atomic import atomic_path, check_writable
     from grasp_affordance.grasps.candidates import CandidateSet
-    from grasp_affordance.viz import open_recording
+    from grasp_affordance.viz import close_recording, open_recording
 
     cs = CandidateSet.load(args.file)
     _check(args, cs)
@@ -303,7 +276,7 @@ def run(args: argparse.Namespace) -> int:
         if args.spawn:
             rec = open_recording("grasp_affordance_view", spawn=True)
             outcomes = _record(rec, args, cs, probability, env, trainer, starts, video)
-            rec.flush()
+            close_recording(rec)
             out_text = "a spawned viewer"
         else:
             out = args.out if args.out is not None else DEFAULT_OUT_DIR / f"{args.file.stem}.rrd"
@@ -313,8 +286,7 @@ def run(args: argparse.Namespace) -> int:
             with atomic_path(out) as tmp:
                 rec = open_recording("grasp_affordance_view", out=tmp)
                 outcomes = _record(rec, args, cs, probability, env, trainer, starts, video)
-                rec.flush()
-                rec.disconnect()
+                close_recording(rec)
             out_text = str(out)
         if args.picture is not None and env is not None:
             starts = args.rollouts or picture_starts(cs)
@@ -368,7 +340,9 @@ def _record(
     video: VideoWriter | None,
 ) -> list[bool]:
     """Everything the recording holds; the rollouts' outcomes (empty without rollouts)."""
-    draw_object(rec, cs.metadata)
+    from grasp_affordance.viz import ObjectLogger
+
+    ObjectLogger(rec, cs.scene_object())
     log_candidates(rec, cs, probability)
     if not starts or env is None:
         return []

@@ -9,24 +9,25 @@ from __future__ import annotations
 
 import hashlib
 import json
-import zipfile
-import zlib
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from grasp_affordance.atomic import atomic_path
 from grasp_affordance.errors import InputError
-from grasp_affordance.models.robot import ARM_JOINT_LIMITS_RAD
-from grasp_affordance.paths import existing_file
+from grasp_affordance.models.object_record import object_from_metadata, record_kind
+from grasp_affordance.models.robot import ARM_JOINT_LIMITS_RAD, N_ARM_JOINTS
+from grasp_affordance.models.scene_object import SceneObject
+
+if TYPE_CHECKING:
+    from grasp_affordance.grasps.cloud_object import PointCloudObject
+from grasp_affordance.paths import NPZ_READ_ERRORS, existing_file
 
 FORMAT_VERSION = 1
 """Bumped whenever a required array or metadata key changes meaning."""
-
-ARM_DOF = 7
 
 
 @dataclass(frozen=True)
@@ -68,6 +69,15 @@ class CandidateSet:
     def moving_fraction(self) -> float:
         """Fraction of configurations whose grasp is on the moving part."""
         return float(np.mean(self.on_moving_part)) if len(self) else 0.0
+
+    def scene_object(self) -> SceneObject | PointCloudObject:
+        """The object the set was made for, rebuilt from its scene record (``models.object_from_metadata``; a
+        point-cloud set's cloud read again from its recorded file); ``InputError`` when it cannot be."""
+        from grasp_affordance.grasps.cloud_object import PointCloudObject
+
+        if record_kind(self.metadata) == "point_cloud":
+            return PointCloudObject.from_metadata(self.metadata)
+        return object_from_metadata(self.metadata)
 
     def arrays(self) -> dict[str, NDArray[Any]]:
         """The named arrays, as stored on disk."""
@@ -112,7 +122,7 @@ class CandidateSet:
         try:
             with np.load(p, allow_pickle=False) as data:
                 contents = {k: data[k] for k in data.files}
-        except (zipfile.BadZipFile, zlib.error, OSError, ValueError, EOFError, UnicodeDecodeError) as exc:
+        except NPZ_READ_ERRORS as exc:
             raise InputError(f"{str(p)!r} is not a readable candidate .npz file ({exc})") from None
         if "metadata" not in contents:
             raise InputError(
@@ -139,7 +149,7 @@ class CandidateSet:
 
 # name -> (dtype, per-row shape)
 _SPEC: dict[str, tuple[Any, tuple[int, ...]]] = {
-    "qpos": (np.float64, (ARM_DOF,)),
+    "qpos": (np.float64, (N_ARM_JOINTS,)),
     "T_world_grasp": (np.float64, (4, 4)),
     "grasp_index": (np.int64, ()),
     "on_moving_part": (np.bool_, ()),

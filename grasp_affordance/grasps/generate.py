@@ -27,7 +27,7 @@ from scipy.spatial import cKDTree
 from grasp_affordance.errors import InputError, UnreachableError
 from grasp_affordance.grasps.candidates import FORMAT_VERSION, CandidateSet
 from grasp_affordance.grasps.cloud_object import ArmPointCheck, PointCloudObject
-from grasp_affordance.grasps.hand import HandCollisionChecker, load_panda_hand
+from grasp_affordance.grasps.hand import HandCollisionChecker, PandaHand, load_panda_hand
 from grasp_affordance.grasps.pointcloud import sample_grasps_from_points
 from grasp_affordance.grasps.sampler import Grasps, GraspSamplerConfig, sample_grasps
 from grasp_affordance.kinematics import (
@@ -82,7 +82,8 @@ class CandidateConfig:
     moving_share: float = 0.0
     """At least this fraction of the kept grasps lie on bodies that move with the object joint: fixed-part grasps
     beyond the share are skipped (and, when moving grasps run out, dropped); the sampler draws this share of its
-    seeds on moving geoms, and all of them once the fixed-part grasps are complete. 0 keeps grasps as they come (the paper's door set has 0.40 by chance)."""
+    seeds on moving geoms, and all of them once the fixed-part grasps are complete. 0 keeps grasps as they come
+    (the paper's door set has 0.40 by chance)."""
     sampler: GraspSamplerConfig = field(default_factory=GraspSamplerConfig)
     """Grasp sampler settings."""
     ik: IKConfig = field(default_factory=IKConfig)
@@ -157,104 +158,148 @@ class _Kept:
     solutions: list[IKResult]
 
 
-@dataclass
+@dataclass(frozen=True)
+class _ArmChecks:
+    """The checks a converged IK solution must pass, in order; each rejection is counted under its own name."""
+
+    arm_collision: Callable[[FloatArray], bool]
+    """coal: self, object and table (or only the table for a point cloud)."""
+    mujoco_contact: Callable[[FloatArray], bool] | None = None
+    """MuJoCo's contacts in the full task scene (objects with a model)."""
+    cloud_points: Callable[[FloatArray], bool] | None = None
+    """Cloud points inside an arm link (point clouds)."""
+
+    def accept(self, q: FloatArray, stats: GenerationStats) -> bool:
+        """Whether ``q`` passes every check; the first one it fails is counted in ``stats``."""
+        if self.arm_collision(q):
+            stats.ik_rejected_arm_collision += 1
+            return False
+        if self.mujoco_contact is not None and self.mujoco_contact(q):
+            stats.ik_rejected_mujoco_contact += 1
+            return False
+        if self.cloud_points is not None and self.cloud_points(q):
+            stats.ik_rejected_cloud_points += 1
+            return False
+        return True
+
+
+@dataclass(frozen=True)
 class _Setup:
     """What the search needs from one kind of input."""
 
     sample: Callable[[np.random.Generator, bool], Grasps]
-    """Grasps from a generator; with True, seeded on moving geoms only (no more fixed-part grasps are wanted)."""
-    arm_checks: list[tuple[str, Callable[[FloatArray], bool]]]
+    """Samples collision-free open-hand grasps; with True, seeded on moving geoms only (no more fixed-part grasps
+    are wanted)."""
+    arm_checks: _ArmChecks
+    """Checks of each converged IK solution."""
     hand_blocked: Callable[[FloatArray], NDArray[np.bool_]] | None
+    """Whether the open hand collides at poses (N, 4, 4); None when there is no pre-grasp check."""
 
 
-def _search(
-    kin: PandaKinematics, setup: _Setup, cfg: CandidateConfig, seed: int, progress: Progress | None
-) -> tuple[list[_Kept], GenerationStats]:
-    """The kept grasps, in the order found, and the run's counts."""
-    sample_rng, order_rng, ik_rng = (np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(3))
-    stats = GenerationStats()
-    shoulder, reach = _reach_m(kin)
+class _Search:
+    """The grasps kept from sampling rounds, in the order found, and the run's counts."""
 
-    def accept(q: FloatArray) -> bool:
-        for reason, collides in setup.arm_checks:
-            if collides(q):
-                setattr(stats, reason, getattr(stats, reason) + 1)
-                return False
-        return True
-
-    kept: list[_Kept] = []
-    # Fixed-part grasps beyond this count would leave less than moving_share of n_grasps on moving parts.
-    fixed_cap = math.floor((1.0 - cfg.moving_share) * cfg.n_grasps + 1e-9)
-    fixed_kept = 0
-    offset, before = 0, -1
-    # A round that adds no grasp means fresh seeds on the same surface will not either (e.g. out of reach).
-    while len(kept) < cfg.n_grasps and stats.sampling_rounds < cfg.max_sampling_rounds and len(kept) > before:
-        before = len(kept)
-        grasps = setup.sample(sample_rng, cfg.moving_share > 0 and fixed_kept >= fixed_cap)
-        stats.sampling_rounds += 1
-        stats.grasps_sampled += len(grasps)
-        T = grasps.T_world_grasp
-        far = np.linalg.norm(
-            (kin.T_base_world[:3, :3] @ T[:, :3, 3].T).T + kin.T_base_world[:3, 3] - shoulder, axis=1
+    def __init__(
+        self, kin: PandaKinematics, setup: _Setup, cfg: CandidateConfig, seed: int, progress: Progress | None
+    ) -> None:
+        self.kin, self.setup, self.cfg, self.progress = kin, setup, cfg, progress
+        self.sample_rng, self.order_rng, self.ik_rng = (
+            np.random.default_rng(s) for s in np.random.SeedSequence(seed).spawn(3)
         )
+        self.stats = GenerationStats()
+        self.shoulder, self.reach = _reach_m(kin)
+        self.kept: list[_Kept] = []
+        # Fixed-part grasps beyond this count would leave less than moving_share of n_grasps on moving parts.
+        self.fixed_cap = math.floor((1.0 - cfg.moving_share) * cfg.n_grasps + 1e-9)
+        self.fixed_kept = 0
+
+    def run(self) -> tuple[list[_Kept], GenerationStats]:
+        offset, before = 0, -1
+        # A round that adds no grasp means fresh seeds on the same surface will not either (e.g. out of reach).
+        while (
+            len(self.kept) < self.cfg.n_grasps
+            and self.stats.sampling_rounds < self.cfg.max_sampling_rounds
+            and len(self.kept) > before
+        ):
+            before = len(self.kept)
+            moving_only = self.cfg.moving_share > 0 and self.fixed_kept >= self.fixed_cap
+            grasps = self.setup.sample(self.sample_rng, moving_only)
+            self.stats.sampling_rounds += 1
+            self.stats.grasps_sampled += len(grasps)
+            self._round(grasps, offset)
+            offset += len(grasps)
+        if self.cfg.moving_share > 0:
+            self._keep_moving_share()
+        self.stats.grasps_kept = len(self.kept)
+        return self.kept, self.stats
+
+    def _keep_moving_share(self) -> None:
+        """Drop the last fixed-part grasps where too few moving ones were found to make ``moving_share``."""
+        share = self.cfg.moving_share
+        moving = sum(bool(k.grasps.on_moving_part[k.row]) for k in self.kept)
+        allowed = math.floor(moving * (1.0 - share) / share + 1e-9)
+        out, fixed = [], 0
+        for k in self.kept:
+            if not k.grasps.on_moving_part[k.row]:
+                fixed += 1
+                if fixed > allowed:
+                    self.stats.skipped_for_moving_share += 1
+                    continue
+            out.append(k)
+        self.kept = out
+
+    def _round(self, grasps: Grasps, offset: int) -> None:
+        """Try one sampler output's grasps in a random order until enough are kept."""
+        cfg, stats, T = self.cfg, self.stats, grasps.T_world_grasp
+        far = self._shoulder_distance_m(T) > self.reach
         blocked = np.zeros(len(T), dtype=bool)
-        if setup.hand_blocked is not None and len(T):
-            blocked = setup.hand_blocked(T @ make_pose([0.0, 0.0, -cfg.pregrasp_offset_m]))
+        if self.setup.hand_blocked is not None and len(T):
+            blocked = self.setup.hand_blocked(T @ make_pose([0.0, 0.0, -cfg.pregrasp_offset_m]))
         kept_hands: set[int] = set()
-        for row in order_rng.permutation(len(T)):
-            if cfg.one_grasp_per_hand and int(grasps.hand_index[row]) in kept_hands:
+        for row in self.order_rng.permutation(len(T)):
+            hand = int(grasps.hand_index[row])
+            if cfg.one_grasp_per_hand and hand in kept_hands:
                 stats.skipped_twin += 1
-                continue
-            if far[row] > reach:
+            elif far[row]:
                 stats.rejected_out_of_reach += 1
-                continue
-            if blocked[row]:
+            elif blocked[row]:
                 stats.rejected_pregrasp += 1
-                continue
-            if not grasps.on_moving_part[row] and fixed_kept >= fixed_cap:
+            elif not grasps.on_moving_part[row] and self.fixed_kept >= self.fixed_cap:
                 stats.skipped_for_moving_share += 1
-                continue
-            stats.grasps_tried += 1
-            sols = diverse_solutions(
-                kin,
-                T[row],
-                cfg.ik_per_grasp,
-                ik_rng,
-                cfg.ik,
-                cfg.min_separation_rad,
-                accept,
-                cfg.ik_attempts_per_grasp,
-            )
-            if len(sols) == cfg.ik_per_grasp:
-                kept.append(_Kept(grasps, int(row), offset + int(row), sols))
-                kept_hands.add(int(grasps.hand_index[row]))
-                fixed_kept += not bool(grasps.on_moving_part[row])
-            else:
-                stats.rejected_few_solutions += 1
-            if progress is not None:
-                progress(len(kept), stats.grasps_tried)
-            if len(kept) == cfg.n_grasps:
-                break
-        offset += len(T)
-    if cfg.moving_share > 0:
-        kept = _moving_share(kept, cfg.moving_share, stats)
-    stats.grasps_kept = len(kept)
-    return kept, stats
+            elif self._try(grasps, int(row), offset):
+                kept_hands.add(hand)
+                if len(self.kept) == cfg.n_grasps:
+                    break
 
+    def _shoulder_distance_m(self, T_world_grasp: FloatArray) -> FloatArray:
+        """Distance [m] from the shoulder to each grasp position (N,)."""
+        T_base_world = self.kin.T_base_world
+        p_base = (T_base_world[:3, :3] @ T_world_grasp[:, :3, 3].T).T + T_base_world[:3, 3]
+        return np.asarray(np.linalg.norm(p_base - self.shoulder, axis=1))
 
-def _moving_share(kept: list[_Kept], share: float, stats: GenerationStats) -> list[_Kept]:
-    """``kept`` without its last fixed-part grasps where too few moving ones were found to make ``share``."""
-    moving = sum(bool(k.grasps.on_moving_part[k.row]) for k in kept)
-    allowed = math.floor(moving * (1.0 - share) / share + 1e-9)
-    out, fixed = [], 0
-    for k in kept:
-        if not k.grasps.on_moving_part[k.row]:
-            fixed += 1
-            if fixed > allowed:
-                stats.skipped_for_moving_share += 1
-                continue
-        out.append(k)
-    return out
+    def _try(self, grasps: Grasps, row: int, offset: int) -> bool:
+        """Run IK for one grasp; keep it (and say so) when it gets ``ik_per_grasp`` accepted solutions."""
+        cfg, stats = self.cfg, self.stats
+        stats.grasps_tried += 1
+        sols = diverse_solutions(
+            self.kin,
+            grasps.T_world_grasp[row],
+            cfg.ik_per_grasp,
+            self.ik_rng,
+            cfg.ik,
+            cfg.min_separation_rad,
+            lambda q: self.setup.arm_checks.accept(q, stats),
+            cfg.ik_attempts_per_grasp,
+        )
+        kept = len(sols) == cfg.ik_per_grasp
+        if kept:
+            self.kept.append(_Kept(grasps, row, offset + row, sols))
+            self.fixed_kept += not bool(grasps.on_moving_part[row])
+        else:
+            stats.rejected_few_solutions += 1
+        if self.progress is not None:
+            self.progress(len(self.kept), stats.grasps_tried)
+        return kept
 
 
 def _versions() -> dict[str, str]:
@@ -268,7 +313,7 @@ def _versions() -> dict[str, str]:
 
 
 def _scene_metadata(obj: SceneObject | PointCloudObject, source: Path | None) -> dict[str, Any]:
-    """The ``object``, ``object_pose`` and ``table`` entries (``models.object_from_metadata`` reads them back)."""
+    """The ``object``, ``object_pose`` and ``table`` entries (``CandidateSet.scene_object`` reads them back)."""
     if isinstance(obj, SceneObject):
         return scene_metadata(obj)
     path = source.resolve() if source is not None else None
@@ -285,6 +330,95 @@ def _scene_metadata(obj: SceneObject | PointCloudObject, source: Path | None) ->
         "object_pose": {"position": list(obj.position), "quat_wxyz": list(obj.quat_wxyz)},
         "table": asdict(obj.table) if obj.table is not None else None,
     }
+
+
+def _object_setup(obj: SceneObject, cfg: CandidateConfig, kin: PandaKinematics, hand: PandaHand) -> _Setup:
+    """Sampling on the object's collision surface; the arm checked by coal, then by MuJoCo in the task scene."""
+    meshes = obj.collision_meshes()
+    share = cfg.sampler.moving_seed_share if cfg.sampler.moving_seed_share is not None else cfg.moving_share
+    samplers = {
+        False: dataclasses.replace(cfg.sampler, moving_seed_share=share) if share > 0 else cfg.sampler,
+        True: dataclasses.replace(cfg.sampler, moving_seed_share=1.0),
+    }
+    # The arm check uses the geoms MuJoCo collides (a user mesh's convex parts, not its exact surface).
+    coal = CollisionChecker(kin, object_geom_meshes(*obj.compile(), obj), margin_m=cfg.clearance_m)
+    scene = build_scene(obj)
+    return _Setup(
+        sample=lambda rng, moving_only: sample_grasps(meshes, samplers[moving_only], rng),
+        arm_checks=_ArmChecks(
+            arm_collision=coal.in_collision,
+            mujoco_contact=lambda q: bool(robot_contacts(scene, q, cfg.max_contact_depth_m)),
+        ),
+        hand_blocked=HandCollisionChecker(hand, [g.mesh for g in meshes]).collides,
+    )
+
+
+def _cloud_setup(
+    obj: PointCloudObject, cfg: CandidateConfig, kin: PandaKinematics, hand: PandaHand
+) -> _Setup:
+    """Sampling on the cloud; the arm checked against the table (coal) and against the points."""
+    table = (
+        GeomMesh(TABLE_GEOM_NAME, TABLE_BODY_NAME, False, obj.table.mesh(), "table") if obj.table else None
+    )
+    coal = CollisionChecker(kin, [table] if table else [], margin_m=cfg.clearance_m)
+    cloud = ArmPointCheck(kin, obj.points_world)
+    tree = cKDTree(obj.points_world)
+    table_check = HandCollisionChecker(hand, [table.mesh]) if table else None
+
+    def hand_blocked(T: FloatArray) -> NDArray[np.bool_]:
+        hit = hand.touches_points(T, obj.points_world, tree)
+        return hit | table_check.collides(T) if table_check is not None else hit
+
+    return _Setup(
+        # A point cloud has no moving part, so moving_only never holds (moving_share is 0 here).
+        sample=lambda rng, moving_only: sample_grasps_from_points(
+            obj.points_world, obj.normals_world, cfg.sampler, rng, table
+        ),
+        arm_checks=_ArmChecks(arm_collision=coal.in_collision, cloud_points=cloud.hits),
+        hand_blocked=hand_blocked,
+    )
+
+
+def _metadata(
+    obj: SceneObject | PointCloudObject,
+    cfg: CandidateConfig,
+    seed: int,
+    command: str | None,
+    source: Path | None,
+    stats: GenerationStats,
+) -> dict[str, Any]:
+    """Everything a set records about how it was made (the wall time is added by the caller)."""
+    return {
+        "format_version": FORMAT_VERSION,
+        **_scene_metadata(obj, source),
+        "robot": {"name": "panda", "gripper": "PandaGripper (tactile)", "finger_open_m": FINGER_OPEN_M},
+        "seed": int(seed),
+        "generator": {"candidates": asdict(cfg)},
+        "n_grasps_requested": cfg.n_grasps,
+        "command": command,
+        "versions": _versions(),
+        "counts": asdict(stats),
+    }
+
+
+def _candidate_set(
+    kin: PandaKinematics, kept: list[_Kept], ik_per_grasp: int, metadata: dict[str, Any]
+) -> CandidateSet:
+    """The kept grasps' solutions as rows of a candidate set, ``ik_per_grasp`` consecutive rows per grasp."""
+    sols = [r for g in kept for r in g.solutions]
+    qpos = np.array([r.q for r in sols])
+    rows = np.repeat(np.arange(len(kept)), ik_per_grasp)
+    return CandidateSet(
+        qpos=qpos,
+        T_world_grasp=kin.fk_batch(qpos),
+        grasp_index=np.array([g.index for g in kept], dtype=np.int64)[rows],
+        on_moving_part=np.array([bool(g.grasps.on_moving_part[g.row]) for g in kept], dtype=bool)[rows],
+        grasp_geom=np.array([str(g.grasps.geom[g.row]) for g in kept], dtype=np.str_)[rows],
+        grasp_body=np.array([str(g.grasps.body[g.row]) for g in kept], dtype=np.str_)[rows],
+        ik_pos_err_m=np.array([r.pos_err_m for r in sols]),
+        ik_rot_err_rad=np.array([r.rot_err_rad for r in sols]),
+        metadata=metadata,
+    )
 
 
 def generate_candidates(
@@ -304,67 +438,21 @@ def generate_candidates(
     For a :class:`PointCloudObject` the arm is checked against the table (coal) and the cloud points (inside
     the arm's convex parts); there is no object model for MuJoCo to verify against.
     """
-    start = time.perf_counter()
-    kin = PandaKinematics(finger_open_m=FINGER_OPEN_M)
-    hand = load_panda_hand()
     if cfg.moving_share > 0 and (not isinstance(obj, SceneObject) or obj.joint_name is None):
         raise InputError(
             f"object {obj.name!r} has no moving part, so no share of its grasps can be on one; use moving_share 0 "
             "or an object with a joint"
         )
+    start = time.perf_counter()
+    kin = PandaKinematics(finger_open_m=FINGER_OPEN_M)
+    hand = load_panda_hand()
     if isinstance(obj, SceneObject):
-        meshes = obj.collision_meshes()
-        share = (
-            cfg.sampler.moving_seed_share if cfg.sampler.moving_seed_share is not None else cfg.moving_share
-        )
-        samplers = {
-            False: dataclasses.replace(cfg.sampler, moving_seed_share=share) if share > 0 else cfg.sampler,
-            True: dataclasses.replace(cfg.sampler, moving_seed_share=1.0),
-        }
-        # The arm check uses the geoms MuJoCo collides (a user mesh's convex parts, not its exact surface).
-        coal = CollisionChecker(kin, object_geom_meshes(*obj.compile(), obj), margin_m=cfg.clearance_m)
-        scene = build_scene(obj)
-        hand_check = HandCollisionChecker(hand, [g.mesh for g in meshes])
-        setup = _Setup(
-            sample=lambda rng, moving_only: sample_grasps(meshes, samplers[moving_only], rng),
-            arm_checks=[
-                ("ik_rejected_arm_collision", coal.in_collision),
-                (
-                    "ik_rejected_mujoco_contact",
-                    lambda q: bool(robot_contacts(scene, q, cfg.max_contact_depth_m)),
-                ),
-            ],
-            hand_blocked=hand_check.collides,
-        )
+        setup = _object_setup(obj, cfg, kin, hand)
     else:
-        table = (
-            GeomMesh(TABLE_GEOM_NAME, TABLE_BODY_NAME, False, obj.table.mesh(), "table")
-            if obj.table
-            else None
-        )
-        coal = CollisionChecker(kin, [table] if table else [], margin_m=cfg.clearance_m)
-        cloud = ArmPointCheck(kin, obj.points_world)
-        tree = cKDTree(obj.points_world)
-        table_check = HandCollisionChecker(hand, [table.mesh]) if table else None
-
-        def hand_blocked(T: FloatArray) -> NDArray[np.bool_]:
-            hit = hand.touches_points(T, obj.points_world, tree)
-            return hit | table_check.collides(T) if table_check is not None else hit
-
-        setup = _Setup(
-            # A point cloud has no moving part, so moving_only never holds (moving_share is 0 here).
-            sample=lambda rng, moving_only: sample_grasps_from_points(
-                obj.points_world, obj.normals_world, cfg.sampler, rng, table
-            ),
-            arm_checks=[
-                ("ik_rejected_arm_collision", coal.in_collision),
-                ("ik_rejected_cloud_points", cloud.hits),
-            ],
-            hand_blocked=hand_blocked,
-        )
+        setup = _cloud_setup(obj, cfg, kin, hand)
     if cfg.pregrasp_offset_m == 0:
-        setup.hand_blocked = None
-    kept, stats = _search(kin, setup, cfg, seed, progress)
+        setup = dataclasses.replace(setup, hand_blocked=None)
+    kept, stats = _Search(kin, setup, cfg, seed, progress).run()
     if not kept:
         raise UnreachableError(
             f"no grasp on {obj.name!r} has {cfg.ik_per_grasp} collision-free arm configurations "
@@ -372,32 +460,9 @@ def generate_candidates(
             f"{stats.grasps_tried} tried): the object is out of the arm's reach or blocked; move it closer "
             f"to the robot base at world ({BASE_POS_WORLD[0]:g}, {BASE_POS_WORLD[1]:g}, {BASE_POS_WORLD[2]:g})"
         )
-    sols = [r for g in kept for r in g.solutions]
-    qpos = np.array([r.q for r in sols])
-    rows = np.repeat(np.arange(len(kept)), cfg.ik_per_grasp)
-    metadata = {
-        "format_version": FORMAT_VERSION,
-        **_scene_metadata(obj, Path(source) if source is not None else None),
-        "robot": {"name": "panda", "gripper": "PandaGripper (tactile)", "finger_open_m": FINGER_OPEN_M},
-        "seed": int(seed),
-        "generator": {"candidates": asdict(cfg)},
-        "n_grasps_requested": cfg.n_grasps,
-        "command": command,
-        "versions": _versions(),
-        "counts": asdict(stats),
-        "wall_time_s": time.perf_counter() - start,
-    }
-    return CandidateSet(
-        qpos=qpos,
-        T_world_grasp=kin.fk_batch(qpos),
-        grasp_index=np.array([g.index for g in kept], dtype=np.int64)[rows],
-        on_moving_part=np.array([bool(g.grasps.on_moving_part[g.row]) for g in kept], dtype=bool)[rows],
-        grasp_geom=np.array([str(g.grasps.geom[g.row]) for g in kept], dtype=np.str_)[rows],
-        grasp_body=np.array([str(g.grasps.body[g.row]) for g in kept], dtype=np.str_)[rows],
-        ik_pos_err_m=np.array([r.pos_err_m for r in sols]),
-        ik_rot_err_rad=np.array([r.rot_err_rad for r in sols]),
-        metadata=metadata,
-    )
+    metadata = _metadata(obj, cfg, seed, command, Path(source) if source is not None else None, stats)
+    metadata["wall_time_s"] = time.perf_counter() - start
+    return _candidate_set(kin, kept, cfg.ik_per_grasp, metadata)
 
 
 __all__ = ["CandidateConfig", "GenerationStats", "Progress", "generate_candidates"]

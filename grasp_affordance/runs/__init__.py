@@ -24,11 +24,9 @@ from grasp_affordance.runs.evaluation import (
     ActionFunction,
     Episode,
     Evaluation,
+    InitiationAgreement,
     StepCallback,
     evaluate,
-    load_candidates,
-    make_env,
-    resolve_task,
     run_episode,
 )
 from grasp_affordance.runs.hooks import EpisodeEvent, EvaluationEvent, HookList, RolloutEvent, TrainHooks
@@ -64,6 +62,7 @@ from grasp_affordance.runs.runner import (
     train_job,
 )
 from grasp_affordance.runs.sweep import RunFunction, SweepConfig, SweepJob, SweepOutcome, run_sweep
+from grasp_affordance.runs.task_env import load_candidates, make_env, resolve_task
 
 __all__ = [
     "CHECKPOINT_DIR",
@@ -82,6 +81,7 @@ __all__ = [
     "Evaluation",
     "EvaluationEvent",
     "HookList",
+    "InitiationAgreement",
     "MetricsTable",
     "RankedStart",
     "RolloutEvent",

@@ -1,0 +1,76 @@
+"""The task a run's config names: its start states (the candidate set), the check that they fit it, and its
+gymnasium env."""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+import gymnasium as gym
+
+from grasp_affordance.errors import InputError
+from grasp_affordance.runs.config import TrainConfig
+from grasp_affordance.vocabulary import CANDIDATES_TASK
+
+if TYPE_CHECKING:
+    from grasp_affordance.grasps.candidates import CandidateSet
+
+
+def load_candidates(config: TrainConfig) -> CandidateSet:
+    """The start states of ``config``: its candidate file, or the task's shipped one."""
+    # Imported here, not at the top: robosuite and the grasp pipeline are slow to load, and the hrl runners
+    # import this package without ever building a manipulation env.
+    from grasp_affordance.envs import default_candidates_path
+    from grasp_affordance.grasps.candidates import CandidateSet
+
+    path = Path(config.candidates) if config.candidates else default_candidates_path(config.task)
+    return CandidateSet.load(path)
+
+
+def make_env(config: TrainConfig, candidates: CandidateSet | None = None) -> gym.Env[Any, Any]:
+    """The task env of ``config`` with its reward and horizon, on ``candidates`` (default: the config's)."""
+    import grasp_affordance.envs as envs
+
+    candidates = candidates if candidates is not None else load_candidates(config)
+    horizon = config.max_episode_steps if config.max_episode_steps is not None else envs.EnvConfig().horizon
+    try:
+        env_config = envs.EnvConfig(reward=config.reward, horizon=horizon)
+    except InputError as exc:
+        raise InputError(f"max_episode_steps {horizon} does not fit the task: {exc}") from None
+    # gymnasium's TimeLimit at the run's horizon
+    steps = envs.agent_steps(env_config)
+    if config.task == CANDIDATES_TASK:
+        return gym.make(
+            envs.FROM_CANDIDATES_ENV_ID,
+            max_episode_steps=steps,
+            candidates=candidates,
+            config=env_config,
+            success_threshold=config.success_threshold,
+            lift_height_m=config.lift_height_m,
+        )
+    return gym.make(
+        envs.ENV_IDS[config.task], max_episode_steps=steps, candidates=candidates, config=env_config
+    )
+
+
+def resolve_task(config: TrainConfig, candidates: CandidateSet) -> TrainConfig:
+    """``config`` once ``candidates`` are checked to fit its task (a built-in task's set is of its object, pose
+    and table; task ``candidates``'s settings fit the set's object), with task ``candidates``'s default success
+    threshold filled in from the object, so that the run's ``config.json`` states the threshold it trains with.
+
+    A run calls it before its directory is made, so a mismatch leaves nothing behind.
+    """
+    from grasp_affordance.envs import TASK_SPECS, candidates_task, check_builtin_candidates
+
+    where = f"candidate set {config.candidates!r}" if config.candidates else f"the shipped {config.task} set"
+    if config.task != CANDIDATES_TASK:
+        check_builtin_candidates(TASK_SPECS[config.task], candidates, where)
+        return config
+    spec = candidates_task(candidates.metadata, config.success_threshold, config.lift_height_m)
+    if spec.measure != "joint" or config.success_threshold is not None:
+        return config
+    return dataclasses.replace(config, success_threshold=spec.success_threshold)
+
+
+__all__ = ["load_candidates", "make_env", "resolve_task"]
