@@ -121,6 +121,12 @@ def test_record_round_trips_every_kind_of_object(tmp_path: Path) -> None:
     assert task_of_candidates(scene_metadata(moved)) == "candidates"
 
 
+def test_a_set_rebuilds_its_own_object(tmp_path: Path) -> None:
+    obj = drawer(tmp_path)
+    back = home_set(obj).scene_object()
+    assert isinstance(back, MJCFObject) and same_object(back, obj) is None
+
+
 def test_a_missing_or_changed_source_is_one_line(tmp_path: Path) -> None:
     obj = block(tmp_path)
     meta = scene_metadata(obj)
