@@ -1,7 +1,23 @@
-"""Layer 3, the tasks: robosuite 1.5 environments DOOR, LEVER and SLIDE and their gymnasium ids
-(``grasp_affordance/Door-v0``, ``…/Lever-v0``, ``…/Slide-v0``), registered on import."""
+"""Layer 3, the tasks: robosuite 1.5 environments DOOR, LEVER and SLIDE and the task any candidate set makes of
+its own object, with their gymnasium ids (``grasp_affordance/Door-v0``, ``…/Lever-v0``, ``…/Slide-v0``,
+``…/FromCandidates-v0``), registered on import."""
 
-from grasp_affordance.envs.articulated import ArticulatedEnv, EnvConfig, StepOutcome, TaskSpec
+from grasp_affordance.envs.articulated import (
+    MEASURES,
+    ArticulatedEnv,
+    EnvConfig,
+    Measure,
+    StepOutcome,
+    TaskSpec,
+    joint_rest,
+)
+from grasp_affordance.envs.candidates_task import (
+    DEFAULT_LIFT_HEIGHT_M,
+    candidates_task,
+    check_builtin_candidates,
+    default_success_threshold,
+    task_of_candidates,
+)
 from grasp_affordance.envs.controller import (
     ACTION_DIM,
     BACKENDS,
@@ -14,6 +30,7 @@ from grasp_affordance.envs.controller import (
     pregrasp_action,
 )
 from grasp_affordance.envs.door import DOOR_TASK, DoorEnv
+from grasp_affordance.envs.frames import CameraConfig, FrameRenderer
 from grasp_affordance.envs.gym_env import EpisodeOverError, ManipulationTaskEnv
 from grasp_affordance.envs.lever import LEVER_TASK, LeverEnv
 from grasp_affordance.envs.observation import (
@@ -32,8 +49,10 @@ from grasp_affordance.envs.observation import (
 from grasp_affordance.envs.osc import NULLSPACE_KP, LeanGripper, LeanOSC
 from grasp_affordance.envs.registration import (
     ENV_IDS,
+    FROM_CANDIDATES_ENV_ID,
     TASK_ENVS,
     TASK_NAMES,
+    TASK_SPECS,
     TaskEnvFactory,
     agent_steps,
     default_candidates_path,
@@ -47,12 +66,15 @@ register_envs()
 __all__ = [
     "ACTION_DIM",
     "BACKENDS",
+    "DEFAULT_LIFT_HEIGHT_M",
     "DELTA_POSE",
     "DOOR_TASK",
     "ENV_IDS",
     "FORK_TORQUE_RATE_LIMIT",
+    "FROM_CANDIDATES_ENV_ID",
     "GRIPPER",
     "LEVER_TASK",
+    "MEASURES",
     "NULLSPACE_KP",
     "OBSERVATION_LAYOUT",
     "OBS_DIM",
@@ -61,18 +83,22 @@ __all__ = [
     "STIFFNESS",
     "TASK_ENVS",
     "TASK_NAMES",
+    "TASK_SPECS",
     "TIP_FORCES",
     "TIP_FORCE_MODES",
     "TIP_FORCE_SENSORS",
     "ArticulatedEnv",
+    "CameraConfig",
     "ControllerConfig",
     "DoorEnv",
     "EnvConfig",
     "EpisodeOverError",
+    "FrameRenderer",
     "LeanGripper",
     "LeanOSC",
     "LeverEnv",
     "ManipulationTaskEnv",
+    "Measure",
     "ObservationReader",
     "SlideEnv",
     "StepOutcome",
@@ -82,10 +108,15 @@ __all__ = [
     "TorqueRateLimiter",
     "agent_steps",
     "arm_qpos_from_obs",
+    "candidates_task",
+    "check_builtin_candidates",
     "default_candidates_path",
+    "default_success_threshold",
+    "joint_rest",
     "pregrasp_action",
     "register_envs",
     "symlog",
     "task_env_class",
+    "task_of_candidates",
     "tip_forces_newton",
 ]

@@ -11,14 +11,19 @@ import hashlib
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 from numpy.typing import NDArray
 
 from grasp_affordance.atomic import atomic_path
 from grasp_affordance.errors import InputError
+from grasp_affordance.models.object_record import object_from_metadata, record_kind
 from grasp_affordance.models.robot import ARM_JOINT_LIMITS_RAD, N_ARM_JOINTS
+from grasp_affordance.models.scene_object import SceneObject
+
+if TYPE_CHECKING:
+    from grasp_affordance.grasps.cloud_object import PointCloudObject
 from grasp_affordance.paths import NPZ_READ_ERRORS, existing_file
 
 FORMAT_VERSION = 1
@@ -64,6 +69,15 @@ class CandidateSet:
     def moving_fraction(self) -> float:
         """Fraction of configurations whose grasp is on the moving part."""
         return float(np.mean(self.on_moving_part)) if len(self) else 0.0
+
+    def scene_object(self) -> SceneObject | PointCloudObject:
+        """The object the set was made for, rebuilt from its scene record (``models.object_from_metadata``; a
+        point-cloud set's cloud read again from its recorded file); ``InputError`` when it cannot be."""
+        from grasp_affordance.grasps.cloud_object import PointCloudObject
+
+        if record_kind(self.metadata) == "point_cloud":
+            return PointCloudObject.from_metadata(self.metadata)
+        return object_from_metadata(self.metadata)
 
     def arrays(self) -> dict[str, NDArray[Any]]:
         """The named arrays, as stored on disk."""

@@ -7,8 +7,10 @@ convex collision parts.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pinocchio as pin
@@ -16,7 +18,7 @@ from scipy.spatial import ConvexHull, cKDTree
 
 from grasp_affordance.errors import InputError
 from grasp_affordance.kinematics import PandaKinematics
-from grasp_affordance.models import Table
+from grasp_affordance.models import Table, make_pose, recorded_pose, recorded_source, recorded_table
 from grasp_affordance.models.se3 import FloatArray
 
 
@@ -38,6 +40,26 @@ class PointCloudObject:
     """The slab under the object, or None."""
     source: Path | None = None
     """The file the cloud was read from."""
+
+    @classmethod
+    def from_metadata(cls, metadata: Mapping[str, Any]) -> PointCloudObject:
+        """The cloud a point-cloud candidate set was made from: its recorded file (checked against the recorded
+        sha256) read again and placed at the recorded pose, over the recorded table."""
+        from grasp_affordance.grasps.pointcloud import load_point_cloud
+
+        source = recorded_source(metadata)
+        position, quat = recorded_pose(metadata)
+        cloud = load_point_cloud(source)
+        T = make_pose(position, quat)
+        return cls(
+            name=str(metadata["object"].get("name", source.stem)),
+            points_world=cloud.points @ T[:3, :3].T + T[:3, 3],
+            normals_world=cloud.normals @ T[:3, :3].T,
+            position=position,
+            quat_wxyz=quat,
+            table=recorded_table(metadata),
+            source=source,
+        )
 
     def __post_init__(self) -> None:
         pts, nrm = np.asarray(self.points_world), np.asarray(self.normals_world)

@@ -12,8 +12,8 @@ check because a pad resting on the handle at reset already pushes the object bef
 from __future__ import annotations
 
 import dataclasses
-import hashlib
 import importlib.metadata
+import math
 import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
@@ -38,16 +38,16 @@ from grasp_affordance.kinematics import (
     diverse_solutions,
 )
 from grasp_affordance.models import (
-    OBJECT_NAMES,
     TABLE_BODY_NAME,
     TABLE_GEOM_NAME,
     GeomMesh,
     SceneObject,
     build_scene,
-    get_object,
+    file_sha256,
     make_pose,
     object_geom_meshes,
     robot_contacts,
+    scene_metadata,
 )
 from grasp_affordance.models.robot import BASE_POS_WORLD, FINGER_OPEN_M
 from grasp_affordance.models.se3 import FloatArray
@@ -79,6 +79,11 @@ class CandidateConfig:
     max_sampling_rounds: int = 4
     """Most sampler runs (fresh seeds each) while grasps run out before ``n_grasps`` are kept; a run that adds
     no grasp ends the search."""
+    moving_share: float = 0.0
+    """At least this fraction of the kept grasps lie on bodies that move with the object joint: fixed-part grasps
+    beyond the share are skipped (and, when moving grasps run out, dropped); the sampler draws this share of its
+    seeds on moving geoms, and all of them once the fixed-part grasps are complete. 0 keeps grasps as they come
+    (the paper's door set has 0.40 by chance)."""
     sampler: GraspSamplerConfig = field(default_factory=GraspSamplerConfig)
     """Grasp sampler settings."""
     ik: IKConfig = field(default_factory=IKConfig)
@@ -99,6 +104,8 @@ class CandidateConfig:
             value = getattr(self, name)
             if not (isinstance(value, int | float) and np.isfinite(value) and value >= 0):
                 raise InputError(f"{name} must be a finite number >= 0, got {value!r}")
+        if not (isinstance(self.moving_share, int | float) and 0.0 <= self.moving_share <= 1.0):
+            raise InputError(f"moving_share must be a fraction in [0, 1], got {self.moving_share!r}")
         if not isinstance(self.sampler, GraspSamplerConfig) or not isinstance(self.ik, IKConfig):
             raise InputError("sampler must be a GraspSamplerConfig and ik an IKConfig")
 
@@ -123,6 +130,8 @@ class GenerationStats:
     """Grasps that got fewer than ``ik_per_grasp`` accepted IK solutions."""
     skipped_twin: int = 0
     """Grasps skipped because the other jaw order of their hand was already kept."""
+    skipped_for_moving_share: int = 0
+    """Fixed-part grasps skipped or dropped so that ``moving_share`` of the kept grasps lie on moving parts."""
     ik_rejected_arm_collision: int = 0
     """Converged IK solutions rejected by the coal check (self, object, table)."""
     ik_rejected_mujoco_contact: int = 0
@@ -178,8 +187,9 @@ class _ArmChecks:
 class _Setup:
     """What the search needs from one kind of input."""
 
-    sample: Callable[[np.random.Generator], Grasps]
-    """Samples collision-free open-hand grasps."""
+    sample: Callable[[np.random.Generator, bool], Grasps]
+    """Samples collision-free open-hand grasps; with True, seeded on moving geoms only (no more fixed-part grasps
+    are wanted)."""
     arm_checks: _ArmChecks
     """Checks of each converged IK solution."""
     hand_blocked: Callable[[FloatArray], NDArray[np.bool_]] | None
@@ -199,6 +209,9 @@ class _Search:
         self.stats = GenerationStats()
         self.shoulder, self.reach = _reach_m(kin)
         self.kept: list[_Kept] = []
+        # Fixed-part grasps beyond this count would leave less than moving_share of n_grasps on moving parts.
+        self.fixed_cap = math.floor((1.0 - cfg.moving_share) * cfg.n_grasps + 1e-9)
+        self.fixed_kept = 0
 
     def run(self) -> tuple[list[_Kept], GenerationStats]:
         offset, before = 0, -1
@@ -209,13 +222,31 @@ class _Search:
             and len(self.kept) > before
         ):
             before = len(self.kept)
-            grasps = self.setup.sample(self.sample_rng)
+            moving_only = self.cfg.moving_share > 0 and self.fixed_kept >= self.fixed_cap
+            grasps = self.setup.sample(self.sample_rng, moving_only)
             self.stats.sampling_rounds += 1
             self.stats.grasps_sampled += len(grasps)
             self._round(grasps, offset)
             offset += len(grasps)
+        if self.cfg.moving_share > 0:
+            self._keep_moving_share()
         self.stats.grasps_kept = len(self.kept)
         return self.kept, self.stats
+
+    def _keep_moving_share(self) -> None:
+        """Drop the last fixed-part grasps where too few moving ones were found to make ``moving_share``."""
+        share = self.cfg.moving_share
+        moving = sum(bool(k.grasps.on_moving_part[k.row]) for k in self.kept)
+        allowed = math.floor(moving * (1.0 - share) / share + 1e-9)
+        out, fixed = [], 0
+        for k in self.kept:
+            if not k.grasps.on_moving_part[k.row]:
+                fixed += 1
+                if fixed > allowed:
+                    self.stats.skipped_for_moving_share += 1
+                    continue
+            out.append(k)
+        self.kept = out
 
     def _round(self, grasps: Grasps, offset: int) -> None:
         """Try one sampler output's grasps in a random order until enough are kept."""
@@ -233,6 +264,8 @@ class _Search:
                 stats.rejected_out_of_reach += 1
             elif blocked[row]:
                 stats.rejected_pregrasp += 1
+            elif not grasps.on_moving_part[row] and self.fixed_kept >= self.fixed_cap:
+                stats.skipped_for_moving_share += 1
             elif self._try(grasps, int(row), offset):
                 kept_hands.add(hand)
                 if len(self.kept) == cfg.n_grasps:
@@ -261,15 +294,12 @@ class _Search:
         kept = len(sols) == cfg.ik_per_grasp
         if kept:
             self.kept.append(_Kept(grasps, row, offset + row, sols))
+            self.fixed_kept += not bool(grasps.on_moving_part[row])
         else:
             stats.rejected_few_solutions += 1
         if self.progress is not None:
             self.progress(len(self.kept), stats.grasps_tried)
         return kept
-
-
-def _sha256(path: Path | None) -> str | None:
-    return hashlib.sha256(path.read_bytes()).hexdigest() if path is not None and path.is_file() else None
 
 
 def _versions() -> dict[str, str]:
@@ -282,33 +312,39 @@ def _versions() -> dict[str, str]:
     return out
 
 
-def _object_metadata(obj: SceneObject | PointCloudObject, source: Path | None) -> dict[str, Any]:
-    meta: dict[str, Any] = {"name": obj.name, "class": type(obj).__name__}
+def _scene_metadata(obj: SceneObject | PointCloudObject, source: Path | None) -> dict[str, Any]:
+    """The ``object``, ``object_pose`` and ``table`` entries (``CandidateSet.scene_object`` reads them back)."""
     if isinstance(obj, SceneObject):
-        builtin = [n for n in OBJECT_NAMES if type(get_object(n)) is type(obj) and get_object(n) == obj]
-        meta |= {
-            "builtin": builtin[0] if builtin else None,
-            "joint": obj.joint_name,
-            "moving_body": obj.moving_body_name,
-            "handle_site": obj.handle_site_name,
-        }
-        if source is None:
-            file = getattr(obj.mujoco_object(), "file", None)
-            source = Path(file) if file else None
-    else:
-        meta["n_points"] = len(obj.points_world)
-    meta |= {"source": str(source) if source is not None else None, "source_sha256": _sha256(source)}
-    return meta
+        return scene_metadata(obj)
+    path = source.resolve() if source is not None else None
+    record = {
+        "kind": "point_cloud",
+        "name": obj.name,
+        "class": type(obj).__name__,
+        "n_points": len(obj.points_world),
+        "source": str(path) if path is not None else None,
+        "source_sha256": file_sha256(path) if path is not None and path.is_file() else None,
+    }
+    return {
+        "object": record,
+        "object_pose": {"position": list(obj.position), "quat_wxyz": list(obj.quat_wxyz)},
+        "table": asdict(obj.table) if obj.table is not None else None,
+    }
 
 
 def _object_setup(obj: SceneObject, cfg: CandidateConfig, kin: PandaKinematics, hand: PandaHand) -> _Setup:
     """Sampling on the object's collision surface; the arm checked by coal, then by MuJoCo in the task scene."""
     meshes = obj.collision_meshes()
+    share = cfg.sampler.moving_seed_share if cfg.sampler.moving_seed_share is not None else cfg.moving_share
+    samplers = {
+        False: dataclasses.replace(cfg.sampler, moving_seed_share=share) if share > 0 else cfg.sampler,
+        True: dataclasses.replace(cfg.sampler, moving_seed_share=1.0),
+    }
     # The arm check uses the geoms MuJoCo collides (a user mesh's convex parts, not its exact surface).
     coal = CollisionChecker(kin, object_geom_meshes(*obj.compile(), obj), margin_m=cfg.clearance_m)
     scene = build_scene(obj)
     return _Setup(
-        sample=lambda rng: sample_grasps(meshes, cfg.sampler, rng),
+        sample=lambda rng, moving_only: sample_grasps(meshes, samplers[moving_only], rng),
         arm_checks=_ArmChecks(
             arm_collision=coal.in_collision,
             mujoco_contact=lambda q: bool(robot_contacts(scene, q, cfg.max_contact_depth_m)),
@@ -334,7 +370,8 @@ def _cloud_setup(
         return hit | table_check.collides(T) if table_check is not None else hit
 
     return _Setup(
-        sample=lambda rng: sample_grasps_from_points(
+        # A point cloud has no moving part, so moving_only never holds (moving_share is 0 here).
+        sample=lambda rng, moving_only: sample_grasps_from_points(
             obj.points_world, obj.normals_world, cfg.sampler, rng, table
         ),
         arm_checks=_ArmChecks(arm_collision=coal.in_collision, cloud_points=cloud.hits),
@@ -353,9 +390,7 @@ def _metadata(
     """Everything a set records about how it was made (the wall time is added by the caller)."""
     return {
         "format_version": FORMAT_VERSION,
-        "object": _object_metadata(obj, source),
-        "object_pose": {"position": list(obj.position), "quat_wxyz": list(obj.quat_wxyz)},
-        "table": asdict(obj.table) if obj.table is not None else None,
+        **_scene_metadata(obj, source),
         "robot": {"name": "panda", "gripper": "PandaGripper (tactile)", "finger_open_m": FINGER_OPEN_M},
         "seed": int(seed),
         "generator": {"candidates": asdict(cfg)},
@@ -396,12 +431,18 @@ def generate_candidates(
 ) -> CandidateSet:
     """The candidate set of ``obj``: ``cfg.n_grasps`` grasps x ``cfg.ik_per_grasp`` arm configurations.
 
-    ``command`` (the command line that asked for the set) and ``source`` (the file the object was read
-    from; by default the object's own MJCF file) go into the metadata. Deterministic in ``seed``. Fewer
+    ``command`` (the command line that asked for the set) goes into the metadata, and so does the scene
+    (``models.scene_metadata``: object kind, source file and sha256, pose, table, joint, moving body, handle
+    site); ``source`` is the file a point cloud was read from (scene objects know their own). Deterministic in ``seed``. Fewer
     grasps than asked are a result (``metadata["counts"]`` says why); none at all raises ``UnreachableError``.
     For a :class:`PointCloudObject` the arm is checked against the table (coal) and the cloud points (inside
     the arm's convex parts); there is no object model for MuJoCo to verify against.
     """
+    if cfg.moving_share > 0 and (not isinstance(obj, SceneObject) or obj.joint_name is None):
+        raise InputError(
+            f"object {obj.name!r} has no moving part, so no share of its grasps can be on one; use moving_share 0 "
+            "or an object with a joint"
+        )
     start = time.perf_counter()
     kin = PandaKinematics(finger_open_m=FINGER_OPEN_M)
     hand = load_panda_hand()

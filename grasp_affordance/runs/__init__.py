@@ -62,7 +62,7 @@ from grasp_affordance.runs.runner import (
     train_job,
 )
 from grasp_affordance.runs.sweep import RunFunction, SweepConfig, SweepJob, SweepOutcome, run_sweep
-from grasp_affordance.runs.task_env import load_candidates, make_env
+from grasp_affordance.runs.task_env import load_candidates, make_env, resolve_task
 
 __all__ = [
     "CHECKPOINT_DIR",
@@ -113,6 +113,7 @@ __all__ = [
     "moving_precision",
     "open_run",
     "rank_starts",
+    "resolve_task",
     "restore_rng",
     "run_episode",
     "run_episodes",

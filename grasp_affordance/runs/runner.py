@@ -51,7 +51,7 @@ from grasp_affordance.runs.start_cache import (
     cached_start_observations,
     start_observations_key,
 )
-from grasp_affordance.runs.task_env import load_candidates, make_env
+from grasp_affordance.runs.task_env import load_candidates, make_env, resolve_task
 from grasp_affordance.runs.updates import Updates, make_updates
 from grasp_affordance.worker_process import WorkerProcess
 
@@ -454,6 +454,7 @@ def train(
         try:
             # Loaded before the run directory is made, so that a missing or broken file leaves nothing behind.
             candidates = load_candidates(config)
+            config = resolve_task(config, candidates)
             # The run is held (RunDir.lock) before anything in it changes, so a second process is refused.
             if resume:
                 held.enter_context(RunDir.open(out).lock())
