@@ -91,10 +91,8 @@ def saving_viewer(tmp_path: Path) -> Iterator[tuple[int, Path]]:
 
 
 def door_candidates(path: Path) -> Path:
-    """The tiny door set, with the command that rebuilds its object (so the door is drawn and can move)."""
-    cs = CandidateSet.load(write_tiny_candidates(path))
-    meta = dict(cs.metadata, command="grasp-affordance candidates --object door")
-    return CandidateSet(**cs.arrays(), metadata=meta).save(path)
+    """The tiny door set (its scene record rebuilds the door, so it is drawn and can move)."""
+    return write_tiny_candidates(path)
 
 
 def test_a_tiny_run_records_joint_fingers_and_arm_to_a_file_and_a_viewer(
@@ -247,10 +245,14 @@ def _alive(pid: int) -> bool:
 
 
 def test_a_set_that_cannot_rebuild_its_object_is_recorded_without_it(tmp_path: Path) -> None:
-    cs = CandidateSet.load(write_tiny_candidates(tmp_path / "door.npz"))  # no stored command
+    tiny = CandidateSet.load(write_tiny_candidates(tmp_path / "door.npz"))
+    meta = {k: v for k, v in tiny.metadata.items() if k != "object"}  # a set with no scene record
+    cs = CandidateSet(**tiny.arrays(), metadata=meta)
     hook = RerunHook(cs, out=tmp_path / "run.rrd")
     hook.close()
-    assert hook.object is None and hook.object_missing is not None and "no command" in hook.object_missing
+    assert (
+        hook.object is None and hook.object_missing is not None and "records no object" in hook.object_missing
+    )
     assert "/world/scene/table_collision" not in _entities(tmp_path / "run.rrd")
     with pytest.raises(InputError, match=r"\.rrd"):
         RerunHook(cs, out=tmp_path / "run.txt")

@@ -1,7 +1,7 @@
 """Rerun views (layer 6): where a recording goes, scene meshes, gripper markers, the arm's link meshes, the
 object with its joint moving, and the live recording of a training run, all in the tasks' world frame."""
 
-from grasp_affordance.viz.object_log import SCENE, ObjectLogger, rebuild_object
+from grasp_affordance.viz.object_log import SCENE, ObjectLogger
 from grasp_affordance.viz.recording import (
     DEFAULT_VIEWER_URL,
     VIEWER_PORT,
@@ -45,6 +45,5 @@ __all__ = [
     "moving_colors",
     "open_recording",
     "probability_colors",
-    "rebuild_object",
     "viewer_url",
 ]

@@ -8,14 +8,11 @@ lever turns and the slider slides when the recording is scrubbed.
 
 from __future__ import annotations
 
-import argparse
-import shlex
-
 import numpy as np
 import rerun as rr
 from numpy.typing import ArrayLike
 
-from grasp_affordance.errors import GraspAffordanceError, InputError
+from grasp_affordance.errors import InputError
 from grasp_affordance.grasps.cloud_object import PointCloudObject
 from grasp_affordance.models import GeomMesh, SceneObject, object_geom_meshes, rotation_about
 from grasp_affordance.models.se3 import FloatArray
@@ -24,25 +21,6 @@ from grasp_affordance.viz.scene_log import log_meshes, log_points
 
 SCENE = f"{WORLD}/scene"
 """Entity under which the object's geoms and the table are logged."""
-
-
-def rebuild_object(metadata: dict[str, object]) -> SceneObject | PointCloudObject:
-    """The object a candidate set was made for, rebuilt from the ``candidates`` command stored in its metadata;
-    ``InputError`` saying why when it cannot be."""
-    # The stored command is the only description of the object a set carries so far, and the candidates
-    # command's own parser is what reads it.
-    from grasp_affordance.cli import candidates
-
-    command = metadata.get("command")
-    if not isinstance(command, str):
-        raise InputError("the file stores no command to rebuild the object from")
-    parser = argparse.ArgumentParser(exit_on_error=False)
-    candidates.add_arguments(parser)
-    try:
-        args = parser.parse_args(shlex.split(command)[2:])
-        return candidates.build_object(args)
-    except (argparse.ArgumentError, GraspAffordanceError, ValueError) as exc:
-        raise InputError(f"could not rebuild it from the stored command ({exc})") from None
 
 
 class ObjectLogger:
@@ -95,4 +73,4 @@ class ObjectLogger:
             )
 
 
-__all__ = ["SCENE", "ObjectLogger", "rebuild_object"]
+__all__ = ["SCENE", "ObjectLogger"]

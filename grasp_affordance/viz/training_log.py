@@ -1,6 +1,6 @@
 """``RerunHook``: a training run as a rerun recording, to an ``.rrd`` file and/or live to a viewer.
 
-Static: the task's object and table (when the candidate file says how it was made) and the arm's link
+Static: the task's object and table (rebuilt from the candidate set's scene record) and the arm's link
 meshes. Timeline ``episode``: ``world/initiation/starts`` (a point at every start's grasp position, coloured
 red → green by its learned initiation probability), ``episode/*`` and ``eval/*`` scalars, and every
 ``rollout_every`` episodes the rollout's grip-site path ``world/rollout/eef_path``. Timeline ``env_step``
@@ -21,7 +21,7 @@ import rerun as rr
 
 from grasp_affordance.errors import InputError
 from grasp_affordance.grasps.candidates import CandidateSet
-from grasp_affordance.viz.object_log import ObjectLogger, rebuild_object
+from grasp_affordance.viz.object_log import ObjectLogger
 from grasp_affordance.viz.recording import WORLD, close_recording, open_recording
 from grasp_affordance.viz.scene_log import ArmLogger, probability_colors
 
@@ -67,7 +67,7 @@ class RerunHook:
             self.object_missing: str | None = None
             """Why the object is not in the recording, when it is not (for the caller to tell)."""
             try:
-                self.object = ObjectLogger(self.rec, rebuild_object(candidates.metadata))
+                self.object = ObjectLogger(self.rec, candidates.scene_object())
             except InputError as exc:
                 self.object_missing = str(exc)
             self._exit = stack.pop_all()
