@@ -74,7 +74,12 @@ def _accuracy_args(p: argparse.ArgumentParser, grid: bool = False) -> None:
             "--no-progress", action="store_true", help="a line per sweep instead of a progress bar"
         )
     p.add_argument(
-        "--horizon", type=int, default=None, help="option horizon (default: 50 FourRooms, 200 Montezuma)"
+        "--horizon",
+        "--max-episode-steps",
+        dest="horizon",
+        type=int,
+        default=None,
+        help="option horizon, the steps one option execution may take (default: 50 FourRooms, 200 Montezuma)",
     )
     p.add_argument("--start-stride", type=int, default=1, help="FourRooms: every k-th empty cell is a start")
     p.add_argument("--max-starts", type=int, default=None, help="Montezuma: the first N start states")

@@ -210,6 +210,13 @@ def test_cli_flags_select_the_authors_choices() -> None:
         paper.initiation.ivf.discrete_readout == "policy" and not paper.initiation.weighted.improvement_prior
     )
     assert paper.optimism == "none"
+    for spelling in ("--horizon", "--max-episode-steps"):  # the second as train spells a horizon
+        assert (
+            accuracy_config(
+                build_parser().parse_args(["accuracy", "--out", "x", spelling, "7"])
+            ).fourrooms.horizon
+            == 7
+        )
     for spelling in ("--learner", "--method"):  # the manipulation CLI's name, and the old one
         assert (
             accuracy_config(build_parser().parse_args(["accuracy", "--out", "x", spelling, "binary"])).method
