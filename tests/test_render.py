@@ -120,3 +120,24 @@ def test_view_records_rollout_frames_and_writes_a_picture(
         err = capsys.readouterr().err.strip()
         assert len(err.splitlines()) == 1 and expected in err, err
     assert not (tmp_path / "bad.rrd").exists()
+
+
+@pytest.mark.skipif(not HEADLESS_GL, reason="no headless GL library (libosmesa6 or libEGL) installed")
+def test_a_process_that_rendered_can_still_start_task_workers() -> None:
+    import os
+    import subprocess
+    import sys
+
+    # MuJoCo imported before robosuite settles on GLFW, so the first frame switches to a headless backend;
+    # the workers such a process starts (a sweep) then import robosuite afresh, which picks EGL for itself,
+    # and they must not inherit PyOpenGL's platform from the switch.
+    code = (
+        "import mujoco, subprocess, sys, gymnasium, grasp_affordance.envs as e\n"
+        "env = gymnasium.make(e.ENV_IDS['door'], render_mode='rgb_array', camera=e.CameraConfig(width=32, height=24))\n"
+        "env.reset(seed=0, options={'start': 0}); env.render()\n"
+        "child = 'import gymnasium, grasp_affordance.envs as e; gymnasium.make(e.ENV_IDS[\"door\"]).reset(seed=0)'\n"
+        "sys.exit(subprocess.run([sys.executable, '-c', child]).returncode)\n"
+    )
+    keep = {k: v for k, v in os.environ.items() if k not in ("PYOPENGL_PLATFORM", "MUJOCO_GL", "DISPLAY")}
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, env=keep, timeout=300)
+    assert out.returncode == 0, out.stderr[-2000:]

@@ -47,8 +47,19 @@ def ensure_headless_gl() -> str | None:
     backend = headless_backend()
     if backend is None:
         return None
+    # Importing mujoco.osmesa (or .egl) sets PYOPENGL_PLATFORM for PyOpenGL, which reads it once, at that
+    # import. Left set, it would pass to every child process (a sweep's workers), where robosuite picks EGL
+    # for itself and MuJoCo's EGL module then refuses the inherited value: so it is put back afterwards.
+    before = os.environ.get("PYOPENGL_PLATFORM")
+    try:
+        module = importlib.import_module(f"mujoco.{backend}")
+    finally:
+        if before is None:
+            os.environ.pop("PYOPENGL_PLATFORM", None)
+        else:
+            os.environ["PYOPENGL_PLATFORM"] = before
     # MuJoCo's renderer reads this module attribute at construction; it is where MuJoCo's import put GLFW's.
-    gl_context.GLContext = importlib.import_module(f"mujoco.{backend}").GLContext
+    gl_context.GLContext = module.GLContext
     return backend
 
 
