@@ -103,7 +103,7 @@ def _accuracy_args(p: argparse.ArgumentParser, grid: bool = False) -> None:
         "--threshold",
         type=float,
         default=None,
-        help="IVF initiation threshold T (default 0.5; Montezuma 0.4)",
+        help="IVF initiation threshold T (default 0.5; the authors' Montezuma runs 0.4)",
     )
     p.add_argument(
         "--gestation", type=int, default=None, help="gestation period (default 5; authors' code 10)"
@@ -112,7 +112,7 @@ def _accuracy_args(p: argparse.ArgumentParser, grid: bool = False) -> None:
         "--ivf-readout",
         choices=("policy", "max"),
         default=None,
-        help="V = Q(s, pi(s)) (paper; FourRooms default) or max_a Q (code; Montezuma default)",
+        help="V = Q(s, pi(s)) (paper, default) or max_a Q (authors' code)",
     )
     p.add_argument(
         "--classifier-examples",

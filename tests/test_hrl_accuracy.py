@@ -223,8 +223,8 @@ def test_cli_flags_select_the_authors_choices() -> None:
             == "binary"
         )
     monte = accuracy_config(build_parser().parse_args(["accuracy", "--out", "x", "--env", "montezuma"]))
-    assert monte.optimism == "competence" and monte.initiation.ivf.threshold == 0.4
-    assert monte.initiation.ivf.discrete_readout == "max"
+    assert monte.optimism == "competence" and monte.initiation.ivf.threshold == 0.5
+    assert monte.initiation.ivf.discrete_readout == "policy"
     monte_binary = ["accuracy", "--out", "x", "--env", "montezuma", "--method", "binary"]
     assert accuracy_config(build_parser().parse_args(monte_binary)).optimism == "none"
     argv = ["accuracy", "--out", "x", "--env", "montezuma", "--gestation", "10", "--threshold", "0.4"]

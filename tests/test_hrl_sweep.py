@@ -51,4 +51,4 @@ def test_grid_without_optimism_takes_each_methods_paper_setting(tmp_path: Path) 
     base = AccuracyConfig.paper("montezuma", "binary")
     jobs = accuracy_grid(base, ["binary", "ivf", "weighted"], None, [0], tmp_path)
     assert [j.keys["optimism"] for j in jobs] == ["none", "competence", "competence"]
-    assert all(j.config.initiation.ivf.threshold == 0.4 for j in jobs)
+    assert all(j.config.initiation.ivf.threshold == 0.5 for j in jobs)

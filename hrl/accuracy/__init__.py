@@ -6,7 +6,6 @@ from hrl.accuracy.config import (
     AccuracyConfig,
     EnvName,
     default_optimism,
-    domain_initiation,
     encoders_for,
     paper_initiation,
 )
@@ -51,7 +50,6 @@ __all__ = [
     "OptionPolicy",
     "budgeted",
     "default_optimism",
-    "domain_initiation",
     "encoders_for",
     "hindsight_trajectory",
     "list_snapshots",

@@ -67,23 +67,19 @@ def paper_initiation() -> LearnerConfig:
     )
 
 
-def domain_initiation(env: str) -> LearnerConfig:
-    """:func:`paper_initiation` with the domain's own choices.
-
-    Montezuma reads the discrete IVF as ``max_a Q(s, a)`` and thresholds it at 0.4, as the authors' code and
-    their good Montezuma runs did: with the noisy, rarely-succeeding options of that domain the policy's own
-    action under-reads a value that one action achieves, and at 0.5 the predicted set empties early (the
-    paper says the optimistic IVF is necessary there). FourRooms keeps the paper's ``Q(s, π(s))`` and 0.5.
-    """
-    init = paper_initiation()
-    if env == "montezuma":
-        init = replace(init, ivf=replace(init.ivf, discrete_readout="max", threshold=0.4))
-    return init
-
-
 def default_optimism(env: str, method: str) -> str:
-    """The paper's Figure 2 setting: competence progress for the IVF-based methods in Montezuma, none elsewhere
-    (FourRooms' Figure 2 runs and every binary classifier, which takes no bonus)."""
+    """The paper's Figure 2 setting: competence progress for the IVF-based methods in Montezuma (the paper says
+    the optimistic IVF is necessary there), none elsewhere (FourRooms, and every binary classifier, which takes
+    no bonus).
+
+    The IVF itself keeps the paper's reading ``V = Q(s, π(s))`` and threshold 0.5 in both domains, where the
+    authors' code read ``max_a Q`` and their good Montezuma runs thresholded at 0.4. Measured on symbolic
+    Montezuma (20 starts × 5 options, competence on, 500 policy updates per sweep): with ``max_a Q`` and 0.4
+    the predicted set held every start for 32 sweeps against a true size of 0.07-0.15 (so the accuracy was the
+    true size); with ``Q(s, π(s))`` and 0.5 it followed the true set from sweep 10 on (predicted 0.08-0.18
+    against 0.04-0.12, accuracy 0.79-0.92, never empty). ``--ivf-readout max --threshold 0.4`` gives the
+    authors' code.
+    """
     return "competence" if env == "montezuma" and method != "binary" else "none"
 
 
@@ -127,8 +123,7 @@ class AccuracyConfig:
     rainbow: RainbowConfig = field(default_factory=RainbowConfig)
     """The shared goal-conditioned option policy."""
     initiation: LearnerConfig = field(default_factory=paper_initiation)
-    """Initiation learner settings; encoders left at their default are replaced by the domain's. The default is
-    FourRooms' (:func:`paper_initiation`); :meth:`paper` picks the domain's (:func:`domain_initiation`)."""
+    """Initiation learner settings; encoders left at their default are replaced by the domain's."""
     hindsight: bool = True
     """Also give the policy and the IVF each executed trajectory relabelled with its final state as goal."""
     rollout_batch: int | None = None
@@ -177,10 +172,8 @@ class AccuracyConfig:
 
     @classmethod
     def paper(cls, env: EnvName, method: str, optimism: str | None = None, **settings: Any) -> AccuracyConfig:
-        """The paper's run of ``method`` on ``env``: the domain's initiation settings (:func:`domain_initiation`)
-        and, unless ``optimism`` is given, its Figure 2 optimism (:func:`default_optimism`). ``settings`` are
-        the other fields."""
-        settings.setdefault("initiation", domain_initiation(env))
+        """The paper's run of ``method`` on ``env``: unless ``optimism`` is given, its Figure 2 optimism
+        (:func:`default_optimism`). ``settings`` are the other fields."""
         return cls(env=env, method=method, optimism=optimism or default_optimism(env, method), **settings)
 
     @property
@@ -196,7 +189,6 @@ __all__ = [
     "AccuracyConfig",
     "EnvName",
     "default_optimism",
-    "domain_initiation",
     "encoders_for",
     "paper_initiation",
 ]
