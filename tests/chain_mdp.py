@@ -98,7 +98,7 @@ class TabularPolicy:
         self.continuous = continuous
         self.generator = torch.Generator().manual_seed(seed)
 
-    def __call__(self, obs: Tensor, goals: Tensor | None = None) -> Tensor:
+    def __call__(self, obs: Tensor) -> Tensor:
         # The subgoal state never needs an action; give it "right".
         p = torch.from_numpy(np.append(self.p_right, 1.0).astype(np.float32))[obs.argmax(dim=1)]
         if self.continuous:

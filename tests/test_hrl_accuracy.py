@@ -159,7 +159,7 @@ class PracticePolicy:
         skilled = self.rng.random(len(inputs)) < 1 - np.exp(-self.updates / self.k)
         return np.where(skilled, self._best(inputs), self.rng.integers(0, 3, len(inputs)))
 
-    def greedy(self, inputs: torch.Tensor, goals: torch.Tensor | None = None) -> torch.Tensor:
+    def greedy(self, inputs: torch.Tensor) -> torch.Tensor:
         return torch.from_numpy(self._best(inputs.numpy()))
 
     def observe(self, trajectory: Trajectory) -> None:

@@ -86,7 +86,7 @@ def test_weighted_classifier_weights_come_from_its_ivf() -> None:
     labels = np.array([True, False, True, False, True, True])
     plain = WeightedClassifier((6,), ivf, SMALL_CLASSIFIER)
     np.testing.assert_array_equal(
-        plain.example_weights(states, None, labels), eq1_weights(labels, ivf.value(states))
+        plain.example_weights(states, labels), eq1_weights(labels, ivf.value(states))
     )
     competence = CompetenceProgressBonus(ivf)
     optimistic = WeightedClassifier(
@@ -94,7 +94,7 @@ def test_weighted_classifier_weights_come_from_its_ivf() -> None:
     )
     v = np.clip(ivf.value(states) + np.abs(ivf.value(states) - ivf.target_value(states)), 0, 1)
     np.testing.assert_array_equal(
-        optimistic.example_weights(states, None, labels), eq1_weights(labels, v, improvement_prior=True)
+        optimistic.example_weights(states, labels), eq1_weights(labels, v, improvement_prior=True)
     )
 
 
@@ -236,18 +236,14 @@ def test_configs_reject_bad_values(make: Any) -> None:
         make()
 
 
-def test_bad_states_and_goals_raise_input_error() -> None:
+def test_bad_states_raise_input_error() -> None:
     classifier = BinaryClassifier((6,), SMALL_CLASSIFIER)
     with pytest.raises(InputError, match="shape"):
         classifier.scores(np.zeros((3, 5)))
-    ivf = InitiationValueFunction((6,), DISCRETE, TabularPolicy(np.full(5, 0.5)), SMALL_IVF, goal_shape=(2,))
-    with pytest.raises(InputError, match="goal-conditioned"):
-        ivf.value(np.zeros((3, 6)))
-    with pytest.raises(InputError, match="goals"):
-        ivf.value(np.zeros((3, 6)), np.zeros((2, 2)))
-    assert ivf.value(np.zeros((3, 6)), np.array([0.5, 0.5])).shape == (3,)
-    with pytest.raises(InputError, match="goal"):
-        BinaryClassifier((6,), SMALL_CLASSIFIER, goal_shape=(2,)).observe(Trajectory(**_chain_fields()))
+    ivf = InitiationValueFunction((6,), DISCRETE, TabularPolicy(np.full(5, 0.5)), SMALL_IVF)
+    with pytest.raises(InputError, match="shape"):
+        ivf.value(np.zeros((3, 5)))
+    assert ivf.value(np.zeros((3, 6))).shape == (3,)
 
 
 # ---------------------------------------------------------------- classifier behaviour
@@ -259,7 +255,7 @@ def test_classifier_keeps_the_last_trajectories_and_chosen_states() -> None:
     for t in failures:
         classifier.observe(t)
     assert len(classifier.negatives) == 3
-    np.testing.assert_array_equal(classifier.negatives[0].states, failures[2].observations[:1])
+    np.testing.assert_array_equal(classifier.negatives[0], failures[2].observations[:1])
     assert classifier.probability(np.zeros((2, 6))).tolist() == [0.0, 0.0]  # untrained, failures only
     only_successes = BinaryClassifier((6,), SMALL_CLASSIFIER)
     only_successes.observe(_trajectories([1.0] * 5, 1, seed=0)[0])
@@ -366,7 +362,7 @@ def test_ivf_values_are_success_probabilities_within_the_horizon_when_time_outs_
             max_updates=400,
             timeout_terminal=timeout_terminal,
         )
-        policy = lambda obs, goals: torch.zeros((len(obs), 1))  # noqa: E731 (the action has no effect)
+        policy = lambda obs: torch.zeros((len(obs), 1))  # noqa: E731 (the action has no effect)
         ivf = InitiationValueFunction((mdp.n_states,), ActionSpec(1), policy, cfg, seed=0)
         _fit_ivf(ivf, trajectories, rounds=8)
         values[timeout_terminal] = ivf.value(np.eye(mdp.n_states, dtype=np.float32)[:4])
@@ -503,47 +499,43 @@ def test_weighted_classifier_can_share_an_ivf_it_does_not_own() -> None:
         WeightedClassifier((6,), ivf, SMALL_CLASSIFIER).load_state_dict(state)
 
 
-# ---------------------------------------------------------------- images and goals (as the hrl experiments use them)
+# ---------------------------------------------------------------- images with stacked goals (as the hrl experiments use them)
 
 
-def test_image_goal_conditioned_ivf_and_weighted_classifier_smoke() -> None:
-    obs_shape, goal_shape = (2, 84, 84), (1, 84, 84)
-    cnn = EncoderConfig(
-        kind="cnn", cnn_layers=((8, 8, 4), (16, 4, 2)), cnn_features=32, goal_as_channels=True
-    )
+def test_image_goal_stacked_ivf_and_weighted_classifier_smoke() -> None:
+    # As in the accuracy experiments: the goal image is stacked onto the state's frames, one IVF reads it all and
+    # the option's classifier sees the last frame of the state only.
+    obs_shape = (3, 84, 84)  # two frames, then the goal
+    cnn = EncoderConfig(kind="cnn", cnn_layers=((8, 8, 4), (16, 4, 2)), cnn_features=32)
     ivf_cfg = IVFConfig(hidden=(16,), encoder=cnn, batch_size=4, learning_starts=0, max_updates=3)
 
-    def policy(obs: torch.Tensor, goals: torch.Tensor | None) -> torch.Tensor:
+    def policy(obs: torch.Tensor) -> torch.Tensor:
         return torch.zeros(obs.shape[0], dtype=torch.long)
 
     ivf = InitiationValueFunction(
-        obs_shape, ActionSpec(3, discrete=True), policy, ivf_cfg, goal_shape=goal_shape, obs_dtype=np.uint8
+        obs_shape, ActionSpec(3, discrete=True), policy, ivf_cfg, obs_dtype=np.uint8
     )
     clf_cfg = ClassifierConfig(
         hidden=(16,),
         batch_size=4,
         encoder=EncoderConfig(kind="cnn", cnn_layers=((8, 8, 4),), cnn_features=16),
     )
-    # As in the accuracy experiments: a goal-conditioned IVF, a per-option classifier on the last frame only.
-    learner = WeightedClassifier(obs_shape, ivf, clf_cfg, view=lambda x: x[:, -1:])
+    learner = WeightedClassifier(obs_shape, ivf, clf_cfg, view=lambda x: x[:, 1:2])
     rng = np.random.default_rng(0)
-    goal = rng.integers(0, 255, goal_shape).astype(np.float32)
+    goal = rng.integers(0, 255, (1, 84, 84), dtype=np.uint8)
     for success in (True, False):
-        frames = rng.integers(0, 255, (6, *obs_shape), dtype=np.uint8)
+        frames = rng.integers(0, 255, (6, 2, 84, 84), dtype=np.uint8)
+        inputs = np.concatenate([frames, np.broadcast_to(goal, (6, *goal.shape))], axis=1)
         hits = np.zeros(5, dtype=bool)
         hits[-1] = success
         learner.observe(
-            Trajectory(
-                frames[:-1], rng.integers(0, 3, 5), hits.astype(np.float32), frames[1:], hits, hits, goal
-            )
+            Trajectory(inputs[:-1], rng.integers(0, 3, 5), hits.astype(np.float32), inputs[1:], hits, hits)
         )
     metrics = learner.update()
     assert metrics["ivf_updates"] == 3.0 and metrics["classifier_trained"] == 1.0
-    assert ivf.value(frames[:3], goal).shape == (3,)
-    p = learner.probability(frames[:3])
+    assert ivf.value(inputs[:3]).shape == (3,)
+    p = learner.probability(inputs[:3])
     assert p.shape == (3,) and np.all((p >= 0) & (p <= 1))
-    with pytest.raises(InputError):
-        learner.example_weights(frames[:2], None, np.array([True, False]))  # the IVF needs goals
 
 
 @pytest.mark.parametrize(("name", "optimism"), [("binary", "count"), ("ivf", "count"), ("weighted", "count")])

@@ -16,7 +16,7 @@ from grasp_affordance.learning import (
 )
 
 
-def _trajectory(n: int, obs_dim: int = 3, offset: float = 0.0, goal: bool = False) -> Trajectory:
+def _trajectory(n: int, obs_dim: int = 3, offset: float = 0.0) -> Trajectory:
     obs = offset + np.arange(n * obs_dim, dtype=np.float32).reshape(n, obs_dim)
     return Trajectory(
         observations=obs,
@@ -25,7 +25,6 @@ def _trajectory(n: int, obs_dim: int = 3, offset: float = 0.0, goal: bool = Fals
         next_observations=obs + 1,
         terminals=np.arange(n) == n - 1,
         successes=np.zeros(n, dtype=bool),
-        goal=np.array([offset, -offset], dtype=np.float32) if goal else None,
     )
 
 
@@ -39,7 +38,7 @@ def test_add_and_gather_keep_every_field() -> None:
     np.testing.assert_array_equal(batch.next_observations.numpy(), [[10, 11, 12], [1, 2, 3]])
     np.testing.assert_array_equal(batch.rewards.numpy(), [3, 0])
     np.testing.assert_array_equal(batch.terminals.numpy(), [1.0, 0.0])
-    assert batch.goals is None and batch.weights is None
+    assert batch.weights is None
 
 
 def test_ring_buffer_overwrites_oldest_first() -> None:
@@ -70,49 +69,37 @@ def test_discrete_actions_and_image_dtypes_are_kept() -> None:
     assert batch.observations.shape == (4, 1, 4, 4) and batch.actions.shape == (4,)
 
 
-def test_goals_are_repeated_per_transition() -> None:
-    buf = ReplayBuffer(8, (3,), (2,), goal_shape=(2,))
-    buf.add_trajectory(_trajectory(3, offset=2.0, goal=True))
-    goals = buf.gather(np.arange(3)).goals
-    assert goals is not None
-    np.testing.assert_array_equal(goals.numpy(), [[2, -2]] * 3)
-
-
 def test_bad_input_raises_input_error() -> None:
     with pytest.raises(InputError):
         ReplayBuffer(0, (3,), (2,))
     buf = ReplayBuffer(8, (3,), (2,))
     with pytest.raises(InputError, match="observations"):
         buf.add_batch(np.zeros((2, 4)), np.zeros((2, 2)), np.zeros(2), np.zeros((2, 3)), np.zeros(2))
-    with pytest.raises(InputError, match="goals"):
-        buf.add_trajectory(_trajectory(2, goal=True))
-    with pytest.raises(InputError, match="goal"):
-        ReplayBuffer(8, (3,), (2,), goal_shape=(2,)).add_trajectory(_trajectory(2))
     with pytest.raises(InputError, match="empty"):
         buf.sample(4, np.random.default_rng(0))
 
 
 def test_replay_state_round_trip_is_exact() -> None:
-    buf = ReplayBuffer(6, (3,), (2,), goal_shape=(2,))
+    buf = ReplayBuffer(6, (3,), (2,))
     for k in range(3):
-        buf.add_trajectory(_trajectory(3, offset=10.0 * k, goal=True))
+        buf.add_trajectory(_trajectory(3, offset=10.0 * k))
     state = buf.state_dict()
-    copy = ReplayBuffer(6, (3,), (2,), goal_shape=(2,))
+    copy = ReplayBuffer(6, (3,), (2,))
     copy.load_state_dict(state)
     assert len(copy) == len(buf) == 6
     for b in (buf, copy):
-        b.add_trajectory(_trajectory(2, offset=99.0, goal=True))
+        b.add_trajectory(_trajectory(2, offset=99.0))
     x_batch, y_batch = buf.sample(16, np.random.default_rng(3)), copy.sample(16, np.random.default_rng(3))
     for x, y in (
         (x_batch.observations, y_batch.observations),
         (x_batch.rewards, y_batch.rewards),
-        (x_batch.goals, y_batch.goals),
+        (x_batch.actions, y_batch.actions),
     ):
-        assert x is not None and y is not None and torch.equal(x, y)
+        assert torch.equal(x, y)
     with pytest.raises(InputError, match="capacity"):
-        ReplayBuffer(7, (3,), (2,), goal_shape=(2,)).load_state_dict(state)
+        ReplayBuffer(7, (3,), (2,)).load_state_dict(state)
     with pytest.raises(InputError):
-        ReplayBuffer(6, (4,), (2,), goal_shape=(2,)).load_state_dict(state)
+        ReplayBuffer(6, (4,), (2,)).load_state_dict(state)
 
 
 def test_sum_tree_sums_and_finds_like_a_cumulative_sum() -> None:

@@ -464,6 +464,25 @@ def test_config_json_round_trip() -> None:
         config_from_dict(TrainConfig, {**data, "colour": "red"})
 
 
+def test_runs_written_with_the_retired_goal_as_channels_load_and_resume(tmp_path: Path) -> None:
+    from grasp_affordance.runs import config_to_dict, open_run, stored_config
+
+    config = TrainConfig(task="slide")
+    data = config_to_dict(config)
+    for part in ("classifier", "ivf"):
+        data["initiation"][part]["encoder"]["goal_as_channels"] = (
+            False  # what every run wrote before goals went
+        )
+    RunDir.create(tmp_path / "old", "manipulation", data)
+    assert stored_config(tmp_path / "old") == config
+    open_run(tmp_path / "old", config, resume=True)
+    assert "goal_as_channels" not in RunDir.open(tmp_path / "old").config_path.read_text()
+    data["initiation"]["ivf"]["encoder"]["goal_as_channels"] = True  # a goal-image run cannot be reproduced
+    RunDir.create(tmp_path / "goals", "manipulation", data)
+    with pytest.raises(InputError, match="goal_as_channels"):
+        stored_config(tmp_path / "goals")
+
+
 def test_train_grid_keeps_valid_runs_once() -> None:
     from grasp_affordance.runs import train_grid
 

@@ -64,18 +64,16 @@ def test_twin_critics_are_independent_and_take_actions() -> None:
         critic(obs)
 
 
-def test_encoders_concatenate_goals_and_shape_features() -> None:
-    flat = make_encoder(EncoderConfig(), (2, 3), goal_shape=(4,))
-    assert flat.out_dim == 10
-    assert flat(torch.zeros(5, 2, 3), torch.ones(5, 4)).shape == (5, 10)
+def test_encoders_shape_features() -> None:
+    flat = make_encoder(EncoderConfig(), (2, 3))
+    assert flat.out_dim == 6
+    assert flat(torch.zeros(5, 2, 3)).shape == (5, 6)
     mlp_enc = make_encoder(EncoderConfig(kind="mlp", hidden=(16, 8)), (6,))
     assert mlp_enc(torch.zeros(3, 6)).shape == (3, 8)
-    cnn_cfg = EncoderConfig(
-        kind="cnn", cnn_layers=((8, 8, 4), (16, 4, 2)), cnn_features=32, goal_as_channels=True
-    )
-    cnn = make_encoder(cnn_cfg, (2, 84, 84), goal_shape=(1, 84, 84))
+    cnn_cfg = EncoderConfig(kind="cnn", cnn_layers=((8, 8, 4), (16, 4, 2)), cnn_features=32)
+    cnn = make_encoder(cnn_cfg, (2, 84, 84))
     pixels = torch.randint(0, 255, (3, 2, 84, 84), dtype=torch.uint8)
-    assert cnn(pixels, torch.zeros(3, 1, 84, 84, dtype=torch.uint8)).shape == (3, 32)
+    assert cnn.out_dim == 32 and cnn(pixels).shape == (3, 32)
     with pytest.raises(InputError):
         EncoderConfig(kind="transformer")  # type: ignore[arg-type]
     with pytest.raises(InputError):
@@ -107,15 +105,6 @@ def test_act_is_deterministic_without_exploration_and_bounded() -> None:
     np.testing.assert_array_equal(a, agent.act(obs, explore=False, rng=rng))
     noisy = agent.act(np.tile(obs, (50, 1)), explore=True, rng=rng)
     assert noisy.shape == (50, 2) and np.all(np.abs(noisy) <= 1.0) and noisy.std() > 0.1
-
-
-def test_goal_conditioned_actor_takes_goals() -> None:
-    agent = TD3(3, 2, TD3Config(hidden=(16,)), seed=0, goal_dim=2)
-    rng = np.random.default_rng(0)
-    a0 = agent.act(np.zeros(3), False, rng, goal=np.array([1.0, 0.0]))
-    a1 = agent.act(np.zeros(3), False, rng, goal=np.array([0.0, 1.0]))
-    assert not np.allclose(a0, a1)
-    assert agent.make_replay().goal_shape == (2,)
 
 
 def _reach_episode(agent: TD3, rng: np.random.Generator, explore: bool, x0: float) -> tuple[np.ndarray, ...]:
@@ -177,8 +166,8 @@ def test_td3_learns_to_reach_a_point_with_updates_inline_or_in_a_worker(mode: st
         updates.close()
 
 
-def _filled_replay(rng: np.random.Generator, goal_dim: int = 0) -> ReplayBuffer:
-    replay = ReplayBuffer(500, (4,), (2,), goal_shape=(goal_dim,) if goal_dim else None)
+def _filled_replay(rng: np.random.Generator) -> ReplayBuffer:
+    replay = ReplayBuffer(500, (4,), (2,))
     n = 300
     replay.add_batch(
         rng.normal(size=(n, 4)).astype(np.float32),
@@ -186,7 +175,6 @@ def _filled_replay(rng: np.random.Generator, goal_dim: int = 0) -> ReplayBuffer:
         rng.normal(size=n).astype(np.float32),
         rng.normal(size=(n, 4)).astype(np.float32),
         rng.random(n) < 0.1,
-        rng.normal(size=(n, goal_dim)).astype(np.float32) if goal_dim else None,
     )
     return replay
 
@@ -238,17 +226,17 @@ def _reference_step(
         noise = (torch.randn(batch.actions.shape, generator=noise_gen) * cfg.policy_noise).clamp(
             -cfg.noise_clip, cfg.noise_clip
         )
-        next_actions = (ref.actor_target(batch.next_observations, batch.goals) + noise).clamp(-1.0, 1.0)
-        next_q = ref.critic_target(batch.next_observations, next_actions, batch.goals).amin(dim=0)[:, 0]
+        next_actions = (ref.actor_target(batch.next_observations) + noise).clamp(-1.0, 1.0)
+        next_q = ref.critic_target(batch.next_observations, next_actions).amin(dim=0)[:, 0]
         y = batch.rewards + cfg.gamma * (1.0 - batch.terminals) * next_q
     critic_opt, actor_opt = optimizers
-    q = ref.critic(batch.observations, batch.actions, batch.goals)[:, :, 0]
+    q = ref.critic(batch.observations, batch.actions)[:, :, 0]
     critic_loss = (q - y).square().mean(dim=1).sum()
     critic_opt.zero_grad()
     critic_loss.backward(inputs=list(ref.critic.parameters()))
     critic_opt.step()
-    actions = ref.actor(batch.observations, batch.goals)
-    actor_loss = -ref.critic(batch.observations, actions, batch.goals)[0].mean()
+    actions = ref.actor(batch.observations)
+    actor_loss = -ref.critic(batch.observations, actions)[0].mean()
     actor_opt.zero_grad()
     actor_loss.backward(inputs=list(ref.actor.parameters()))
     actor_opt.step()
@@ -259,10 +247,9 @@ def _reference_step(
     return {"critic_loss": float(critic_loss.detach()), "actor_loss": float(actor_loss.detach())}
 
 
-@pytest.mark.parametrize("goal_dim", [0, 3])
-def test_update_matches_an_autograd_reference(goal_dim: int) -> None:
+def test_update_matches_an_autograd_reference() -> None:
     cfg = TD3Config(hidden=(16, 16), batch_size=16, policy_delay=1)
-    agent, ref = TD3(4, 2, cfg, seed=0, goal_dim=goal_dim), TD3(4, 2, cfg, seed=0, goal_dim=goal_dim)
+    agent, ref = TD3(4, 2, cfg, seed=0), TD3(4, 2, cfg, seed=0)
     noise_gen = torch.Generator()
     noise_gen.set_state(agent.state_dict()["noise_generator"])
     optimizers = [
@@ -270,7 +257,7 @@ def test_update_matches_an_autograd_reference(goal_dim: int) -> None:
         make_adam(list(ref.actor.parameters()), cfg.actor_lr),
     ]
     rng = np.random.default_rng(4)
-    replay = _filled_replay(rng, goal_dim)
+    replay = _filled_replay(rng)
     for _ in range(5):
         batch = replay.sample(16, rng)
         got, expected = agent.update(batch), _reference_step(ref, batch, noise_gen, optimizers)
@@ -284,13 +271,12 @@ def test_update_matches_an_autograd_reference(goal_dim: int) -> None:
             torch.testing.assert_close(p, q, rtol=1e-4, atol=1e-6)
 
 
-@pytest.mark.parametrize("goal_dim", [0, 3])
-def test_the_autograd_implementation_is_the_same_update(goal_dim: int) -> None:
+def test_the_autograd_implementation_is_the_same_update() -> None:
     cfg = TD3Config(hidden=(16, 16), batch_size=16, policy_delay=2)
-    fast = TD3(4, 2, cfg, seed=0, goal_dim=goal_dim)
-    plain = TD3(4, 2, dataclasses.replace(cfg, implementation="autograd"), seed=0, goal_dim=goal_dim)
+    fast = TD3(4, 2, cfg, seed=0)
+    plain = TD3(4, 2, dataclasses.replace(cfg, implementation="autograd"), seed=0)
     rng = np.random.default_rng(5)
-    replay = _filled_replay(rng, goal_dim)
+    replay = _filled_replay(rng)
     for _ in range(6):
         batch = replay.sample(16, rng)
         assert plain.update(batch) == pytest.approx(fast.update(batch), rel=1e-5)

@@ -25,7 +25,6 @@ from grasp_affordance.initiation.ivf import (
     InitiationValueFunction,
     IVFConfig,
     Policy,
-    batch_goals,
 )
 from grasp_affordance.initiation.sampling import SAMPLER_NAMES, SamplerName, sample_start
 from grasp_affordance.initiation.scored import ThresholdedLearner
@@ -59,7 +58,6 @@ __all__ = [
     "ValueEstimator",
     "WeightedClassifier",
     "WeightedConfig",
-    "batch_goals",
     "check_learner",
     "eq1_weights",
     "make_learner",

@@ -15,8 +15,8 @@ from grasp_affordance.learning.trajectory import Trajectory
 class InitiationLearner(Protocol):
     """Learns where an option can start.
 
-    ``states`` are batches of observations ``(N, *obs_shape)``; ``goals`` (``(N, G)``) is given only to
-    goal-conditioned learners; ``starts`` (``(N,)`` ints) are the states' indices in the runner's start set, for
+    ``states`` are batches of observations ``(N, *obs_shape)`` (a goal-conditioned option, as in ``hrl``, stacks
+    its goal into the state); ``starts`` (``(N,)`` ints) are the states' indices in the runner's start set, for
     count-based bonuses (which map them to what they count: the start, or its grasp).
     """
 
@@ -26,18 +26,14 @@ class InitiationLearner(Protocol):
     def update(self) -> dict[str, float]:
         """Refit on what has been observed; return scalar metrics (losses) for logging."""
 
-    def probability(self, states: NDArray[Any], goals: NDArray[Any] | None = None) -> NDArray[np.float64]:
+    def probability(self, states: NDArray[Any]) -> NDArray[np.float64]:
         """The learned initiation probability without any bonus, shape ``(N,)`` in ``[0, 1]`` (a gestation
         period, which admits every state meanwhile, does not change it)."""
 
-    def scores(
-        self, states: NDArray[Any], goals: NDArray[Any] | None = None, starts: NDArray[np.int64] | None = None
-    ) -> NDArray[np.float64]:
+    def scores(self, states: NDArray[Any], starts: NDArray[np.int64] | None = None) -> NDArray[np.float64]:
         """Initiation probability plus optimism bonus, shape ``(N,)``, non-negative."""
 
-    def decide(
-        self, states: NDArray[Any], goals: NDArray[Any] | None = None, starts: NDArray[np.int64] | None = None
-    ) -> NDArray[np.bool_]:
+    def decide(self, states: NDArray[Any], starts: NDArray[np.int64] | None = None) -> NDArray[np.bool_]:
         """Membership of each state in the initiation set, shape ``(N,)``."""
 
     def state_dict(self) -> dict[str, Any]:

@@ -17,9 +17,7 @@ class Bonus(Protocol):
     def observe(self, trajectory: Trajectory) -> None:
         """Take in one execution of the option."""
 
-    def __call__(
-        self, states: NDArray[Any], goals: NDArray[Any] | None = None, starts: NDArray[np.int64] | None = None
-    ) -> NDArray[np.float64]:
+    def __call__(self, states: NDArray[Any], starts: NDArray[np.int64] | None = None) -> NDArray[np.float64]:
         """Bonus for each state, ``(N,)``."""
 
     def state_dict(self) -> dict[str, Any]:
@@ -32,10 +30,10 @@ class Bonus(Protocol):
 class ValueEstimator(Protocol):
     """What the competence-progress bonus needs from an IVF: its online and target value estimates."""
 
-    def value(self, states: NDArray[Any], goals: NDArray[Any] | None = None) -> NDArray[np.float64]:
+    def value(self, states: NDArray[Any]) -> NDArray[np.float64]:
         """Online estimate ``V_t(s)``, ``(N,)``."""
 
-    def target_value(self, states: NDArray[Any], goals: NDArray[Any] | None = None) -> NDArray[np.float64]:
+    def target_value(self, states: NDArray[Any]) -> NDArray[np.float64]:
         """Target-network estimate, a slow average standing in for ``V_{t-K}(s)``, ``(N,)``."""
 
 
@@ -81,9 +79,7 @@ class CountBonus:
         k = self.key(trajectory.start_index)
         self.counts[k] = self.counts.get(k, 0) + 1
 
-    def __call__(
-        self, states: NDArray[Any], goals: NDArray[Any] | None = None, starts: NDArray[np.int64] | None = None
-    ) -> NDArray[np.float64]:
+    def __call__(self, states: NDArray[Any], starts: NDArray[np.int64] | None = None) -> NDArray[np.float64]:
         if starts is None:
             raise InputError("the count bonus needs starts (N,): each state's index in the start set")
         starts = np.asarray(starts, dtype=np.int64)
@@ -115,10 +111,8 @@ class CompetenceProgressBonus:
     def observe(self, trajectory: Trajectory) -> None:
         """Nothing to count: the IVF itself learns from the trajectory."""
 
-    def __call__(
-        self, states: NDArray[Any], goals: NDArray[Any] | None = None, starts: NDArray[np.int64] | None = None
-    ) -> NDArray[np.float64]:
-        return self.scale * np.abs(self.ivf.value(states, goals) - self.ivf.target_value(states, goals))
+    def __call__(self, states: NDArray[Any], starts: NDArray[np.int64] | None = None) -> NDArray[np.float64]:
+        return self.scale * np.abs(self.ivf.value(states) - self.ivf.target_value(states))
 
     def state_dict(self) -> dict[str, Any]:
         return {}

@@ -22,7 +22,7 @@ from torch import Tensor, nn
 
 from grasp_affordance.errors import InputError
 from grasp_affordance.initiation.bonus import Bonus
-from grasp_affordance.initiation.ivf import EVAL_CHUNK, batch_goals
+from grasp_affordance.initiation.ivf import EVAL_CHUNK
 from grasp_affordance.initiation.scored import ThresholdedLearner
 from grasp_affordance.learning.adam import make_adam
 from grasp_affordance.learning.networks import (
@@ -48,7 +48,7 @@ class ClassifierConfig:
     hidden: tuple[int, ...] = (256, 256)
     """Hidden widths of the MLP after the encoder (the same shape as the TD3 critic)."""
     encoder: EncoderConfig = field(default_factory=EncoderConfig)
-    """How (viewed) observations and goals become features."""
+    """How (viewed) observations become features."""
     examples: ExampleStates = "next_states"
     """Which states of a trajectory become examples: every ``next_states`` (authors) or only the ``start``."""
     max_positive_trajectories: int = 100
@@ -85,21 +85,14 @@ class _ClassifierNet(nn.Module):
         self.encoder = encoder
         self.head = mlp(encoder.out_dim, hidden, 1)
 
-    def forward(self, obs: Tensor, goals: Tensor | None = None) -> Tensor:
-        return self.head(self.encoder(obs, goals))[:, 0]
-
-
-@dataclass(frozen=True)
-class _Examples:
-    states: NDArray[Any]
-    goal: NDArray[np.float32] | None
+    def forward(self, obs: Tensor) -> Tensor:
+        return self.head(self.encoder(obs))[:, 0]
 
 
 class BinaryClassifier(ThresholdedLearner):
     """Initiation probability = a classifier of trajectory outcomes (the baseline ``binary`` learner).
 
-    Before the first refit it predicts 1 if it has seen successes but no failures, else 0. With a ``goal_shape``
-    it is goal-conditioned; without one, trajectory goals are kept only for the weighted classifier's IVF.
+    Before the first refit it predicts 1 if it has seen successes but no failures, else 0.
     """
 
     def __init__(
@@ -108,22 +101,20 @@ class BinaryClassifier(ThresholdedLearner):
         cfg: ClassifierConfig | None = None,
         seed: int = 0,
         *,
-        goal_shape: tuple[int, ...] | None = None,
         bonus: Bonus | None = None,
         view: StateView | None = None,
         device: torch.device | str = "cpu",
     ) -> None:
         self.cfg = cfg or ClassifierConfig()
         self.obs_shape = tuple(obs_shape)
-        self.goal_shape = None if goal_shape is None else tuple(goal_shape)
         self.bonus = bonus
         """Optimism added to the probability in ``scores`` and ``decide``."""
         self.view = view
         self.device = torch.device(device)
         self._input_shape = self.obs_shape if view is None else view(np.zeros((1, *self.obs_shape)))[0].shape
         self._rng = np.random.default_rng(seed)
-        self.positives: deque[_Examples] = deque(maxlen=self.cfg.max_positive_trajectories)
-        self.negatives: deque[_Examples] = deque(maxlen=self.cfg.max_negative_trajectories)
+        self.positives: deque[NDArray[Any]] = deque(maxlen=self.cfg.max_positive_trajectories)
+        self.negatives: deque[NDArray[Any]] = deque(maxlen=self.cfg.max_negative_trajectories)
         self.net: _ClassifierNet | None = None
         self._optimizer: torch.optim.Adam | None = None
 
@@ -146,47 +137,26 @@ class BinaryClassifier(ThresholdedLearner):
         )
         if states.shape[1:] != self.obs_shape:
             raise InputError(f"trajectory states have shape {states.shape[1:]}, expected {self.obs_shape}")
-        if self.goal_shape is not None and (
-            trajectory.goal is None or trajectory.goal.shape != self.goal_shape
-        ):
-            raise InputError(
-                f"this classifier is goal-conditioned: trajectories need goals of shape {self.goal_shape}"
-            )
-        (self.positives if trajectory.success else self.negatives).append(
-            _Examples(states.copy(), trajectory.goal)
-        )
+        (self.positives if trajectory.success else self.negatives).append(states.copy())
         if self.bonus is not None:
             self.bonus.observe(trajectory)
 
-    def _training_set(self) -> tuple[NDArray[Any], NDArray[Any] | None, NDArray[np.bool_]]:
-        """Example states, their trajectories' goals (``None`` unless every example has one) and labels."""
+    def _training_set(self) -> tuple[NDArray[Any], NDArray[np.bool_]]:
+        """Example states and their labels."""
         groups = [*self.positives, *self.negatives]
-        states = np.concatenate([g.states for g in groups])
+        states = np.concatenate(groups)
         labels = np.concatenate(
-            [np.full(len(g.states), i < len(self.positives)) for i, g in enumerate(groups)]
+            [np.full(len(g), i < len(self.positives)) for i, g in enumerate(groups)]
         ).astype(bool)
-        pursued = [g.goal for g in groups]
-        goals = None
-        if all(goal is not None for goal in pursued):
-            rows = [
-                np.broadcast_to(np.asarray(goal), (len(g.states), *np.asarray(goal).shape))
-                for g, goal in zip(groups, pursued, strict=True)
-            ]
-            goals = np.concatenate(rows)
-        return states, goals, labels
+        return states, labels
 
-    def example_weights(
-        self, states: NDArray[Any], goals: NDArray[Any] | None, labels: NDArray[np.bool_]
-    ) -> NDArray[np.float64]:
-        """Per-example loss weights before minority upweighting: all 1 for the binary classifier.
-
-        ``goals`` are the goals the example trajectories pursued (even if the classifier is not goal-conditioned).
-        """
+    def example_weights(self, states: NDArray[Any], labels: NDArray[np.bool_]) -> NDArray[np.float64]:
+        """Per-example loss weights before minority upweighting: all 1 for the binary classifier."""
         return np.ones(len(labels))
 
     def _new_network(self) -> None:
         with seeded_torch(int(self._rng.integers(2**62))):
-            encoder = make_encoder(self.cfg.encoder, self._input_shape, self.goal_shape)
+            encoder = make_encoder(self.cfg.encoder, self._input_shape)
             self.net = _ClassifierNet(encoder, self.cfg.hidden).to(self.device)
         self._optimizer = make_adam(list(self.net.parameters()), self.cfg.lr)
 
@@ -194,7 +164,7 @@ class BinaryClassifier(ThresholdedLearner):
         """Refit on the kept examples (needs ``batch_size`` examples of both classes)."""
         if not self.positives or not self.negatives:
             return {"classifier_trained": 0.0}
-        states, goals, labels = self._training_set()
+        states, labels = self._training_set()
         m = len(labels)
         if m < self.cfg.batch_size:
             return {"classifier_trained": 0.0}
@@ -209,12 +179,11 @@ class BinaryClassifier(ThresholdedLearner):
         mixed = [idx for idx in batches if 0 < int(y[idx].sum()) < len(idx)]
         if not mixed:
             return {"classifier_trained": 0.0, "classifier_skipped_batches": float(len(batches))}
-        weights = self.example_weights(states, goals, labels)
+        weights = self.example_weights(states, labels)
         if self.cfg.reinitialize or self.net is None:
             self._new_network()
         assert self.net is not None and self._optimizer is not None
         x = as_tensor(states if self.view is None else self.view(states), self.device)
-        g = None if goals is None or self.goal_shape is None else as_tensor(goals, self.device)
         w = torch.from_numpy(weights.astype(np.float32)).to(self.device)
         total = torch.zeros((), device=self.device)
         for idx in mixed:
@@ -222,7 +191,7 @@ class BinaryClassifier(ThresholdedLearner):
             n_pos = yb.sum()
             # Per-batch minority upweighting.
             pos_weight = (len(idx) - n_pos) / n_pos
-            logits = self.net(x[idx], None if g is None else g[idx])
+            logits = self.net(x[idx])
             loss = F.binary_cross_entropy_with_logits(logits, yb, weight=w[idx], pos_weight=pos_weight)
             self._optimizer.zero_grad(set_to_none=True)
             loss.backward()
@@ -237,12 +206,11 @@ class BinaryClassifier(ThresholdedLearner):
             "classifier_skipped_batches": float(len(batches) - len(mixed)),
         }
 
-    def probability(self, states: NDArray[Any], goals: NDArray[Any] | None = None) -> NDArray[np.float64]:
+    def probability(self, states: NDArray[Any]) -> NDArray[np.float64]:
         """Predicted success probability, ``(N,)``."""
         states = np.asarray(states)
         if states.shape[1:] != self.obs_shape:
             raise InputError(f"states have shape {states.shape}, expected (N, *{self.obs_shape})")
-        g = batch_goals(goals, len(states), self.goal_shape)
         if self.net is None:
             return np.full(len(states), 1.0 if self.positives and not self.negatives else 0.0)
         out = np.empty(len(states))
@@ -250,15 +218,17 @@ class BinaryClassifier(ThresholdedLearner):
             for lo in range(0, len(states), EVAL_CHUNK):
                 hi = lo + EVAL_CHUNK
                 x = as_tensor(states[lo:hi] if self.view is None else self.view(states[lo:hi]), self.device)
-                logits = self.net(x, None if g is None else as_tensor(g[lo:hi], self.device))
+                logits = self.net(x)
                 out[lo:hi] = torch.sigmoid(logits).cpu().numpy()
         return out
 
     def state_dict(self) -> dict[str, Any]:
         """Kept examples, network and optimiser (if fitted), random state and the bonus's state."""
+        # Examples stay ``(states, None)`` pairs, the layout of checkpoints from when the second slot held the
+        # trajectory's goal, so checkpoints written before and after goals went read alike.
         return {
-            "positives": [(e.states.copy(), e.goal) for e in self.positives],
-            "negatives": [(e.states.copy(), e.goal) for e in self.negatives],
+            "positives": [(e.copy(), None) for e in self.positives],
+            "negatives": [(e.copy(), None) for e in self.negatives],
             "net": None if self.net is None else self.net.state_dict(),
             "optimizer": None if self._optimizer is None else self._optimizer.state_dict(),
             "rng": self._rng.bit_generator.state,
@@ -273,8 +243,8 @@ class BinaryClassifier(ThresholdedLearner):
             )
         self.positives.clear()
         self.negatives.clear()
-        self.positives.extend(_Examples(np.asarray(s), g) for s, g in state["positives"])
-        self.negatives.extend(_Examples(np.asarray(s), g) for s, g in state["negatives"])
+        self.positives.extend(np.asarray(s) for s, _ in state["positives"])
+        self.negatives.extend(np.asarray(s) for s, _ in state["negatives"])
         self._rng.bit_generator.state = state["rng"]
         if state["net"] is None:
             self.net, self._optimizer = None, None

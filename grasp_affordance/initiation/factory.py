@@ -64,7 +64,6 @@ def make_learner(
     action: ActionSpec | None = None,
     seed: int = 0,
     cfg: LearnerConfig | None = None,
-    goal_shape: tuple[int, ...] | None = None,
     count_keys: NDArray[np.int64] | None = None,
     classifier_view: StateView | None = None,
     obs_dtype: DTypeLike = np.float32,
@@ -92,7 +91,7 @@ def make_learner(
         if policy is None or action is None:
             raise InputError(f"the {name!r} learner evaluates a policy: pass policy and action")
         ivf = InitiationValueFunction(
-            obs_shape, action, policy, cfg.ivf, seed + 1, goal_shape, obs_dtype=obs_dtype, device=device
+            obs_shape, action, policy, cfg.ivf, seed + 1, obs_dtype=obs_dtype, device=device
         )
 
     learner: InitiationLearner
@@ -101,7 +100,6 @@ def make_learner(
             obs_shape,
             cfg.classifier,
             seed,
-            goal_shape=goal_shape,
             bonus=count,
             view=classifier_view,
             device=device,
@@ -122,7 +120,6 @@ def make_learner(
             cfg.classifier,
             cfg.weighted,
             seed,
-            goal_shape=goal_shape,
             bonus=count,
             weight_bonus=weight_bonus,
             view=classifier_view,

@@ -41,23 +41,19 @@ class Gestation:
         metrics["gestating"] = float(self.gestating)
         return metrics
 
-    def probability(self, states: NDArray[Any], goals: NDArray[Any] | None = None) -> NDArray[np.float64]:
+    def probability(self, states: NDArray[Any]) -> NDArray[np.float64]:
         """What the wrapped learner has learned so far (gestation changes the decisions, not the estimate)."""
-        return self.learner.probability(states, goals)
+        return self.learner.probability(states)
 
-    def scores(
-        self, states: NDArray[Any], goals: NDArray[Any] | None = None, starts: NDArray[np.int64] | None = None
-    ) -> NDArray[np.float64]:
+    def scores(self, states: NDArray[Any], starts: NDArray[np.int64] | None = None) -> NDArray[np.float64]:
         if self.gestating:
             return np.ones(len(states))
-        return self.learner.scores(states, goals, starts)
+        return self.learner.scores(states, starts)
 
-    def decide(
-        self, states: NDArray[Any], goals: NDArray[Any] | None = None, starts: NDArray[np.int64] | None = None
-    ) -> NDArray[np.bool_]:
+    def decide(self, states: NDArray[Any], starts: NDArray[np.int64] | None = None) -> NDArray[np.bool_]:
         if self.gestating:
             return np.ones(len(states), dtype=bool)
-        return self.learner.decide(states, goals, starts)
+        return self.learner.decide(states, starts)
 
     def state_dict(self) -> dict[str, Any]:
         return {"successes": self.successes, "learner": self.learner.state_dict()}

@@ -40,8 +40,8 @@ from grasp_affordance.learning.trajectory import Trajectory
 EVAL_CHUNK = 4096
 """States evaluated per forward pass in ``value`` / ``target_value``."""
 
-Policy = Callable[[Tensor, Tensor | None], Tensor]
-"""``policy(observations (B, *obs_shape), goals (B, *goal_shape) | None) -> actions``: ``(B, A)`` floats for
+Policy = Callable[[Tensor], Tensor]
+"""``policy(observations (B, *obs_shape)) -> actions``: ``(B, A)`` floats for
 continuous skills (e.g. a TD3 actor), ``(B,)`` integer actions for discrete ones."""
 
 
@@ -66,7 +66,7 @@ class IVFConfig:
     hidden: tuple[int, ...] = (256, 256)
     """Hidden widths of each Q head (the same shape as the TD3 critic)."""
     encoder: EncoderConfig = field(default_factory=EncoderConfig)
-    """How observations (and goals) become features."""
+    """How observations become features."""
     n_critics: int = 1
     """Number of Q heads; with 2 the value is their minimum (as the authors' AntMaze IVF)."""
     lr: float = 1e-4
@@ -125,24 +125,6 @@ class IVFConfig:
             raise InputError(f"discrete_readout must be 'policy' or 'max', got {self.discrete_readout!r}")
 
 
-def batch_goals(
-    goals: NDArray[Any] | None, n: int, goal_shape: tuple[int, ...] | None
-) -> NDArray[Any] | None:
-    """Goals as ``(n, *goal_shape)``: one goal ``goal_shape`` is repeated; ``None`` only without goals."""
-    if goal_shape is None:
-        if goals is not None:
-            raise InputError("this learner is not goal-conditioned: pass goals=None")
-        return None
-    if goals is None:
-        raise InputError(f"this learner is goal-conditioned: pass goals of shape (N, *{goal_shape})")
-    goals = np.asarray(goals, dtype=np.float32)
-    if goals.shape == goal_shape:
-        return np.broadcast_to(goals, (n, *goal_shape))
-    if goals.shape != (n, *goal_shape):
-        raise InputError(f"goals have shape {goals.shape}, expected {(n, *goal_shape)} or {goal_shape}")
-    return goals
-
-
 class InitiationValueFunction(ThresholdedLearner):
     """FQE of ``policy`` on the success cumulant, with prioritized replay and a Polyak target network.
 
@@ -157,7 +139,6 @@ class InitiationValueFunction(ThresholdedLearner):
         policy: Policy,
         cfg: IVFConfig | None = None,
         seed: int = 0,
-        goal_shape: tuple[int, ...] | None = None,
         bonus: Bonus | None = None,
         obs_dtype: DTypeLike = np.float32,
         device: torch.device | str = "cpu",
@@ -167,7 +148,6 @@ class InitiationValueFunction(ThresholdedLearner):
         self.action = action
         self.policy = policy
         """The option policy being evaluated (called on tensors, never trained here)."""
-        self.goal_shape = None if goal_shape is None else tuple(goal_shape)
         self.bonus = bonus
         """Optimism added to ``V`` in ``scores`` and ``decide``."""
         self.device = torch.device(device)
@@ -175,12 +155,12 @@ class InitiationValueFunction(ThresholdedLearner):
         act_in = 0 if action.discrete else action.dim
         n_out = action.dim if action.discrete else 1
         with seeded_torch(seed):
-            encoder = make_encoder(self.cfg.encoder, self.obs_shape, self.goal_shape)
+            encoder = make_encoder(self.cfg.encoder, self.obs_shape)
             self.q = CriticEnsemble(encoder, act_in, self.cfg.hidden, self.cfg.n_critics, n_out).to(
                 self.device
             )
             self.q_target = CriticEnsemble(
-                make_encoder(self.cfg.encoder, self.obs_shape, self.goal_shape),
+                make_encoder(self.cfg.encoder, self.obs_shape),
                 act_in,
                 self.cfg.hidden,
                 self.cfg.n_critics,
@@ -198,7 +178,6 @@ class InitiationValueFunction(ThresholdedLearner):
             self.cfg.replay,
             obs_dtype=obs_dtype,
             action_dtype=np.int64 if action.discrete else np.float32,
-            goal_shape=self.goal_shape,
         )
         self.pending = 0
         """Transitions observed since the last ``update``."""
@@ -237,28 +216,28 @@ class InitiationValueFunction(ThresholdedLearner):
             total += self._step()
         return {"ivf_updates": float(n), "ivf_loss": float(total) / n}
 
-    def _values(self, net: CriticEnsemble, obs: Tensor, goals: Tensor | None) -> Tensor:
+    def _values(self, net: CriticEnsemble, obs: Tensor) -> Tensor:
         """``min_k Q_k(s, π(s))`` ``(B,)`` from ``net``."""
         if self.action.discrete:
-            q = torch.sigmoid(net(obs, None, goals))
+            q = torch.sigmoid(net(obs, None))
             if self.cfg.discrete_readout == "max":
                 return q.amax(dim=2).amin(dim=0)
-            a = self.policy(obs, goals).long().view(1, -1, 1).expand(q.shape[0], -1, 1)
+            a = self.policy(obs).long().view(1, -1, 1).expand(q.shape[0], -1, 1)
             return q.gather(2, a)[:, :, 0].amin(dim=0)
-        return torch.sigmoid(net(obs, self.policy(obs, goals), goals))[:, :, 0].amin(dim=0)
+        return torch.sigmoid(net(obs, self.policy(obs)))[:, :, 0].amin(dim=0)
 
     def _step(self) -> Tensor:
         cfg = self.cfg
         batch = self.replay.sample(cfg.batch_size, self._rng, self.device)
         with torch.no_grad():
-            next_v = self._values(self.q_target, batch.next_observations, batch.goals)
+            next_v = self._values(self.q_target, batch.next_observations)
             target = batch.rewards + cfg.gamma * (1.0 - batch.terminals) * next_v
         if self.action.discrete:
-            logits = self.q(batch.observations, None, batch.goals)
+            logits = self.q(batch.observations, None)
             index = batch.actions.long().view(1, -1, 1).expand(logits.shape[0], -1, 1)
             q = torch.sigmoid(logits.gather(2, index)[:, :, 0])
         else:
-            q = torch.sigmoid(self.q(batch.observations, batch.actions, batch.goals)[:, :, 0])
+            q = torch.sigmoid(self.q(batch.observations, batch.actions)[:, :, 0])
         errors = (q - target).square()
         if cfg.importance_weights and batch.weights is not None:
             errors = errors * batch.weights
@@ -273,40 +252,32 @@ class InitiationValueFunction(ThresholdedLearner):
         self.n_updates += 1
         return loss.detach()
 
-    def _evaluate(
-        self, net: CriticEnsemble, states: NDArray[Any], goals: NDArray[Any] | None
-    ) -> NDArray[np.float64]:
+    def _evaluate(self, net: CriticEnsemble, states: NDArray[Any]) -> NDArray[np.float64]:
         states = np.asarray(states)
         if states.shape[1:] != self.obs_shape:
             raise InputError(f"states have shape {states.shape}, expected (N, *{self.obs_shape})")
-        g = batch_goals(goals, len(states), self.goal_shape)
         out = np.empty(len(states))
         # Chunks keep memory bounded when weighting tens of thousands of (image) examples.
         with torch.no_grad():
             for lo in range(0, len(states), EVAL_CHUNK):
                 hi = lo + EVAL_CHUNK
-                v = self._values(
-                    net,
-                    as_tensor(states[lo:hi], self.device),
-                    None if g is None else as_tensor(g[lo:hi], self.device),
-                )
-                out[lo:hi] = v.cpu().numpy()
+                out[lo:hi] = self._values(net, as_tensor(states[lo:hi], self.device)).cpu().numpy()
         return out
 
-    def value(self, states: NDArray[Any], goals: NDArray[Any] | None = None) -> NDArray[np.float64]:
+    def value(self, states: NDArray[Any]) -> NDArray[np.float64]:
         """``V(s) = Q(s, π(s))`` from the online network, ``(N,)`` in ``[0, 1]``.
 
         The policy is called once per state: for a stochastic policy this is a one-sample readout.
         """
-        return self._evaluate(self.q, states, goals)
+        return self._evaluate(self.q, states)
 
-    def target_value(self, states: NDArray[Any], goals: NDArray[Any] | None = None) -> NDArray[np.float64]:
+    def target_value(self, states: NDArray[Any]) -> NDArray[np.float64]:
         """``V(s)`` from the target network (the slow average used by the competence bonus), ``(N,)``."""
-        return self._evaluate(self.q_target, states, goals)
+        return self._evaluate(self.q_target, states)
 
-    def probability(self, states: NDArray[Any], goals: NDArray[Any] | None = None) -> NDArray[np.float64]:
+    def probability(self, states: NDArray[Any]) -> NDArray[np.float64]:
         """The initiation probability without bonus: :meth:`value`, ``(N,)``."""
-        return self.value(states, goals)
+        return self.value(states)
 
     def state_dict(self) -> dict[str, Any]:
         """Networks, optimiser, replay, random state, counters and the bonus's state."""
@@ -339,4 +310,4 @@ class InitiationValueFunction(ThresholdedLearner):
             self.bonus.load_state_dict(state["bonus"])
 
 
-__all__ = ["ActionSpec", "IVFConfig", "InitiationValueFunction", "Policy", "batch_goals"]
+__all__ = ["ActionSpec", "IVFConfig", "InitiationValueFunction", "Policy"]

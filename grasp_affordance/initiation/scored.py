@@ -27,23 +27,19 @@ class ThresholdedLearner(ABC):
         """``decide`` is ``probability + bonus > threshold``."""
 
     @abstractmethod
-    def probability(self, states: NDArray[Any], goals: NDArray[Any] | None = None) -> NDArray[np.float64]:
+    def probability(self, states: NDArray[Any]) -> NDArray[np.float64]:
         """The initiation probability without any bonus, ``(N,)``."""
 
-    def scores(
-        self, states: NDArray[Any], goals: NDArray[Any] | None = None, starts: NDArray[np.int64] | None = None
-    ) -> NDArray[np.float64]:
+    def scores(self, states: NDArray[Any], starts: NDArray[np.int64] | None = None) -> NDArray[np.float64]:
         """Probability plus bonus, ``(N,)``."""
-        p = self.probability(states, goals)
+        p = self.probability(states)
         if self.bonus is not None:
-            p = p + self.bonus(states, goals, starts)
+            p = p + self.bonus(states, starts)
         return p
 
-    def decide(
-        self, states: NDArray[Any], goals: NDArray[Any] | None = None, starts: NDArray[np.int64] | None = None
-    ) -> NDArray[np.bool_]:
+    def decide(self, states: NDArray[Any], starts: NDArray[np.int64] | None = None) -> NDArray[np.bool_]:
         """``probability + bonus > threshold``, ``(N,)``."""
-        return self.scores(states, goals, starts) > self.threshold
+        return self.scores(states, starts) > self.threshold
 
 
 __all__ = ["ThresholdedLearner"]

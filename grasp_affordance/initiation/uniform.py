@@ -23,17 +23,13 @@ class UniformInitiation:
     def update(self) -> dict[str, float]:
         return {"observed": float(self.n_observed)}
 
-    def probability(self, states: NDArray[Any], goals: NDArray[Any] | None = None) -> NDArray[np.float64]:
+    def probability(self, states: NDArray[Any]) -> NDArray[np.float64]:
         return np.ones(len(states))
 
-    def scores(
-        self, states: NDArray[Any], goals: NDArray[Any] | None = None, starts: NDArray[np.int64] | None = None
-    ) -> NDArray[np.float64]:
+    def scores(self, states: NDArray[Any], starts: NDArray[np.int64] | None = None) -> NDArray[np.float64]:
         return np.ones(len(states))
 
-    def decide(
-        self, states: NDArray[Any], goals: NDArray[Any] | None = None, starts: NDArray[np.int64] | None = None
-    ) -> NDArray[np.bool_]:
+    def decide(self, states: NDArray[Any], starts: NDArray[np.int64] | None = None) -> NDArray[np.bool_]:
         return np.ones(len(states), dtype=bool)
 
     def state_dict(self) -> dict[str, Any]:

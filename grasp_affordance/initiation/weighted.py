@@ -45,7 +45,7 @@ class WeightedClassifier(BinaryClassifier):
     """The classifier trained with Eq. 1 weights from an IVF it owns (the ``weighted`` learner).
 
     Every trajectory also goes to the IVF; ``update`` first trains the IVF, then recomputes the weights of all
-    kept examples from it and refits. With ``owns_ivf=False`` the IVF is shared (e.g. one goal-conditioned IVF for
+    kept examples from it and refits. With ``owns_ivf=False`` the IVF is shared (e.g. one IVF for
     all options) and trained, saved and restored by its owner instead. ``weight_bonus`` (e.g. competence
     progress) is added to ``V`` before the weights are computed, clipped to ``[0, 1]``; ``bonus`` is added to the
     decision score as for the binary one.
@@ -59,14 +59,13 @@ class WeightedClassifier(BinaryClassifier):
         weighted: WeightedConfig | None = None,
         seed: int = 0,
         *,
-        goal_shape: tuple[int, ...] | None = None,
         bonus: Bonus | None = None,
         weight_bonus: Bonus | None = None,
         view: StateView | None = None,
         device: torch.device | str = "cpu",
         owns_ivf: bool = True,
     ) -> None:
-        super().__init__(obs_shape, cfg, seed, goal_shape=goal_shape, bonus=bonus, view=view, device=device)
+        super().__init__(obs_shape, cfg, seed, bonus=bonus, view=view, device=device)
         self.ivf = ivf
         """The IVF whose values weight the examples."""
         self.owns_ivf = owns_ivf
@@ -79,14 +78,11 @@ class WeightedClassifier(BinaryClassifier):
             self.ivf.observe(trajectory)
         super().observe(trajectory)
 
-    def example_weights(
-        self, states: NDArray[Any], goals: NDArray[Any] | None, labels: NDArray[np.bool_]
-    ) -> NDArray[np.float64]:
-        """Eq. 1 weights from the current IVF (plus ``weight_bonus``) at each example's pursued goal."""
-        ivf_goals = None if self.ivf.goal_shape is None else goals
-        v = self.ivf.value(states, ivf_goals)
+    def example_weights(self, states: NDArray[Any], labels: NDArray[np.bool_]) -> NDArray[np.float64]:
+        """Eq. 1 weights from the current IVF (plus ``weight_bonus``) at each example state."""
+        v = self.ivf.value(states)
         if self.weight_bonus is not None:
-            v = v + self.weight_bonus(states, ivf_goals, None)
+            v = v + self.weight_bonus(states)
         return eq1_weights(labels, np.clip(v, 0.0, 1.0), self.weighted.improvement_prior)
 
     def update(self) -> dict[str, float]:

@@ -74,11 +74,11 @@ class MLPPass:
         # pass, since target networks and policies only ever run forward.
         self._hidden_grads: list[Tensor] = []
 
-    def load(self, *parts: Tensor | None, start: int = 0) -> None:
-        """Write ``parts`` (each ``(batch, …)``, flattened per row; ``None`` skipped) side by side into the input
-        columns from ``start`` on. Columns not written keep what they held."""
+    def load(self, *parts: Tensor, start: int = 0) -> None:
+        """Write ``parts`` (each ``(batch, …)``, flattened per row) side by side into the input columns from
+        ``start`` on. Columns not written keep what they held."""
         # cat writes into the columns directly (casting to the input dtype); this runs several times per step.
-        rows = [p if p.dim() == 2 else p.reshape(p.shape[0], -1) for p in parts if p is not None]
+        rows = [p if p.dim() == 2 else p.reshape(p.shape[0], -1) for p in parts]
         end = start
         for r in rows:
             if r.shape[0] != self.batch:

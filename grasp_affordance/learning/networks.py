@@ -1,7 +1,7 @@
 """Network building blocks shared by TD3, the IVF and the classifiers: encoders, MLPs, stacked critics.
 
-Every network reads observations through an :class:`Encoder`, which turns ``(B, *obs_shape)`` (and, for
-goal-conditioned skills, goals ``(B, *goal_shape)``) into flat features ``(B, out_dim)``. Vectors are flattened,
+Every network reads observations through an :class:`Encoder`, which turns ``(B, *obs_shape)`` into flat
+features ``(B, out_dim)`` (a goal-conditioned skill stacks its goal into the observation). Vectors are flattened,
 symbolic states may go through an MLP, ``84×84`` images through a Nature-DQN CNN.
 """
 
@@ -69,8 +69,6 @@ class EncoderConfig:
     """Width of the fully connected layer after the CNN's convolutions."""
     pixel_scale: float = 1.0 / 255.0
     """Factor applied to image pixels before the CNN (uint8 pixels become ``[0, 1]``)."""
-    goal_as_channels: bool = False
-    """CNN only: stack goal images ``(B, Cg, H, W)`` onto the observation channels instead of appending them."""
 
     def __post_init__(self) -> None:
         if self.kind not in ENCODER_KINDS:
@@ -85,12 +83,10 @@ class EncoderConfig:
             raise InputError(f"cnn_features must be >= 1, got {self.cnn_features}")
         if not self.pixel_scale > 0:
             raise InputError(f"pixel_scale must be > 0, got {self.pixel_scale}")
-        if self.goal_as_channels and self.kind != "cnn":
-            raise InputError("goal_as_channels is only valid with kind='cnn'")
 
 
 class Encoder(nn.Module):
-    """Observations ``(B, *obs_shape)`` and optional goals ``(B, *goal_shape)`` → features ``(B, out_dim)``."""
+    """Observations ``(B, *obs_shape)`` → features ``(B, out_dim)``."""
 
     def __init__(self, out_dim: int) -> None:
         super().__init__()
@@ -98,41 +94,29 @@ class Encoder(nn.Module):
         """Number of features per sample."""
 
 
-def _append_goal(features: Tensor, goals: Tensor | None) -> Tensor:
-    if goals is None:
-        return features
-    return torch.cat([features, goals.reshape(goals.shape[0], -1).to(features.dtype)], dim=1)
-
-
 class FlattenEncoder(Encoder):
-    """Flattened observation, with the flattened goal appended."""
+    """The flattened observation."""
 
-    def __init__(self, obs_shape: tuple[int, ...], goal_shape: tuple[int, ...] | None = None) -> None:
-        super().__init__(math.prod(obs_shape) + (math.prod(goal_shape) if goal_shape else 0))
+    def __init__(self, obs_shape: tuple[int, ...]) -> None:
+        super().__init__(math.prod(obs_shape))
 
-    def forward(self, obs: Tensor, goals: Tensor | None = None) -> Tensor:
-        return _append_goal(obs.reshape(obs.shape[0], -1).to(torch.float32), goals)
+    def forward(self, obs: Tensor) -> Tensor:
+        return obs.reshape(obs.shape[0], -1).to(torch.float32)
 
 
 class MLPEncoder(Encoder):
-    """An MLP (ReLU after every layer) on the flattened observation with the goal appended to its input."""
+    """An MLP (ReLU after every layer) on the flattened observation."""
 
-    def __init__(
-        self, obs_shape: tuple[int, ...], hidden: Sequence[int], goal_shape: tuple[int, ...] | None = None
-    ) -> None:
+    def __init__(self, obs_shape: tuple[int, ...], hidden: Sequence[int]) -> None:
         super().__init__(hidden[-1])
-        in_dim = math.prod(obs_shape) + (math.prod(goal_shape) if goal_shape else 0)
-        self.net = nn.Sequential(mlp(in_dim, hidden[:-1], hidden[-1]), nn.ReLU())
+        self.net = nn.Sequential(mlp(math.prod(obs_shape), hidden[:-1], hidden[-1]), nn.ReLU())
 
-    def forward(self, obs: Tensor, goals: Tensor | None = None) -> Tensor:
-        return self.net(_append_goal(obs.reshape(obs.shape[0], -1).to(torch.float32), goals))
+    def forward(self, obs: Tensor) -> Tensor:
+        return self.net(obs.reshape(obs.shape[0], -1).to(torch.float32))
 
 
 class NatureCNNEncoder(Encoder):
-    """DQN-style torso for ``(C, 84, 84)`` images: ReLU convolutions, then FC ``features`` + ReLU.
-
-    Goals are either images stacked as extra channels (``goal_as_channels``) or vectors appended after the torso.
-    """
+    """DQN-style torso for ``(C, 84, 84)`` images: ReLU convolutions, then FC ``features`` + ReLU."""
 
     def __init__(
         self,
@@ -140,49 +124,32 @@ class NatureCNNEncoder(Encoder):
         layers: Sequence[tuple[int, int, int]],
         features: int,
         pixel_scale: float,
-        goal_shape: tuple[int, ...] | None = None,
-        goal_as_channels: bool = False,
     ) -> None:
         if len(obs_shape) != 3:
             raise InputError(f"the CNN encoder needs (C, H, W) observations, got shape {obs_shape}")
-        channels = obs_shape[0]
-        if goal_as_channels:
-            if goal_shape is None or len(goal_shape) != 3 or goal_shape[1:] != obs_shape[1:]:
-                raise InputError(f"goal_as_channels needs goal images (Cg, {obs_shape[1]}, {obs_shape[2]})")
-            channels += goal_shape[0]
-        appended = math.prod(goal_shape) if goal_shape and not goal_as_channels else 0
-        super().__init__(features + appended)
+        super().__init__(features)
         self.pixel_scale = pixel_scale
-        self.goal_as_channels = goal_as_channels
+        channels = obs_shape[0]
         convs: list[nn.Module] = []
         for out_channels, kernel, stride in layers:
             convs += [nn.Conv2d(channels, out_channels, kernel, stride=stride), nn.ReLU()]
             channels = out_channels
         self.conv = nn.Sequential(*convs, nn.Flatten())
         with torch.no_grad():
-            in_channels = obs_shape[0] + (goal_shape[0] if goal_as_channels and goal_shape else 0)
-            n_flat = self.conv(torch.zeros(1, in_channels, *obs_shape[1:])).shape[1]
+            n_flat = self.conv(torch.zeros(1, *obs_shape)).shape[1]
         self.fc = nn.Sequential(nn.Linear(n_flat, features), nn.ReLU())
 
-    def forward(self, obs: Tensor, goals: Tensor | None = None) -> Tensor:
-        x = obs.to(torch.float32) * self.pixel_scale
-        if self.goal_as_channels and goals is not None:
-            x = torch.cat([x, goals.to(torch.float32) * self.pixel_scale], dim=1)
-            return self.fc(self.conv(x))
-        return _append_goal(self.fc(self.conv(x)), goals)
+    def forward(self, obs: Tensor) -> Tensor:
+        return self.fc(self.conv(obs.to(torch.float32) * self.pixel_scale))
 
 
-def make_encoder(
-    cfg: EncoderConfig, obs_shape: tuple[int, ...], goal_shape: tuple[int, ...] | None = None
-) -> Encoder:
-    """Build the encoder ``cfg`` describes for observations of ``obs_shape`` (and goals of ``goal_shape``)."""
+def make_encoder(cfg: EncoderConfig, obs_shape: tuple[int, ...]) -> Encoder:
+    """Build the encoder ``cfg`` describes for observations of ``obs_shape``."""
     if cfg.kind == "flatten":
-        return FlattenEncoder(obs_shape, goal_shape)
+        return FlattenEncoder(obs_shape)
     if cfg.kind == "mlp":
-        return MLPEncoder(obs_shape, cfg.hidden, goal_shape)
-    return NatureCNNEncoder(
-        obs_shape, cfg.cnn_layers, cfg.cnn_features, cfg.pixel_scale, goal_shape, cfg.goal_as_channels
-    )
+        return MLPEncoder(obs_shape, cfg.hidden)
+    return NatureCNNEncoder(obs_shape, cfg.cnn_layers, cfg.cnn_features, cfg.pixel_scale)
 
 
 class StackedMLP(nn.Module):
@@ -240,11 +207,10 @@ class CriticEnsemble(nn.Module):
         self,
         obs: Tensor,
         actions: Tensor | None = None,
-        goals: Tensor | None = None,
         members: int | None = None,
     ) -> Tensor:
         """Q-values ``(n_critics, B, n_outputs)`` (only the first ``members`` critics if given)."""
-        x = self.encoder(obs, goals)
+        x = self.encoder(obs)
         if self.act_dim:
             if actions is None:
                 raise InputError("this critic takes actions: pass actions (B, act_dim)")
@@ -253,7 +219,7 @@ class CriticEnsemble(nn.Module):
 
 
 class Actor(nn.Module):
-    """Deterministic policy ``tanh(MLP(features)) · max_action``; callable as ``actor(obs, goals=None)``.
+    """Deterministic policy ``tanh(MLP(features)) · max_action``; callable as ``actor(obs)``.
 
     The MLP is a one-member :class:`StackedMLP`, so TD3 trains it with the same hand-written passes as its critics.
     """
@@ -266,8 +232,8 @@ class Actor(nn.Module):
         self.body = StackedMLP(1, encoder.out_dim, hidden, act_dim)
         self.max_action = max_action
 
-    def forward(self, obs: Tensor, goals: Tensor | None = None) -> Tensor:
-        return torch.tanh(self.body(self.encoder(obs, goals))[0]) * self.max_action
+    def forward(self, obs: Tensor) -> Tensor:
+        return torch.tanh(self.body(self.encoder(obs))[0]) * self.max_action
 
 
 def as_tensor(array: np.ndarray, device: torch.device | str = "cpu") -> Tensor:

@@ -119,10 +119,9 @@ class PrioritizedReplayBuffer:
         cfg: PrioritizedConfig | None = None,
         obs_dtype: DTypeLike = np.float32,
         action_dtype: DTypeLike = np.float32,
-        goal_shape: tuple[int, ...] | None = None,
     ) -> None:
         self.cfg = cfg or PrioritizedConfig()
-        self.storage = ReplayBuffer(capacity, obs_shape, action_shape, obs_dtype, action_dtype, goal_shape)
+        self.storage = ReplayBuffer(capacity, obs_shape, action_shape, obs_dtype, action_dtype)
         """The transitions themselves."""
         self.tree = SumTree(capacity)
         """Priorities ``p_i`` (already raised to α)."""
@@ -144,10 +143,9 @@ class PrioritizedReplayBuffer:
         rewards: NDArray[Any],
         next_observations: NDArray[Any],
         terminals: NDArray[Any],
-        goals: NDArray[Any] | None = None,
     ) -> NDArray[np.int64]:
         """Append transitions at the largest priority so far; returns their slots."""
-        slots = self.storage.add_batch(observations, actions, rewards, next_observations, terminals, goals)
+        slots = self.storage.add_batch(observations, actions, rewards, next_observations, terminals)
         self.tree.update(slots, np.full(len(slots), self._max_priority))
         return slots
 
@@ -176,7 +174,6 @@ class PrioritizedReplayBuffer:
             rewards=batch.rewards,
             next_observations=batch.next_observations,
             terminals=batch.terminals,
-            goals=batch.goals,
             indices=indices,
             weights=torch.from_numpy(weights.astype(np.float32)).to(device),
         )

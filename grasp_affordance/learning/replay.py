@@ -28,8 +28,6 @@ class Batch:
     """``s'``, shape ``(B, *obs_shape)``."""
     terminals: Tensor
     """1.0 where ``s'`` is terminal (no bootstrapping), else 0.0; ``(B,)`` float32."""
-    goals: Tensor | None
-    """Goals ``(B, *goal_shape)`` float32 for goal-conditioned buffers, else ``None``."""
     indices: NDArray[np.int64]
     """Buffer slots the rows came from, ``(B,)`` (prioritized replay updates their priorities)."""
     weights: Tensor | None = None
@@ -42,7 +40,7 @@ def _rows(name: str, value: NDArray[Any], n: int, shape: tuple[int, ...]) -> Non
 
 
 class ReplayBuffer:
-    """Ring buffer of transitions ``(s, a, r, s', terminal[, goal])`` with a fixed capacity.
+    """Ring buffer of transitions ``(s, a, r, s', terminal)`` with a fixed capacity.
 
     Arrays are allocated once at full capacity (numpy zero pages cost no memory until written). When full, the
     oldest transitions are overwritten first.
@@ -55,7 +53,6 @@ class ReplayBuffer:
         action_shape: tuple[int, ...],
         obs_dtype: DTypeLike = np.float32,
         action_dtype: DTypeLike = np.float32,
-        goal_shape: tuple[int, ...] | None = None,
     ) -> None:
         if capacity < 1:
             raise InputError(f"replay capacity must be >= 1, got {capacity}")
@@ -63,20 +60,17 @@ class ReplayBuffer:
         """Maximum number of transitions held."""
         self.obs_shape = tuple(obs_shape)
         self.action_shape = tuple(action_shape)
-        self.goal_shape = None if goal_shape is None else tuple(goal_shape)
         self._obs = np.zeros((capacity, *self.obs_shape), dtype=obs_dtype)
         self._next_obs = np.zeros((capacity, *self.obs_shape), dtype=obs_dtype)
         self._actions = np.zeros((capacity, *self.action_shape), dtype=action_dtype)
         self._rewards = np.zeros(capacity, dtype=np.float32)
         self._terminals = np.zeros(capacity, dtype=np.float32)
-        self._goals = None if self.goal_shape is None else np.zeros((capacity, *self.goal_shape), np.float32)
         # Tensor views of the same memory (the arrays are only ever written in place): gather reads rows through
         # them with one index_select per field instead of a numpy copy plus a conversion.
         self._views = [
             torch.from_numpy(a)
             for a in (self._obs, self._actions, self._rewards, self._next_obs, self._terminals)
         ]
-        self._goals_view = None if self._goals is None else torch.from_numpy(self._goals)
         self._position = 0
         self._size = 0
 
@@ -90,24 +84,13 @@ class ReplayBuffer:
         rewards: NDArray[Any],
         next_observations: NDArray[Any],
         terminals: NDArray[Any],
-        goals: NDArray[Any] | None = None,
     ) -> NDArray[np.int64]:
-        """Append ``N`` transitions; returns the slots they were written to, ``(N,)`` (oldest first).
-
-        ``goals`` is ``(N, *goal_shape)`` and required exactly when the buffer was built with a ``goal_shape``.
-        """
+        """Append ``N`` transitions; returns the slots they were written to, ``(N,)`` (oldest first)."""
         n = len(rewards)
         _rows("observations", observations, n, self.obs_shape)
         _rows("next_observations", next_observations, n, self.obs_shape)
         _rows("actions", actions, n, self.action_shape)
         _rows("terminals", terminals, n, ())
-        if (goals is None) != (self._goals is None):
-            raise InputError(
-                "goals must be given exactly when the buffer has a goal_shape "
-                f"(buffer goal_shape={self.goal_shape}, goals {'missing' if goals is None else 'given'})"
-            )
-        if goals is not None and self.goal_shape is not None:
-            _rows("goals", goals, n, self.goal_shape)
         # Only the newest `capacity` rows survive a batch larger than the buffer.
         skip = max(0, n - self.capacity)
         slots = (self._position + np.arange(skip, n, dtype=np.int64)) % self.capacity
@@ -116,28 +99,18 @@ class ReplayBuffer:
         self._actions[slots] = actions[skip:]
         self._rewards[slots] = rewards[skip:]
         self._terminals[slots] = terminals[skip:]
-        if goals is not None and self._goals is not None:
-            self._goals[slots] = goals[skip:]
         self._position = (self._position + n) % self.capacity
         self._size = min(self.capacity, self._size + n)
         return slots
 
     def add_trajectory(self, trajectory: Trajectory) -> NDArray[np.int64]:
-        """Append every transition of ``trajectory`` (its goal repeated on each row); returns the slots."""
-        if (trajectory.goal is None) != (self._goals is None):
-            raise InputError(
-                f"trajectory goal and buffer goal_shape {self.goal_shape} disagree: both or neither must have goals"
-            )
-        goals = None
-        if trajectory.goal is not None:
-            goals = np.broadcast_to(trajectory.goal, (len(trajectory), *trajectory.goal.shape))
+        """Append every transition of ``trajectory``; returns the slots."""
         return self.add_batch(
             trajectory.observations,
             trajectory.actions,
             trajectory.rewards,
             trajectory.next_observations,
             trajectory.terminals,
-            goals,
         )
 
     def gather(self, indices: NDArray[np.int64], device: torch.device | str = "cpu") -> Batch:
@@ -146,14 +119,12 @@ class ReplayBuffer:
         obs, actions, rewards, next_obs, terminals = (
             torch.index_select(v, 0, rows).to(device) for v in self._views
         )
-        goals = None if self._goals_view is None else torch.index_select(self._goals_view, 0, rows).to(device)
         return Batch(
             observations=obs,
             actions=actions,
             rewards=rewards,
             next_observations=next_obs,
             terminals=terminals,
-            goals=goals,
             indices=indices,
         )
 
@@ -166,7 +137,7 @@ class ReplayBuffer:
     def state_dict(self) -> dict[str, Any]:
         """Copies of the filled rows plus the write position: enough to continue exactly."""
         n = self._size
-        state: dict[str, Any] = {
+        return {
             "capacity": self.capacity,
             "position": self._position,
             "size": n,
@@ -176,16 +147,11 @@ class ReplayBuffer:
             "rewards": self._rewards[:n].copy(),
             "terminals": self._terminals[:n].copy(),
         }
-        if self._goals is not None:
-            state["goals"] = self._goals[:n].copy()
-        return state
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
         """Restore what :meth:`state_dict` returned (the buffer must have the same capacity and shapes)."""
         if int(state["capacity"]) != self.capacity:
             raise InputError(f"replay state has capacity {state['capacity']}, this buffer {self.capacity}")
-        if ("goals" in state) != (self._goals is not None):
-            raise InputError("replay state and buffer disagree on whether transitions carry goals")
         n = int(state["size"])
         pairs = [
             ("observations", self._obs),
@@ -194,8 +160,6 @@ class ReplayBuffer:
             ("rewards", self._rewards),
             ("terminals", self._terminals),
         ]
-        if self._goals is not None:
-            pairs.append(("goals", self._goals))
         for key, array in pairs:
             value = np.asarray(state[key])
             if value.shape != (n, *array.shape[1:]) or value.dtype != array.dtype:

@@ -1,4 +1,4 @@
-"""TD3 (Fujimoto et al., 2018) for vector observations, optionally goal-conditioned (a UVFA on ``s ⊕ g``).
+"""TD3 (Fujimoto et al., 2018) for vector observations.
 
 Two implementations of the same update, chosen by ``TD3Config.implementation``:
 
@@ -122,24 +122,25 @@ class _Passes:
 
     @classmethod
     def build(cls, agent: TD3, batch: int) -> _Passes:
-        state_dim = agent.obs_dim + agent.goal_dim
         critic_targets = MLPPass(agent.critic_target.heads, batch)
         first_critic = MLPPass(agent.critic.heads, batch, members=1)
         return cls(
             critic_targets=critic_targets,
-            actor_target=MLPPass(agent.actor_target.body, batch, inputs=critic_targets.inputs[:, :state_dim]),
+            actor_target=MLPPass(
+                agent.actor_target.body, batch, inputs=critic_targets.inputs[:, : agent.obs_dim]
+            ),
             critics=MLPPass(agent.critic.heads, batch),
             first_critic=first_critic,
-            actor=MLPPass(agent.actor.body, batch, inputs=first_critic.inputs[:, :state_dim]),
+            actor=MLPPass(agent.actor.body, batch, inputs=first_critic.inputs[:, : agent.obs_dim]),
             d_actor_loss=torch.full((1, batch, 1), -1.0 / batch, device=agent.device),
             noise=torch.empty(batch, agent.act_dim, device=agent.device),
         )
 
 
 class TD3:
-    """Twin-delayed DDPG agent with ``obs_dim``-D observations (plus ``goal_dim``-D goals) and ``act_dim``-D actions.
+    """Twin-delayed DDPG agent with ``obs_dim``-D observations and ``act_dim``-D actions.
 
-    ``actor`` is usable directly as a policy for the IVF: ``actor(obs (B, obs_dim), goals (B, goal_dim) | None)``.
+    ``actor`` is usable directly as a policy for the IVF: ``actor(obs (B, obs_dim)) -> actions (B, act_dim)``.
     """
 
     def __init__(
@@ -148,26 +149,17 @@ class TD3:
         act_dim: int,
         cfg: TD3Config | None = None,
         seed: int = 0,
-        goal_dim: int = 0,
         device: torch.device | str = "cpu",
     ) -> None:
-        if obs_dim < 1 or act_dim < 1 or goal_dim < 0:
-            raise InputError(
-                f"need obs_dim >= 1, act_dim >= 1, goal_dim >= 0; got {obs_dim}, {act_dim}, {goal_dim}"
-            )
+        if obs_dim < 1 or act_dim < 1:
+            raise InputError(f"need obs_dim >= 1 and act_dim >= 1; got {obs_dim}, {act_dim}")
         self.cfg = cfg or TD3Config()
         self.obs_dim = obs_dim
         self.act_dim = act_dim
-        self.goal_dim = goal_dim
         self.device = torch.device(device)
-        goal_shape = (goal_dim,) if goal_dim else None
         with seeded_torch(seed):
-            self.actor = Actor(
-                FlattenEncoder((obs_dim,), goal_shape), act_dim, self.cfg.hidden, self.cfg.max_action
-            )
-            self.critic = CriticEnsemble(
-                FlattenEncoder((obs_dim,), goal_shape), act_dim, self.cfg.hidden, n_critics=2
-            )
+            self.actor = Actor(FlattenEncoder((obs_dim,)), act_dim, self.cfg.hidden, self.cfg.max_action)
+            self.critic = CriticEnsemble(FlattenEncoder((obs_dim,)), act_dim, self.cfg.hidden, n_critics=2)
         self.actor.to(self.device)
         self.critic.to(self.device)
         self.actor_target = copy.deepcopy(self.actor).requires_grad_(False)
@@ -197,33 +189,18 @@ class TD3:
 
     def make_replay(self) -> ReplayBuffer:
         """An empty replay buffer with this agent's shapes and ``cfg.buffer_size``."""
-        return ReplayBuffer(
-            self.cfg.buffer_size,
-            (self.obs_dim,),
-            (self.act_dim,),
-            goal_shape=(self.goal_dim,) if self.goal_dim else None,
-        )
+        return ReplayBuffer(self.cfg.buffer_size, (self.obs_dim,), (self.act_dim,))
 
-    def act(
-        self,
-        obs: NDArray[Any],
-        explore: bool,
-        rng: np.random.Generator,
-        goal: NDArray[Any] | None = None,
-    ) -> NDArray[np.float32]:
+    def act(self, obs: NDArray[Any], explore: bool, rng: np.random.Generator) -> NDArray[np.float32]:
         """Action(s) for ``obs`` ``(obs_dim,)`` or ``(N, obs_dim)``; with ``explore`` Gaussian noise is added."""
         single = np.ndim(obs) == 1
         obs_t = torch.as_tensor(np.atleast_2d(obs), dtype=torch.float32, device=self.device)
-        goal_t = None
-        if goal is not None:
-            goal_t = torch.as_tensor(np.atleast_2d(goal), dtype=torch.float32, device=self.device)
-            goal_t = goal_t.expand(obs_t.shape[0], -1)
         n = obs_t.shape[0]
         # The training loop calls this once per env step; a cached pass skips the module's per-call allocations.
         policy = self._act_passes.get(n)
         if policy is None:
             policy = self._act_passes[n] = MLPPass(self.actor.body, n)
-        policy.load(obs_t, goal_t)
+        policy.load(obs_t)
         m = self.cfg.max_action
         action = torch.tanh(policy.forward()[0]).mul_(m).cpu().numpy()
         if explore:
@@ -242,22 +219,22 @@ class TD3:
         cfg = self.cfg
         m = cfg.max_action
         self.n_updates += 1
-        obs, goals, actions = batch.observations, batch.goals, batch.actions
+        obs, actions = batch.observations, batch.actions
         with torch.no_grad():
             noise = torch.randn(actions.shape, generator=self._noise, device=self.device) * (
                 cfg.policy_noise * m
             )
             noise = noise.clamp(-cfg.noise_clip * m, cfg.noise_clip * m)
-            next_actions = (self.actor_target(batch.next_observations, goals) + noise).clamp(-m, m)
-            next_q = self.critic_target(batch.next_observations, next_actions, goals).amin(dim=0)[:, 0]
+            next_actions = (self.actor_target(batch.next_observations) + noise).clamp(-m, m)
+            next_q = self.critic_target(batch.next_observations, next_actions).amin(dim=0)[:, 0]
             target = batch.rewards + cfg.gamma * (1.0 - batch.terminals) * next_q
         # Both critics regress on the same target: the loss is the sum of their mean squared errors.
-        q = self.critic(obs, actions, goals)[:, :, 0]
+        q = self.critic(obs, actions)[:, :, 0]
         critic_loss = (q - target).square().mean(dim=1).sum()
         self._step(critic_loss, self.critic, self.critic_optimizer)
         metrics = {"critic_loss": float(critic_loss.detach())}
         if self.n_updates % cfg.policy_delay == 0:
-            actor_loss = -self.critic(obs, self.actor(obs, goals), goals)[0].mean()
+            actor_loss = -self.critic(obs, self.actor(obs))[0].mean()
             self._step(actor_loss, self.actor, self.actor_optimizer)
             metrics["actor_loss"] = float(actor_loss.detach())
             with torch.no_grad():
@@ -284,7 +261,7 @@ class TD3:
             noise = passes.noise.normal_(0.0, cfg.policy_noise * m, generator=self._noise)
             noise.clamp_(-cfg.noise_clip * m, cfg.noise_clip * m)
             targets = passes.critic_targets
-            targets.load(batch.next_observations, batch.goals)
+            targets.load(batch.next_observations)
             next_actions = targets.inputs[:, -self.act_dim :]
             torch.add(noise, passes.actor_target.forward()[0].tanh_(), alpha=m, out=next_actions).clamp_(
                 -m, m
@@ -293,7 +270,7 @@ class TD3:
             target = torch.addcmul(
                 batch.rewards.reshape(n, 1), 1.0 - batch.terminals.reshape(n, 1), next_q, value=cfg.gamma
             )
-            passes.critics.load(batch.observations, batch.goals, batch.actions)
+            passes.critics.load(batch.observations, batch.actions)
             # Loss: the sum over critics of the mean squared TD error, Σ error² / B; its gradient is 2·error / B.
             error = passes.critics.forward().sub_(target)  # (2, B, 1)
             flat_error = error.view(-1)
@@ -309,7 +286,7 @@ class TD3:
         """Ascend ``mean Q₁(s, π(s))``: only the actor's weights get gradients, the critic gives an input gradient."""
         m = self.cfg.max_action
         critic = passes.first_critic
-        critic.load(batch.observations, batch.goals)
+        critic.load(batch.observations)
         squashed = passes.actor.forward()[0].tanh_()
         torch.mul(squashed, m, out=critic.inputs[:, -self.act_dim :])
         actor_loss = -float(critic.forward().mean())

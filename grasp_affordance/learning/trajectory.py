@@ -30,8 +30,6 @@ class Trajectory:
     """True where ``s_{t+1}`` is terminal for bootstrapping (success, or a failure that ends the task)."""
     successes: NDArray[np.bool_]
     """The initiation cumulant ``c(s_{t+1})``: true where the option's subgoal holds at ``s_{t+1}``."""
-    goal: NDArray[np.float32] | None = None
-    """The option's subgoal for goal-conditioned skills, shape ``(G,)``; ``None`` otherwise."""
     start_index: int = -1
     """Index of the start state in the runner's start set (``-1`` when not from a start set)."""
 

@@ -39,6 +39,22 @@ LOCK_FILE = ".lock"
 """Held (``flock``) by the process that trains the run; holds its pid."""
 
 
+RETIRED_SETTINGS: Mapping[str, Any] = {"goal_as_channels": False}
+"""Settings removed from the package (by their last key) with the value every stored run holds, under which the run
+ran as the package runs now. :meth:`RunDir.config` drops them, so run directories written before keep loading and
+resuming (``config_from_dict`` rejects unknown keys, resuming compares every key). ``goal_as_channels`` was the
+encoder's goal-image option, which left with the learners' goal conditioning; no run ever set it."""
+
+
+def _without_retired(config: Mapping[str, Any]) -> dict[str, Any]:
+    # A retired key with another value stays, so loading it fails as any unknown setting does.
+    return {
+        key: _without_retired(value) if isinstance(value, Mapping) else value
+        for key, value in config.items()
+        if not (key in RETIRED_SETTINGS and value == RETIRED_SETTINGS[key])
+    }
+
+
 def _dump(obj: Mapping[str, Any]) -> str:
     return json.dumps(obj, indent=2, sort_keys=True, allow_nan=True) + "\n"
 
@@ -170,9 +186,8 @@ class RunDir:
         return str(self._record().get("runner", ""))
 
     def config(self) -> dict[str, Any]:
-        """The stored configuration as a (nested) dict."""
-        config: dict[str, Any] = self._record()["config"]
-        return config
+        """The stored configuration as a (nested) dict, without :data:`RETIRED_SETTINGS`."""
+        return _without_retired(self._record()["config"])
 
     def differences(
         self, config: Mapping[str, Any], ignore: Iterable[str] = (), defaults: Mapping[str, Any] | None = None
@@ -226,6 +241,7 @@ __all__ = [
     "EVAL_FILE",
     "FORMAT_VERSION",
     "METRICS_FILE",
+    "RETIRED_SETTINGS",
     "SUMMARY_FILE",
     "RunDir",
     "find_runs",

@@ -126,8 +126,6 @@ class WorkerUpdates:
     def __init__(
         self, agent: TD3, rng: np.random.Generator, seed: int, worker: WorkerProcess, threads: int
     ) -> None:
-        if agent.goal_dim:
-            raise InputError("worker updates serve vector observations without goals")
         self.agent = agent
         self.worker = worker
         if not worker.configured:

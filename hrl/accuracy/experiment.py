@@ -33,7 +33,7 @@ class OptionPolicy(Protocol):
     def act(self, inputs: NDArray[Any]) -> NDArray[np.int64]:
         """Actions ``(B,)`` for goal-stacked inputs, as the policy acts while training."""
 
-    def greedy(self, inputs: Tensor, goals: Tensor | None = None) -> Tensor:
+    def greedy(self, inputs: Tensor) -> Tensor:
         """The policy the IVF evaluates, on tensors."""
 
     def observe(self, trajectory: Trajectory) -> None:

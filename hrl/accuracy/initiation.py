@@ -52,18 +52,14 @@ class OptionIVF:
         """Nothing: the runner updates the shared IVF once per sweep."""
         return {}
 
-    def probability(self, states: NDArray[Any], goals: NDArray[Any] | None = None) -> NDArray[np.float64]:
-        return self.ivf.probability(states, goals)
+    def probability(self, states: NDArray[Any]) -> NDArray[np.float64]:
+        return self.ivf.probability(states)
 
-    def scores(
-        self, states: NDArray[Any], goals: NDArray[Any] | None = None, starts: NDArray[np.int64] | None = None
-    ) -> NDArray[np.float64]:
-        return self.ivf.scores(states, goals, starts)
+    def scores(self, states: NDArray[Any], starts: NDArray[np.int64] | None = None) -> NDArray[np.float64]:
+        return self.ivf.scores(states, starts)
 
-    def decide(
-        self, states: NDArray[Any], goals: NDArray[Any] | None = None, starts: NDArray[np.int64] | None = None
-    ) -> NDArray[np.bool_]:
-        return self.ivf.decide(states, goals, starts)
+    def decide(self, states: NDArray[Any], starts: NDArray[np.int64] | None = None) -> NDArray[np.bool_]:
+        return self.ivf.decide(states, starts)
 
     def state_dict(self) -> dict[str, Any]:
         return {}

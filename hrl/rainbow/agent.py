@@ -155,9 +155,8 @@ class Rainbow:
             q = self._q(self.online, as_tensor(np.asarray(states), self.device))
         return q.argmax(dim=1).cpu().numpy().astype(np.int64)
 
-    def greedy(self, states: Tensor, goals: Tensor | None = None) -> Tensor:
-        """Noise-free greedy actions ``(B,)`` on tensors (the policy the IVF evaluates; ``goals`` unused, they
-        are part of the input)."""
+    def greedy(self, states: Tensor) -> Tensor:
+        """Noise-free greedy actions ``(B,)`` on goal-stacked tensors (the policy the IVF evaluates)."""
         self.online.eval()
         try:
             with torch.no_grad():
