@@ -469,10 +469,8 @@ def test_runs_written_with_the_retired_goal_as_channels_load_and_resume(tmp_path
 
     config = TrainConfig(task="slide")
     data = config_to_dict(config)
-    for part in ("classifier", "ivf"):
-        data["initiation"][part]["encoder"]["goal_as_channels"] = (
-            False  # what every run wrote before goals went
-        )
+    for part in ("classifier", "ivf"):  # as every run wrote it before goal conditioning went
+        data["initiation"][part]["encoder"]["goal_as_channels"] = False
     RunDir.create(tmp_path / "old", "manipulation", data)
     assert stored_config(tmp_path / "old") == config
     open_run(tmp_path / "old", config, resume=True)
