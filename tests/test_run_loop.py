@@ -134,3 +134,14 @@ def test_an_interrupt_after_an_episode_saves_that_episode() -> None:
     with pytest.raises(KeyboardInterrupt):
         run_episodes(0, 10, lambda n: None, saved.append, checkpoint_every=5, after=after)
     assert saved == [2]
+
+
+def test_a_signal_during_the_last_episode_still_ends_the_run_normally() -> None:
+    saved: list[int] = []
+
+    def episode(n: int) -> None:
+        if n == 3:
+            os.kill(os.getpid(), signal.SIGTERM)
+
+    assert run_episodes(0, 3, episode, saved.append, checkpoint_every=5) == 3
+    assert saved == [3]

@@ -16,7 +16,7 @@ import numpy as np
 import pytest
 import rerun as rr
 import rerun_cli
-from rerun.chunk import RrdReader
+from rrd_reading import rrd_entities
 from test_runs import tiny_config, write_tiny_candidates
 
 import grasp_affordance.viz.recording as recording
@@ -39,13 +39,6 @@ def _free_port() -> int:
         return int(s.getsockname()[1])
 
 
-def _entities(path: Path) -> dict[str, list[rr.chunk.Chunk]]:
-    out: dict[str, list[rr.chunk.Chunk]] = {}
-    for chunk in RrdReader(path).stream():
-        out.setdefault(chunk.entity_path, []).append(chunk)
-    return out
-
-
 def _received(
     path: Path, entity: str, rows: int = 1, timeout_s: float = 20.0
 ) -> dict[str, list[rr.chunk.Chunk]]:
@@ -54,7 +47,7 @@ def _received(
     deadline = time.monotonic() + timeout_s
     while True:
         try:
-            entities = _entities(path)
+            entities = rrd_entities(path)
         except Exception:  # not there yet, or cut in the middle of a chunk
             entities = {}
         if sum(c.num_rows for c in entities.get(entity, [])) >= rows or time.monotonic() > deadline:
@@ -108,7 +101,7 @@ def test_a_tiny_run_records_joint_fingers_and_arm_to_a_file_and_a_viewer(
     result = train(config, tmp_path / "run", hooks=hook, progress=False)
     steps = sum(int(row["length"]) + 1 for row in result.run.metrics.read_rows())  # each with its first state
     for path in (rrd, received):
-        entities = _entities(rrd) if path == rrd else _received(received, "/rollout/object_joint", steps)
+        entities = rrd_entities(rrd) if path == rrd else _received(received, "/rollout/object_joint", steps)
         for scalar in ("object_joint", "fingers/left", "fingers/right", "joints/j1", "joints/j7"):
             assert _timed_rows(entities[f"/rollout/{scalar}"], "env_step") == steps, (path, scalar)
         moving = [
@@ -253,7 +246,7 @@ def test_a_set_that_cannot_rebuild_its_object_is_recorded_without_it(tmp_path: P
     assert (
         hook.object is None and hook.object_missing is not None and "records no object" in hook.object_missing
     )
-    assert "/world/scene/table_collision" not in _entities(tmp_path / "run.rrd")
+    assert "/world/scene/table_collision" not in rrd_entities(tmp_path / "run.rrd")
     with pytest.raises(InputError, match=r"\.rrd"):
         RerunHook(cs, out=tmp_path / "run.txt")
     assert sorted(p.name for p in tmp_path.iterdir()) == ["door.npz", "run.rrd"]

@@ -7,7 +7,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 import rerun as rr
-from rerun.chunk import RrdReader
+from rrd_reading import rrd_entities
 
 from grasp_affordance.cli.main import main
 from grasp_affordance.errors import InputError
@@ -34,20 +34,13 @@ def small_set(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return out
 
 
-def _chunks(path: Path) -> dict[str, list[rr.chunk.Chunk]]:
-    out: dict[str, list[rr.chunk.Chunk]] = {}
-    for chunk in RrdReader(path).stream():
-        out.setdefault(chunk.entity_path, []).append(chunk)
-    return out
-
-
 def test_view_records_scene_grasps_and_the_arm_per_start(
     small_set: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
     out = tmp_path / "lever.rrd"
     assert main(["view", str(small_set), "--out", str(out)]) == 0
     assert "6 starts, 3 grasps" in capsys.readouterr().out
-    chunks = _chunks(out)
+    chunks = rrd_entities(out)
     for geom in ("Lever_lever", "Lever_base", "table_collision"):
         assert all(c.is_static for c in chunks[f"/world/scene/{geom}"])
     assert all(c.is_static for c in chunks["/world/grasps"])
@@ -92,7 +85,7 @@ def test_view_colours_by_the_runs_learned_probability(
     out = tmp_path / "ranked.rrd"
     assert main(["view", str(small_set), "--run", str(tiny_run), "--out", str(out)]) == 0
     assert "learned initiation probability" in capsys.readouterr().out
-    assert "/world/grasps" in _chunks(out)
+    assert "/world/grasps" in rrd_entities(out)
     with pytest.raises(InputError, match="another candidate set"):
         start_probabilities(tiny_run, cs.subset([0, 1]))
 

@@ -63,8 +63,6 @@ def run_episodes(
                 if postfix:
                     bar.set_postfix(postfix, refresh=False)
                 bar.update(1)
-            if interrupt.requested:
-                raise KeyboardInterrupt
     except KeyboardInterrupt:
         if between_episodes and finished != last_saved:
             save(finished)
