@@ -4,6 +4,10 @@ Env steps are option rollouts under a uniformly random policy (batched as the ru
 are gradient steps of the shared Rainbow policy and of the IVF on replay filled with random transitions of
 the domain's input shape. Each figure is measured for about ``seconds`` of wall time on one torch thread,
 after one untimed warm-up call. Wall time: on a shared machine the figures fall with the load.
+
+The ant maze adds two env rows and no learner columns (its learners are TD3 and a continuous IVF, not
+Rainbow): ``AntMazeTask.step`` under uniformly random torques, and MuJoCo alone (``mj_step`` × frame skip on
+the same model and data), both in task steps of 0.1 s simulated time.
 """
 
 from __future__ import annotations
@@ -84,8 +88,47 @@ def _update_rates(domain: OptionDomain, seconds: float) -> tuple[float, float]:
     return _rate(rainbow_steps, seconds), _rate(ivf_steps, seconds)
 
 
-def run_benchmarks(seconds: float = 3.0, montezuma: bool = True) -> Iterator[str]:
-    """Measure and yield one line per domain and observation mode."""
+def _antmaze_rows(seconds: float) -> Iterator[str]:
+    """One line each for ``AntMazeTask.step`` and for its physics alone, in task steps/s."""
+    import mujoco
+
+    from hrl.antmaze.task import AntMazeTask
+
+    task = AntMazeTask()
+    rng = np.random.default_rng(0)
+    actions = rng.uniform(-1, 1, (500, task.action_dim))  # drawn up front: the timing is the simulator's
+    frame_skip = task.config.frame_skip
+
+    def task_steps() -> int:
+        task.reset(rng)  # a fresh episode per chunk keeps the ant near the states training sees
+        for a in actions:
+            task.step(a)
+        return len(actions)
+
+    def physics_steps() -> int:
+        task.reset(rng)
+        model, data = task.model, task.data
+        for a in actions:
+            data.ctrl[:] = a
+            mujoco.mj_step(model, data, nstep=frame_skip)
+        return len(actions)
+
+    rows = (
+        ("antmaze task", task_steps, f"AntMazeTask.step, random torques, {task.dt:g} s/step"),
+        ("antmaze physics", physics_steps, f"mj_step x {frame_skip} alone, same model"),
+    )
+    try:
+        for name, work, what in rows:
+            wall, cpu = time.perf_counter(), time.process_time()
+            steps = _rate(work, seconds)
+            share = (time.process_time() - cpu) / (time.perf_counter() - wall)
+            yield f"{name:20s} env {steps:9.0f} steps/s ({what})   cpu share {share:.2f}"
+    finally:
+        task.close()
+
+
+def run_benchmarks(seconds: float = 3.0, montezuma: bool = True, antmaze: bool = True) -> Iterator[str]:
+    """Measure and yield one line per domain and observation mode (and two for the ant maze, last)."""
     set_torch_threads(1)
     from hrl.fourrooms.domain import FourRoomsConfig, FourRoomsDomain
 
@@ -112,6 +155,8 @@ def run_benchmarks(seconds: float = 3.0, montezuma: bool = True) -> Iterator[str
             f"{name:20s} env {steps:9.0f} steps/s (random policy, batch {batch})   "
             f"rainbow {rainbow:6.1f} updates/s   ivf {ivf:6.1f} updates/s (batch 32)   cpu share {share:.2f}"
         )
+    if antmaze:
+        yield from _antmaze_rows(seconds)
 
 
 __all__ = ["run_benchmarks"]

@@ -1,4 +1,4 @@
-"""``python -m hrl``: accuracy runs, Figure 11, Montezuma start states, benchmarks.
+"""``python -m hrl``: accuracy runs, deep skill chaining, Figure 11, Montezuma start states, benchmarks.
 
 Bad input surfaces as one line on stderr and exit code 2. Heavy imports happen inside the commands.
 """
@@ -13,8 +13,9 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from grasp_affordance import __version__
-from grasp_affordance.cli.parser import OneLineParser
+from grasp_affordance.cli.parser import OneLineParser, explicit_options
 from grasp_affordance.errors import GraspAffordanceError, InputError
+from hrl.dsc_commands import add_dsc_commands
 
 if TYPE_CHECKING:
     from hrl.accuracy.config import AccuracyConfig
@@ -186,13 +187,8 @@ def accuracy_config(a: argparse.Namespace) -> AccuracyConfig:
 
 
 def _given(argv: Sequence[str]) -> set[str]:
-    """The ``accuracy`` options the command line spelled out (argparse itself cannot tell a default from a
-    value given equal to it)."""
-    bare = OneLineParser(prog="python -m hrl accuracy", add_help=False)
-    _accuracy_args(bare)
-    for action in bare._actions:
-        action.default = argparse.SUPPRESS
-    return set(vars(bare.parse_args(argv[1:])))
+    """The ``accuracy`` options the command line spelled out."""
+    return explicit_options(_accuracy_args, argv[1:])
 
 
 def resumed_config(a: argparse.Namespace, given: set[str]) -> AccuracyConfig:
@@ -318,6 +314,7 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--max-starts", type=int, default=100)
     p.add_argument("--seed", type=int, default=0)
     p.set_defaults(func=_run_starts)
+    add_dsc_commands(sub)
     p = sub.add_parser("bench", help="env steps/s and learner updates/s, symbolic and pixels, both domains")
     p.add_argument("--seconds", type=float, default=3.0, help="time per measurement")
     p.add_argument("--no-montezuma", action="store_true")
@@ -339,6 +336,8 @@ def main(argv: Sequence[str] | None = None) -> int:
     try:
         if args.command == "accuracy":
             code: int = _run_accuracy(args, _given(argv))
+        elif getattr(args, "wants_argv", False):
+            code = args.func(args, argv)
         else:
             code = args.func(args)
         return code

@@ -5,6 +5,7 @@ commands share."""
 from __future__ import annotations
 
 import argparse
+from collections.abc import Callable, Sequence
 from typing import NoReturn
 
 
@@ -25,4 +26,16 @@ def count_or_all(text: str) -> int | str:
         raise argparse.ArgumentTypeError(f"expected a number or 'all', got {text!r}") from None
 
 
-__all__ = ["OneLineParser", "count_or_all"]
+def explicit_options(
+    add_arguments: Callable[[argparse.ArgumentParser], None], argv: Sequence[str]
+) -> set[str]:
+    """The destinations of the options ``argv`` spells out, for a parser built by ``add_arguments``
+    (argparse itself cannot tell a default from a value given equal to it)."""
+    bare = OneLineParser(add_help=False)
+    add_arguments(bare)
+    for action in bare._actions:
+        action.default = argparse.SUPPRESS
+    return set(vars(bare.parse_args(argv)))
+
+
+__all__ = ["OneLineParser", "count_or_all", "explicit_options"]

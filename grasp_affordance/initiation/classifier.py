@@ -35,7 +35,7 @@ from grasp_affordance.learning.networks import (
 )
 from grasp_affordance.learning.trajectory import Trajectory
 
-ExampleStates = Literal["next_states", "start"]
+ExampleStates = Literal["next_states", "start", "start_and_tail"]
 
 StateView = Callable[[NDArray[Any]], NDArray[Any]]
 """Maps states ``(N, *obs_shape)`` to what the classifier sees (e.g. the last frame of a frame stack)."""
@@ -50,7 +50,11 @@ class ClassifierConfig:
     encoder: EncoderConfig = field(default_factory=EncoderConfig)
     """How (viewed) observations become features."""
     examples: ExampleStates = "next_states"
-    """Which states of a trajectory become examples: every ``next_states`` (authors) or only the ``start``."""
+    """Which states of a trajectory become examples: every ``next_states`` (authors' robot and accuracy code),
+    only the ``start``, or ``start_and_tail`` (deep skill chaining: a success gives ``s_0`` and its last ``tail``
+    states, a failure ``s_0`` alone, since only the start is known to have failed)."""
+    tail: int = 50
+    """``start_and_tail``: states at the end of a successful execution kept as positives (final state included)."""
     max_positive_trajectories: int = 100
     """Successful trajectories kept (oldest dropped first)."""
     max_negative_trajectories: int = 100
@@ -68,9 +72,18 @@ class ClassifierConfig:
     """``decide`` is ``probability + bonus > threshold`` (0.5 optimistic, 0.75 pessimistic)."""
 
     def __post_init__(self) -> None:
-        if self.examples not in ("next_states", "start"):
-            raise InputError(f"examples must be 'next_states' or 'start', got {self.examples!r}")
-        for name in ("max_positive_trajectories", "max_negative_trajectories", "epochs", "batch_size", "lr"):
+        if self.examples not in ("next_states", "start", "start_and_tail"):
+            raise InputError(
+                f"examples must be 'next_states', 'start' or 'start_and_tail', got {self.examples!r}"
+            )
+        for name in (
+            "tail",
+            "max_positive_trajectories",
+            "max_negative_trajectories",
+            "epochs",
+            "batch_size",
+            "lr",
+        ):
             if not getattr(self, name) > 0:
                 raise InputError(f"ClassifierConfig.{name} must be > 0, got {getattr(self, name)}")
         if not self.hidden or min(self.hidden) < 1:
@@ -130,16 +143,21 @@ class BinaryClassifier(ThresholdedLearner):
 
     def observe(self, trajectory: Trajectory) -> None:
         """Keep the trajectory's example states under its outcome."""
-        states = (
-            trajectory.next_observations
-            if self.cfg.examples == "next_states"
-            else trajectory.observations[:1]
-        )
+        states = self.example_states(trajectory)
         if states.shape[1:] != self.obs_shape:
             raise InputError(f"trajectory states have shape {states.shape[1:]}, expected {self.obs_shape}")
         (self.positives if trajectory.success else self.negatives).append(states.copy())
         if self.bonus is not None:
             self.bonus.observe(trajectory)
+
+    def example_states(self, trajectory: Trajectory) -> NDArray[Any]:
+        """The states of ``trajectory`` that become examples under ``cfg.examples``."""
+        if self.cfg.examples == "next_states":
+            return trajectory.next_observations
+        start = trajectory.observations[:1]
+        if self.cfg.examples == "start" or not trajectory.success:
+            return start
+        return np.concatenate([start, trajectory.next_observations[-self.cfg.tail :]])
 
     def _training_set(self) -> tuple[NDArray[Any], NDArray[np.bool_]]:
         """Example states and their labels."""

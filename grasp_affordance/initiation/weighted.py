@@ -6,6 +6,7 @@ It is the binary classifier with every example weighted by how much the current 
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from typing import Any
 
@@ -48,7 +49,8 @@ class WeightedClassifier(BinaryClassifier):
     kept examples from it and refits. With ``owns_ivf=False`` the IVF is shared (e.g. one IVF for
     all options) and trained, saved and restored by its owner instead. ``weight_bonus`` (e.g. competence
     progress) is added to ``V`` before the weights are computed, clipped to ``[0, 1]``; ``bonus`` is added to the
-    decision score as for the binary one.
+    decision score as for the binary one. ``values`` replaces ``ivf.value`` as the source of ``V`` at the
+    example states, e.g. a goal-conditioned IVF read at one goal (deep skill chaining).
     """
 
     def __init__(
@@ -64,6 +66,7 @@ class WeightedClassifier(BinaryClassifier):
         view: StateView | None = None,
         device: torch.device | str = "cpu",
         owns_ivf: bool = True,
+        values: Callable[[NDArray[Any]], NDArray[np.float64]] | None = None,
     ) -> None:
         super().__init__(obs_shape, cfg, seed, bonus=bonus, view=view, device=device)
         self.ivf = ivf
@@ -72,6 +75,8 @@ class WeightedClassifier(BinaryClassifier):
         """True when this learner trains the IVF on its trajectories and keeps its state."""
         self.weighted = weighted or WeightedConfig()
         self.weight_bonus = weight_bonus
+        self.values = values or ivf.value
+        """``V`` at example states ``(N, *obs_shape) -> (N,)``."""
 
     def observe(self, trajectory: Trajectory) -> None:
         if self.owns_ivf:
@@ -80,7 +85,7 @@ class WeightedClassifier(BinaryClassifier):
 
     def example_weights(self, states: NDArray[Any], labels: NDArray[np.bool_]) -> NDArray[np.float64]:
         """Eq. 1 weights from the current IVF (plus ``weight_bonus``) at each example state."""
-        v = self.ivf.value(states)
+        v = self.values(states)
         if self.weight_bonus is not None:
             v = v + self.weight_bonus(states)
         return eq1_weights(labels, np.clip(v, 0.0, 1.0), self.weighted.improvement_prior)

@@ -11,9 +11,7 @@
 
 from __future__ import annotations
 
-import contextlib
 import os
-import resource
 from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
@@ -21,14 +19,13 @@ from typing import Any
 import numpy as np
 
 from grasp_affordance.atomic import atomic_path
-from grasp_affordance.errors import InputError
 from grasp_affordance.learning.networks import set_torch_threads
 from grasp_affordance.runs.checkpoint import latest_checkpoint, load_checkpoint, save_checkpoint
-from grasp_affordance.runs.config import config_from_dict, config_to_dict
 from grasp_affordance.runs.loop import run_episodes
 from grasp_affordance.runs.rundir import RunDir
 from hrl.accuracy.config import AccuracyConfig
 from hrl.accuracy.experiment import AccuracyExperiment
+from hrl.run_dir import held_run, load_run_config, max_rss_gib
 
 RUNNER = "hrl-accuracy"
 """The ``runner`` name in ``config.json``."""
@@ -51,35 +48,9 @@ def list_snapshots(run: RunDir) -> list[tuple[int, Path]]:
     return sorted((int(p.stem.split("_")[1]), p) for p in folder.glob("ep_*.npz"))
 
 
-def max_rss_gib() -> float:
-    """Peak resident memory of this process so far [GiB] (Linux reports ``ru_maxrss`` in KiB)."""
-    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / float(1 << 20)
-
-
 def load_config(run: RunDir) -> AccuracyConfig:
     """The ``AccuracyConfig`` a run directory was written with."""
-    if run.runner != RUNNER:
-        raise InputError(f"{str(run.path)!r} was written by runner {run.runner!r}, not {RUNNER!r}")
-    return config_from_dict(AccuracyConfig, run.config())
-
-
-def _open(cfg: AccuracyConfig, out: Path, resume: bool) -> RunDir:
-    if not (resume and (out / "config.json").is_file()):
-        return RunDir.create(out, RUNNER, config_to_dict(cfg))
-    run = RunDir.open(out)
-    stored = load_config(run)
-    diff = run.differences(config_to_dict(cfg), ignore=("episodes",))
-    if diff:
-        raise InputError(f"--resume with settings that differ from the stored run: {', '.join(diff)}")
-    latest = latest_checkpoint(run.checkpoints)
-    if latest is not None and cfg.episodes < latest[0]:
-        raise InputError(
-            f"the run has done {latest[0]} episodes (its last checkpoint); episodes must be at least that, "
-            f"got {cfg.episodes}"
-        )
-    if cfg.episodes != stored.episodes:
-        run.write_config(RUNNER, config_to_dict(cfg))
-    return run
+    return load_run_config(run, RUNNER, AccuracyConfig)
 
 
 def _summary(run: RunDir, cfg: AccuracyConfig) -> dict[str, Any]:
@@ -109,15 +80,7 @@ def run_accuracy(
     set_torch_threads(cfg.torch_threads)
     # Built first: a budget the buffers cannot fit is an InputError before anything is written.
     experiment = AccuracyExperiment(cfg)
-    out = Path(out)
-    with contextlib.ExitStack() as held:
-        # The run is held (RunDir.lock) before anything in it changes, so a second process is refused.
-        existing = resume and (out / "config.json").is_file()
-        if existing:
-            held.enter_context(RunDir.open(out).lock())
-        run = _open(cfg, out, resume)
-        if not existing:
-            held.enter_context(run.lock())
+    with held_run(cfg, Path(out), resume, RUNNER) as run:
         return _run(experiment, run, cfg, resume, log, progress)
 
 

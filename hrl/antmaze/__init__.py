@@ -1,0 +1,33 @@
+"""AntMaze medium for Robust DSC with the IVF: the maze as data, and goal-reaching tasks (the gymnasium-robotics
+ant set up like the authors' D4RL env, and a numpy point mass). Importing it is cheap: MuJoCo and
+gymnasium-robotics are loaded only when an :class:`AntMazeTask` is built."""
+
+from hrl.antmaze.maze import MEDIUM_CELL_M, MEDIUM_MAP, TINY_CELL_M, TINY_MAP, MazeLayout
+from hrl.antmaze.task import (
+    ANT_ACTION_DIM,
+    ANT_ENV_ID,
+    ANT_STATE_DIM,
+    AntMazeConfig,
+    AntMazeTask,
+    GoalTask,
+    PointMazeConfig,
+    PointMazeTask,
+    state_xy,
+)
+
+__all__ = [
+    "ANT_ACTION_DIM",
+    "ANT_ENV_ID",
+    "ANT_STATE_DIM",
+    "MEDIUM_CELL_M",
+    "MEDIUM_MAP",
+    "TINY_CELL_M",
+    "TINY_MAP",
+    "AntMazeConfig",
+    "AntMazeTask",
+    "GoalTask",
+    "MazeLayout",
+    "PointMazeConfig",
+    "PointMazeTask",
+    "state_xy",
+]

@@ -1,0 +1,334 @@
+"""The skill chain of robust deep skill chaining: options, the shared goal-conditioned policy and IVF, the
+policy over options and the rule that grows the chain.
+
+Everything here works on states ``(N, D)`` whose first two dimensions are the agent's xy [m] and on goals,
+which are xy points ``(2,)``. Goal-conditioned networks see ``s ⊕ g`` ``(D + 2,)``. The env loop that executes
+options lives in :mod:`hrl.dsc.episode`.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import torch
+from numpy.typing import NDArray
+
+from grasp_affordance.initiation import (
+    ActionSpec,
+    BinaryClassifier,
+    InitiationValueFunction,
+    WeightedClassifier,
+    WeightedConfig,
+)
+from grasp_affordance.learning import TD3, Trajectory, as_tensor
+from hrl.dsc.config import DSCConfig
+from hrl.dsc.option import GLOBAL, Option
+
+CANDIDATE_FACTOR = 4
+"""Parent positives screened per subgoal kept: the parent's pessimistic test on them is the costly part."""
+
+
+def with_goal(states: NDArray[Any], goal_xy: NDArray[Any]) -> NDArray[np.float32]:
+    """``s ⊕ g`` for states ``(N, D)`` and one goal ``(2,)`` or goals ``(N, 2)``, as float32 ``(N, D + 2)``."""
+    states = np.atleast_2d(states)
+    goals = np.broadcast_to(np.asarray(goal_xy, dtype=np.float32), (len(states), 2))
+    return np.concatenate([states, goals], axis=1).astype(np.float32, copy=False)
+
+
+def near(states: NDArray[Any], goal_xy: NDArray[Any], tolerance_m: float) -> NDArray[np.bool_]:
+    """True where the xy of ``states`` ``(N, D)`` is within ``tolerance_m`` of ``goal_xy`` ``(2,)`` or ``(N, 2)``."""
+    xy = np.atleast_2d(states)[:, :2]
+    return np.asarray(np.linalg.norm(xy - np.asarray(goal_xy), axis=-1) < tolerance_m)
+
+
+class SkillChain:
+    """The agent: a chain of options grown backwards from the task goal, one UVFA TD3 that every option
+    follows towards its subgoal, and (for ``ivf`` and ``weighted``) one goal-conditioned IVF of that policy.
+
+    Option ``0`` is the goal option; option ``k > 0`` ends where option ``parent`` is confidently
+    executable (its pessimistic region). A global option, executable everywhere, covers states no option
+    admits.
+    """
+
+    def __init__(
+        self, cfg: DSCConfig, state_dim: int, action_dim: int, goal_xy: NDArray[Any], seed: int
+    ) -> None:
+        self.cfg = cfg
+        self.state_dim = state_dim
+        self.goal_xy = np.asarray(goal_xy, dtype=np.float64)
+        """The task goal (xy) [m]."""
+        self.rng = np.random.default_rng(seed)
+        self.td3 = TD3(state_dim + 2, action_dim, cfg.td3, seed=seed)
+        self.replay = self.td3.make_replay()
+        self.ivf: InitiationValueFunction | None = None
+        if cfg.initiation in ("ivf", "weighted"):
+            self.ivf = InitiationValueFunction(
+                (state_dim + 2,), ActionSpec(action_dim), self.td3.actor, cfg.ivf, seed=seed + 1
+            )
+        self.options: list[Option] = []
+        self.global_option = Option(GLOBAL, None, None, 0, cfg.classifier.max_positive_trajectories)
+        self._subgoal_cache: dict[int, NDArray[np.float64]] = {}
+        self.add_option()
+
+    # -- building ---------------------------------------------------------------------------------------
+
+    def add_option(self) -> Option:
+        """Append a new option whose parent is the last option of the chain (none for the goal option)."""
+        index = len(self.options)
+        parent = index - 1 if index else None
+        option = Option(
+            index,
+            parent,
+            self._classifier(index),
+            self.cfg.gestation,
+            self.cfg.classifier.max_positive_trajectories,
+        )
+        self.options.append(option)
+        self.changed()
+        return option
+
+    def _classifier(self, index: int) -> BinaryClassifier | None:
+        seed = int(self.rng.integers(2**31))
+        if self.cfg.initiation == "binary":
+            return BinaryClassifier((self.state_dim,), self.cfg.classifier, seed)
+        if self.cfg.initiation == "weighted":
+            assert self.ivf is not None
+            ivf = self.ivf
+
+            def values(states: NDArray[Any]) -> NDArray[np.float64]:
+                goal = self.options[index].weight_goal
+                return ivf.value(with_goal(states, self.goal_xy if goal is None else goal))
+
+            return WeightedClassifier(
+                (self.state_dim,),
+                ivf,
+                self.cfg.classifier,
+                WeightedConfig(improvement_prior=self.cfg.improvement_prior),
+                seed,
+                owns_ivf=False,
+                values=values,
+            )
+        return None
+
+    def changed(self) -> None:
+        """Forget cached subgoal sets (after anything that moves an option's region)."""
+        self._subgoal_cache.clear()
+
+    # -- regions ------------------------------------------------------------------------------------------
+
+    def probability(self, option: Option, states: NDArray[Any]) -> NDArray[np.float64]:
+        """The option's learned initiation probability at ``states`` ``(N, D) -> (N,)``, ignoring gestation.
+
+        Classifiers give their output; the IVF initiation is ``max_g V(s, g)`` over the option's subgoals.
+        """
+        states = np.atleast_2d(states)
+        if option.index == GLOBAL:
+            return np.ones(len(states))
+        if option.classifier is not None:
+            return option.classifier.probability(states)
+        assert self.ivf is not None
+        goals = self.subgoals(option)
+        if not len(goals):
+            return np.zeros(len(states))
+        n, k = len(states), len(goals)
+        pairs = with_goal(np.repeat(states, k, axis=0), np.tile(goals, (n, 1)))
+        return self.ivf.value(pairs).reshape(n, k).max(axis=1)
+
+    def initiation(self, option: Option, states: NDArray[Any]) -> NDArray[np.bool_]:
+        """Whether the option may start at ``states`` (everywhere while it gestates)."""
+        states = np.atleast_2d(states)
+        if option.index == GLOBAL or option.gestating:
+            return np.ones(len(states), dtype=bool)
+        return self.probability(option, states) > self.cfg.optimistic_threshold
+
+    def pessimistic(self, option: Option, states: NDArray[Any]) -> NDArray[np.bool_]:
+        """Where the option is confidently executable: its children's subgoal region (everywhere while it
+        gestates)."""
+        states = np.atleast_2d(states)
+        if option.gestating:
+            return np.ones(len(states), dtype=bool)
+        return self.probability(option, states) > self.cfg.pessimistic_threshold
+
+    def in_region(self, option: Option, states: NDArray[Any]) -> NDArray[np.bool_]:
+        """The option's termination test: the task goal for the goal option, the parent's pessimistic region
+        for the others."""
+        if option.parent is None:
+            return near(states, self.goal_xy, self.cfg.tolerance_m)
+        return self.pessimistic(self.options[option.parent], states)
+
+    def subgoals(self, option: Option) -> NDArray[np.float64]:
+        """Candidate subgoals (xy) of the option, ``(K, 2)``: the task goal for the goal option, else up to
+        ``max_subgoals`` of the parent's positive states that lie in the parent's pessimistic region."""
+        if option.parent is None:
+            return self.goal_xy[None]
+        cached = self._subgoal_cache.get(option.index)
+        if cached is not None:
+            return cached
+        parent = self.options[option.parent]
+        positives = parent.positive_states()
+        limit = CANDIDATE_FACTOR * self.cfg.max_subgoals
+        if len(positives) > limit:
+            positives = positives[self.rng.choice(len(positives), limit, replace=False)]
+        if len(positives):
+            positives = positives[self.pessimistic(parent, positives)][: self.cfg.max_subgoals]
+        goals = np.asarray(positives[:, :2] if len(positives) else np.zeros((0, 2)), dtype=np.float64)
+        self._subgoal_cache[option.index] = goals
+        return goals
+
+    # -- choosing ---------------------------------------------------------------------------------------
+
+    def choose(self, state: NDArray[Any]) -> Option:
+        """The policy over options: the first option, in creation order, that may start at ``state`` and is
+        not already in its subgoal region; else the global option."""
+        for option in self.options:
+            if self.initiation(option, state)[0] and not self.in_region(option, state)[0]:
+                return option
+        return self.global_option
+
+    def reachability(self, state: NDArray[Any], goals: NDArray[Any]) -> NDArray[np.float64]:
+        """How reachable each goal ``(K, 2)`` is from ``state``: the IVF's ``V(s, g)`` if there is one, else the
+        UVFA's value ``min_k Q_k(s ⊕ g, π(s ⊕ g))``."""
+        pairs = with_goal(np.repeat(np.atleast_2d(state), len(goals), axis=0), goals)
+        if self.ivf is not None:
+            return self.ivf.value(pairs)
+        with torch.no_grad():
+            obs = as_tensor(pairs)
+            q = self.td3.critic(obs, self.td3.actor(obs)).amin(dim=0)[:, 0]
+        return q.numpy().astype(np.float64)
+
+    def goal_for(self, option: Option, state: NDArray[Any]) -> NDArray[np.float64]:
+        """The subgoal (xy) an execution of ``option`` from ``state`` pursues."""
+        if option.index == GLOBAL:
+            return self._global_goal(state)
+        goals = self.subgoals(option)
+        if not len(goals):
+            return self.goal_xy.copy()
+        if len(goals) == 1:
+            return goals[0].copy()
+        value = self.reachability(state, goals)
+        if self.cfg.goal_sampling == "argmax":
+            return goals[int(np.argmax(value))].copy()
+        weight = value - min(0.0, float(value.min())) + 1e-6
+        return goals[int(self.rng.choice(len(goals), p=weight / weight.sum()))].copy()
+
+    def _global_goal(self, state: NDArray[Any]) -> NDArray[np.float64]:
+        """A positive state of the nearest mature option, inside its pessimistic region (else the task goal).
+
+        Nearness is the median xy distance from ``state`` to those positives."""
+        xy = np.atleast_2d(state)[0, :2]
+        best: tuple[float, NDArray[np.float64]] | None = None
+        for option in self.options:
+            if option.gestating:
+                continue
+            positives = option.positive_states()
+            if not len(positives):
+                continue
+            limit = CANDIDATE_FACTOR * self.cfg.max_subgoals
+            if len(positives) > limit:
+                positives = positives[self.rng.choice(len(positives), limit, replace=False)]
+            inside = positives[self.pessimistic(option, positives)]
+            if not len(inside):
+                continue
+            distance = float(np.median(np.linalg.norm(inside[:, :2] - xy, axis=1)))
+            if best is None or distance < best[0]:
+                best = (distance, inside[:, :2].astype(np.float64))
+        if best is None:
+            return self.goal_xy.copy()
+        return best[1][int(self.rng.integers(len(best[1])))].copy()
+
+    def epsilon(self, option: Option) -> float:
+        """Probability of a uniformly random action in an execution of ``option``."""
+        young = option.successes <= self.cfg.epsilon_successes
+        return self.cfg.epsilon_young if young else self.cfg.epsilon_mature
+
+    def act(self, obs: NDArray[Any], option: Option, explore: bool) -> NDArray[np.float32]:
+        """The UVFA's action at ``s ⊕ g`` ``(D + 2,)``; exploring: ε-random, else Gaussian noise."""
+        if explore and self.rng.random() < self.epsilon(option):
+            m = self.cfg.td3.max_action
+            return self.rng.uniform(-m, m, self.td3.act_dim).astype(np.float32)
+        return self.td3.act(obs, explore, self.rng)
+
+    # -- learning ---------------------------------------------------------------------------------------
+
+    def store(self, trajectory: Trajectory) -> int:
+        """Add goal-conditioned transitions to the policy's replay and take one TD3 step per transition once
+        learning has started; returns the steps taken."""
+        self.replay.add_trajectory(trajectory)
+        steps = 0
+        if len(self.replay) >= self.cfg.td3.learning_starts:
+            for _ in range(len(trajectory)):
+                self.td3.update(self.replay.sample(self.cfg.td3.batch_size, self.rng))
+                steps += 1
+        return steps
+
+    def learn_execution(self, option: Option, execution: Trajectory) -> dict[str, float]:
+        """Take in one execution of ``option`` (plain states, ``successes[-1]`` its outcome): examples and
+        gestation count, a refit of its classifier, then the chain-growth check is the caller's."""
+        option.executions += 1
+        success = bool(execution.successes[-1])
+        metrics: dict[str, float] = {}
+        if option.index == GLOBAL:
+            return metrics
+        option.successes += int(success)
+        if success:
+            tail = execution.next_observations[-self.cfg.classifier.tail :]
+            option.positives.append(np.concatenate([execution.observations[:1], tail]).astype(np.float32))
+        if option.classifier is not None:
+            option.classifier.observe(execution)
+            if isinstance(option.classifier, WeightedClassifier):
+                goals = self.subgoals(option)
+                option.weight_goal = (
+                    self.goal_xy.copy() if not len(goals) else goals[int(self.rng.integers(len(goals)))]
+                )
+            metrics = option.classifier.update()
+        self.changed()
+        return metrics
+
+    def update_ivf(self) -> dict[str, float]:
+        """The IVF's gradient steps due (after each episode)."""
+        if self.ivf is None:
+            return {}
+        metrics = self.ivf.update()
+        self.changed()
+        return metrics
+
+    def grow(self, true_start: NDArray[Any]) -> Option | None:
+        """Add an option when the chain has a mature option, none gestates, and the true start lies in no
+        mature option's initiation set; returns the new option, if any."""
+        if any(o.gestating for o in self.options):
+            return None
+        if any(self.initiation(o, true_start)[0] for o in self.options):
+            return None
+        return self.add_option()
+
+    # -- saving -----------------------------------------------------------------------------------------
+
+    def state_dict(self) -> dict[str, Any]:
+        """Policy, replay, IVF, every option and the random stream."""
+        return {
+            "td3": self.td3.state_dict(),
+            "replay": self.replay.state_dict(),
+            "ivf": None if self.ivf is None else self.ivf.state_dict(),
+            "options": [o.state_dict() for o in self.options],
+            "global_option": self.global_option.state_dict(),
+            "rng": self.rng.bit_generator.state,
+        }
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        """Restore what :meth:`state_dict` returned (options are rebuilt first, then their states loaded)."""
+        self.td3.load_state_dict(state["td3"])
+        self.replay.load_state_dict(state["replay"])
+        if self.ivf is not None:
+            self.ivf.load_state_dict(state["ivf"])
+        del self.options[:]
+        for _ in state["options"]:
+            self.add_option()
+        for option, saved in zip(self.options, state["options"], strict=True):
+            option.load_state_dict(saved)
+        self.global_option.load_state_dict(state["global_option"])
+        self.rng.bit_generator.state = state["rng"]
+        self.changed()
+
+
+__all__ = ["SkillChain", "near", "with_goal"]

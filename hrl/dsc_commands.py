@@ -1,0 +1,199 @@
+"""``python -m hrl dsc`` and ``python -m hrl dsc-sweep``: robust deep skill chaining on the Ant Medium Maze
+(the paper's Figure 5). Heavy imports happen inside the commands."""
+
+from __future__ import annotations
+
+import argparse
+from collections.abc import Mapping, Sequence
+from dataclasses import replace
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from grasp_affordance.cli.parser import explicit_options
+from grasp_affordance.errors import InputError
+
+if TYPE_CHECKING:
+    from hrl.dsc.config import DSCConfig
+
+SETTINGS_FREE = frozenset({"out", "resume", "episodes", "no_progress"})
+"""``dsc`` options that are not run settings: a resumed run may be given them."""
+DEFAULT_EPISODES = 2000
+"""Episodes of a new run when ``--episodes`` is left out (the paper's 2000)."""
+INITIATIONS = ("binary", "ivf", "weighted")
+
+
+def _dsc_args(p: argparse.ArgumentParser, grid: bool = False) -> None:
+    many: dict[str, Any] = {"nargs": "+"} if grid else {}
+    p.add_argument("--env", choices=("antmaze-medium", "pointmaze"), default="antmaze-medium")
+    p.add_argument(
+        *(("--initiations", "--learners") if grid else ("--initiation", "--learner")),
+        dest="initiation",
+        choices=INITIATIONS,
+        default=list(INITIATIONS) if grid else "weighted",
+        help="initiation learner of every option",
+        **many,
+    )
+    p.add_argument(
+        "--episodes",
+        type=int,
+        default=None,
+        help=f"training episodes (default {DEFAULT_EPISODES}, the paper's; a resumed run keeps its own)",
+    )
+    p.add_argument(
+        "--seeds" if grid else "--seed", dest="seed", type=int, default=[0, 1, 2, 3, 4] if grid else 0, **many
+    )
+    p.add_argument(
+        "--episode-steps", type=int, default=None, help="env steps per episode (default 1000; pointmaze 100)"
+    )
+    p.add_argument(
+        "--option-horizon",
+        type=int,
+        default=None,
+        help="steps per option execution (default 200; pointmaze 10)",
+    )
+    p.add_argument("--gestation", type=int, default=None, help="gestation period (default 5, the paper's)")
+    p.add_argument(
+        "--tolerance",
+        type=float,
+        default=None,
+        help="goal tolerance [m] (default 0.6, the authors'; paper 0.5)",
+    )
+    p.add_argument(
+        "--goal-sampling",
+        choices=("argmax", "proportional"),
+        default=None,
+        help="subgoal among the parent's positives: most reachable (paper, default) or in proportion (authors)",
+    )
+    p.add_argument(
+        "--checkpoint-every", type=int, default=None, help="episodes between checkpoints (default 10)"
+    )
+    if grid:
+        p.add_argument("--out", type=Path, required=True, help="folder of the sweep's run directories")
+        p.add_argument("--workers", type=int, default=1, help="runs at once on the local process pool")
+        p.add_argument("--ray", default=None, metavar="auto|ADDRESS|local", help="run on Ray instead")
+        p.add_argument("--retries", type=int, default=1, help="extra attempts per failed run")
+    else:
+        p.add_argument("--out", type=Path, required=True, help="run directory")
+        p.add_argument(
+            "--resume", action="store_true", help="continue the run at --out from its last checkpoint"
+        )
+        p.add_argument(
+            "--no-progress", action="store_true", help="a line per episode instead of a progress bar"
+        )
+
+
+POINTMAZE_DEFAULTS = {"episode_steps": 100, "option_horizon": 10}
+"""The point maze's episode and option budgets (its corridor is a few metres long)."""
+
+
+def dsc_config(a: argparse.Namespace) -> DSCConfig:
+    """The ``DSCConfig`` the command's arguments describe (``initiation`` and ``seed`` must be single)."""
+    from hrl.dsc.config import DSCConfig
+
+    settings: dict[str, Any] = {"env": a.env, "initiation": a.initiation, "seed": a.seed}
+    settings["episodes"] = DEFAULT_EPISODES if a.episodes is None else a.episodes
+    if a.env == "pointmaze":
+        settings.update(POINTMAZE_DEFAULTS)
+    given = {
+        "episode_steps": a.episode_steps,
+        "option_horizon": a.option_horizon,
+        "gestation": a.gestation,
+        "tolerance_m": a.tolerance,
+        "goal_sampling": a.goal_sampling,
+        "checkpoint_every": a.checkpoint_every,
+    }
+    settings.update({k: v for k, v in given.items() if v is not None})
+    return DSCConfig(**settings)
+
+
+def resumed_dsc_config(a: argparse.Namespace, given: set[str]) -> DSCConfig:
+    """The stored configuration of the run at ``--out``, ``--episodes`` applied; settings given on the command
+    line must be the stored ones."""
+    from grasp_affordance.runs.config import config_to_dict
+    from grasp_affordance.runs.rundir import RunDir
+    from hrl.dsc.runner import load_config
+
+    run = RunDir.open(a.out)
+    stored = load_config(run)
+    if given - SETTINGS_FREE:
+        diff = run.differences(config_to_dict(dsc_config(a)), ignore=("episodes",))
+        if diff:
+            raise InputError(
+                "--resume continues the run with its stored settings; leave out the options that differ "
+                f"({', '.join(diff)})"
+            )
+    return stored if a.episodes is None else replace(stored, episodes=a.episodes)
+
+
+def run_dsc_command(a: argparse.Namespace, argv: Sequence[str]) -> int:
+    """``python -m hrl dsc``."""
+    from grasp_affordance.runs import format_table
+    from hrl.dsc.episode import EpisodeResult
+    from hrl.dsc.runner import run_dsc
+
+    given = explicit_options(_dsc_args, argv[1:])
+    cfg = resumed_dsc_config(a, given) if a.resume else dsc_config(a)
+
+    def log(episode: int, row: Mapping[str, float], result: EpisodeResult) -> None:
+        evaluation = "" if row["eval_success"] != row["eval_success"] else f"  eval {row['eval_success']:.0f}"
+        print(
+            f"episode {episode}: success {row['success']:.0f}  steps {row['steps']:.0f}  "
+            f"options {row['options']:.0f}{evaluation}  ({row['wall_s']:.0f} s)",
+            flush=True,
+        )
+
+    progress = not a.no_progress
+    summary = run_dsc(cfg, a.out, resume=a.resume, log=None if progress else log, progress=progress)
+    print(format_table([{"run": summary.pop("name"), **summary}]))
+    print(f"-> {a.out}  (figure: grasp-affordance plot {a.out} --out {a.out}/plots)")
+    return 0
+
+
+def run_dsc_sweep_command(a: argparse.Namespace) -> int:
+    """``python -m hrl dsc-sweep``."""
+    from grasp_affordance.runs import SweepConfig, SweepJob, SweepOutcome, format_table, run_sweep
+    from hrl.dsc.runner import run_dsc_job
+
+    base = dsc_config(argparse.Namespace(**{**vars(a), "initiation": a.initiation[0], "seed": a.seed[0]}))
+    jobs = []
+    for initiation in dict.fromkeys(a.initiation):
+        for seed in dict.fromkeys(a.seed):
+            cfg = replace(base, initiation=initiation, seed=seed)
+            keys = {"env": cfg.env, "initiation": initiation, "seed": seed}
+            jobs.append(SweepJob(cfg.name, cfg, Path(a.out) / cfg.name, keys))
+    where = f"Ray ({a.ray})" if a.ray else f"{min(a.workers, len(jobs))} local worker(s)"
+    print(f"{len(jobs)} runs into {a.out} on {where}")
+
+    def report(o: SweepOutcome) -> None:
+        print(f"[{o.status}] {o.job.name}" + (f": {o.error}" if o.error else ""), flush=True)
+
+    outcomes = run_sweep(
+        run_dsc_job, jobs, SweepConfig(workers=a.workers, ray_address=a.ray, retries=a.retries), report
+    )
+    rows = [
+        {
+            "run": o.job.name,
+            "status": o.status,
+            "episodes": (o.summary or {}).get("episodes"),
+            "eval_success": (o.summary or {}).get("eval_success_last10"),
+            "options": (o.summary or {}).get("options"),
+            "minutes": o.seconds / 60,
+        }
+        for o in outcomes
+    ]
+    print(format_table(rows))
+    print(f"figure 5: grasp-affordance plot {a.out} --out {a.out}/plots")
+    return 1 if any(o.status == "failed" for o in outcomes) else 0
+
+
+def add_dsc_commands(sub: Any) -> None:
+    """Register ``dsc`` and ``dsc-sweep`` on the ``python -m hrl`` sub-parsers."""
+    p = sub.add_parser("dsc", help="robust deep skill chaining on the Ant Medium Maze (Figure 5)")
+    _dsc_args(p)
+    p.set_defaults(func=run_dsc_command, wants_argv=True)
+    p = sub.add_parser("dsc-sweep", help="a grid of initiation learners x seeds of DSC (pool or Ray)")
+    _dsc_args(p, grid=True)
+    p.set_defaults(func=run_dsc_sweep_command)
+
+
+__all__ = ["add_dsc_commands", "dsc_config", "resumed_dsc_config"]

@@ -1,0 +1,73 @@
+"""Opening an hrl run directory, new or resumed, the same way for every hrl runner (accuracy, DSC)."""
+
+from __future__ import annotations
+
+import contextlib
+import resource
+from collections.abc import Iterator
+from pathlib import Path
+from typing import Any, Protocol, TypeVar
+
+from grasp_affordance.errors import InputError
+from grasp_affordance.runs.checkpoint import latest_checkpoint
+from grasp_affordance.runs.config import config_from_dict, config_to_dict
+from grasp_affordance.runs.rundir import RunDir
+
+
+class EpisodicConfig(Protocol):
+    """A run config with an episode budget (the one setting a resumed run may change)."""
+
+    @property
+    def episodes(self) -> int: ...
+
+
+C = TypeVar("C", bound=EpisodicConfig)
+
+
+def max_rss_gib() -> float:
+    """Peak resident memory of this process so far [GiB] (Linux reports ``ru_maxrss`` in KiB)."""
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / float(1 << 20)
+
+
+def load_run_config(run: RunDir, runner: str, cls: type[C]) -> C:
+    """The config a run directory written by ``runner`` holds."""
+    if run.runner != runner:
+        raise InputError(f"{str(run.path)!r} was written by runner {run.runner!r}, not {runner!r}")
+    return config_from_dict(cls, run.config())
+
+
+def _open(cfg: Any, out: Path, resume: bool, runner: str) -> RunDir:
+    if not (resume and (out / "config.json").is_file()):
+        return RunDir.create(out, runner, config_to_dict(cfg))
+    run = RunDir.open(out)
+    stored = load_run_config(run, runner, type(cfg))
+    diff = run.differences(config_to_dict(cfg), ignore=("episodes",))
+    if diff:
+        raise InputError(f"--resume with settings that differ from the stored run: {', '.join(diff)}")
+    latest = latest_checkpoint(run.checkpoints)
+    if latest is not None and cfg.episodes < latest[0]:
+        raise InputError(
+            f"the run has done {latest[0]} episodes (its last checkpoint); episodes must be at least that, "
+            f"got {cfg.episodes}"
+        )
+    if cfg.episodes != stored.episodes:
+        run.write_config(runner, config_to_dict(cfg))
+    return run
+
+
+@contextlib.contextmanager
+def held_run(cfg: EpisodicConfig, out: Path, resume: bool, runner: str) -> Iterator[RunDir]:
+    """The run directory at ``out``, created (or with ``resume`` and a stored config, reopened after checking
+    that its settings match ``cfg`` except ``episodes``), held by :meth:`RunDir.lock` before anything in it
+    changes, so that a second process is refused."""
+    with contextlib.ExitStack() as held:
+        existing = resume and (out / "config.json").is_file()
+        if existing:
+            held.enter_context(RunDir.open(out).lock())
+        run = _open(cfg, out, resume, runner)
+        if not existing:
+            held.enter_context(run.lock())
+        yield run
+
+
+__all__ = ["EpisodicConfig", "held_run", "load_run_config", "max_rss_gib"]
