@@ -5,9 +5,11 @@ are gradient steps of the shared Rainbow policy and of the IVF on replay filled 
 the domain's input shape. Each figure is measured for about ``seconds`` of wall time on one torch thread,
 after one untimed warm-up call. Wall time: on a shared machine the figures fall with the load.
 
-The ant maze adds two env rows and no learner columns (its learners are TD3 and a continuous IVF, not
-Rainbow): ``AntMazeTask.step`` under uniformly random torques, and MuJoCo alone (``mj_step`` × frame skip on
-the same model and data), both in task steps of 0.1 s simulated time.
+The ant maze adds four rows: ``AntMazeTask.step`` under uniformly random torques and MuJoCo alone
+(``mj_step`` × frame skip on the same model and data), both in task steps of 0.1 s simulated time; the DSC
+learners' gradient steps (the UVFA TD3 on ``s ⊕ g``, batch 256, and the twin goal-conditioned IVF, batch 32);
+and whole DSC episodes (weighted initiation, 200 steps each, learning on), in env steps/s, which is where a
+run's time goes.
 """
 
 from __future__ import annotations
@@ -125,6 +127,56 @@ def _antmaze_rows(seconds: float) -> Iterator[str]:
             yield f"{name:20s} env {steps:9.0f} steps/s ({what})   cpu share {share:.2f}"
     finally:
         task.close()
+    yield _dsc_learner_row(seconds)
+    yield _dsc_loop_row(seconds)
+
+
+def _dsc_learner_row(seconds: float) -> str:
+    """Gradient steps/s of the DSC learners on replay filled with random ant transitions."""
+    from hrl.antmaze.task import ANT_ACTION_DIM, ANT_STATE_DIM
+    from hrl.dsc.chain import SkillChain
+    from hrl.dsc.config import DSCConfig
+
+    chain = SkillChain(DSCConfig(initiation="ivf"), ANT_STATE_DIM, ANT_ACTION_DIM, np.zeros(2), seed=0)
+    rng = np.random.default_rng(0)
+    n, dim = 4096, ANT_STATE_DIM + 2
+    obs = rng.normal(size=(n, dim)).astype(np.float32)
+    actions = rng.uniform(-1, 1, (n, ANT_ACTION_DIM)).astype(np.float32)
+    rewards = -np.ones(n, np.float32)
+    chain.replay.add_batch(obs, actions, rewards, obs[::-1].copy(), np.zeros(n, np.float32))
+    assert chain.ivf is not None
+    ivf = chain.ivf
+    ivf.replay.add_batch(obs, actions, np.zeros(n, np.float32), obs[::-1].copy(), np.zeros(n, np.float32))
+
+    def td3_steps() -> int:
+        chain.td3.update(chain.replay.sample(chain.cfg.td3.batch_size, rng))
+        return 1
+
+    def ivf_steps() -> int:
+        ivf._step()
+        return 1
+
+    td3, value = _rate(td3_steps, seconds), _rate(ivf_steps, seconds)
+    return f"{'antmaze dsc learners':20s} td3 {td3:6.1f} updates/s (batch 256)   ivf {value:6.1f} updates/s (batch 32)"
+
+
+def _dsc_loop_row(seconds: float) -> str:
+    """Env steps/s of whole DSC episodes (200 steps each) once the TD3 has started learning."""
+    from hrl.dsc.config import DSCConfig
+    from hrl.dsc.runner import DSCExperiment
+
+    experiment = DSCExperiment(DSCConfig(initiation="weighted", episode_steps=200, true_start_every=1))
+    episodes = iter(range(1, 10**9))
+    try:
+        wall, cpu = time.perf_counter(), time.process_time()
+        steps = _rate(lambda: int(experiment.episode(next(episodes))[0]["steps"]), seconds)
+        share = (time.process_time() - cpu) / (time.perf_counter() - wall)
+    finally:
+        experiment.task.close()
+    return (
+        f"{'antmaze dsc episodes':20s} env {steps:9.0f} steps/s (weighted, 2 TD3 updates per step)   "
+        f"cpu share {share:.2f}"
+    )
 
 
 def run_benchmarks(seconds: float = 3.0, montezuma: bool = True, antmaze: bool = True) -> Iterator[str]:

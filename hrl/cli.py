@@ -284,7 +284,7 @@ def _run_starts(a: argparse.Namespace) -> int:
 def _run_bench(a: argparse.Namespace) -> int:
     from hrl.bench import run_benchmarks
 
-    for line in run_benchmarks(a.seconds, montezuma=not a.no_montezuma):
+    for line in run_benchmarks(a.seconds, montezuma=not a.no_montezuma, antmaze=not a.no_antmaze):
         print(line, flush=True)
     return 0
 
@@ -318,6 +318,7 @@ def build_parser() -> argparse.ArgumentParser:
     p = sub.add_parser("bench", help="env steps/s and learner updates/s, symbolic and pixels, both domains")
     p.add_argument("--seconds", type=float, default=3.0, help="time per measurement")
     p.add_argument("--no-montezuma", action="store_true")
+    p.add_argument("--no-antmaze", action="store_true")
     p.set_defaults(func=_run_bench)
     return parser
 

@@ -82,18 +82,13 @@ def _dsc_args(p: argparse.ArgumentParser, grid: bool = False) -> None:
         )
 
 
-POINTMAZE_DEFAULTS = {"episode_steps": 100, "option_horizon": 10}
-"""The point maze's episode and option budgets (its corridor is a few metres long)."""
-
-
 def dsc_config(a: argparse.Namespace) -> DSCConfig:
     """The ``DSCConfig`` the command's arguments describe (``initiation`` and ``seed`` must be single)."""
-    from hrl.dsc.config import DSCConfig
+    from hrl.dsc.config import DSCConfig, env_defaults
 
     settings: dict[str, Any] = {"env": a.env, "initiation": a.initiation, "seed": a.seed}
     settings["episodes"] = DEFAULT_EPISODES if a.episodes is None else a.episodes
-    if a.env == "pointmaze":
-        settings.update(POINTMAZE_DEFAULTS)
+    settings.update(env_defaults(a.env))
     given = {
         "episode_steps": a.episode_steps,
         "option_horizon": a.option_horizon,

@@ -7,8 +7,8 @@ list names each such choice.
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
-from typing import Literal
+from dataclasses import dataclass, field, replace
+from typing import Any, Literal
 
 from grasp_affordance.errors import InputError
 from grasp_affordance.initiation import ClassifierConfig, IVFConfig
@@ -63,6 +63,18 @@ def dsc_classifier() -> ClassifierConfig:
         lr=1e-3,
         threshold=0.5,
     )
+
+
+def env_defaults(env: str) -> dict[str, Any]:
+    """Settings that differ by task: the point maze's corridor is metres long, not tens of metres, so its
+    episodes, executions and kept tails are shorter and its classifier batches smaller."""
+    if env != "pointmaze":
+        return {}
+    return {
+        "episode_steps": 100,
+        "option_horizon": 10,
+        "classifier": replace(dsc_classifier(), tail=10, batch_size=32),
+    }
 
 
 @dataclass(frozen=True)
@@ -179,4 +191,5 @@ __all__ = [
     "dsc_classifier",
     "dsc_ivf",
     "dsc_td3",
+    "env_defaults",
 ]

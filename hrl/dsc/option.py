@@ -53,8 +53,14 @@ class Option:
 
     @property
     def gestating(self) -> bool:
-        """True while the option may start anywhere (fewer than ``gestation`` successes; never the global)."""
-        return self.index != GLOBAL and self.successes < self.gestation
+        """True while the option may start anywhere: fewer than ``gestation`` successes, or a classifier that
+        has not been fitted yet (never the global option). The second condition is not the authors': an
+        unfitted classifier admits nothing once a failure is recorded, so an option that matured before its
+        first refit (too few examples for one batch) would never run, nor learn, again."""
+        if self.index == GLOBAL:
+            return False
+        unfitted = self.classifier is not None and not self.classifier.fitted
+        return self.successes < self.gestation or unfitted
 
     def positive_states(self) -> NDArray[np.float32]:
         """All kept positive states, ``(N, D)`` (``(0, 0)`` when there are none)."""
