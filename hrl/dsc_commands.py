@@ -1,5 +1,5 @@
-"""``python -m hrl dsc`` and ``python -m hrl dsc-sweep``: robust deep skill chaining on the Ant Medium Maze
-(the paper's Figure 5). Heavy imports happen inside the commands."""
+"""``python -m hrl dsc``, ``dsc-sweep`` and ``dsc-view``: robust deep skill chaining on the Ant Medium Maze
+(the paper's Figure 5) and the views of a run. Heavy imports happen inside the commands."""
 
 from __future__ import annotations
 
@@ -56,7 +56,7 @@ def _dsc_args(p: argparse.ArgumentParser, grid: bool = False) -> None:
         "--tolerance",
         type=float,
         default=None,
-        help="goal tolerance [m] (default 0.6, the authors'; paper 0.5)",
+        help="goal tolerance [m] (default 0.5, the paper's; the authors' code 0.6)",
     )
     p.add_argument(
         "--goal-sampling",
@@ -181,14 +181,50 @@ def run_dsc_sweep_command(a: argparse.Namespace) -> int:
     return 1 if any(o.status == "failed" for o in outcomes) else 0
 
 
+def run_dsc_view_command(a: argparse.Namespace) -> int:
+    """``python -m hrl dsc-view``: the run's rerun recording and/or its chain figure (both, into the run
+    directory, when neither ``--rrd`` nor ``--png`` is given)."""
+    from grasp_affordance.atomic import check_writable
+    from hrl.dsc.view import figure_chain, open_dsc_run, record_dsc
+
+    rrd, png = a.rrd, a.png
+    if rrd is None and png is None:
+        rrd, png = a.run / "dsc.rrd", a.run / "dsc_chain.png"
+    open_dsc_run(a.run)  # a wrong run is reported as such, not as an unwritable file inside it
+    if rrd is not None and rrd.suffix != ".rrd":
+        raise InputError(f"--rrd expects a .rrd file name, got {str(rrd)!r}")
+    for target in (rrd, png):
+        if target is not None:
+            check_writable(target)
+    if png is not None:
+        print(f"chain figure -> {figure_chain(a.run, png, episode=a.episode)}", flush=True)
+    if rrd is not None:
+        print(f"recording -> {record_dsc(a.run, rrd, every=a.every)}  (open with: rerun {rrd})")
+    return 0
+
+
 def add_dsc_commands(sub: Any) -> None:
-    """Register ``dsc`` and ``dsc-sweep`` on the ``python -m hrl`` sub-parsers."""
+    """Register ``dsc``, ``dsc-sweep`` and ``dsc-view`` on the ``python -m hrl`` sub-parsers."""
     p = sub.add_parser("dsc", help="robust deep skill chaining on the Ant Medium Maze (Figure 5)")
     _dsc_args(p)
     p.set_defaults(func=run_dsc_command, wants_argv=True)
     p = sub.add_parser("dsc-sweep", help="a grid of initiation learners x seeds of DSC (pool or Ray)")
     _dsc_args(p, grid=True)
     p.set_defaults(func=run_dsc_sweep_command)
+    p = sub.add_parser("dsc-view", help="a DSC run's chain as a rerun recording and a figure per option")
+    p.add_argument("run", type=Path, metavar="RUN", help="run directory of `python -m hrl dsc`")
+    p.add_argument("--rrd", type=Path, default=None, help="rerun recording to write (default RUN/dsc.rrd)")
+    p.add_argument("--png", type=Path, default=None, help="chain figure to write (default RUN/dsc_chain.png)")
+    p.add_argument(
+        "--episode", type=int, default=None, help="episode the figure shows (default the last snapshot)"
+    )
+    p.add_argument(
+        "--every",
+        type=int,
+        default=None,
+        help="record every K-th episode, plus the first and last (default: at most 200 episodes)",
+    )
+    p.set_defaults(func=run_dsc_view_command)
 
 
 __all__ = ["add_dsc_commands", "dsc_config", "resumed_dsc_config"]

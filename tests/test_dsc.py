@@ -194,3 +194,13 @@ def test_ant_smoke_run(tmp_path: Path) -> None:
         np.allclose(snapshot["goal_xy"], (10.0, -10.0))
         and np.linalg.norm(snapshot["true_start_xy"] - (-10, 10)) < 0.2
     )
+
+
+def test_sweep_runs_every_learner_and_seed(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    argv = ["dsc-sweep", "--env", "pointmaze", "--initiations", "binary", "ivf", "--seeds", "0", "1"]
+    argv += ["--episodes", "1", "--episode-steps", "8", "--option-horizon", "4", "--out", str(tmp_path)]
+    assert main(argv) == 0
+    printed = capsys.readouterr().out
+    names = sorted(p.name for p in tmp_path.iterdir() if p.is_dir())
+    assert names == [f"pointmaze_{m}_s{s}" for m in ("binary", "ivf") for s in (0, 1)]
+    assert all(RunDir.open(tmp_path / n).finished for n in names) and printed.count("[done]") == 4

@@ -94,8 +94,9 @@ class DSCConfig:
     """Env steps per episode, shared by all option executions in it."""
     option_horizon: int = 200
     """Env steps per option execution (every option, the global one included)."""
-    tolerance_m: float = 0.6
-    """A goal is reached when the xy position is within this distance [m] (the authors' code; paper 0.5)."""
+    tolerance_m: float = 0.5
+    """A goal is reached when the xy position is within this distance [m] (the paper's 0.5; the authors' code
+    used 0.6)."""
     gestation: int = 5
     """Successful executions before an option's own initiation set takes over (the paper's 5)."""
     optimistic_threshold: float = 0.5
