@@ -190,7 +190,12 @@ def run_dsc_view_command(a: argparse.Namespace) -> int:
     rrd, png = a.rrd, a.png
     if rrd is None and png is None:
         rrd, png = a.run / "dsc.rrd", a.run / "dsc_chain.png"
-    open_dsc_run(a.run)  # a wrong run is reported as such, not as an unwritable file inside it
+    # Every check before any work, so that a bad argument leaves no half of the output behind.
+    opened = open_dsc_run(a.run)  # a wrong run is reported as such, not as an unwritable file inside it
+    if a.every is not None and a.every < 1:
+        raise InputError(f"--every must be at least 1 episode, got {a.every}")
+    if png is not None and a.episode is not None and a.episode not in opened.snapshots:
+        opened.load(a.episode)  # its message lists the episodes that have snapshots
     if rrd is not None and rrd.suffix != ".rrd":
         raise InputError(f"--rrd expects a .rrd file name, got {str(rrd)!r}")
     for target in (rrd, png):

@@ -1,4 +1,5 @@
-"""``grasp-affordance plot RUNS... --out DIR``: Figures 3, 8 and 10 of the paper from run directories."""
+"""``grasp-affordance plot RUNS... --out DIR``: the paper's figures from run directories: 3, 8 and 10
+(manipulation), 2 and 9 (accuracy runs), 5 (DSC runs)."""
 
 from __future__ import annotations
 

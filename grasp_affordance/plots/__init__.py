@@ -1,11 +1,14 @@
 """The paper's figures drawn from run directories (matplotlib, Agg canvas)."""
 
 from grasp_affordance.plots.figures import (
+    DSC_RUNNER,
+    DSC_WINDOW,
     HRL_RUNNER,
     Curve,
     RunData,
     figure_accuracy,
     figure_accuracy_optimism,
+    figure_dsc,
     figure_grid,
     figure_initiation,
     figure_optimism,
@@ -18,11 +21,14 @@ from grasp_affordance.plots.figures import (
 )
 
 __all__ = [
+    "DSC_RUNNER",
+    "DSC_WINDOW",
     "HRL_RUNNER",
     "Curve",
     "RunData",
     "figure_accuracy",
     "figure_accuracy_optimism",
+    "figure_dsc",
     "figure_grid",
     "figure_initiation",
     "figure_optimism",

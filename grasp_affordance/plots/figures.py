@@ -1,6 +1,6 @@
 """The paper's figures from run directories: success rate (Fig. 3), initiation accuracy and size (Fig. 8), the
-optimism ablation (Fig. 10) for the manipulation runs, and the Algorithm 1 accuracy curves (Fig. 2) and their
-optimism ablation (Fig. 9) for ``hrl``'s runs.
+optimism ablation (Fig. 10) for the manipulation runs, the Algorithm 1 accuracy curves (Fig. 2) and their
+optimism ablation (Fig. 9), and robust deep skill chaining's evaluation success (Fig. 5) for ``hrl``'s runs.
 
 Reading and grouping are generic: runs are grouped by keys of their ``config.json`` (dotted for nested
 configs) and any column of ``metrics.csv`` or ``eval.csv`` can be drawn as mean ± standard error over the
@@ -19,6 +19,7 @@ from typing import Any, Literal
 import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
+from matplotlib.ticker import MaxNLocator
 from numpy.typing import NDArray
 
 from grasp_affordance.atomic import atomic_path
@@ -236,14 +237,63 @@ def figure_accuracy_optimism(runs: Sequence[RunData], out: str | os.PathLike[str
     )
 
 
-def write_figures(runs: Sequence[RunData], out_dir: str | os.PathLike[str], window: int = 50) -> list[Path]:
+DSC_RUNNER = "hrl-dsc"
+"""``runner`` of the run directories that ``hrl``'s deep-skill-chaining experiment writes."""
+DSC_WINDOW = 20
+"""Evaluations in Figure 5's moving average (the authors' ``plot.py``: 20 points, one every 10 episodes)."""
+
+
+def figure_dsc(runs: Sequence[RunData], out: str | os.PathLike[str], window: int = DSC_WINDOW) -> Path:
+    """Figure 5 (left): evaluation success of robust DSC against training episodes (top; the rows of
+    ``metrics.csv`` that hold an evaluation, each run's series a trailing mean over ``window`` evaluations) and
+    the number of options in the chain (bottom, unsmoothed), one panel column per env, one line per initiation
+    learner, mean ± standard error over seeds."""
+    if window < 1:
+        raise InputError(f"window must be at least 1 evaluation, got {window}")
+    envs = sorted({r.config.get("env") for r in runs}, key=str)
+    panels: list[tuple[str, int, str, tuple[float, float] | None]] = [
+        ("eval_success", window, f"evaluation success (mean of last {window})", (-0.02, 1.02)),
+        ("options", 1, "options in the chain", None),
+    ]
+    fig = Figure(figsize=(5.2 * len(envs), 3.4 * len(panels)))
+    axes = fig.subplots(len(panels), len(envs), squeeze=False)
+    for c, env in enumerate(envs):
+        group = [r for r in runs if r.config.get("env") == env]
+        for p, (column, smooth, ylabel, ylim) in enumerate(panels):
+            ax = axes[p][c]
+            for values, lines in group_runs(group, ["initiation"]).items():
+                _draw(ax, mean_curve(lines, "metrics", column, window=smooth), _label(values))
+            ax.set_title(str(env), fontsize="medium")
+            ax.set_xlabel("episode")
+            ax.set_ylabel(ylabel)
+            if ylim is not None:
+                ax.set_ylim(*ylim)
+            else:  # a count of options
+                ax.yaxis.set_major_locator(MaxNLocator(integer=True))
+            ax.grid(alpha=0.3)
+            ax.legend(fontsize="small", title="initiation", title_fontsize="small")
+    fig.suptitle("Robust deep skill chaining")
+    return _save(fig, Path(out))
+
+
+def write_figures(
+    runs: Sequence[RunData],
+    out_dir: str | os.PathLike[str],
+    window: int = 50,
+    dsc_window: int = DSC_WINDOW,
+) -> list[Path]:
     """The figures the runs can give: for manipulation runs Figures 3, 8 and 10 (``fig3_success.png``,
     ``fig8_initiation.png``, ``fig10_optimism.png``); for ``hrl`` accuracy runs Figures 2 and 9
-    (``fig2_accuracy.png``, ``fig9_optimism.png``, smoothed over ``window`` episodes at most a tenth of the run)."""
+    (``fig2_accuracy.png``, ``fig9_optimism.png``, smoothed over ``window`` episodes at most a tenth of the run);
+    for ``hrl`` DSC runs Figure 5 (``fig5_dsc.png``, smoothed over ``dsc_window`` evaluations, at most a tenth
+    of the shortest run's; runs without an evaluation yet are left out)."""
+    if dsc_window < 1:
+        raise InputError(f"dsc_window must be at least 1 evaluation, got {dsc_window}")
     d = Path(out_dir)
     written = []
     hrl = [r for r in runs if r.config.get("runner") == HRL_RUNNER]
-    manipulation = [r for r in runs if r.config.get("runner") != HRL_RUNNER]
+    dsc = [r for r in runs if r.config.get("runner") == DSC_RUNNER]
+    manipulation = [r for r in runs if r.config.get("runner") not in (HRL_RUNNER, DSC_RUNNER)]
     if manipulation:
         written.append(figure_success(manipulation, d / "fig3_success.png", window))
         if all("accuracy" in r.evals for r in manipulation):
@@ -254,15 +304,23 @@ def write_figures(runs: Sequence[RunData], out_dir: str | os.PathLike[str], wind
         smooth = max(1, min(window, shortest // 10))
         written.append(figure_accuracy(hrl, d / "fig2_accuracy.png", smooth))
         written.append(figure_accuracy_optimism(hrl, d / "fig9_optimism.png", smooth))
+    evaluated = {id(r): int(np.sum(~np.isnan(r.metrics.get("eval_success", np.zeros(0))))) for r in dsc}
+    dsc = [r for r in dsc if evaluated[id(r)]]
+    if dsc:
+        smooth = max(1, min(dsc_window, min(evaluated[id(r)] for r in dsc) // 10))
+        written.append(figure_dsc(dsc, d / "fig5_dsc.png", smooth))
     return written
 
 
 __all__ = [
+    "DSC_RUNNER",
+    "DSC_WINDOW",
     "HRL_RUNNER",
     "Curve",
     "RunData",
     "figure_accuracy",
     "figure_accuracy_optimism",
+    "figure_dsc",
     "figure_grid",
     "figure_initiation",
     "figure_optimism",
