@@ -204,3 +204,11 @@ def test_sweep_runs_every_learner_and_seed(tmp_path: Path, capsys: pytest.Captur
     names = sorted(p.name for p in tmp_path.iterdir() if p.is_dir())
     assert names == [f"pointmaze_{m}_s{s}" for m in ("binary", "ivf") for s in (0, 1)]
     assert all(RunDir.open(tmp_path / n).finished for n in names) and printed.count("[done]") == 4
+
+
+def test_bench_prints_the_ant_rows(capsys: pytest.CaptureFixture[str]) -> None:
+    pytest.importorskip("gymnasium_robotics")
+    assert main(["bench", "--seconds", "0.01", "--no-montezuma"]) == 0
+    printed = capsys.readouterr().out
+    for row in ("antmaze task", "antmaze physics", "antmaze dsc learners", "antmaze dsc episodes"):
+        assert row in printed, row
