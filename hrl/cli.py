@@ -14,7 +14,7 @@ from typing import TYPE_CHECKING, Any
 
 from grasp_affordance import __version__
 from grasp_affordance.cli.parser import OneLineParser, explicit_options
-from grasp_affordance.errors import GraspAffordanceError, InputError
+from grasp_affordance.errors import GraspAffordanceError
 from hrl.dsc_commands import add_dsc_commands
 
 if TYPE_CHECKING:
@@ -197,20 +197,12 @@ def resumed_config(a: argparse.Namespace, given: set[str]) -> AccuracyConfig:
     A missing run is an error (a fresh run starts without ``--resume``); settings given on the command line must
     be the stored ones.
     """
-    from grasp_affordance.runs.config import config_to_dict
-    from grasp_affordance.runs.rundir import RunDir
-    from hrl.accuracy.runner import load_config
+    from hrl.accuracy.config import AccuracyConfig
+    from hrl.accuracy.runner import RUNNER
+    from hrl.run_dir import resumed_config as stored_config
 
-    run = RunDir.open(a.out)
-    stored = load_config(run)
-    if given - SETTINGS_FREE:
-        diff = run.differences(config_to_dict(accuracy_config(a)), ignore=("episodes",))
-        if diff:
-            raise InputError(
-                "--resume continues the run with its stored settings; leave out the options that differ "
-                f"({', '.join(diff)})"
-            )
-    return stored if a.episodes is None else replace(stored, episodes=a.episodes)
+    spelled = (lambda: accuracy_config(a)) if given - SETTINGS_FREE else None
+    return stored_config(a.out, RUNNER, AccuracyConfig, spelled, a.episodes)
 
 
 def _run_accuracy(a: argparse.Namespace, given: set[str]) -> int:

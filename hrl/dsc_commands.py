@@ -104,20 +104,12 @@ def dsc_config(a: argparse.Namespace) -> DSCConfig:
 def resumed_dsc_config(a: argparse.Namespace, given: set[str]) -> DSCConfig:
     """The stored configuration of the run at ``--out``, ``--episodes`` applied; settings given on the command
     line must be the stored ones."""
-    from grasp_affordance.runs.config import config_to_dict
-    from grasp_affordance.runs.rundir import RunDir
-    from hrl.dsc.runner import load_config
+    from hrl.dsc.config import DSCConfig
+    from hrl.dsc.runner import RUNNER
+    from hrl.run_dir import resumed_config
 
-    run = RunDir.open(a.out)
-    stored = load_config(run)
-    if given - SETTINGS_FREE:
-        diff = run.differences(config_to_dict(dsc_config(a)), ignore=("episodes",))
-        if diff:
-            raise InputError(
-                "--resume continues the run with its stored settings; leave out the options that differ "
-                f"({', '.join(diff)})"
-            )
-    return stored if a.episodes is None else replace(stored, episodes=a.episodes)
+    spelled = (lambda: dsc_config(a)) if given - SETTINGS_FREE else None
+    return resumed_config(a.out, RUNNER, DSCConfig, spelled, a.episodes)
 
 
 def run_dsc_command(a: argparse.Namespace, argv: Sequence[str]) -> int:

@@ -3,8 +3,10 @@
 from __future__ import annotations
 
 import contextlib
+import dataclasses
+import os
 import resource
-from collections.abc import Iterator
+from collections.abc import Callable, Iterator
 from pathlib import Path
 from typing import Any, Protocol, TypeVar
 
@@ -34,6 +36,44 @@ def load_run_config(run: RunDir, runner: str, cls: type[C]) -> C:
     if run.runner != runner:
         raise InputError(f"{str(run.path)!r} was written by runner {run.runner!r}, not {runner!r}")
     return config_from_dict(cls, run.config())
+
+
+def resumed_config(
+    out: str | os.PathLike[str],
+    runner: str,
+    cls: type[C],
+    given: Callable[[], C] | None,
+    episodes: int | None,
+) -> C:
+    """The configuration ``--resume`` continues: the one stored at ``out``, with ``episodes`` if given.
+
+    A missing run is an error (a fresh run starts without ``--resume``). ``given`` builds the configuration the
+    command line describes when it spelled out run settings (``None`` when it did not): they must be the
+    stored ones.
+    """
+    run = RunDir.open(out)
+    stored = load_run_config(run, runner, cls)
+    if given is not None:
+        diff = run.differences(config_to_dict(given()), ignore=("episodes",))
+        if diff:
+            raise InputError(
+                "--resume continues the run with its stored settings; leave out the options that differ "
+                f"({', '.join(diff)})"
+            )
+    return stored if episodes is None else dataclasses.replace(stored, episodes=episodes)  # type: ignore[type-var]
+
+
+def episode_file(run: RunDir, folder: str, episode: int) -> Path:
+    """Where the per-episode file of ``episode`` in the run's sub-folder ``folder`` lives."""
+    return run.cache(folder) / f"ep_{episode:07d}.npz"
+
+
+def episode_files(run: RunDir, folder: str) -> list[tuple[int, Path]]:
+    """``(episode, path)`` of every per-episode file in the run's sub-folder ``folder``, oldest first."""
+    directory = run.cache(folder)
+    if not directory.is_dir():
+        return []
+    return sorted((int(p.stem.split("_")[1]), p) for p in directory.glob("ep_*.npz"))
 
 
 def _open(cfg: Any, out: Path, resume: bool, runner: str) -> RunDir:
@@ -70,4 +110,12 @@ def held_run(cfg: EpisodicConfig, out: Path, resume: bool, runner: str) -> Itera
         yield run
 
 
-__all__ = ["EpisodicConfig", "held_run", "load_run_config", "max_rss_gib"]
+__all__ = [
+    "EpisodicConfig",
+    "episode_file",
+    "episode_files",
+    "held_run",
+    "load_run_config",
+    "max_rss_gib",
+    "resumed_config",
+]

@@ -25,7 +25,7 @@ from grasp_affordance.runs.loop import run_episodes
 from grasp_affordance.runs.rundir import RunDir
 from hrl.accuracy.config import AccuracyConfig
 from hrl.accuracy.experiment import AccuracyExperiment
-from hrl.run_dir import held_run, load_run_config, max_rss_gib
+from hrl.run_dir import episode_file, episode_files, held_run, load_run_config, max_rss_gib
 
 RUNNER = "hrl-accuracy"
 """The ``runner`` name in ``config.json``."""
@@ -37,15 +37,12 @@ SUMMARY_WINDOW = 10
 
 def snapshot_path(run: RunDir, episode: int) -> Path:
     """Where the initiation snapshot taken after ``episode`` lives."""
-    return run.cache(SNAPSHOT_DIR) / f"ep_{episode:07d}.npz"
+    return episode_file(run, SNAPSHOT_DIR, episode)
 
 
 def list_snapshots(run: RunDir) -> list[tuple[int, Path]]:
     """``(episode, path)`` of every snapshot of a run, oldest first."""
-    folder = run.cache(SNAPSHOT_DIR)
-    if not folder.is_dir():
-        return []
-    return sorted((int(p.stem.split("_")[1]), p) for p in folder.glob("ep_*.npz"))
+    return episode_files(run, SNAPSHOT_DIR)
 
 
 def load_config(run: RunDir) -> AccuracyConfig:

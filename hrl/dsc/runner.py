@@ -38,7 +38,7 @@ from hrl.dsc.chain import SkillChain
 from hrl.dsc.config import DSCConfig
 from hrl.dsc.episode import EpisodeResult, run_episode
 from hrl.dsc.regions import free_grid_xy, grid_states, initiation_sizes, region_probabilities
-from hrl.run_dir import held_run, load_run_config, max_rss_gib
+from hrl.run_dir import episode_file, episode_files, held_run, load_run_config, max_rss_gib
 
 RUNNER = "hrl-dsc"
 """The ``runner`` name in ``config.json``."""
@@ -60,15 +60,12 @@ def make_task(cfg: DSCConfig) -> GoalTask:
 
 def snapshot_file(run: RunDir, episode: int) -> Path:
     """Where the snapshot taken after ``episode`` lives (:meth:`DSCExperiment.snapshot`)."""
-    return run.cache(SNAPSHOT_DIR) / f"ep_{episode:07d}.npz"
+    return episode_file(run, SNAPSHOT_DIR, episode)
 
 
 def list_snapshots(run: RunDir) -> list[tuple[int, Path]]:
     """``(episode, path)`` of every snapshot of a run, oldest first."""
-    folder = run.cache(SNAPSHOT_DIR)
-    if not folder.is_dir():
-        return []
-    return sorted((int(p.stem.split("_")[1]), p) for p in folder.glob("ep_*.npz"))
+    return episode_files(run, SNAPSHOT_DIR)
 
 
 def load_config(run: RunDir) -> DSCConfig:
