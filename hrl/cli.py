@@ -15,6 +15,7 @@ from typing import TYPE_CHECKING, Any
 from grasp_affordance import __version__
 from grasp_affordance.cli.parser import OneLineParser, explicit_options
 from grasp_affordance.errors import GraspAffordanceError
+from hrl.cli_args import add_output_args
 from hrl.dsc_commands import add_dsc_commands
 
 if TYPE_CHECKING:
@@ -59,21 +60,7 @@ def _accuracy_args(p: argparse.ArgumentParser, grid: bool = False) -> None:
     p.add_argument(
         "--seeds" if grid else "--seed", dest="seed", type=int, default=[0, 1, 2] if grid else 0, **many
     )
-    if grid:
-        p.add_argument("--out", type=Path, required=True, help="folder of the sweep's run directories")
-        p.add_argument("--workers", type=int, default=1, help="runs at once on the local process pool")
-        p.add_argument("--ray", default=None, metavar="auto|ADDRESS|local", help="run on Ray instead")
-        p.add_argument("--retries", type=int, default=1, help="extra attempts per failed run")
-    else:
-        p.add_argument("--out", type=Path, required=True, help="run directory")
-        p.add_argument(
-            "--resume",
-            action="store_true",
-            help="continue the run at --out from its last checkpoint, with its stored settings",
-        )
-        p.add_argument(
-            "--no-progress", action="store_true", help="a line per sweep instead of a progress bar"
-        )
+    add_output_args(p, grid, "sweep")
     p.add_argument(
         "--horizon",
         "--max-episode-steps",

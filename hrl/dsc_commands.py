@@ -11,6 +11,7 @@ from typing import TYPE_CHECKING, Any
 
 from grasp_affordance.cli.parser import explicit_options
 from grasp_affordance.errors import InputError
+from hrl.cli_args import add_output_args
 
 if TYPE_CHECKING:
     from hrl.dsc.config import DSCConfig
@@ -67,19 +68,7 @@ def _dsc_args(p: argparse.ArgumentParser, grid: bool = False) -> None:
     p.add_argument(
         "--checkpoint-every", type=int, default=None, help="episodes between checkpoints (default 10)"
     )
-    if grid:
-        p.add_argument("--out", type=Path, required=True, help="folder of the sweep's run directories")
-        p.add_argument("--workers", type=int, default=1, help="runs at once on the local process pool")
-        p.add_argument("--ray", default=None, metavar="auto|ADDRESS|local", help="run on Ray instead")
-        p.add_argument("--retries", type=int, default=1, help="extra attempts per failed run")
-    else:
-        p.add_argument("--out", type=Path, required=True, help="run directory")
-        p.add_argument(
-            "--resume", action="store_true", help="continue the run at --out from its last checkpoint"
-        )
-        p.add_argument(
-            "--no-progress", action="store_true", help="a line per episode instead of a progress bar"
-        )
+    add_output_args(p, grid, "episode")
 
 
 def dsc_config(a: argparse.Namespace) -> DSCConfig:
