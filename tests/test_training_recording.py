@@ -80,7 +80,12 @@ def saving_viewer(tmp_path: Path) -> Iterator[tuple[int, Path]]:
         yield port, saved
     finally:
         server.send_signal(signal.SIGINT)  # rerun finishes the file on Ctrl-C
-        server.wait(timeout=20)
+        try:
+            server.wait(timeout=20)
+        except subprocess.TimeoutExpired:
+            # The test has read what it needed; on a loaded machine the viewer can be slow to exit.
+            server.kill()
+            server.wait()
 
 
 def door_candidates(path: Path) -> Path:
