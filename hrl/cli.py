@@ -270,7 +270,9 @@ def _run_bench(a: argparse.Namespace) -> int:
 
 def build_parser() -> argparse.ArgumentParser:
     """The parser of ``python -m hrl``."""
-    parser = OneLineParser(prog="python -m hrl", description="Initiation-set accuracy experiments.")
+    parser = OneLineParser(
+        prog="python -m hrl", description="Initiation-set accuracy experiments and deep skill chaining."
+    )
     parser.add_argument("--version", action="version", version=f"hrl (grasp-affordance {__version__})")
     sub = parser.add_subparsers(dest="command", metavar="COMMAND")
     p = sub.add_parser("accuracy", help="Algorithm 1: accuracy and true size of learned initiation sets")
@@ -294,7 +296,10 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seed", type=int, default=0)
     p.set_defaults(func=_run_starts)
     add_dsc_commands(sub)
-    p = sub.add_parser("bench", help="env steps/s and learner updates/s, symbolic and pixels, both domains")
+    p = sub.add_parser(
+        "bench",
+        help="env steps/s and learner updates/s: FourRooms, Montezuma (symbolic and pixels) and the ant maze",
+    )
     p.add_argument("--seconds", type=float, default=3.0, help="time per measurement")
     p.add_argument("--no-montezuma", action="store_true")
     p.add_argument("--no-antmaze", action="store_true")
