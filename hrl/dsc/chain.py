@@ -165,16 +165,21 @@ class SkillChain:
         cached = self._subgoal_cache.get(option.index)
         if cached is not None:
             return cached
-        parent = self.options[option.parent]
-        positives = parent.positive_states()
+        inside = self._positives_in_region(self.options[option.parent])[: self.cfg.max_subgoals]
+        goals = np.asarray(inside[:, :2] if len(inside) else np.zeros((0, 2)), dtype=np.float64)
+        self._subgoal_cache[option.index] = goals
+        return goals
+
+    def _positives_in_region(self, option: Option) -> NDArray[np.float32]:
+        """Up to ``CANDIDATE_FACTOR · max_subgoals`` of the option's positive states (a random subset when it
+        has more), those in its pessimistic region: ``(K, D)``, possibly ``K = 0``."""
+        positives = option.positive_states()
         limit = CANDIDATE_FACTOR * self.cfg.max_subgoals
         if len(positives) > limit:
             positives = positives[self.rng.choice(len(positives), limit, replace=False)]
-        if len(positives):
-            positives = positives[self.pessimistic(parent, positives)][: self.cfg.max_subgoals]
-        goals = np.asarray(positives[:, :2] if len(positives) else np.zeros((0, 2)), dtype=np.float64)
-        self._subgoal_cache[option.index] = goals
-        return goals
+        if not len(positives):
+            return positives
+        return positives[self.pessimistic(option, positives)]
 
     # -- choosing ---------------------------------------------------------------------------------------
 
@@ -221,13 +226,7 @@ class SkillChain:
         for option in self.options:
             if option.gestating:
                 continue
-            positives = option.positive_states()
-            if not len(positives):
-                continue
-            limit = CANDIDATE_FACTOR * self.cfg.max_subgoals
-            if len(positives) > limit:
-                positives = positives[self.rng.choice(len(positives), limit, replace=False)]
-            inside = positives[self.pessimistic(option, positives)]
+            inside = self._positives_in_region(option)
             if not len(inside):
                 continue
             distance = float(np.median(np.linalg.norm(inside[:, :2] - xy, axis=1)))
