@@ -2,8 +2,13 @@
 
 Env steps are option rollouts under a uniformly random policy (batched as the runner does); learner updates
 are gradient steps of the shared Rainbow policy and of the IVF on replay filled with random transitions of
-the domain's input shape. Each figure is measured for about ``seconds`` of wall time on one torch thread,
-after one untimed warm-up call. Wall time: on a shared machine the figures fall with the load.
+the domain's input shape; for vector inputs Rainbow is timed with its hand-written passes and with autograd,
+side by side. Each figure is measured for about ``seconds`` of wall time on one torch thread, after one
+untimed warm-up call. Wall time: on a shared machine the figures fall with the load.
+
+Then whole Algorithm 1 sweeps: the first ``sweeps`` symbolic FourRooms sweeps with the defaults (weighted
+initiation, the paper's one Rainbow update per 4 transitions with no cap), for each Rainbow width in
+``sweep_widths``, in wall seconds.
 
 The ant maze adds four rows: ``AntMazeTask.step`` under uniformly random torques and MuJoCo alone
 (``mj_step`` × frame skip on the same model and data), both in task steps of 0.1 s simulated time; the DSC
@@ -16,13 +21,13 @@ from __future__ import annotations
 
 import time
 from collections.abc import Callable, Iterator
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import NDArray
 
 from grasp_affordance.initiation import ActionSpec, InitiationValueFunction
-from grasp_affordance.learning.networks import set_torch_threads
+from grasp_affordance.learning.networks import EncoderConfig, set_torch_threads
 from hrl.accuracy.config import encoders_for, paper_initiation
 from hrl.domain import OptionDomain
 from hrl.rainbow.agent import Rainbow, RainbowConfig
@@ -64,30 +69,66 @@ def _fill(
     )
 
 
-def _update_rates(domain: OptionDomain, seconds: float) -> tuple[float, float]:
+def _update_rates(domain: OptionDomain, seconds: float) -> tuple[float, float | None, float]:
+    """Gradient steps/s of Rainbow (hand-written passes, then autograd where the passes apply, else ``None``)
+    and of the IVF, on replay of the domain's input shape."""
     shape = (domain.state_shape[0] + domain.goal_shape[0], *domain.state_shape[1:])
-    agent = Rainbow(
-        shape,
-        domain.n_actions,
-        RainbowConfig(learning_starts=0, buffer_size=4096),
-        input_dtype=domain.state_dtype,
-    )
-    _fill(agent.replay.add_batch, shape, domain.state_dtype, domain.n_actions)
+
+    def rainbow_rate(implementation: Literal["passes", "autograd"]) -> tuple[Rainbow, float]:
+        agent = Rainbow(
+            shape,
+            domain.n_actions,
+            RainbowConfig(learning_starts=0, buffer_size=4096, implementation=implementation),
+            input_dtype=domain.state_dtype,
+        )
+        _fill(agent.replay.add_batch, shape, domain.state_dtype, domain.n_actions)
+
+        def rainbow_steps() -> int:
+            agent._step()
+            return 1
+
+        return agent, _rate(rainbow_steps, seconds)
+
+    agent, passes = rainbow_rate("passes")
+    autograd = None if agent._passes is None else rainbow_rate("autograd")[1]
     cfg = encoders_for(paper_initiation(), len(shape) == 3).ivf
     ivf = InitiationValueFunction(
         shape, ActionSpec(domain.n_actions, discrete=True), agent.greedy, cfg, obs_dtype=domain.state_dtype
     )
     _fill(ivf.replay.add_batch, shape, domain.state_dtype, domain.n_actions)
 
-    def rainbow_steps() -> int:
-        agent._step()
-        return 1
-
     def ivf_steps() -> int:
         ivf._step()
         return 1
 
-    return _rate(rainbow_steps, seconds), _rate(ivf_steps, seconds)
+    return passes, autograd, _rate(ivf_steps, seconds)
+
+
+def _sweep_rows(n_sweeps: int, widths: tuple[int, ...], start_stride: int = 1) -> Iterator[str]:
+    """Wall seconds of the first ``n_sweeps`` symbolic FourRooms sweeps with the defaults (weighted initiation,
+    no cap on the policy's updates), for each Rainbow width: one line per sweep. ``start_stride`` thins the
+    starts (tests)."""
+    from hrl.accuracy.config import AccuracyConfig
+    from hrl.accuracy.experiment import AccuracyExperiment
+    from hrl.fourrooms.domain import FourRoomsConfig
+
+    for width in widths:
+        rainbow = RainbowConfig(hidden=width, encoder=EncoderConfig(kind="mlp", hidden=(width,)))
+        cfg = AccuracyConfig(
+            env="fourrooms",
+            method="weighted",
+            rainbow=rainbow,
+            fourrooms=FourRoomsConfig(obs="symbolic", start_stride=start_stride),
+        )
+        experiment = AccuracyExperiment(cfg)
+        for sweep in range(1, n_sweeps + 1):
+            start = time.perf_counter()
+            row = experiment.episode()
+            yield (
+                f"{'fourrooms sweep':20s} width {width:4d} sweep {sweep}: {time.perf_counter() - start:6.1f} s "
+                f"(rollouts {row['rollout_seconds']:.1f} s, {row['policy_updates']:.0f} rainbow updates, "
+                f"{row.get('ivf_updates', 0.0):.0f} ivf updates, {row['executed']:.0f} executions)"
+            )
 
 
 def _antmaze_rows(seconds: float) -> Iterator[str]:
@@ -179,8 +220,15 @@ def _dsc_loop_row(seconds: float) -> str:
     )
 
 
-def run_benchmarks(seconds: float = 3.0, montezuma: bool = True, antmaze: bool = True) -> Iterator[str]:
-    """Measure and yield one line per domain and observation mode (and two for the ant maze, last)."""
+def run_benchmarks(
+    seconds: float = 3.0,
+    montezuma: bool = True,
+    antmaze: bool = True,
+    sweeps: int = 3,
+    sweep_widths: tuple[int, ...] = (256, 64),
+) -> Iterator[str]:
+    """Measure and yield one line per domain and observation mode, one per FourRooms sweep and width, and the
+    ant maze's rows last."""
     set_torch_threads(1)
     from hrl.fourrooms.domain import FourRoomsConfig, FourRoomsDomain
 
@@ -201,12 +249,15 @@ def run_benchmarks(seconds: float = 3.0, montezuma: bool = True, antmaze: bool =
         domain.start_states()  # builds any render tables outside the timing
         wall, cpu = time.perf_counter(), time.process_time()
         steps = _env_rate(domain, seconds, batch)
-        rainbow, ivf = _update_rates(domain, seconds)
+        rainbow, autograd, ivf = _update_rates(domain, seconds)
         share = (time.process_time() - cpu) / (time.perf_counter() - wall)
+        versus = "" if autograd is None else f" (autograd {autograd:.1f}, {rainbow / autograd:.2f}x)"
         yield (
             f"{name:20s} env {steps:9.0f} steps/s (random policy, batch {batch})   "
-            f"rainbow {rainbow:6.1f} updates/s   ivf {ivf:6.1f} updates/s (batch 32)   cpu share {share:.2f}"
+            f"rainbow {rainbow:6.1f} updates/s{versus}   ivf {ivf:6.1f} updates/s (batch 32)   "
+            f"cpu share {share:.2f}"
         )
+    yield from _sweep_rows(sweeps, sweep_widths)
     if antmaze:
         yield from _antmaze_rows(seconds)
 

@@ -15,6 +15,7 @@ from typing import TYPE_CHECKING, Any
 from grasp_affordance import __version__
 from grasp_affordance.cli.parser import OneLineParser, explicit_options
 from grasp_affordance.errors import GraspAffordanceError
+from grasp_affordance.learning.networks import EncoderConfig
 from hrl.cli_args import add_output_args
 from hrl.dsc_commands import add_dsc_commands
 
@@ -79,6 +80,12 @@ def _accuracy_args(p: argparse.ArgumentParser, grid: bool = False) -> None:
     )
     p.add_argument(
         "--policy-lr", type=float, default=None, help="Rainbow learning rate (default 1e-4, Table 4)"
+    )
+    p.add_argument(
+        "--policy-width",
+        type=int,
+        default=None,
+        help="Rainbow's hidden width: its symbolic encoder and its two streams (default 256)",
     )
     p.add_argument("--ivf-updates", type=int, default=None, help="cap on IVF steps per sweep (default 1250)")
     p.add_argument(
@@ -155,6 +162,11 @@ def accuracy_config(a: argparse.Namespace) -> AccuracyConfig:
         rb = replace(rb, max_updates=a.policy_updates)
     if a.policy_lr is not None:
         rb = replace(rb, lr=a.policy_lr)
+    if a.policy_width is not None:
+        images = (cfg.fourrooms.obs if a.env == "fourrooms" else cfg.montezuma.obs) == "pixels"
+        # Images keep their Nature CNN; a symbolic state's encoder is one hidden layer of the same width.
+        encoder = None if images else EncoderConfig(kind="mlp", hidden=(a.policy_width,))
+        rb = replace(rb, hidden=a.policy_width, encoder=encoder)
     init = cfg.initiation
     ivf = init.ivf
     if a.ivf_updates is not None:
@@ -263,7 +275,14 @@ def _run_starts(a: argparse.Namespace) -> int:
 def _run_bench(a: argparse.Namespace) -> int:
     from hrl.bench import run_benchmarks
 
-    for line in run_benchmarks(a.seconds, montezuma=not a.no_montezuma, antmaze=not a.no_antmaze):
+    lines = run_benchmarks(
+        a.seconds,
+        montezuma=not a.no_montezuma,
+        antmaze=not a.no_antmaze,
+        sweeps=a.sweeps,
+        sweep_widths=tuple(a.sweep_widths),
+    )
+    for line in lines:
         print(line, flush=True)
     return 0
 
@@ -303,6 +322,12 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--seconds", type=float, default=3.0, help="time per measurement")
     p.add_argument("--no-montezuma", action="store_true")
     p.add_argument("--no-antmaze", action="store_true")
+    p.add_argument(
+        "--sweeps", type=int, default=3, help="symbolic FourRooms sweeps timed per width (0: none)"
+    )
+    p.add_argument(
+        "--sweep-widths", type=int, nargs="+", default=[256, 64], help="Rainbow widths of the timed sweeps"
+    )
     p.set_defaults(func=_run_bench)
     return parser
 

@@ -208,7 +208,8 @@ def test_sweep_runs_every_learner_and_seed(tmp_path: Path, capsys: pytest.Captur
 
 def test_bench_prints_the_ant_rows(capsys: pytest.CaptureFixture[str]) -> None:
     pytest.importorskip("gymnasium_robotics")
-    assert main(["bench", "--seconds", "0.01", "--no-montezuma"]) == 0
+    assert main(["bench", "--seconds", "0.01", "--no-montezuma", "--sweeps", "0"]) == 0
     printed = capsys.readouterr().out
+    assert "fourrooms sweep" not in printed
     for row in ("antmaze task", "antmaze physics", "antmaze dsc learners", "antmaze dsc episodes"):
         assert row in printed, row

@@ -166,3 +166,68 @@ def test_target_syncs_on_observed_transitions_even_under_an_update_cap() -> None
         assert agent.update()["policy_updates"] == 2
         assert agent.n_target_syncs == sweep // 3
         assert synced() == (sweep % 3 == 0)
+
+
+@pytest.mark.parametrize("encoder", ["mlp", "flatten"])
+def test_hand_written_step_matches_the_autograd_reference(encoder: str) -> None:
+    # Same seed, replay and noise streams: after several steps both implementations hold the same weights,
+    # Adam moments and priorities, up to float rounding.
+    from grasp_affordance.learning.networks import EncoderConfig
+
+    enc = EncoderConfig(kind=encoder, hidden=(24, 16))  # type: ignore[arg-type]
+    agents = [
+        Rainbow(
+            (7,),
+            3,
+            RainbowConfig(
+                encoder=enc,
+                hidden=12,
+                n_atoms=11,
+                learning_starts=8,
+                batch_size=8,
+                update_every=1,
+                implementation=impl,  # type: ignore[arg-type]
+            ),
+            seed=4,
+        )
+        for impl in ("autograd", "passes")
+    ]
+    assert agents[0]._passes is None and agents[1]._passes is not None
+    rng = np.random.default_rng(5)
+    obs = rng.normal(size=(40, 7)).astype(np.float32)
+    traj = Trajectory(
+        obs,
+        rng.integers(0, 3, 40),
+        rng.random(40).astype(np.float32),
+        np.roll(obs, -1, axis=0),
+        rng.random(40) < 0.1,
+        np.zeros(40, dtype=bool),
+    )
+    for a in agents:
+        a.observe(traj)
+    losses = [[a._step() for _ in range(6)] for a in agents]
+    np.testing.assert_allclose(losses[0], losses[1], rtol=1e-5)
+    reference, mine = (dict(a.online.named_parameters()) for a in agents)
+    assert set(reference) == set(mine)
+    for name, p in reference.items():
+        torch.testing.assert_close(mine[name], p, rtol=1e-5, atol=1e-6, msg=name)
+        torch.testing.assert_close(mine[name].grad, p.grad, rtol=1e-4, atol=1e-7, msg=name)
+    np.testing.assert_allclose(agents[1].replay.tree.nodes, agents[0].replay.tree.nodes, rtol=1e-5)
+
+
+def test_images_keep_autograd_and_bad_implementations_are_refused() -> None:
+    agent = Rainbow((2, 84, 84), 3, RainbowConfig(buffer_size=64), input_dtype=np.uint8)
+    assert agent._passes is None
+    with pytest.raises(InputError, match="passes' or 'autograd'"):
+        RainbowConfig(implementation="jit")  # type: ignore[arg-type]
+
+
+def test_hrl_bench_times_rainbow_both_ways_and_whole_sweeps() -> None:
+    from hrl.bench import _sweep_rows, _update_rates
+    from hrl.fourrooms.domain import FourRoomsConfig, FourRoomsDomain
+
+    passes, autograd, ivf = _update_rates(FourRoomsDomain(FourRoomsConfig(obs="symbolic")), 0.05)
+    assert passes > 0 and autograd is not None and autograd > 0 and ivf > 0
+    rows = list(_sweep_rows(2, (8,), start_stride=60))
+    assert len(rows) == 2 and all("width    8" in r and "rainbow updates" in r for r in rows)
+    assert rows[0].split("sweep 1:")[1].split("s")[0].strip().replace(".", "").isdigit()

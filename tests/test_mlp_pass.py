@@ -14,7 +14,6 @@ from grasp_affordance.learning import (
     StackedMLP,
     adam_step,
     flatten_parameters,
-    make_adam,
     seeded_torch,
 )
 
@@ -117,26 +116,30 @@ def test_flat_parameters_are_shared_with_the_module() -> None:
 
 
 @pytest.mark.parametrize("weight_decay", [0.0, 0.01])
-def test_adam_step_equals_torch_adam(weight_decay: float) -> None:
+@pytest.mark.parametrize("sizes", [(50,), (50, 7, 1)])
+def test_adam_step_equals_torch_adam(weight_decay: float, sizes: tuple[int, ...]) -> None:
     torch.manual_seed(3)
-    start = torch.randn(50)
-    mine, theirs = start.clone().requires_grad_(), start.clone().requires_grad_()
-    opt_mine = torch.optim.Adam([mine], lr=1e-2, fused=True, weight_decay=weight_decay)
-    opt_theirs = torch.optim.Adam([theirs], lr=1e-2, fused=True, weight_decay=weight_decay)
+    starts = [torch.randn(n) for n in sizes]
+    mine = [s.clone().requires_grad_() for s in starts]
+    theirs = [s.clone().requires_grad_() for s in starts]
+    opt_mine = torch.optim.Adam(mine, lr=1e-2, fused=True, weight_decay=weight_decay)
+    opt_theirs = torch.optim.Adam(theirs, lr=1e-2, fused=True, weight_decay=weight_decay)
     for _ in range(4):
-        grad = torch.randn(50)
-        mine.grad, theirs.grad = grad.clone(), grad.clone()
+        for m, t in zip(mine, theirs, strict=True):
+            grad = torch.randn(m.shape)
+            m.grad, t.grad = grad.clone(), grad.clone()
         adam_step(opt_mine)
         opt_theirs.step()
-        assert torch.equal(mine, theirs)
-    state_mine, state_theirs = opt_mine.state_dict()["state"][0], opt_theirs.state_dict()["state"][0]
-    assert all(torch.equal(state_mine[k], state_theirs[k]) for k in ("step", "exp_avg", "exp_avg_sq"))
+        assert all(torch.equal(m, t) for m, t in zip(mine, theirs, strict=True))
+    for i in range(len(sizes)):
+        state_mine, state_theirs = opt_mine.state_dict()["state"][i], opt_theirs.state_dict()["state"][i]
+        assert all(torch.equal(state_mine[k], state_theirs[k]) for k in ("step", "exp_avg", "exp_avg_sq"))
 
 
 def test_adam_step_falls_back_to_step_for_other_optimisers() -> None:
     a, b = torch.ones(3, requires_grad=True), torch.ones(2, requires_grad=True)
     a.grad, b.grad = torch.ones(3), torch.ones(2)
-    opt = make_adam([a, b], lr=0.1)
+    opt = torch.optim.Adam([a, b], lr=0.1, foreach=True)
     adam_step(opt)
     adam_step(opt)
     assert float(opt.state[a]["step"]) == 2.0 and torch.all(a < 1.0) and torch.all(b < 1.0)

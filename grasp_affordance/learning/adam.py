@@ -27,37 +27,37 @@ def make_adam(params: list[Tensor], lr: float, eps: float = 1e-8) -> torch.optim
 def adam_step(optimizer: torch.optim.Adam) -> None:
     """``optimizer.step()``, with the fused kernel called directly when that gives the same update.
 
-    That is the case for a fused Adam over a single tensor without AMSGrad, maximisation or decoupled weight
-    decay, once ``step()`` has created its state; anything else goes through ``step()``.
+    That is the case for a fused Adam with one parameter group without AMSGrad, maximisation or decoupled weight
+    decay, once ``step()`` has created the state of every parameter and each has a gradient; anything else goes
+    through ``step()``.
     """
     group = optimizer.param_groups[0]
     params = group["params"]
     if (
         _FUSED_ADAM is None
         or len(optimizer.param_groups) != 1
-        or len(params) != 1
         or not group["fused"]
         or group["amsgrad"]
         or group["maximize"]
         or group.get("decoupled_weight_decay")
         or group["capturable"]
         or group["differentiable"]
-        or params[0].grad is None
-        or not optimizer.state.get(params[0])
+        or any(p.grad is None or not optimizer.state.get(p) for p in params)
     ):
         optimizer.step()
         return
-    state = optimizer.state[params[0]]
+    states = [optimizer.state[p] for p in params]
     beta1, beta2 = group["betas"]
-    # step() increments the step count before its kernel reads it for the bias corrections; so must we.
-    state["step"].add_(1)
+    steps = [s["step"] for s in states]
+    # step() increments the step counts before its kernel reads them for the bias corrections; so must we.
+    torch._foreach_add_(steps, 1)
     _FUSED_ADAM(
-        [params[0].detach()],
-        [params[0].grad],
-        [state["exp_avg"]],
-        [state["exp_avg_sq"]],
+        [p.detach() for p in params],
+        [p.grad for p in params],
+        [s["exp_avg"] for s in states],
+        [s["exp_avg_sq"] for s in states],
         [],
-        [state["step"]],
+        steps,
         lr=float(group["lr"]),
         beta1=beta1,
         beta2=beta2,

@@ -20,7 +20,7 @@ from grasp_affordance.learning.networks import StackedMLP
 
 # ReLU's own backward kernel: one fused pass over (grad, activation), unlike `grad * (act > 0)`, which
 # materialises a mask first and is several times slower on a CPU.
-_relu_backward = torch.ops.aten.threshold_backward.grad_input
+_THRESHOLD_BACKWARD = torch.ops.aten.threshold_backward.grad_input
 
 
 class MLPPass:
@@ -108,8 +108,8 @@ class MLPPass:
             raise InputError(
                 f"weight gradients need a pass over all {self.net.n} members, not {self.members}"
             )
-        grads_w = [_grad_of(w) for w in self.net.weights]
-        grads_b = [_grad_of(b) for b in self.net.biases]
+        grads_w = [grad_buffer(w) for w in self.net.weights]
+        grads_b = [grad_buffer(b) for b in self.net.biases]
         with torch.no_grad():
             d = d_out
             for i in range(len(self._weights) - 1, -1, -1):
@@ -139,14 +139,19 @@ class MLPPass:
         if not self._hidden_grads:
             self._hidden_grads = [torch.empty_like(a) for a in self._acts[1:-1]]
         grad = torch.bmm(d, self._weights[i].mT, out=self._hidden_grads[i - 1])
-        return _relu_backward(grad, self._acts[i], 0.0, grad_input=grad)
+        return relu_backward_(grad, self._acts[i])
 
 
-def _grad_of(param: Tensor) -> Tensor:
+def grad_buffer(param: Tensor) -> Tensor:
     """The parameter's ``.grad`` tensor, created once and then overwritten in place by every backward pass."""
     if param.grad is None:
         param.grad = torch.zeros_like(param)
     return param.grad
 
 
-__all__ = ["MLPPass"]
+def relu_backward_(grad: Tensor, activation: Tensor) -> Tensor:
+    """``grad`` ⊙ ``[activation > 0]`` written into ``grad``: back through a ReLU whose output was ``activation``."""
+    return _THRESHOLD_BACKWARD(grad, activation, 0.0, grad_input=grad)
+
+
+__all__ = ["MLPPass", "grad_buffer", "relu_backward_"]

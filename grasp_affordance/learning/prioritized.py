@@ -45,8 +45,10 @@ class SumTree:
             raise InputError("priorities must be finite and >= 0")
         nodes = np.asarray(indices, dtype=np.int64) + self.n_leaves
         self.nodes[nodes] = priorities
+        # A parent listed twice is summed twice from the same children: the same value, so no np.unique
+        # (which cost more than the sums) is needed.
         for _ in range(self.depth):
-            nodes = np.unique(nodes >> 1)
+            nodes >>= 1
             self.nodes[nodes] = self.nodes[2 * nodes] + self.nodes[2 * nodes + 1]
 
     def find(self, mass: NDArray[np.float64]) -> NDArray[np.int64]:

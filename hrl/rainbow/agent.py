@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import copy
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 import torch
@@ -16,13 +16,15 @@ from numpy.typing import DTypeLike, NDArray
 from torch import Tensor
 
 from grasp_affordance.errors import InputError
-from grasp_affordance.learning.adam import make_adam
+from grasp_affordance.learning.adam import adam_step, make_adam
 from grasp_affordance.learning.networks import EncoderConfig, as_tensor, make_encoder, seeded_torch
 from grasp_affordance.learning.prioritized import PrioritizedConfig, PrioritizedReplayBuffer
+from grasp_affordance.learning.replay import Batch
 from grasp_affordance.learning.trajectory import Trajectory
 from hrl.rainbow.network import DuelingDistributionalQ
-from hrl.rainbow.noisy import reset_all_noise
+from hrl.rainbow.noisy import noisy_layers, reset_all_noise
 from hrl.rainbow.nstep import nstep_targets
+from hrl.rainbow.passes import DistributionalPass, supports_passes
 from hrl.rainbow.projection import project_distribution
 
 
@@ -71,8 +73,16 @@ class RainbowConfig:
     on the steps per sweep (``max_updates``) does not also freeze the target."""
     replay: PrioritizedConfig = field(default_factory=_rainbow_replay)
     """Prioritized replay settings."""
+    implementation: Literal["passes", "autograd"] = "passes"
+    """``passes``: the gradient step through hand-written forward and backward passes (:mod:`hrl.rainbow.passes`;
+    vector inputs only, images use autograd either way); ``autograd``: the step as usually written, the
+    reference. Both compute the same update, up to float rounding."""
 
     def __post_init__(self) -> None:
+        if self.implementation not in ("passes", "autograd"):
+            raise InputError(
+                f"RainbowConfig.implementation must be 'passes' or 'autograd', got {self.implementation!r}"
+            )
         for name in (
             "hidden",
             "n_step",
@@ -127,6 +137,7 @@ class Rainbow:
             ).to(self.device)
         self.target.load_state_dict(self.online.state_dict())
         self.target.requires_grad_(False)
+        self._online_noisy, self._target_noisy = noisy_layers(self.online), noisy_layers(self.target)
         self.support = torch.linspace(c.v_min, c.v_max, c.n_atoms, device=self.device)
         self.optimizer = make_adam(list(self.online.parameters()), c.lr, c.adam_eps)
         self.replay = PrioritizedReplayBuffer(
@@ -144,13 +155,18 @@ class Rainbow:
         """Transitions observed so far (the clock of the target sync)."""
         self.n_target_syncs = 0
         """Target copies made so far."""
+        self._passes: tuple[DistributionalPass, DistributionalPass] | None = None
+        if self.cfg.implementation == "passes" and supports_passes(self.online):
+            # The online pass runs s and s' together (2B rows); the target's runs s' alone.
+            b = self.cfg.batch_size
+            self._passes = (DistributionalPass(self.online, 2 * b), DistributionalPass(self.target, b))
 
     def _q(self, net: DuelingDistributionalQ, obs: Tensor) -> Tensor:
         return (net(obs) * self.support).sum(dim=2)
 
     def act(self, states: NDArray[Any]) -> NDArray[np.int64]:
         """Exploring actions ``(B,)``: argmax of the expected return under freshly drawn noise."""
-        reset_all_noise(self.online, self._noise)
+        reset_all_noise(self._online_noisy, self._noise)
         with torch.no_grad():
             q = self._q(self.online, as_tensor(np.asarray(states), self.device))
         return q.argmax(dim=1).cpu().numpy().astype(np.int64)
@@ -212,25 +228,61 @@ class Rainbow:
         c = self.cfg
         batch = self.replay.sample(c.batch_size, self._rng, self.device)
         discounts = torch.from_numpy(self._discounts[batch.indices]).to(self.device)
-        reset_all_noise(self.online, self._noise)
-        reset_all_noise(self.target, self._noise)
-        rows = torch.arange(c.batch_size, device=self.device)
+        reset_all_noise(self._online_noisy, self._noise)
+        reset_all_noise(self._target_noisy, self._noise)
+        weights = batch.weights if batch.weights is not None else torch.ones(c.batch_size, device=self.device)
+        step = self._step_autograd if self._passes is None else self._step_passes
+        losses = step(batch, discounts, weights)
+        self.replay.update_priorities(batch.indices, losses.cpu().numpy())
+        self.n_updates += 1
+        return float((weights * losses).mean())
+
+    def _target(self, best: Tensor, batch: Batch, discounts: Tensor, next_probs: Tensor) -> Tensor:
+        """The projected target distribution ``(B, K)`` from the target network's ``p(z | s', a)``."""
+        rows = torch.arange(len(best), device=self.device)
+        return project_distribution(next_probs[rows, best], batch.rewards, discounts, self.support)
+
+    def _step_autograd(self, batch: Batch, discounts: Tensor, weights: Tensor) -> Tensor:
+        """The gradient step as usually written (the reference); returns the per-transition losses ``(B,)``."""
+        b = self.cfg.batch_size
+        rows = torch.arange(b, device=self.device)
         # One online pass over s and s' (same noise): s' rows pick the double-Q action, s rows are trained.
         log_all = self.online.log_probs(torch.cat([batch.observations, batch.next_observations]))
         with torch.no_grad():
-            best = (log_all[c.batch_size :].exp() * self.support).sum(dim=2).argmax(dim=1)
-            next_probs = self.target(batch.next_observations)[rows, best]
-            target = project_distribution(next_probs, batch.rewards, discounts, self.support)
-        log_p = log_all[: c.batch_size][rows, batch.actions.long()]
+            best = (log_all[b:].exp() * self.support).sum(dim=2).argmax(dim=1)
+            target = self._target(best, batch, discounts, self.target(batch.next_observations))
+        log_p = log_all[:b][rows, batch.actions.long()]
         losses = -(target * log_p).sum(dim=1)
-        weights = batch.weights if batch.weights is not None else torch.ones_like(losses)
         loss = (weights * losses).mean()
         self.optimizer.zero_grad(set_to_none=True)
         loss.backward()
         self.optimizer.step()
-        self.replay.update_priorities(batch.indices, losses.detach().cpu().numpy())
-        self.n_updates += 1
-        return float(loss.detach())
+        return losses.detach()
+
+    def _step_passes(self, batch: Batch, discounts: Tensor, weights: Tensor) -> Tensor:
+        """The same step through the hand-written passes; returns the per-transition losses ``(B,)``."""
+        assert self._passes is not None
+        online, target_net = self._passes
+        b = self.cfg.batch_size
+        rows = torch.arange(b, device=self.device)
+        torch.cat(
+            [batch.observations.reshape(b, -1), batch.next_observations.reshape(b, -1)],
+            out=online.inputs,
+        )
+        log_all = online.forward()
+        best = (log_all[b:].exp() * self.support).sum(dim=2).argmax(dim=1)
+        target_net.inputs.copy_(batch.next_observations.reshape(b, -1))
+        target = self._target(best, batch, discounts, target_net.forward().exp_())
+        actions = batch.actions.long()
+        log_p = log_all[:b][rows, actions]
+        losses = -(target * log_p).sum(dim=1)
+        # ∂/∂logits of −Σ_z t_z log softmax(logits)_z is p Σ_z t_z − t, on the taken action's logits only.
+        d_logits = torch.zeros(b, self.n_actions, self.online.n_atoms, device=self.device)
+        scale = (weights / b).unsqueeze(1)
+        d_logits[rows, actions] = scale * (log_p.exp() * target.sum(dim=1, keepdim=True) - target)
+        online.backward(d_logits)
+        adam_step(self.optimizer)
+        return losses
 
     def state_dict(self) -> dict[str, Any]:
         """Networks, optimiser, replay (with per-slot discounts), random states and counters."""

@@ -56,11 +56,16 @@ class NoisyLinear(nn.Module):
         return nn.functional.linear(x, weight, bias)
 
 
-def reset_all_noise(module: nn.Module, generator: torch.Generator | None = None) -> None:
-    """Draw new noise in every :class:`NoisyLinear` inside ``module``."""
-    for m in module.modules():
-        if isinstance(m, NoisyLinear):
-            m.reset_noise(generator)
+def noisy_layers(module: nn.Module) -> list[NoisyLinear]:
+    """Every :class:`NoisyLinear` inside ``module``, in module order (the order noise is drawn in)."""
+    return [m for m in module.modules() if isinstance(m, NoisyLinear)]
 
 
-__all__ = ["NoisyLinear", "reset_all_noise"]
+def reset_all_noise(layers: nn.Module | list[NoisyLinear], generator: torch.Generator | None = None) -> None:
+    """Draw new noise in every :class:`NoisyLinear` inside a module, or in a list from :func:`noisy_layers`
+    (which a caller drawing noise thousands of times keeps, rather than walking the module each time)."""
+    for m in noisy_layers(layers) if isinstance(layers, nn.Module) else layers:
+        m.reset_noise(generator)
+
+
+__all__ = ["NoisyLinear", "noisy_layers", "reset_all_noise"]
