@@ -233,6 +233,11 @@ def test_cli_flags_select_the_authors_choices() -> None:
     assert code.initiation.gestation_period == 10 and code.initiation.ivf.threshold == 0.4
     assert code.initiation.ivf.discrete_readout == "max" and code.initiation.ivf.gamma == 1.0
     assert code.montezuma.end_on_life_loss and code.montezuma.obs == "pixels" and not code.hindsight
+    narrow = accuracy_config(build_parser().parse_args(["accuracy", "--out", "x", "--policy-width", "64"]))
+    assert narrow.rainbow.hidden == 64 and narrow.rainbow.encoder is not None
+    assert narrow.rainbow.encoder.hidden == (64,)
+    pixels = ["accuracy", "--out", "x", "--env", "montezuma", "--policy-width", "64"]
+    assert accuracy_config(build_parser().parse_args(pixels)).rainbow.encoder is None  # the CNN stays
 
 
 def test_option_trajectory_is_cut_after_the_first_success_with_the_goal_stacked() -> None:
