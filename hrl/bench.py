@@ -6,6 +6,9 @@ the domain's input shape; for vector inputs Rainbow is timed with its hand-writt
 side by side. Each figure is measured for about ``seconds`` of wall time on one torch thread, after one
 untimed warm-up call. Wall time: on a shared machine the figures fall with the load.
 
+Montezuma's pixel replay: bytes per row of real option executions (random policy, hindsight copies
+included) stored whole and with each frame once.
+
 Then whole Algorithm 1 sweeps: the first ``sweeps`` symbolic FourRooms sweeps with the defaults (weighted
 initiation, the paper's one Rainbow update per 4 transitions with no cap), for each Rainbow width in
 ``sweep_widths``, in wall seconds.
@@ -102,6 +105,41 @@ def _update_rates(domain: OptionDomain, seconds: float) -> tuple[float, float | 
         return 1
 
     return passes, autograd, _rate(ivf_steps, seconds)
+
+
+def _replay_row(domain: OptionDomain, n_rollouts: int) -> str:
+    """Replay bytes per row on ``n_rollouts`` random-policy option executions (each stored with its hindsight
+    copy, as the accuracy runs store them): rows kept whole against frames kept once."""
+    from grasp_affordance.learning.frame_replay import FrameReplayBuffer
+    from grasp_affordance.learning.replay import ReplayBuffer
+    from hrl.accuracy.relabel import hindsight_trajectory, option_trajectory
+
+    rng = np.random.default_rng(0)
+    goals = domain.option_goals()
+    starts = rng.integers(0, domain.n_starts, n_rollouts)
+    options = rng.integers(0, domain.n_options, n_rollouts)
+    trajectories = []
+    for r in domain.rollout(starts, options, lambda s, g: rng.integers(0, domain.n_actions, len(s)), rng):
+        trajectories += [option_trajectory(r, goals[r.option]), hindsight_trajectory(domain, r)]
+    stored = [t for t in trajectories if t is not None and len(t)]
+    n_rows = sum(len(t) for t in stored)
+    shape = stored[0].observations.shape[1:]
+    whole = ReplayBuffer(n_rows, shape, (), domain.state_dtype, np.int64)
+    frames = FrameReplayBuffer(n_rows, shape, (), 2 * shape[0] * n_rows, domain.state_dtype, np.int64)
+    start = time.perf_counter()
+    for t in stored:
+        frames.add_trajectory(t)
+    frame_seconds = time.perf_counter() - start
+    for t in stored:
+        whole.add_trajectory(t)
+    whole_b = 2 * np.prod(shape) * np.dtype(domain.state_dtype).itemsize
+    frame_b = (frames.frames_held * np.prod(shape[1:]) * np.dtype(domain.state_dtype).itemsize) / n_rows
+    frame_b += 2 * shape[0] * 8  # the frame ids of s and s'
+    return (
+        f"{'montezuma replay':20s} {n_rows} rows of {n_rollouts} executions + hindsight: whole rows "
+        f"{whole_b / 1e3:.1f} kB/row, frames once {frame_b / 1e3:.2f} kB/row ({whole_b / frame_b:.1f}x less, "
+        f"{frames.frames_held / n_rows:.2f} frames/row); frame adds {1e6 * frame_seconds / n_rows:.0f} us/row"
+    )
 
 
 def _sweep_rows(n_sweeps: int, widths: tuple[int, ...], start_stride: int = 1) -> Iterator[str]:
@@ -226,6 +264,7 @@ def run_benchmarks(
     antmaze: bool = True,
     sweeps: int = 3,
     sweep_widths: tuple[int, ...] = (256, 64),
+    replay_rollouts: int = 32,
 ) -> Iterator[str]:
     """Measure and yield one line per domain and observation mode, one per FourRooms sweep and width, and the
     ant maze's rows last."""
@@ -247,6 +286,8 @@ def run_benchmarks(
     for name, make, batch in domains:
         domain = make()
         domain.start_states()  # builds any render tables outside the timing
+        if name == "montezuma pixels":
+            yield _replay_row(domain, replay_rollouts)
         wall, cpu = time.perf_counter(), time.process_time()
         steps = _env_rate(domain, seconds, batch)
         rainbow, autograd, ivf = _update_rates(domain, seconds)

@@ -13,7 +13,7 @@ import torch
 
 from grasp_affordance.errors import InputError
 from grasp_affordance.learning.trajectory import Trajectory
-from grasp_affordance.runs.checkpoint import ARRAY_TAG, latest_checkpoint
+from grasp_affordance.runs.checkpoint import latest_checkpoint
 from grasp_affordance.runs.rundir import RunDir
 from hrl.accuracy import AccuracyConfig, AccuracyExperiment, list_snapshots, run_accuracy
 from hrl.accuracy.fig11 import write_fig11
@@ -78,9 +78,11 @@ def test_montezuma_smoke_run(tmp_path: Path, method: str) -> None:
     assert cols["max_rss_gib"][0] > 0
     assert summary["memory"]["policy_capacity"] == 4096
     assert summary["memory"]["total_gib"] <= summary["memory"]["budget_gib"]
-    # Pixel replay rows are saved as tensor storages, not pickled arrays.
+    # Pixel replay keeps frames once, and checkpoints them with their ids.
+    assert summary["memory"]["policy_frames"] > 0
     raw = torch.load(latest_checkpoint(run.checkpoints)[1], weights_only=False)  # type: ignore[index]
-    assert ARRAY_TAG in raw["agent"]["replay"]["storage"]["observations"]
+    storage = raw["agent"]["replay"]["storage"]
+    assert {"frames", "ids", "refs", "free"} <= set(storage)
 
 
 def test_resume_continues_exactly(tmp_path: Path) -> None:

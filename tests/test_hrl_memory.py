@@ -28,9 +28,31 @@ def _montezuma(method: str = "ivf", **kw: object) -> AccuracyConfig:
     return AccuracyConfig(env="montezuma", method=method, montezuma=MontezumaConfig(), **kw)  # type: ignore[arg-type]
 
 
-def test_pixel_replay_is_sized_to_the_budget() -> None:
+def test_frame_pools_hold_the_papers_rows_within_the_budget() -> None:
     for method in ("binary", "ivf", "weighted"):
-        cfg = _montezuma(method, memory_budget_gib=4.0)
+        cfg = _montezuma(method)
+        plan = plan_memory(cfg, *PIXELS, n_options=5, horizon=200)
+        assert plan.total_bytes <= 8.0 * GIB and plan.row_bytes == 2 * 5 * 8
+        assert plan.policy_capacity == cfg.rainbow.buffer_size == 300_000
+        assert plan.ivf_capacity == (0 if method == "binary" else 100_000)
+        # About half a new frame per row fills a pool: the paper's rows fit without early eviction.
+        assert plan.policy_frames > 0.5 * plan.policy_capacity
+        assert plan.ivf_frames >= 0.5 * plan.ivf_capacity and (plan.ivf_frames == 0) == (method == "binary")
+        sized = budgeted(cfg, plan)
+        assert sized.rainbow.frame_capacity == plan.policy_frames
+        assert sized.initiation.ivf.frame_capacity == (plan.ivf_frames or None)
+    smaller = plan_memory(_montezuma(memory_budget_gib=4.0), *PIXELS, n_options=5, horizon=200)
+    assert 0 < smaller.policy_frames < plan.policy_frames
+    with pytest.raises(InputError, match="frame pools"):
+        plan_memory(_montezuma(memory_budget_gib=0.2), *PIXELS, n_options=5, horizon=200)
+    vectors = plan_memory(AccuracyConfig(), (4,), (2,), np.float32, n_options=4, horizon=50)
+    assert vectors.policy_frames == vectors.ivf_frames == 0
+    assert budgeted(AccuracyConfig(), vectors).rainbow.frame_capacity is None
+
+
+def test_pixel_rows_stored_whole_are_sized_to_the_budget() -> None:
+    for method in ("binary", "ivf", "weighted"):
+        cfg = _montezuma(method, memory_budget_gib=4.0, frame_replay=False)
         plan = plan_memory(cfg, *PIXELS, n_options=5, horizon=200)
         assert plan.row_bytes == 2 * 5 * 84 * 84
         assert plan.total_bytes <= 4.0 * GIB
@@ -39,19 +61,20 @@ def test_pixel_replay_is_sized_to_the_budget() -> None:
         assert (plan.classifier_bytes == 0) == (method == "ivf")
         sized = budgeted(cfg, plan)
         assert sized.rainbow.buffer_size == plan.policy_capacity
-    bigger = plan_memory(_montezuma(memory_budget_gib=8.0), *PIXELS, n_options=5, horizon=200)
+    whole = {"frame_replay": False}
+    bigger = plan_memory(_montezuma(memory_budget_gib=8.0, **whole), *PIXELS, n_options=5, horizon=200)
     assert (
         bigger.policy_capacity
-        > plan_memory(_montezuma(memory_budget_gib=4.0), *PIXELS, 5, 200).policy_capacity
+        > plan_memory(_montezuma(memory_budget_gib=4.0, **whole), *PIXELS, 5, 200).policy_capacity
     )
 
 
 def test_buffers_that_do_not_fit_raise() -> None:
-    fixed = _montezuma(size_replay_to_budget=False)
+    fixed = _montezuma(size_replay_to_budget=False, frame_replay=False)
     with pytest.raises(InputError, match="memory_budget_gib"):
         plan_memory(fixed, *PIXELS, n_options=5, horizon=200)
     with pytest.raises(InputError, match="learning needs"):
-        plan_memory(_montezuma(memory_budget_gib=0.2), *PIXELS, n_options=5, horizon=200)
+        plan_memory(_montezuma(memory_budget_gib=0.2, frame_replay=False), *PIXELS, n_options=5, horizon=200)
     small = replace(fixed, rainbow=replace(fixed.rainbow, buffer_size=2000))
     small = replace(
         small, initiation=replace(small.initiation, ivf=replace(small.initiation.ivf, buffer_size=2000))

@@ -83,6 +83,9 @@ class IVFConfig:
     then needs ``gamma < 1``)."""
     buffer_size: int = 100_000
     """Prioritized replay capacity [transitions]."""
+    frame_capacity: int | None = None
+    """Image observations only: keep each distinct frame once, in a pool of this many frames
+    (:class:`~grasp_affordance.learning.frame_replay.FrameReplayBuffer`); ``None`` stores observations whole."""
     replay: PrioritizedConfig = field(default_factory=lambda: PrioritizedConfig(beta0=1.0))
     """Prioritization settings. β = 1 from the start: when outcomes are stochastic given ``(s, a)``, replaying
     high-error transitions more often pulls ``V`` toward the rarer outcome unless fully corrected (the authors used
@@ -104,6 +107,8 @@ class IVFConfig:
     """Discrete actions: ``V(s) = Q(s, π(s))`` (``policy``) or ``max_a Q(s, a)`` (``max``, the authors' code)."""
 
     def __post_init__(self) -> None:
+        if self.frame_capacity is not None and self.frame_capacity < 1:
+            raise InputError(f"IVFConfig.frame_capacity must be >= 1 or None, got {self.frame_capacity}")
         for name in ("lr", "batch_size", "buffer_size", "n_critics", "max_updates"):
             if not getattr(self, name) > 0:
                 raise InputError(f"IVFConfig.{name} must be > 0, got {getattr(self, name)}")
@@ -178,6 +183,7 @@ class InitiationValueFunction(ThresholdedLearner):
             self.cfg.replay,
             obs_dtype=obs_dtype,
             action_dtype=np.int64 if action.discrete else np.float32,
+            frame_capacity=self.cfg.frame_capacity,
         )
         self.pending = 0
         """Transitions observed since the last ``update``."""

@@ -10,6 +10,7 @@ import torch
 from numpy.typing import DTypeLike, NDArray
 
 from grasp_affordance.errors import InputError
+from grasp_affordance.learning.frame_replay import FrameReplayBuffer
 from grasp_affordance.learning.replay import Batch, ReplayBuffer
 from grasp_affordance.learning.trajectory import Trajectory
 
@@ -121,9 +122,16 @@ class PrioritizedReplayBuffer:
         cfg: PrioritizedConfig | None = None,
         obs_dtype: DTypeLike = np.float32,
         action_dtype: DTypeLike = np.float32,
+        frame_capacity: int | None = None,
     ) -> None:
+        """``frame_capacity``: store image observations ``(C, H, W)`` as frames kept once each in a pool of this
+        many (:class:`FrameReplayBuffer`); ``None`` stores every observation whole."""
         self.cfg = cfg or PrioritizedConfig()
-        self.storage = ReplayBuffer(capacity, obs_shape, action_shape, obs_dtype, action_dtype)
+        self.storage: ReplayBuffer | FrameReplayBuffer = (
+            ReplayBuffer(capacity, obs_shape, action_shape, obs_dtype, action_dtype)
+            if frame_capacity is None
+            else FrameReplayBuffer(capacity, obs_shape, action_shape, frame_capacity, obs_dtype, action_dtype)
+        )
         """The transitions themselves."""
         self.tree = SumTree(capacity)
         """Priorities ``p_i`` (already raised to α)."""
@@ -148,12 +156,15 @@ class PrioritizedReplayBuffer:
     ) -> NDArray[np.int64]:
         """Append transitions at the largest priority so far; returns their slots."""
         slots = self.storage.add_batch(observations, actions, rewards, next_observations, terminals)
-        self.tree.update(slots, np.full(len(slots), self._max_priority))
-        return slots
+        return self._prioritise(slots)
 
     def add_trajectory(self, trajectory: Trajectory) -> NDArray[np.int64]:
         """Append every transition of ``trajectory`` at the largest priority so far; returns the slots."""
-        slots = self.storage.add_trajectory(trajectory)
+        return self._prioritise(self.storage.add_trajectory(trajectory))
+
+    def _prioritise(self, slots: NDArray[np.int64]) -> NDArray[np.int64]:
+        if isinstance(self.storage, FrameReplayBuffer) and len(self.storage.evicted):
+            self.tree.update(self.storage.evicted, np.zeros(len(self.storage.evicted)))
         self.tree.update(slots, np.full(len(slots), self._max_priority))
         return slots
 

@@ -140,14 +140,20 @@ class AccuracyConfig:
     """Torch intra-op threads."""
     memory_budget_gib: float = 8.0
     """Memory the run's stored experience may take at its largest [GiB]: the policy's and the IVF's replay
-    buffers full (``s`` and ``s'`` of every row), the classifiers' example deques full, one rollout batch, and
-    the copy of buffers and deques a checkpoint makes (``hrl.accuracy.memory``; networks and the interpreter
-    are not counted). The default, 8 GiB, fits two ~28k-row pixel Montezuma buffers (70.6 kB a row); the
-    paper's 3e5 rows would need ~79 GiB. A run whose configured buffers do not fit raises InputError."""
+    buffers full, the classifiers' example deques full, one rollout batch, and the copy of buffers and deques
+    a checkpoint makes (``hrl.accuracy.memory``; networks and the interpreter are not counted). With frame
+    replay (the default) 8 GiB holds the paper's 3e5 + 1e5 pixel Montezuma rows with pools of 468k frames in
+    all (weighted); rows stored whole (70.6 kB each) would need ~79 GiB. A run whose configured buffers do not fit raises
+    InputError."""
+    frame_replay: bool = True
+    """For image observations, store each distinct frame once (``FrameReplayBuffer``): the configured row
+    capacities are kept and the frame pools are sized to ``memory_budget_gib``, the oldest rows giving way when
+    a pool is full. False stores ``s`` and ``s'`` of every row whole (then ``size_replay_to_budget`` applies)."""
     size_replay_to_budget: bool = True
-    """For image observations, cap both replay capacities at the largest equal size that fits
-    ``memory_budget_gib`` (the capacities used are in the summary's ``memory``); False uses the configured
-    ``buffer_size`` values as they are. Vector observations always use the configured ones."""
+    """Rows stored whole (``frame_replay`` False, image observations): cap both replay capacities at the
+    largest equal size that fits ``memory_budget_gib`` (the capacities used are in the summary's ``memory``);
+    False uses the configured ``buffer_size`` values as they are. Vector observations always use the
+    configured ones."""
 
     def __post_init__(self) -> None:
         if self.env not in ENVS:

@@ -61,6 +61,9 @@ class RainbowConfig:
     """Transitions per gradient step."""
     buffer_size: int = 300_000
     """Replay capacity [transitions] (Table 4)."""
+    frame_capacity: int | None = None
+    """Image inputs only: keep each distinct frame once, in a pool of this many frames
+    (:class:`~grasp_affordance.learning.frame_replay.FrameReplayBuffer`); ``None`` stores inputs whole."""
     learning_starts: int = 1024
     """No gradient steps until the replay holds this many transitions (Table 4's replay start size)."""
     update_every: int = 4
@@ -99,6 +102,8 @@ class RainbowConfig:
             )
         if not 0 <= self.gamma <= 1 or not self.lr > 0 or not self.adam_eps > 0 or self.noisy_sigma0 < 0:
             raise InputError("RainbowConfig needs gamma in [0, 1], lr > 0, adam_eps > 0, noisy_sigma0 >= 0")
+        if self.frame_capacity is not None and self.frame_capacity < 1:
+            raise InputError(f"RainbowConfig.frame_capacity must be >= 1 or None, got {self.frame_capacity}")
         if self.learning_starts < 0 or (self.max_updates is not None and self.max_updates < 0):
             raise InputError("RainbowConfig.learning_starts and max_updates must be >= 0")
 
@@ -141,7 +146,13 @@ class Rainbow:
         self.support = torch.linspace(c.v_min, c.v_max, c.n_atoms, device=self.device)
         self.optimizer = make_adam(list(self.online.parameters()), c.lr, c.adam_eps)
         self.replay = PrioritizedReplayBuffer(
-            c.buffer_size, self.input_shape, (), c.replay, obs_dtype=input_dtype, action_dtype=np.int64
+            c.buffer_size,
+            self.input_shape,
+            (),
+            c.replay,
+            obs_dtype=input_dtype,
+            action_dtype=np.int64,
+            frame_capacity=c.frame_capacity,
         )
         self._discounts = np.zeros(c.buffer_size, dtype=np.float32)
         self._rng = np.random.default_rng(seed)
