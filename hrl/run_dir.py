@@ -31,11 +31,19 @@ def max_rss_gib() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / float(1 << 20)
 
 
+_ADDED_SINCE = {"frame_replay": False}
+"""Settings added after runs were written, with the value those runs used where it is not the new default
+(accuracy runs before frame replay stored their image rows whole, and their checkpoints hold them so)."""
+
+
 def load_run_config(run: RunDir, runner: str, cls: type[C]) -> C:
     """The config a run directory written by ``runner`` holds."""
     if run.runner != runner:
         raise InputError(f"{str(run.path)!r} was written by runner {run.runner!r}, not {runner!r}")
-    return config_from_dict(cls, run.config())
+    stored = run.config()
+    fields = {f.name for f in dataclasses.fields(cls)}  # type: ignore[arg-type]
+    stored |= {k: v for k, v in _ADDED_SINCE.items() if k in fields and k not in stored}
+    return config_from_dict(cls, stored)
 
 
 def resumed_config(

@@ -117,6 +117,9 @@ def test_bad_inputs_are_refused() -> None:
             np.zeros((2, 3, SIDE, SIDE), np.uint8),
             np.zeros(2),
         )
+    whole = ReplayBuffer(10, SHAPE, (), np.uint8, np.int64)
+    with pytest.raises(InputError, match="whole observations"):
+        small.load_state_dict(whole.state_dict())
     other = FrameReplayBuffer(10, SHAPE, (), frame_capacity=9)
     with pytest.raises(InputError, match="capacity"):
         other.load_state_dict(small.state_dict())

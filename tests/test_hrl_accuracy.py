@@ -268,3 +268,16 @@ def test_option_trajectory_is_cut_after_the_first_success_with_the_goal_stacked(
     np.testing.assert_array_equal(traj.actions, [0, 1, 2])
     rollout.actions[0] = 99  # the trajectory does not share the rollout's arrays
     assert traj.actions[0] == 0
+
+
+def test_runs_written_before_frame_replay_resume_with_whole_rows(tmp_path: Path) -> None:
+    import json
+
+    from hrl.accuracy.runner import load_config
+
+    run_accuracy(_tiny("binary", episodes=1), tmp_path / "old")
+    path = tmp_path / "old" / "config.json"
+    stored = json.loads(path.read_text())
+    assert stored["config"].pop("frame_replay") is True
+    path.write_text(json.dumps(stored))
+    assert load_config(RunDir.open(tmp_path / "old")).frame_replay is False

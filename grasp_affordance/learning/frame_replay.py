@@ -212,6 +212,11 @@ class FrameReplayBuffer:
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
         """Restore what :meth:`state_dict` returned (same capacities and shapes)."""
+        if "frames" not in state:
+            raise InputError(
+                "this replay state stores whole observations (written before frame replay, or with it off); "
+                "resume it with frame replay off (AccuracyConfig.frame_replay = False)"
+            )
         if int(state["capacity"]) != self.capacity or int(state["frame_capacity"]) != self.frame_capacity:
             raise InputError(
                 f"replay state has capacity {state['capacity']} and {state['frame_capacity']} frames, this "
