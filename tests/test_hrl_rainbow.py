@@ -213,6 +213,11 @@ def test_hand_written_step_matches_the_autograd_reference(encoder: str) -> None:
         torch.testing.assert_close(mine[name], p, rtol=1e-5, atol=1e-6, msg=name)
         torch.testing.assert_close(mine[name].grad, p.grad, rtol=1e-4, atol=1e-7, msg=name)
     np.testing.assert_allclose(agents[1].replay.tree.nodes, agents[0].replay.tree.nodes, rtol=1e-5)
+    # Greedy actions (the IVF's policy) through the mean-weight pass and through the module in eval mode.
+    states = torch.from_numpy(rng.normal(size=(50, 7)).astype(np.float32))
+    agents[0].online.load_state_dict(agents[1].online.state_dict())
+    assert torch.equal(agents[1].greedy(states), agents[0].greedy(states))
+    assert agents[1].online.training, "greedy leaves the network in training mode"
 
 
 def test_images_keep_autograd_and_bad_implementations_are_refused() -> None:

@@ -171,6 +171,8 @@ class Rainbow:
             # The online pass runs s and s' together (2B rows); the target's runs s' alone.
             b = self.cfg.batch_size
             self._passes = (DistributionalPass(self.online, 2 * b), DistributionalPass(self.target, b))
+        self._greedy_passes: dict[int, DistributionalPass] = {}
+        """Mean-weight passes by batch size, for :meth:`greedy` (the IVF's policy)."""
 
     def _q(self, net: DuelingDistributionalQ, obs: Tensor) -> Tensor:
         return (net(obs) * self.support).sum(dim=2)
@@ -184,6 +186,13 @@ class Rainbow:
 
     def greedy(self, states: Tensor) -> Tensor:
         """Noise-free greedy actions ``(B,)`` on goal-stacked tensors (the policy the IVF evaluates)."""
+        if self._passes is not None:
+            n = len(states)
+            p = self._greedy_passes.get(n)
+            if p is None:
+                p = self._greedy_passes[n] = DistributionalPass(self.online, n)
+            p.inputs.copy_(states.reshape(n, -1))
+            return (p.forward(noisy=False).exp_() * self.support).sum(dim=2).argmax(dim=1)
         self.online.eval()
         try:
             with torch.no_grad():

@@ -39,9 +39,14 @@ class _NoisyWeights:
         self.noise = torch.empty_like(weight)
         """``ε_out ε_inᵀ``, kept for the gradient of ``σ_W``."""
 
-    def compose(self) -> None:
+    def compose(self, noisy: bool) -> None:
+        """The weights of the current noise, or (``noisy`` False) the mean weights."""
         m = self.layer
         with torch.no_grad():
+            if not noisy:
+                self.weight.copy_(m.weight_mu)
+                self.bias.copy_(m.bias_mu)
+                return
             torch.outer(m.eps_out, m.eps_in, out=self.noise)
             torch.addcmul(m.weight_mu, m.weight_sigma, self.noise, out=self.weight)
             torch.addcmul(m.bias_mu, m.bias_sigma, m.eps_out, out=self.bias)
@@ -59,9 +64,10 @@ class DistributionalPass:
     """Hand-written forward (and backward) of ``net`` on batches of ``rows`` rows, in its current noise.
 
     Use: write the inputs into :attr:`inputs`, :meth:`forward` for the log-probabilities, then :meth:`backward`
-    with ∂L/∂logits of the first ``n`` rows. The network must be in training mode (its noise is used); the pass
-    reads the parameters in place, so optimiser steps and ``load_state_dict`` are seen at once. Buffers are
-    reused: a returned tensor is valid until the next call.
+    with ∂L/∂logits of the first ``n`` rows (after a noisy forward). ``forward(noisy=False)`` is the network in
+    evaluation mode (mean weights), for greedy actions. The pass reads the parameters in place, so optimiser
+    steps and ``load_state_dict`` are seen at once. Buffers are reused: a returned tensor is valid until the
+    next call.
     """
 
     def __init__(self, net: DuelingDistributionalQ, rows: int) -> None:
@@ -99,12 +105,13 @@ class DistributionalPass:
         self._d_value_hidden, self._d_adv_hidden = empty(rows, hidden), empty(rows, hidden)
         self._d_adv = empty(rows, net.n_actions, net.n_atoms)
 
-    def forward(self) -> Tensor:
-        """``log p(z | s, a)`` ``(rows, n_actions, n_atoms)`` of :attr:`inputs` under the layers' current noise."""
+    def forward(self, noisy: bool = True) -> Tensor:
+        """``log p(z | s, a)`` ``(rows, n_actions, n_atoms)`` of :attr:`inputs` under the layers' current noise
+        (``noisy``) or their mean weights."""
         hidden = self._value_1.weight.shape[0]
         with torch.no_grad():
             for layer in (self._value_1, self._adv_1, self._value_2, self._adv_2):
-                layer.compose()
+                layer.compose(noisy)
             for i, m in enumerate(self._encoder):
                 torch.mm(self._features[i], m.weight.T, out=self._features[i + 1]).add_(m.bias).clamp_min_(
                     0.0
