@@ -40,10 +40,13 @@ def load_run_config(run: RunDir, runner: str, cls: type[C]) -> C:
     """The config a run directory written by ``runner`` holds."""
     if run.runner != runner:
         raise InputError(f"{str(run.path)!r} was written by runner {run.runner!r}, not {runner!r}")
-    stored = run.config()
-    fields = {f.name for f in dataclasses.fields(cls)}  # type: ignore[arg-type]
-    stored |= {k: v for k, v in _ADDED_SINCE.items() if k in fields and k not in stored}
-    return config_from_dict(cls, stored)
+    return config_from_dict(cls, {**_added_since(cls), **run.config()})
+
+
+def _added_since(cls: type[Any]) -> dict[str, Any]:
+    """The settings of :data:`_ADDED_SINCE` that ``cls`` has."""
+    fields = {f.name for f in dataclasses.fields(cls)}
+    return {k: v for k, v in _ADDED_SINCE.items() if k in fields}
 
 
 def resumed_config(
@@ -62,7 +65,7 @@ def resumed_config(
     run = RunDir.open(out)
     stored = load_run_config(run, runner, cls)
     if given is not None:
-        diff = run.differences(config_to_dict(given()), ignore=("episodes",))
+        diff = run.differences(config_to_dict(given()), ignore=("episodes",), defaults=_added_since(cls))
         if diff:
             raise InputError(
                 "--resume continues the run with its stored settings; leave out the options that differ "
@@ -89,7 +92,7 @@ def _open(cfg: Any, out: Path, resume: bool, runner: str) -> RunDir:
         return RunDir.create(out, runner, config_to_dict(cfg))
     run = RunDir.open(out)
     stored = load_run_config(run, runner, type(cfg))
-    diff = run.differences(config_to_dict(cfg), ignore=("episodes",))
+    diff = run.differences(config_to_dict(cfg), ignore=("episodes",), defaults=_added_since(type(cfg)))
     if diff:
         raise InputError(f"--resume with settings that differ from the stored run: {', '.join(diff)}")
     latest = latest_checkpoint(run.checkpoints)

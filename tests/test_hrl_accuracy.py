@@ -281,3 +281,6 @@ def test_runs_written_before_frame_replay_resume_with_whole_rows(tmp_path: Path)
     assert stored["config"].pop("frame_replay") is True
     path.write_text(json.dumps(stored))
     assert load_config(RunDir.open(tmp_path / "old")).frame_replay is False
+    old = load_config(RunDir.open(tmp_path / "old"))
+    run_accuracy(replace(old, episodes=2), tmp_path / "old", resume=True)
+    assert len(RunDir.open(tmp_path / "old").metrics.read_rows()) == 2
