@@ -273,3 +273,15 @@ def test_the_one_call_api_and_version(trained: Trained, capsys: pytest.CaptureFi
     )
     assert main(["--version"]) == 0
     assert capsys.readouterr().out.strip() == f"grasp-affordance {ga.__version__}"
+
+
+def test_critic_options_reach_td3(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    from grasp_affordance.runs.runner import stored_config
+
+    candidates = write_tiny_candidates(tmp_path / "door.npz")
+    out = tmp_path / "run"
+    args = ["train", "--candidates", str(candidates), "--out", str(out), *TINY, "--episodes", "1"]
+    assert main([*args, "--critic-layer-norm", "on", "--critic-lr", "1e-4", "--updates", "inline"]) == 0
+    td3 = stored_config(out).td3
+    assert td3.critic_layer_norm and td3.critic_lr == 1e-4
+    _one_line_error(capsys, ["train", "--critic-layer-norm", "yes"], "expected on or off")

@@ -18,13 +18,18 @@ from grasp_affordance.learning import (
 )
 
 
-def _net(n: int = 3) -> StackedMLP:
+def _net(n: int = 3, layer_norm: bool = False) -> StackedMLP:
     with seeded_torch(0):
-        return StackedMLP(n, 5, (7, 4), 2)
+        net = StackedMLP(n, 5, (7, 4), 2, layer_norm=layer_norm)
+    with torch.no_grad():  # gains and offsets away from their initial 1 and 0, so the test can see them
+        for p in (*net.norm_gains, *net.norm_offsets):
+            p.add_(torch.randn(p.shape) * 0.3)
+    return net
 
 
-def test_forward_equals_the_module() -> None:
-    net = _net()
+@pytest.mark.parametrize("layer_norm", [False, True])
+def test_forward_equals_the_module(layer_norm: bool) -> None:
+    net = _net(layer_norm=layer_norm)
     x = torch.randn(6, 5)
     full, first = MLPPass(net, 6), MLPPass(net, 6, members=1)
     full.load(x)
@@ -33,8 +38,9 @@ def test_forward_equals_the_module() -> None:
     torch.testing.assert_close(first.forward(), net(x, members=1))
 
 
-def test_backward_writes_autograd_gradients() -> None:
-    net = _net()
+@pytest.mark.parametrize("layer_norm", [False, True])
+def test_backward_writes_autograd_gradients(layer_norm: bool) -> None:
+    net = _net(layer_norm=layer_norm)
     x, d_out = torch.randn(6, 5), torch.randn(3, 6, 2)
     expected = torch.autograd.grad((net(x) * d_out).sum(), list(net.parameters()))
     p = MLPPass(net, 6)
@@ -50,9 +56,10 @@ def test_backward_writes_autograd_gradients() -> None:
         torch.testing.assert_close(param.grad, grad)
 
 
+@pytest.mark.parametrize("layer_norm", [False, True])
 @pytest.mark.parametrize("members", [1, 3])
-def test_input_grad_equals_autograd_and_selects_columns(members: int) -> None:
-    net = _net()
+def test_input_grad_equals_autograd_and_selects_columns(members: int, layer_norm: bool) -> None:
+    net = _net(layer_norm=layer_norm)
     x = torch.randn(6, 5, requires_grad=True)
     d_out = torch.randn(members, 6, 2)
     (expected,) = torch.autograd.grad((net(x, members=members) * d_out).sum(), [x])

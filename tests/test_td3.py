@@ -271,8 +271,9 @@ def test_update_matches_an_autograd_reference() -> None:
             torch.testing.assert_close(p, q, rtol=1e-4, atol=1e-6)
 
 
-def test_the_autograd_implementation_is_the_same_update() -> None:
-    cfg = TD3Config(hidden=(16, 16), batch_size=16, policy_delay=2)
+@pytest.mark.parametrize("layer_norm", [False, True])
+def test_the_autograd_implementation_is_the_same_update(layer_norm: bool) -> None:
+    cfg = TD3Config(hidden=(16, 16), batch_size=16, policy_delay=2, critic_layer_norm=layer_norm)
     fast = TD3(4, 2, cfg, seed=0)
     plain = TD3(4, 2, dataclasses.replace(cfg, implementation="autograd"), seed=0)
     rng = np.random.default_rng(5)
@@ -285,6 +286,9 @@ def test_the_autograd_implementation_is_the_same_update() -> None:
             torch.testing.assert_close(p, q, rtol=1e-4, atol=1e-6)
     # Its gradients land in the flat gradient the fused Adam step reads.
     assert plain.actor_parameters.grad is not None and plain.actor_parameters.grad.abs().sum() > 0
+    norms = list(fast.critic.heads.norm_gains)
+    assert len(norms) == (2 if layer_norm else 0)
+    assert all(not torch.equal(g, torch.ones_like(g)) for g in norms), "the gains were trained"
 
 
 def test_loading_a_different_size_raises_input_error() -> None:

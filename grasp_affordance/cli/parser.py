@@ -16,6 +16,13 @@ class OneLineParser(argparse.ArgumentParser):
         self.exit(2, f"{self.prog}: error: {message} (see {self.prog} --help)\n")
 
 
+def on_off(text: str) -> bool:
+    """``on`` or ``off`` as a bool."""
+    if text not in ("on", "off"):
+        raise argparse.ArgumentTypeError(f"expected on or off, got {text!r}")
+    return text == "on"
+
+
 def count_or_all(text: str) -> int | str:
     """A positive count, or ``"all"``."""
     if text == "all":

@@ -19,7 +19,7 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, NamedTuple
 
-from grasp_affordance.cli.parser import count_or_all
+from grasp_affordance.cli.parser import count_or_all, on_off
 from grasp_affordance.errors import InputError
 from grasp_affordance.vocabulary import (
     COUNT_KEYS,
@@ -109,6 +109,13 @@ OPTIONS: dict[str, Option] = {
     "learning_starts": Option("td3.learning_starts", int, "env steps of random actions before TD3 updates"),
     "batch_size": Option("td3.batch_size", int, "TD3 batch size"),
     "buffer_size": Option("td3.buffer_size", int, "TD3 replay capacity"),
+    "critic_lr": Option("td3.critic_lr", float, "Adam learning rate of the twin critics"),
+    "critic_layer_norm": Option(
+        "td3.critic_layer_norm",
+        on_off,
+        "on: layer-normalise the critics' hidden layers (not in the paper)",
+        default="off",
+    ),
 }
 
 

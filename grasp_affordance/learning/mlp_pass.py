@@ -16,7 +16,7 @@ import torch
 from torch import Tensor
 
 from grasp_affordance.errors import InputError
-from grasp_affordance.learning.networks import StackedMLP
+from grasp_affordance.learning.networks import LAYER_NORM_EPS, StackedMLP
 
 # ReLU's own backward kernel: one fused pass over (grad, activation), unlike `grad * (act > 0)`, which
 # materialises a mask first and is several times slower on a CPU.
@@ -47,6 +47,8 @@ class MLPPass:
         self.batch = batch
         self._weights = [w.detach()[:k] for w in net.weights]
         self._biases = [b.detach()[:k] for b in net.biases]
+        self._gains = [g.detach()[:k] for g in net.norm_gains]
+        self._offsets = [o.detach()[:k] for o in net.norm_offsets]
         first = self._weights[0]
         widths = [w.shape[1] for w in self._weights] + [self._weights[-1].shape[2]]
         self.in_dim = widths[0]
@@ -73,6 +75,11 @@ class MLPPass:
         # _hidden_grads[i - 1] holds ∂L/∂_acts[i] for the hidden layers i = 1 … L − 1; made on the first backward
         # pass, since target networks and policies only ever run forward.
         self._hidden_grads: list[Tensor] = []
+        # With layer norm, hidden layer i keeps its normalised output x̂ and 1/σ per row for the backward pass.
+        self._normed = [torch.empty_like(a) for a in self._acts[1:-1]] if self._gains else []
+        self._inv_std = [
+            torch.empty(k, batch, 1, dtype=first.dtype, device=first.device) for _ in self._normed
+        ]
 
     def load(self, *parts: Tensor, start: int = 0) -> None:
         """Write ``parts`` (each ``(batch, …)``, flattened per row) side by side into the input columns from
@@ -96,8 +103,17 @@ class MLPPass:
                 # bmm then add_ beats baddbmm here: baddbmm first copies the broadcast bias over the output.
                 out = torch.bmm(self._acts[i], w, out=self._acts[i + 1]).add_(b)
                 if i < last:
+                    if self._normed:
+                        self._normalise(out, i)
                     out.clamp_min_(0.0)
         return self._acts[-1]
+
+    def _normalise(self, out: Tensor, i: int) -> None:
+        """Layer norm of hidden layer ``i``'s output in place, keeping x̂ and 1/σ."""
+        var, mean = torch.var_mean(out, dim=2, keepdim=True, correction=0)
+        inv_std = torch.rsqrt(var.add_(LAYER_NORM_EPS), out=self._inv_std[i])
+        normed = torch.sub(out, mean, out=self._normed[i]).mul_(inv_std)
+        torch.addcmul(self._offsets[i], normed, self._gains[i], out=out)
 
     def backward(self, d_out: Tensor) -> None:
         """Write ``∂L/∂θ`` into every parameter's ``.grad`` given ``d_out`` = ``∂L/∂outputs`` ``(members, batch, out)``.
@@ -120,7 +136,7 @@ class MLPPass:
                     torch.bmm(self._acts[i].mT, d, out=grads_w[i])
                 torch.sum(d, dim=1, keepdim=True, out=grads_b[i])
                 if i > 0:
-                    d = self._through_hidden(d, i)
+                    d = self._through_hidden(d, i, norm_grads=True)
 
     def input_grad(self, d_out: Tensor, columns: slice = slice(None)) -> Tensor:
         """``∂L/∂inputs[:, columns]`` ``(members, batch, n_columns)`` given ``d_out`` = ``∂L/∂outputs``.
@@ -133,13 +149,25 @@ class MLPPass:
                 d = self._through_hidden(d, i)
             return torch.bmm(d, self._weights[0][:, columns, :].mT)
 
-    def _through_hidden(self, d: Tensor, i: int) -> Tensor:
+    def _through_hidden(self, d: Tensor, i: int, norm_grads: bool = False) -> Tensor:
         """From ``d`` = ∂L/∂(layer i's pre-activation output) to ∂L/∂(layer i − 1's): back through layer i's
-        weights, then through the ReLU between the two layers."""
+        weights, then through the ReLU between the two layers (and layer i − 1's layer norm, whose gain and
+        offset gradients are written with ``norm_grads``)."""
         if not self._hidden_grads:
             self._hidden_grads = [torch.empty_like(a) for a in self._acts[1:-1]]
-        grad = torch.bmm(d, self._weights[i].mT, out=self._hidden_grads[i - 1])
-        return relu_backward_(grad, self._acts[i])
+        grad = relu_backward_(torch.bmm(d, self._weights[i].mT, out=self._hidden_grads[i - 1]), self._acts[i])
+        if not self._normed:
+            return grad
+        j = i - 1
+        normed = self._normed[j]
+        if norm_grads:
+            torch.sum(grad * normed, dim=1, keepdim=True, out=grad_buffer(self.net.norm_gains[j]))
+            torch.sum(grad, dim=1, keepdim=True, out=grad_buffer(self.net.norm_offsets[j]))
+        # Through x̂ = (z − μ)/σ: ∂z = (∂x̂ − mean(∂x̂) − x̂ · mean(∂x̂ ⊙ x̂)) / σ, with ∂x̂ = ∂y ⊙ gain.
+        d_normed = grad.mul_(self._gains[j])
+        mean_d = d_normed.mean(dim=2, keepdim=True)
+        mean_dx = (d_normed * normed).mean(dim=2, keepdim=True)
+        return d_normed.sub_(mean_d).sub_(normed * mean_dx).mul_(self._inv_std[j])
 
 
 def grad_buffer(param: Tensor) -> Tensor:

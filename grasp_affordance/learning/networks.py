@@ -24,6 +24,10 @@ EncoderKind = Literal["flatten", "mlp", "cnn"]
 ENCODER_KINDS: tuple[EncoderKind, ...] = ("flatten", "mlp", "cnn")
 
 
+LAYER_NORM_EPS = 1e-5
+"""ε of the hidden layers' layer normalisation (torch's default)."""
+
+
 def set_torch_threads(n_threads: int) -> None:
     """Set torch's intra-op thread count; runners call this once (small networks run best on 1-2 threads)."""
     if n_threads < 1:
@@ -156,20 +160,31 @@ class StackedMLP(nn.Module):
     """``n`` independent MLPs with identical shapes evaluated in one batched pass (``baddbmm`` per layer).
 
     Weights are ``(n, in, out)``; each MLP is initialised like ``nn.Linear`` (uniform ``±1/sqrt(fan_in)``).
+    With ``layer_norm`` every hidden layer's output is layer-normalised (its own gain and offset per member,
+    starting at 1 and 0) before the ReLU.
     """
 
-    def __init__(self, n: int, in_dim: int, hidden: Sequence[int], out_dim: int) -> None:
+    def __init__(
+        self, n: int, in_dim: int, hidden: Sequence[int], out_dim: int, layer_norm: bool = False
+    ) -> None:
         super().__init__()
         if n < 1:
             raise InputError(f"a stacked MLP needs n >= 1 members, got {n}")
         widths = [in_dim, *hidden, out_dim]
         self.n = n
+        self.layer_norm = layer_norm
         self.weights = nn.ParameterList()
         self.biases = nn.ParameterList()
         for fan_in, fan_out in itertools.pairwise(widths):
             bound = 1.0 / math.sqrt(fan_in)
             self.weights.append(nn.Parameter(torch.empty(n, fan_in, fan_out).uniform_(-bound, bound)))
             self.biases.append(nn.Parameter(torch.empty(n, 1, fan_out).uniform_(-bound, bound)))
+        self.norm_gains = nn.ParameterList()
+        self.norm_offsets = nn.ParameterList()
+        if layer_norm:
+            for width in hidden:
+                self.norm_gains.append(nn.Parameter(torch.ones(n, 1, width)))
+                self.norm_offsets.append(nn.Parameter(torch.zeros(n, 1, width)))
 
     def forward(self, x: Tensor, members: int | None = None) -> Tensor:
         """``x`` ``(B, in)`` shared by all members → ``(n, B, out)``; ``members=k`` evaluates only the first k."""
@@ -179,6 +194,9 @@ class StackedMLP(nn.Module):
         for i, (w, b) in enumerate(zip(self.weights, self.biases, strict=True)):
             h = torch.baddbmm(b[:k], h, w[:k])
             if i < last:
+                if self.layer_norm:
+                    h = nn.functional.layer_norm(h, h.shape[-1:], eps=LAYER_NORM_EPS)
+                    h = torch.addcmul(self.norm_offsets[i][:k], h, self.norm_gains[i][:k])
                 # In place is safe: baddbmm's backward does not need its output, relu's uses its own.
                 h = h.relu_()
         return h
@@ -193,7 +211,13 @@ class CriticEnsemble(nn.Module):
     """
 
     def __init__(
-        self, encoder: Encoder, act_dim: int, hidden: Sequence[int], n_critics: int = 2, n_outputs: int = 1
+        self,
+        encoder: Encoder,
+        act_dim: int,
+        hidden: Sequence[int],
+        n_critics: int = 2,
+        n_outputs: int = 1,
+        layer_norm: bool = False,
     ) -> None:
         super().__init__()
         if act_dim < 0 or n_outputs < 1:
@@ -201,7 +225,7 @@ class CriticEnsemble(nn.Module):
         self.encoder = encoder
         self.act_dim = act_dim
         self.n_critics = n_critics
-        self.heads = StackedMLP(n_critics, encoder.out_dim + act_dim, hidden, n_outputs)
+        self.heads = StackedMLP(n_critics, encoder.out_dim + act_dim, hidden, n_outputs, layer_norm)
 
     def forward(
         self,

@@ -68,6 +68,9 @@ class TD3Config:
     implementation: Literal["passes", "autograd"] = "passes"
     """``passes``: hand-written forward and backward passes (fast); ``autograd``: the plain reference update
     (about 1.7× slower at 2 threads; use it to change the networks)."""
+    critic_layer_norm: bool = False
+    """Layer-normalise the critics' hidden layers (before each ReLU). Off in the paper; a known remedy for a
+    critic that runs away from its returns (here: some 5000-episode LEVER seeds overestimated tenfold)."""
 
     def __post_init__(self) -> None:
         positive = {
@@ -159,7 +162,13 @@ class TD3:
         self.device = torch.device(device)
         with seeded_torch(seed):
             self.actor = Actor(FlattenEncoder((obs_dim,)), act_dim, self.cfg.hidden, self.cfg.max_action)
-            self.critic = CriticEnsemble(FlattenEncoder((obs_dim,)), act_dim, self.cfg.hidden, n_critics=2)
+            self.critic = CriticEnsemble(
+                FlattenEncoder((obs_dim,)),
+                act_dim,
+                self.cfg.hidden,
+                n_critics=2,
+                layer_norm=self.cfg.critic_layer_norm,
+            )
         self.actor.to(self.device)
         self.critic.to(self.device)
         self.actor_target = copy.deepcopy(self.actor).requires_grad_(False)
