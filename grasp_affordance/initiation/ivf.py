@@ -26,7 +26,7 @@ from torch import Tensor
 from grasp_affordance.errors import InputError
 from grasp_affordance.initiation.bonus import Bonus
 from grasp_affordance.initiation.scored import ThresholdedLearner
-from grasp_affordance.learning.adam import make_adam
+from grasp_affordance.learning.adam import adam_step, make_adam
 from grasp_affordance.learning.networks import (
     CriticEnsemble,
     EncoderConfig,
@@ -250,7 +250,7 @@ class InitiationValueFunction(ThresholdedLearner):
         loss = errors.mean(dim=1).sum()
         self.optimizer.zero_grad(set_to_none=True)
         loss.backward()
-        self.optimizer.step()
+        adam_step(self.optimizer)
         with torch.no_grad():
             torch._foreach_lerp_(self._targets, self._online, cfg.tau)
             td = (target - q.detach().amin(dim=0)).abs().cpu().numpy()
