@@ -18,13 +18,12 @@ import torch
 from numpy.typing import DTypeLike, NDArray
 
 from grasp_affordance.errors import InputError
-from grasp_affordance.learning.replay import Batch, _rows
-from grasp_affordance.learning.trajectory import Trajectory
+from grasp_affordance.learning.replay import Batch, TransitionStore
 
 _HASH_SEED = 20231215
 
 
-class FrameReplayBuffer:
+class FrameReplayBuffer(TransitionStore):
     """Ring buffer of ``(s, a, r, s', terminal)`` whose image channels live once each in a frame pool.
 
     Same interface as :class:`~grasp_affordance.learning.replay.ReplayBuffer`. Rows evicted early because the
@@ -106,12 +105,8 @@ class FrameReplayBuffer:
         next_observations: NDArray[Any],
         terminals: NDArray[Any],
     ) -> NDArray[np.int64]:
-        """Append ``N`` transitions; returns the slots they were written to, ``(N,)`` (oldest first)."""
-        n = len(rewards)
-        _rows("observations", observations, n, self.obs_shape)
-        _rows("next_observations", next_observations, n, self.obs_shape)
-        _rows("actions", actions, n, self.action_shape)
-        _rows("terminals", terminals, n, ())
+        """Append ``N`` transitions, evicting the oldest rows if the pool needs room; returns their slots."""
+        n = self._checked_rows(observations, actions, rewards, next_observations, terminals)
         skip = max(0, n - self.capacity)
         n -= skip
         c = self.channels
@@ -159,16 +154,6 @@ class FrameReplayBuffer:
         self._position = (self._position + n) % self.capacity
         self._size += n
         return slots
-
-    def add_trajectory(self, trajectory: Trajectory) -> NDArray[np.int64]:
-        """Append every transition of ``trajectory``; returns the slots."""
-        return self.add_batch(
-            trajectory.observations,
-            trajectory.actions,
-            trajectory.rewards,
-            trajectory.next_observations,
-            trajectory.terminals,
-        )
 
     def gather(self, indices: NDArray[np.int64], device: torch.device | str = "cpu") -> Batch:
         """The live transitions at ``indices`` as a :class:`Batch`."""

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import abc
 from dataclasses import dataclass
 from typing import Any
 
@@ -39,7 +40,51 @@ def _rows(name: str, value: NDArray[Any], n: int, shape: tuple[int, ...]) -> Non
         raise InputError(f"{name} has shape {value.shape}, expected {(n, *shape)}")
 
 
-class ReplayBuffer:
+class TransitionStore(abc.ABC):
+    """What every replay storage shares: batches of transitions in, shape checks, whole trajectories."""
+
+    obs_shape: tuple[int, ...]
+    action_shape: tuple[int, ...]
+
+    @abc.abstractmethod
+    def add_batch(
+        self,
+        observations: NDArray[Any],
+        actions: NDArray[Any],
+        rewards: NDArray[Any],
+        next_observations: NDArray[Any],
+        terminals: NDArray[Any],
+    ) -> NDArray[np.int64]:
+        """Append ``N`` transitions; returns the slots they were written to, ``(N,)`` (oldest first)."""
+
+    def add_trajectory(self, trajectory: Trajectory) -> NDArray[np.int64]:
+        """Append every transition of ``trajectory``; returns the slots."""
+        return self.add_batch(
+            trajectory.observations,
+            trajectory.actions,
+            trajectory.rewards,
+            trajectory.next_observations,
+            trajectory.terminals,
+        )
+
+    def _checked_rows(
+        self,
+        observations: NDArray[Any],
+        actions: NDArray[Any],
+        rewards: NDArray[Any],
+        next_observations: NDArray[Any],
+        terminals: NDArray[Any],
+    ) -> int:
+        """The batch's number of rows, once every part has been checked to have it and its shape."""
+        n = len(rewards)
+        _rows("observations", observations, n, self.obs_shape)
+        _rows("next_observations", next_observations, n, self.obs_shape)
+        _rows("actions", actions, n, self.action_shape)
+        _rows("terminals", terminals, n, ())
+        return n
+
+
+class ReplayBuffer(TransitionStore):
     """Ring buffer of transitions ``(s, a, r, s', terminal)`` with a fixed capacity.
 
     Arrays are allocated once at full capacity (numpy zero pages cost no memory until written). When full, the
@@ -85,12 +130,8 @@ class ReplayBuffer:
         next_observations: NDArray[Any],
         terminals: NDArray[Any],
     ) -> NDArray[np.int64]:
-        """Append ``N`` transitions; returns the slots they were written to, ``(N,)`` (oldest first)."""
-        n = len(rewards)
-        _rows("observations", observations, n, self.obs_shape)
-        _rows("next_observations", next_observations, n, self.obs_shape)
-        _rows("actions", actions, n, self.action_shape)
-        _rows("terminals", terminals, n, ())
+        """Append ``N`` transitions (only the newest ``capacity`` of a larger batch); returns their slots."""
+        n = self._checked_rows(observations, actions, rewards, next_observations, terminals)
         # Only the newest `capacity` rows survive a batch larger than the buffer.
         skip = max(0, n - self.capacity)
         slots = (self._position + np.arange(skip, n, dtype=np.int64)) % self.capacity
@@ -102,16 +143,6 @@ class ReplayBuffer:
         self._position = (self._position + n) % self.capacity
         self._size = min(self.capacity, self._size + n)
         return slots
-
-    def add_trajectory(self, trajectory: Trajectory) -> NDArray[np.int64]:
-        """Append every transition of ``trajectory``; returns the slots."""
-        return self.add_batch(
-            trajectory.observations,
-            trajectory.actions,
-            trajectory.rewards,
-            trajectory.next_observations,
-            trajectory.terminals,
-        )
 
     def gather(self, indices: NDArray[np.int64], device: torch.device | str = "cpu") -> Batch:
         """The transitions at ``indices`` (each in ``[0, len(self))``) as a :class:`Batch`."""
@@ -172,4 +203,4 @@ class ReplayBuffer:
         self._position = int(state["position"])
 
 
-__all__ = ["Batch", "ReplayBuffer"]
+__all__ = ["Batch", "ReplayBuffer", "TransitionStore"]
