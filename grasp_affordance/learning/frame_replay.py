@@ -130,7 +130,8 @@ class FrameReplayBuffer(TransitionStore):
             )
         # Pin the frames this batch reuses before anything is released, then free the ring slots it overwrites,
         # then evict the oldest rows until the new frames fit.
-        np.add.at(self._refs, known[hit], np.bincount(inverse, minlength=len(unique_keys))[hit])
+        uses = np.bincount(inverse, minlength=len(unique_keys))
+        np.add.at(self._refs, known[hit], uses[hit])
         reused = max(0, self._size + n - self.capacity)
         self._release(self._oldest(reused))
         self._size -= reused
@@ -145,7 +146,7 @@ class FrameReplayBuffer(TransitionStore):
         self._frame_keys[new_ids] = unique_keys[~hit]
         self._lookup.update(zip(unique_keys[~hit].tolist(), new_ids.tolist(), strict=True))
         known[~hit] = new_ids
-        self._refs[new_ids] = np.bincount(inverse, minlength=len(unique_keys))[~hit]
+        self._refs[new_ids] = uses[~hit]
         slots = (self._position + np.arange(n, dtype=np.int64)) % self.capacity
         self._ids[slots] = known[inverse].reshape(n, 2 * c)
         self._actions[slots] = actions[skip:]
