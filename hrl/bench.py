@@ -11,7 +11,9 @@ included) stored whole and with each frame once.
 
 Then whole Algorithm 1 sweeps: the first ``sweeps`` symbolic FourRooms sweeps with the defaults (weighted
 initiation, the paper's one Rainbow update per 4 transitions with no cap), for each Rainbow width in
-``sweep_widths``, in wall seconds.
+``sweep_widths``, in wall seconds. Beside each, the floor its Rainbow updates put on it: their matrix products
+alone (counted from the network's shapes, :meth:`hrl.rainbow.agent.Rainbow.step_flops`) at this machine's best
+rate for one large float32 product, measured first on one thread and on every core.
 
 The ant maze adds four rows: ``AntMazeTask.step`` under uniformly random torques and MuJoCo alone
 (``mj_step`` × frame skip on the same model and data), both in task steps of 0.1 s simulated time; the DSC
@@ -22,11 +24,13 @@ run's time goes.
 
 from __future__ import annotations
 
+import os
 import time
 from collections.abc import Callable, Iterator
 from typing import Any, Literal
 
 import numpy as np
+import torch
 from numpy.typing import NDArray
 
 from grasp_affordance.initiation import ActionSpec, InitiationValueFunction
@@ -142,14 +146,40 @@ def _replay_row(domain: OptionDomain, n_rollouts: int) -> str:
     )
 
 
-def _sweep_rows(n_sweeps: int, widths: tuple[int, ...], start_stride: int = 1) -> Iterator[str]:
+def matmul_rate(seconds: float, size: int = 1024) -> tuple[float, int]:
+    """The best float32 matrix-product rate of this machine [FLOP/s] and the torch thread count that gave it:
+    ``(size × size)(size × size)`` products timed for ``seconds`` on one thread and on every core. Products
+    as small as Rainbow's run slower, so this rate makes a floor, not an estimate. Leaves torch on one thread."""
+    a, b = torch.randn(size, size), torch.randn(size, size)
+    out = torch.empty(size, size)
+
+    def product() -> int:
+        torch.mm(a, b, out=out)
+        return 1
+
+    best = (0.0, 1)
+    for threads in sorted({1, os.cpu_count() or 1}):
+        torch.set_num_threads(threads)
+        best = max(best, (2 * size**3 * _rate(product, seconds), threads))
+    torch.set_num_threads(1)
+    return best
+
+
+def _sweep_rows(
+    n_sweeps: int, widths: tuple[int, ...], seconds: float, start_stride: int = 1
+) -> Iterator[str]:
     """Wall seconds of the first ``n_sweeps`` symbolic FourRooms sweeps with the defaults (weighted initiation,
-    no cap on the policy's updates), for each Rainbow width: one line per sweep. ``start_stride`` thins the
-    starts (tests)."""
+    no cap on the policy's updates), for each Rainbow width: one line per sweep, with the floor of its Rainbow
+    updates' matrix products at :func:`matmul_rate`. ``start_stride`` thins the starts (tests)."""
     from hrl.accuracy.config import AccuracyConfig
     from hrl.accuracy.experiment import AccuracyExperiment
     from hrl.fourrooms.domain import FourRoomsConfig
 
+    rate, threads = matmul_rate(seconds)
+    yield (
+        f"{'matmul peak':20s} {rate / 1e9:6.1f} GFLOP/s (float32 1024 x 1024 products, torch, {threads} "
+        f"thread{'s' if threads > 1 else ''}): the rate the sweeps' floors assume"
+    )
     for width in widths:
         rainbow = RainbowConfig(hidden=width, encoder=EncoderConfig(kind="mlp", hidden=(width,)))
         cfg = AccuracyConfig(
@@ -159,13 +189,17 @@ def _sweep_rows(n_sweeps: int, widths: tuple[int, ...], start_stride: int = 1) -
             fourrooms=FourRoomsConfig(obs="symbolic", start_stride=start_stride),
         )
         experiment = AccuracyExperiment(cfg)
+        assert isinstance(experiment.agent, Rainbow)
+        flops = experiment.agent.step_flops() or 0
         for sweep in range(1, n_sweeps + 1):
             start = time.perf_counter()
             row = experiment.episode()
+            floor = row["policy_updates"] * flops / rate
             yield (
                 f"{'fourrooms sweep':20s} width {width:4d} sweep {sweep}: {time.perf_counter() - start:6.1f} s "
                 f"(rollouts {row['rollout_seconds']:.1f} s, {row['policy_updates']:.0f} rainbow updates, "
-                f"{row.get('ivf_updates', 0.0):.0f} ivf updates, {row['executed']:.0f} executions)"
+                f"{row.get('ivf_updates', 0.0):.0f} ivf updates, {row['executed']:.0f} executions); "
+                f"floor {floor:.1f} s: the updates' matrix products alone, {flops / 1e6:.1f} MFLOP each"
             )
 
 
@@ -298,9 +332,9 @@ def run_benchmarks(
             f"rainbow {rainbow:6.1f} updates/s{versus}   ivf {ivf:6.1f} updates/s (batch 32)   "
             f"cpu share {share:.2f}"
         )
-    yield from _sweep_rows(sweeps, sweep_widths)
+    yield from _sweep_rows(sweeps, sweep_widths, seconds)
     if antmaze:
         yield from _antmaze_rows(seconds)
 
 
-__all__ = ["run_benchmarks"]
+__all__ = ["matmul_rate", "run_benchmarks"]

@@ -7,6 +7,7 @@ import pytest
 import torch
 
 from grasp_affordance.errors import InputError
+from grasp_affordance.learning.networks import EncoderConfig
 from grasp_affordance.learning.trajectory import Trajectory
 from hrl.rainbow import NoisyLinear, Rainbow, RainbowConfig, nstep_targets, project_distribution
 
@@ -233,6 +234,39 @@ def test_hrl_bench_times_rainbow_both_ways_and_whole_sweeps() -> None:
 
     passes, autograd, ivf = _update_rates(FourRoomsDomain(FourRoomsConfig(obs="symbolic")), 0.05)
     assert passes > 0 and autograd is not None and autograd > 0 and ivf > 0
-    rows = list(_sweep_rows(2, (8,), start_stride=60))
-    assert len(rows) == 2 and all("width    8" in r and "rainbow updates" in r for r in rows)
+    peak, *rows = list(_sweep_rows(2, (8,), 0.05, start_stride=60))
+    assert peak.startswith("matmul peak") and float(peak.split()[2]) > 0
+    assert len(rows) == 2 and all("width    8" in r and "rainbow updates" in r and "floor" in r for r in rows)
     assert rows[0].split("sweep 1:")[1].split("s")[0].strip().replace(".", "").isdigit()
+
+
+@pytest.mark.parametrize(
+    "encoder", [None, EncoderConfig(kind="flatten"), EncoderConfig(kind="mlp", hidden=(32, 16))]
+)
+def test_step_flops_counts_every_product_the_step_runs(encoder: EncoderConfig | None) -> None:
+    from torch.profiler import ProfilerActivity, profile
+
+    agent = Rainbow(
+        (10,),
+        3,
+        RainbowConfig(learning_starts=0, buffer_size=64, batch_size=8, hidden=12, n_atoms=5, encoder=encoder),
+    )
+    rng = np.random.default_rng(0)
+    obs = rng.random((50, 10)).astype(np.float32)
+    agent.replay.add_batch(
+        obs, rng.integers(0, 3, 50), rng.random(50).astype(np.float32), obs, np.zeros(50, np.float32)
+    )
+    agent._step()
+    with profile(activities=[ProfilerActivity.CPU], record_shapes=True, with_flops=True) as prof:
+        agent._step()
+    counted = 0
+    for event in prof.events():
+        if event.name == "aten::mm":
+            counted += event.flops
+        elif (
+            event.name == "aten::addmm_"
+        ):  # the profiler gives in-place addmm no FLOPs: (m, n) += (m, k)(k, n)
+            (m, n), (_, k) = event.input_shapes[0], event.input_shapes[1]
+            counted += 2 * m * k * n
+    assert counted > 0 and agent.step_flops() == counted
+    assert Rainbow((1, 36, 36), 2, RainbowConfig(learning_starts=0, buffer_size=8)).step_flops() is None

@@ -173,6 +173,22 @@ class Rainbow:
             self._passes = (DistributionalPass(self.online, 2 * b), DistributionalPass(self.target, b))
         self._greedy_passes: dict[int, DistributionalPass] = {}
         """Mean-weight passes by batch size, for :meth:`greedy` (the IVF's policy)."""
+        b = self.cfg.batch_size
+        self._rows = torch.arange(b, device=self.device)
+        """``0 .. batch_size - 1``: the row index of every step's batch, made once."""
+        self._d_logits = torch.zeros(b, n_actions, c.n_atoms, device=self.device)
+        """∂L/∂logits of the passes' step; only the taken actions' rows are written, the rest stay 0."""
+
+    def step_flops(self) -> int | None:
+        """Floating-point operations in the matrix products of one gradient step through the passes (online
+        forward on ``s`` and ``s'``, target forward on ``s'``, online backward on ``s``); ``None`` for images."""
+        if self._passes is None:
+            return None
+        online, target_net = self._passes
+        b = self.cfg.batch_size
+        return (
+            online.product_flops(2 * b) + target_net.product_flops(b) + online.product_flops(b, backward=True)
+        )
 
     def _q(self, net: DuelingDistributionalQ, obs: Tensor) -> Tensor:
         return (net(obs) * self.support).sum(dim=2)
@@ -259,13 +275,11 @@ class Rainbow:
 
     def _target(self, best: Tensor, batch: Batch, discounts: Tensor, next_probs: Tensor) -> Tensor:
         """The projected target distribution ``(B, K)`` from the target network's ``p(z | s', a)``."""
-        rows = torch.arange(len(best), device=self.device)
-        return project_distribution(next_probs[rows, best], batch.rewards, discounts, self.support)
+        return project_distribution(next_probs[self._rows, best], batch.rewards, discounts, self.support)
 
     def _step_autograd(self, batch: Batch, discounts: Tensor, weights: Tensor) -> Tensor:
         """The gradient step as usually written (the reference); returns the per-transition losses ``(B,)``."""
-        b = self.cfg.batch_size
-        rows = torch.arange(b, device=self.device)
+        b, rows = self.cfg.batch_size, self._rows
         # One online pass over s and s' (same noise): s' rows pick the double-Q action, s rows are trained.
         log_all = self.online.log_probs(torch.cat([batch.observations, batch.next_observations]))
         with torch.no_grad():
@@ -283,8 +297,7 @@ class Rainbow:
         """The same step through the hand-written passes; returns the per-transition losses ``(B,)``."""
         assert self._passes is not None
         online, target_net = self._passes
-        b = self.cfg.batch_size
-        rows = torch.arange(b, device=self.device)
+        b, rows = self.cfg.batch_size, self._rows
         torch.cat(
             [batch.observations.reshape(b, -1), batch.next_observations.reshape(b, -1)],
             out=online.inputs,
@@ -297,10 +310,10 @@ class Rainbow:
         log_p = log_all[:b][rows, actions]
         losses = -(target * log_p).sum(dim=1)
         # ∂/∂logits of −Σ_z t_z log softmax(logits)_z is p Σ_z t_z − t, on the taken action's logits only.
-        d_logits = torch.zeros(b, self.n_actions, self.online.n_atoms, device=self.device)
-        scale = (weights / b).unsqueeze(1)
+        d_logits, scale = self._d_logits, (weights / b).unsqueeze(1)
         d_logits[rows, actions] = scale * (log_p.exp() * target.sum(dim=1, keepdim=True) - target)
         online.backward(d_logits)
+        d_logits[rows, actions] = 0.0
         adam_step(self.optimizer)
         return losses
 

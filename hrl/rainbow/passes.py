@@ -105,6 +105,26 @@ class DistributionalPass:
         self._d_value_hidden, self._d_adv_hidden = empty(rows, hidden), empty(rows, hidden)
         self._d_adv = empty(rows, net.n_actions, net.n_atoms)
 
+    def product_flops(self, rows: int, backward: bool = False) -> int:
+        """Floating-point operations in the matrix products of one :meth:`forward` (or, with ``backward``, one
+        :meth:`backward`) on ``rows`` rows, 2·m·k·n per ``(m × k)(k × n)`` product; elementwise work is left out.
+        A floor on the step's cost: no implementation of this network's update can do fewer."""
+        hidden = self._value_1.weight.shape[0]
+        heads = self._value_2.weight.shape[0] + self._adv_2.weight.shape[0]
+        first = 2 * hidden * self._first_weight.shape[1]
+        encoder = [m.in_features * m.out_features for m in self._encoder]
+        if not backward:
+            return 2 * rows * (sum(encoder) + first + hidden * heads)
+        # Heads and first layers: weight gradient and input gradient each; the encoder's input layer has no
+        # input gradient, and without an encoder the first layers' input gradient is not needed either.
+        macs = (
+            2 * hidden * heads
+            + first * (2 if encoder else 1)
+            + 2 * sum(encoder)
+            - (encoder[0] if encoder else 0)
+        )
+        return 2 * rows * macs
+
     def forward(self, noisy: bool = True) -> Tensor:
         """``log p(z | s, a)`` ``(rows, n_actions, n_atoms)`` of :attr:`inputs` under the layers' current noise
         (``noisy``) or their mean weights."""
