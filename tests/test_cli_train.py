@@ -281,7 +281,13 @@ def test_critic_options_reach_td3(tmp_path: Path, capsys: pytest.CaptureFixture[
     candidates = write_tiny_candidates(tmp_path / "door.npz")
     out = tmp_path / "run"
     args = ["train", "--candidates", str(candidates), "--out", str(out), *TINY, "--episodes", "1"]
-    assert main([*args, "--critic-layer-norm", "on", "--critic-lr", "1e-4", "--updates", "inline"]) == 0
-    td3 = stored_config(out).td3
-    assert td3.critic_layer_norm and td3.critic_lr == 1e-4
+    critic = ["--critic-layer-norm", "on", "--critic-lr", "1e-4", "--clip-targets", "on"]
+    assert main([*args, *critic, "--updates", "inline"]) == 0
+    stored = stored_config(out)
+    assert stored.td3.critic_layer_norm and stored.td3.critic_lr == 1e-4
+    # The door opens 0.3 rad from rest 0 for success, which then pays 1: no return exceeds 1.3.
+    assert stored.clip_targets and stored.td3.target_range == pytest.approx((0.0, 1.3))
     _one_line_error(capsys, ["train", "--critic-layer-norm", "yes"], "expected on or off")
+    _one_line_error(
+        capsys, ["train", "--clip-targets", "on", "--reward", "dense"], "needs the progress reward"
+    )

@@ -89,6 +89,8 @@ def test_encoders_shape_features() -> None:
         {"policy_delay": 0},
         {"hidden": ()},
         {"exploration_sigma": -1},
+        {"target_range": (1.0, 0.0)},
+        {"target_range": (0.0, float("inf"))},
     ],
 )
 def test_td3_config_rejects_bad_values(kwargs: dict[str, object]) -> None:
@@ -289,6 +291,32 @@ def test_the_autograd_implementation_is_the_same_update(layer_norm: bool) -> Non
     norms = list(fast.critic.heads.norm_gains)
     assert len(norms) == (2 if layer_norm else 0)
     assert all(not torch.equal(g, torch.ones_like(g)) for g in norms), "the gains were trained"
+
+
+@pytest.mark.parametrize("implementation", ["passes", "autograd"])
+def test_clipped_targets_hold_the_critic_inside_the_return_range(implementation: str) -> None:
+    # Rewards of 5 on every transition: unclipped, Q's fixed point is 5 / (1 − γ) = 50; clipped to [0, 1.5],
+    # every target is 1.5, so both critics settle there.
+    rng = np.random.default_rng(0)
+    cfg = TD3Config(hidden=(32, 32), batch_size=64, gamma=0.9, critic_lr=3e-3, implementation=implementation)  # type: ignore[arg-type]
+    replay = ReplayBuffer(512, (3,), (1,))
+    obs = rng.normal(size=(512, 3)).astype(np.float32)
+    replay.add_batch(
+        obs,
+        rng.uniform(-1, 1, (512, 1)),
+        np.full(512, 5.0, np.float32),
+        obs[::-1].copy(),
+        np.zeros(512, np.float32),
+    )
+    q = {}
+    for target_range in (None, (0.0, 1.5)):
+        agent = TD3(3, 1, dataclasses.replace(cfg, target_range=target_range), seed=0)
+        for _ in range(600):
+            agent.update(replay.sample(64, rng))
+        with torch.no_grad():
+            q[target_range] = agent.critic(torch.from_numpy(obs), torch.zeros(512, 1))
+    assert torch.allclose(q[(0.0, 1.5)], torch.tensor(1.5), atol=0.1)
+    assert q[None].mean() > 5.0  # climbing toward 50 without the clip
 
 
 def test_loading_a_different_size_raises_input_error() -> None:

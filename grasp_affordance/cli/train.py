@@ -110,6 +110,12 @@ OPTIONS: dict[str, Option] = {
     "batch_size": Option("td3.batch_size", int, "TD3 batch size"),
     "buffer_size": Option("td3.buffer_size", int, "TD3 replay capacity"),
     "critic_lr": Option("td3.critic_lr", float, "Adam learning rate of the twin critics"),
+    "clip_targets": Option(
+        "clip_targets",
+        on_off,
+        "on: clip TD3's targets to the returns the task's progress reward can give (not in the paper)",
+        default="off",
+    ),
     "critic_layer_norm": Option(
         "td3.critic_layer_norm",
         on_off,

@@ -16,6 +16,7 @@ Polyak ``_foreach_lerp_`` are one kernel each.
 from __future__ import annotations
 
 import copy
+import math
 from dataclasses import dataclass
 from typing import Any, Literal
 
@@ -68,6 +69,11 @@ class TD3Config:
     implementation: Literal["passes", "autograd"] = "passes"
     """``passes``: hand-written forward and backward passes (fast); ``autograd``: the plain reference update
     (about 1.7× slower at 2 threads; use it to change the networks)."""
+    target_range: tuple[float, float] | None = None
+    """Clip the TD target ``r + γ(1 − d)·min Q'`` into ``[low, high]``, the discounted returns the task can give
+    (as HER clips its targets): an overestimating critic then cannot bootstrap past a return no episode can
+    earn. ``None``: no clip, as in the paper. The runner fills it from the task's reward
+    (``TrainConfig.clip_targets``)."""
     critic_layer_norm: bool = False
     """Layer-normalise the critics' hidden layers (before each ReLU). Off in the paper; a known remedy for a
     critic that runs away from its returns (here: some 5000-episode LEVER seeds overestimated tenfold)."""
@@ -97,6 +103,12 @@ class TD3Config:
         ):
             if value < 0:
                 raise InputError(f"TD3Config.{name} must be >= 0, got {value}")
+        if self.target_range is not None:
+            low, high = self.target_range
+            if not (math.isfinite(low) and math.isfinite(high) and low < high):
+                raise InputError(
+                    f"TD3Config.target_range must be finite (low, high) with low < high, got {self.target_range}"
+                )
         if not self.hidden or min(self.hidden) < 1:
             raise InputError(f"TD3Config.hidden must be non-empty positive widths, got {self.hidden}")
         if self.implementation not in ("passes", "autograd"):
@@ -237,6 +249,8 @@ class TD3:
             next_actions = (self.actor_target(batch.next_observations) + noise).clamp(-m, m)
             next_q = self.critic_target(batch.next_observations, next_actions).amin(dim=0)[:, 0]
             target = batch.rewards + cfg.gamma * (1.0 - batch.terminals) * next_q
+            if cfg.target_range is not None:
+                target = target.clamp(*cfg.target_range)
         # Both critics regress on the same target: the loss is the sum of their mean squared errors.
         q = self.critic(obs, actions)[:, :, 0]
         critic_loss = (q - target).square().mean(dim=1).sum()
@@ -279,6 +293,8 @@ class TD3:
             target = torch.addcmul(
                 batch.rewards.reshape(n, 1), 1.0 - batch.terminals.reshape(n, 1), next_q, value=cfg.gamma
             )
+            if cfg.target_range is not None:
+                target.clamp_(*cfg.target_range)
             passes.critics.load(batch.observations, batch.actions)
             # Loss: the sum over critics of the mean squared TD error, Σ error² / B; its gradient is 2·error / B.
             error = passes.critics.forward().sub_(target)  # (2, B, 1)

@@ -78,6 +78,10 @@ class TrainConfig:
     ``dense`` (the authors' later ``-|goal - q|``)."""
     td3: TD3Config = field(default_factory=TD3Config)
     """TD3 hyper-parameters (the paper's Table 2)."""
+    clip_targets: bool = False
+    """Clip TD3's targets to the discounted returns the task's progress reward can give (``td3.target_range``,
+    filled in when the run starts: ``grasp_affordance.runs.task_env.return_range``). Not in the paper; a remedy
+    for critics that overestimate past any return (some 5000-episode LEVER seeds)."""
     initiation: LearnerConfig = field(default_factory=LearnerConfig)
     """Settings of the initiation learner (thresholds, classifier and IVF sizes, bonus scale, gestation)."""
     count_key: CountKey = "start"
@@ -122,6 +126,10 @@ class TrainConfig:
             raise InputError(f"lift_height_m must be a finite number > 0 [m], got {self.lift_height_m!r}")
         check_learner(self.learner, self.optimism)
         check_one_of("reward", self.reward, REWARD_NAMES)
+        if self.clip_targets and self.reward != "progress":
+            raise InputError(
+                "clip_targets needs the progress reward, whose returns are bounded; use reward 'progress'"
+            )
         check_one_of("count_key", self.count_key, COUNT_KEYS)
         check_one_of("device", self.device, DEVICES)
         check_one_of("updates", self.updates, UPDATE_MODES)

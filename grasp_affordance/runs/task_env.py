@@ -11,9 +11,10 @@ import gymnasium as gym
 
 from grasp_affordance.errors import InputError
 from grasp_affordance.runs.config import TrainConfig
-from grasp_affordance.vocabulary import CANDIDATES_TASK
+from grasp_affordance.vocabulary import CANDIDATES_TASK, RewardName
 
 if TYPE_CHECKING:
+    from grasp_affordance.envs import TaskSpec
     from grasp_affordance.grasps.candidates import CandidateSet
 
 
@@ -65,12 +66,39 @@ def resolve_task(config: TrainConfig, candidates: CandidateSet) -> TrainConfig:
 
     where = f"candidate set {config.candidates!r}" if config.candidates else f"the shipped {config.task} set"
     if config.task != CANDIDATES_TASK:
-        check_builtin_candidates(TASK_SPECS[config.task], candidates, where)
-        return config
-    spec = candidates_task(candidates.metadata, config.success_threshold, config.lift_height_m)
-    if spec.measure != "joint" or config.success_threshold is not None:
-        return config
-    return dataclasses.replace(config, success_threshold=spec.success_threshold)
+        spec = TASK_SPECS[config.task]
+        check_builtin_candidates(spec, candidates, where)
+    else:
+        spec = candidates_task(candidates.metadata, config.success_threshold, config.lift_height_m)
+        if spec.measure == "joint" and config.success_threshold is None:
+            config = dataclasses.replace(config, success_threshold=spec.success_threshold)
+    if config.clip_targets and config.td3.target_range is None:
+        td3 = dataclasses.replace(config.td3, target_range=return_range(spec, config.reward))
+        config = dataclasses.replace(config, td3=td3)
+    return config
 
 
-__all__ = ["load_candidates", "make_env", "resolve_task"]
+def return_range(spec: TaskSpec, reward: RewardName) -> tuple[float, float]:
+    """``(low, high)``: bounds on every discounted return of ``spec``'s task under the ``progress`` reward.
+
+    Its rewards are never negative, so ``low`` is 0. Before success, each step pays the gain of q over the
+    episode's running max, which starts at q's rest value, so those gains add up to at most ``|threshold −
+    rest|``; the success step pays 1 and ends the episode. Discounting only lowers the sum, so ``high`` is
+    ``|threshold − rest| + 1`` (lever: 1.5). The dense reward has no such bound short of the horizon.
+    """
+    from grasp_affordance.envs import joint_rest
+
+    if reward != "progress":
+        raise InputError(
+            f"clipped TD3 targets need the progress reward's return bounds; got reward {reward!r}"
+        )
+    if spec.measure == "lift":
+        rest = 0.0
+    else:
+        joint_range = spec.make_object().joint_range
+        assert joint_range is not None  # a joint task's object has a joint (TaskSpec's env checks it)
+        rest = joint_rest(joint_range)
+    return 0.0, abs(spec.success_threshold - rest) + 1.0
+
+
+__all__ = ["load_candidates", "make_env", "resolve_task", "return_range"]
