@@ -166,14 +166,13 @@ class Rainbow:
         """Transitions observed so far (the clock of the target sync)."""
         self.n_target_syncs = 0
         """Target copies made so far."""
+        b = c.batch_size
         self._passes: tuple[DistributionalPass, DistributionalPass] | None = None
-        if self.cfg.implementation == "passes" and supports_passes(self.online):
+        if c.implementation == "passes" and supports_passes(self.online):
             # The online pass runs s and s' together (2B rows); the target's runs s' alone.
-            b = self.cfg.batch_size
             self._passes = (DistributionalPass(self.online, 2 * b), DistributionalPass(self.target, b))
         self._greedy_passes: dict[int, DistributionalPass] = {}
         """Mean-weight passes by batch size, for :meth:`greedy` (the IVF's policy)."""
-        b = self.cfg.batch_size
         self._rows = torch.arange(b, device=self.device)
         """``0 .. batch_size - 1``: the row index of every step's batch, made once."""
         self._d_logits = torch.zeros(b, n_actions, c.n_atoms, device=self.device)
