@@ -481,6 +481,33 @@ def test_runs_written_with_the_retired_goal_as_channels_load_and_resume(tmp_path
         stored_config(tmp_path / "goals")
 
 
+def test_targets_are_clipped_by_default_with_the_progress_reward_and_older_runs_stay_unclipped(
+    tiny: Tiny, tmp_path: Path
+) -> None:
+    from grasp_affordance.grasps import CandidateSet
+    from grasp_affordance.runs import config_to_dict, open_run, resolve_task, stored_config
+
+    candidates, _ = tiny
+    cands = CandidateSet.load(candidates)
+    default = resolve_task(tiny_config(candidates), cands)
+    # The door opens 0.3 rad from rest 0 for success, which then pays 1: no return lies outside [0, 1.3].
+    assert default.clip_targets is True and default.td3.target_range == pytest.approx((0.0, 1.3))
+    for unclipped in ({"clip_targets": False}, {"reward": "dense"}):
+        config = resolve_task(tiny_config(candidates, **unclipped), cands)
+        assert config.clip_targets is False and config.td3.target_range is None
+    with pytest.raises(InputError, match="needs the progress reward"):
+        tiny_config(candidates, clip_targets=True, reward="dense")
+    # A run written before the setting existed ran unclipped, and resumes so.
+    old = resolve_task(tiny_config(candidates, clip_targets=False), cands)
+    record = config_to_dict(old)
+    del record["clip_targets"]
+    RunDir.create(tmp_path / "old", "manipulation", record)
+    assert stored_config(tmp_path / "old") == old
+    open_run(tmp_path / "old", old, resume=True)
+    with pytest.raises(InputError, match="clip_targets"):
+        open_run(tmp_path / "old", default, resume=True)
+
+
 def test_train_grid_keeps_valid_runs_once() -> None:
     from grasp_affordance.runs import train_grid
 

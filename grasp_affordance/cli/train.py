@@ -113,8 +113,9 @@ OPTIONS: dict[str, Option] = {
     "clip_targets": Option(
         "clip_targets",
         on_off,
-        "on: clip TD3's targets to the returns the task's progress reward can give (not in the paper)",
-        default="off",
+        "on: clip TD3's targets to the returns the task's progress reward can give (not in the paper); off: "
+        "the paper's TD3",
+        default="on with the progress reward, off with the dense one",
     ),
     "critic_layer_norm": Option(
         "td3.critic_layer_norm",

@@ -78,10 +78,12 @@ class TrainConfig:
     ``dense`` (the authors' later ``-|goal - q|``)."""
     td3: TD3Config = field(default_factory=TD3Config)
     """TD3 hyper-parameters (the paper's Table 2)."""
-    clip_targets: bool = False
+    clip_targets: bool | None = None
     """Clip TD3's targets to the discounted returns the task's progress reward can give (``td3.target_range``,
-    filled in when the run starts: ``grasp_affordance.runs.task_env.return_range``). Not in the paper; a remedy
-    for critics that overestimate past any return (some 5000-episode LEVER seeds)."""
+    filled in when the run starts: ``grasp_affordance.runs.task_env.return_range``); ``None`` clips them with
+    the progress reward and not with the dense one, which has no such bound. Not in the paper: on the seeds
+    whose 5000-episode LEVER runs diverged without it (critics at 30× any return), every clipped run stayed
+    stable and ended higher (``docs/results``); ``False`` is the paper's TD3."""
     initiation: LearnerConfig = field(default_factory=LearnerConfig)
     """Settings of the initiation learner (thresholds, classifier and IVF sizes, bonus scale, gestation)."""
     count_key: CountKey = "start"
@@ -155,6 +157,12 @@ class TrainConfig:
         task ``candidates``."""
         task = Path(self.candidates).stem if self.task == CANDIDATES_TASK else self.task
         return f"{task}_{self.learner}_{self.optimism}_s{self.seed}"
+
+
+EARLIER_DEFAULTS: Mapping[str, Any] = {"clip_targets": False}
+"""Settings whose default changed, with the value a run directory that lacks them ran with: such a run was
+started before the setting existed, when the package did what that value does. ``clip_targets`` came in off
+and became on (for the progress reward) later."""
 
 
 def train_grid(
@@ -245,6 +253,7 @@ def config_from_dict(cls: type[C], data: Mapping[str, Any]) -> C:
 
 
 __all__ = [
+    "EARLIER_DEFAULTS",
     "TrainConfig",
     "config_from_dict",
     "config_to_dict",

@@ -42,7 +42,7 @@ from grasp_affordance.runs.checkpoint import (
     restore_rng,
     save_checkpoint,
 )
-from grasp_affordance.runs.config import TrainConfig, config_from_dict, config_to_dict
+from grasp_affordance.runs.config import EARLIER_DEFAULTS, TrainConfig, config_from_dict, config_to_dict
 from grasp_affordance.runs.evaluation import Evaluation, evaluate, run_episode
 from grasp_affordance.runs.hooks import EpisodeEvent, EvaluationEvent, HookList, RolloutEvent, TrainHooks
 from grasp_affordance.runs.loop import run_episodes
@@ -418,7 +418,9 @@ def open_run(out: str | Path, config: TrainConfig, resume: bool) -> RunDir:
             f"got {config.episodes}"
         )
     diffs = run.differences(
-        config_to_dict(config), ignore=["episodes"], defaults=config_to_dict(TrainConfig())
+        config_to_dict(config),
+        ignore=["episodes"],
+        defaults={**config_to_dict(TrainConfig()), **EARLIER_DEFAULTS},
     )
     if diffs:
         raise InputError(
@@ -434,7 +436,7 @@ def stored_config(path: str | Path) -> TrainConfig:
     run = RunDir.open(path)
     if run.runner != RUNNER:
         raise InputError(f"{str(run.path)!r} holds a {run.runner!r} run, not a {RUNNER!r} one")
-    return config_from_dict(TrainConfig, run.config())
+    return config_from_dict(TrainConfig, {**EARLIER_DEFAULTS, **run.config()})
 
 
 def train(

@@ -72,7 +72,9 @@ def resolve_task(config: TrainConfig, candidates: CandidateSet) -> TrainConfig:
         spec = candidates_task(candidates.metadata, config.success_threshold, config.lift_height_m)
         if spec.measure == "joint" and config.success_threshold is None:
             config = dataclasses.replace(config, success_threshold=spec.success_threshold)
-    if config.clip_targets and config.td3.target_range is None:
+    clip = config.reward == "progress" if config.clip_targets is None else config.clip_targets
+    config = dataclasses.replace(config, clip_targets=clip)
+    if clip and config.td3.target_range is None:
         td3 = dataclasses.replace(config.td3, target_range=return_range(spec, config.reward))
         config = dataclasses.replace(config, td3=td3)
     return config
