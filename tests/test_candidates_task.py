@@ -315,8 +315,10 @@ def test_sweep_and_plot_a_sets_own_task(tmp_path: Path, capsys: pytest.CaptureFi
     out = tmp_path / "sweep"
     argv = ["sweep", "--candidates", str(path), "--learners", "random", "--optimism", "none", "--seeds", "0"]
     argv += ["--episodes", "1", "--eval-every", "1", "--eval-starts", "1", "--max-episode-steps", "12"]
-    assert main([*argv, "--out", str(out)]) == 0
-    assert RunDir.open(out / "drawer_random_none_s0").config()["task"] == "candidates"
+    assert main([*argv, "--clip-targets", "off", "--out", str(out)]) == 0
+    stored = RunDir.open(out / "drawer_random_none_s0").config()
+    assert stored["task"] == "candidates" and stored["clip_targets"] is False
+    assert stored["td3"]["target_range"] is None
     assert main(["plot", str(out), "--out", str(tmp_path / "figs"), "--window", "1"]) == 0
     assert len(list((tmp_path / "figs").glob("fig3_*.png"))) == 1
     _one_line_exit_2(capsys, [*argv, "--tasks", "door", "--out", str(out)], "without --tasks")

@@ -12,7 +12,7 @@ import sys
 from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any
 
-from grasp_affordance.cli.parser import count_or_all
+from grasp_affordance.cli.parser import count_or_all, on_off
 from grasp_affordance.errors import InputError
 from grasp_affordance.vocabulary import LEARNER_NAMES, OPTIMISM_NAMES, TASK_NAMES
 
@@ -43,6 +43,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         type=count_or_all,
         default=None,
         help="evaluation subset size (default 50), or 'all' for the paper's evaluation over every start",
+    )
+    parser.add_argument(
+        "--clip-targets",
+        type=on_off,
+        default=None,
+        help="off: the paper's unclipped TD3 targets (default: clipped to the returns the progress reward can give)",
     )
     parser.add_argument("--max-episode-steps", type=int, default=None, help="horizon override (smoke runs)")
     parser.add_argument("--candidates-dir", default=None, help="folder with <task>.npz (default: shipped)")
@@ -97,6 +103,7 @@ def _jobs(args: argparse.Namespace) -> list[SweepJob]:
         "eval_every": args.eval_every,
         "eval_starts": args.eval_starts,
         "max_episode_steps": args.max_episode_steps,
+        "clip_targets": args.clip_targets,
     }
     given: dict[str, Any] = {k: None if v == "all" else v for k, v in overrides.items() if v is not None}
     tasks = args.tasks or ["door"]
