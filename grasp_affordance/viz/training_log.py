@@ -92,7 +92,7 @@ class RerunHook:
 
         traj = event.trajectory
         # Trajectories hold any observation dtype (pixels too); a manipulation rollout's are vectors of floats.
-        states = np.asarray(np.concatenate([traj.observations[:1], traj.next_observations]), dtype=np.float64)
+        states = np.concatenate([traj.observations[:1], traj.next_observations], dtype=np.float64)
         self.rec.set_time(EPISODE_TIMELINE, sequence=event.episode)
         color = (40, 180, 80) if traj.success else (200, 60, 50)
         eef = states[:, OBSERVATION_LAYOUT["eef_pos"]]
