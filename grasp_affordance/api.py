@@ -4,7 +4,7 @@
 >>> cs = ga.candidates_for("lever", out="runs/candidates/lever.npz")       # 50 grasps x 5 IK solutions
 >>> result = ga.train(ga.TrainConfig(task="lever", episodes=100), "runs/lever")
 >>> ga.rank_run("runs/lever")[:5]                                          # the most promising starts
->>> ga.evaluate_run("runs/lever", every_start=True).success_rate
+>>> ga.evaluate_run("runs/lever", every_start=True).true_size   # fraction of starts that succeed
 
 The package reaches this module only when one of these names is used, so ``import grasp_affordance`` stays
 instant; each function imports the layers it needs when called.

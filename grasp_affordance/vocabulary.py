@@ -33,6 +33,13 @@ DeviceName = Literal["cpu", "cuda"]
 """Where the networks live."""
 UpdatesMode = Literal["inline", "worker"]
 """Where a run's TD3 updates happen: in the loop, or in a worker process beside it."""
+ProtocolName = Literal["project", "paper"]
+"""Which set of settings a run starts from: the project's defaults, or the paper's (and the authors' code's)."""
+EvalPolicyName = Literal["greedy", "behaviour"]
+"""What acts in an evaluation rollout: the policy without noise, or the behaviour policy with its Gaussian noise
+(the authors' loop had no evaluation mode)."""
+TipForces = Literal["symlog", "raw"]
+"""How the fingertip forces enter the observation: ``symlog`` of newtons, or raw newtons (the authors')."""
 
 TASK_NAMES: tuple[TaskName, ...] = typing.get_args(TaskName)
 RUN_TASK_NAMES: tuple[RunTaskName, ...] = typing.get_args(RunTaskName)
@@ -42,6 +49,9 @@ OPTIMISM_NAMES: tuple[OptimismName, ...] = typing.get_args(OptimismName)
 COUNT_KEYS: tuple[CountKey, ...] = typing.get_args(CountKey)
 DEVICES: tuple[DeviceName, ...] = typing.get_args(DeviceName)
 UPDATE_MODES: tuple[UpdatesMode, ...] = typing.get_args(UpdatesMode)
+PROTOCOL_NAMES: tuple[ProtocolName, ...] = typing.get_args(ProtocolName)
+EVAL_POLICY_NAMES: tuple[EvalPolicyName, ...] = typing.get_args(EvalPolicyName)
+TIP_FORCE_MODES: tuple[TipForces, ...] = typing.get_args(TipForces)
 
 
 def check_one_of(what: str, value: object, valid: tuple[str, ...]) -> None:
@@ -61,6 +71,12 @@ def check_learner(name: str, optimism: str) -> None:
         raise InputError("competence progress needs an IVF: use it with 'ivf' or 'weighted', or use 'count'")
 
 
+def default_optimism(learner: str) -> OptimismName:
+    """The optimism a learner gets when none is given: ``none`` for ``random`` (it takes none) and ``binary``
+    (Figure 3's baseline classifier), the paper's ``count`` for ``ivf`` and ``weighted``."""
+    return "none" if learner in ("random", "binary") else "count"
+
+
 def valid_learner(name: str, optimism: str) -> bool:
     """Whether :func:`check_learner` accepts the pair."""
     try:
@@ -75,21 +91,28 @@ __all__ = [
     "COUNT_KEYS",
     "DEFAULT_LIFT_HEIGHT_M",
     "DEVICES",
+    "EVAL_POLICY_NAMES",
     "LEARNER_NAMES",
     "OPTIMISM_NAMES",
+    "PROTOCOL_NAMES",
     "REWARD_NAMES",
     "RUN_TASK_NAMES",
     "TASK_NAMES",
+    "TIP_FORCE_MODES",
     "UPDATE_MODES",
     "CountKey",
     "DeviceName",
+    "EvalPolicyName",
     "LearnerName",
     "OptimismName",
+    "ProtocolName",
     "RewardName",
     "RunTaskName",
     "TaskName",
+    "TipForces",
     "UpdatesMode",
     "check_learner",
     "check_one_of",
+    "default_optimism",
     "valid_learner",
 ]

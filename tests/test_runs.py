@@ -248,7 +248,7 @@ def test_reference_run_writes_the_run_directory(tiny: Tiny) -> None:
     assert any(c.startswith("learner_") for c in rows[0])
     evals = run.evals.read_rows()
     assert [r["episode"] for r in evals] == ["2", "4"]
-    assert {"accuracy", "true_size", "predicted_size", "success_rate", "train_success_rate"} <= set(evals[0])
+    assert {"accuracy", "true_size", "predicted_size", "score_weighted_success", "train_success_rate"} <= set(evals[0])
     assert [e for e, _ in list_checkpoints(run.checkpoints)] == [4]
     cached = list((run.path / "start_observations").glob("*.npy"))
     assert len(cached) == 1 and np.load(cached[0]).shape == (4, 51)
@@ -559,7 +559,7 @@ def test_evaluation_measures() -> None:
     assert ev.true_size == pytest.approx(1 / 3)
     assert ev.predicted_size == pytest.approx(2 / 3)
     # Starts drawn ∝ score among the evaluated ones: p = (3, 1, 0) / 4, only start 0 succeeds.
-    assert ev.success_rate == pytest.approx(0.75)
+    assert ev.score_weighted_success == pytest.approx(0.75)
     assert ev.row(10)["episode"] == 10 and ev.row(10)["n_starts"] == 3
     with pytest.raises(InputError, match=r"two \(M,\) arrays"):
         Evaluation(

@@ -69,6 +69,14 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="F",
         help="at least this fraction of the kept grasps on parts that move with the joint (default 0: as sampled)",
     )
+    parser.add_argument(
+        "--moving-grasps",
+        type=int,
+        default=None,
+        metavar="K",
+        help="exactly K of the kept grasps on moving parts, the rest on fixed ones (the authors' sets: door 39, "
+        "lever 9, slide 3 of 50; not with --moving-share)",
+    )
     parser.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
     parser.add_argument("--out", type=Path, help=f"output .npz (default {DEFAULT_OUT_DIR}/<name>.npz)")
 
@@ -194,6 +202,7 @@ def command_line(args: argparse.Namespace, out: Path) -> list[str]:
         repr(float(args.pregrasp_offset)),
         "--moving-share",
         repr(float(args.moving_share)),
+        *(["--moving-grasps", str(args.moving_grasps)] if args.moving_grasps is not None else []),
         "--seed",
         str(args.seed),
         "--out",
@@ -244,6 +253,7 @@ def run(args: argparse.Namespace) -> int:
         ik_per_grasp=args.ik_per_grasp,
         pregrasp_offset_m=args.pregrasp_offset,
         moving_share=args.moving_share,
+        moving_grasps=args.moving_grasps,
     )
     obj = build_object(args)
     argv = command_line(args, out)

@@ -14,7 +14,14 @@ from typing import TYPE_CHECKING, Any
 
 from grasp_affordance.cli.parser import count_or_all, on_off
 from grasp_affordance.errors import InputError
-from grasp_affordance.vocabulary import LEARNER_NAMES, OPTIMISM_NAMES, TASK_NAMES
+from grasp_affordance.vocabulary import (
+    EVAL_POLICY_NAMES,
+    LEARNER_NAMES,
+    OPTIMISM_NAMES,
+    PROTOCOL_NAMES,
+    TASK_NAMES,
+    TIP_FORCE_MODES,
+)
 
 if TYPE_CHECKING:
     from grasp_affordance.runs import SweepJob, SweepOutcome, Value
@@ -32,8 +39,22 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--optimism",
         nargs="+",
         default=["none", "count"],
-        choices=OPTIMISM_NAMES,
-        help="(default: none count)",
+        choices=(*OPTIMISM_NAMES, "default"),
+        help="(default: none count); default: each learner's own (none for random and binary, count for ivf and "
+        "weighted: Figure 3's grid)",
+    )
+    parser.add_argument(
+        "--protocol",
+        choices=PROTOCOL_NAMES,
+        default="project",
+        help="the settings the runs start from (default project); paper: the paper's and the authors' code's, "
+        "with one candidate set per task and seed made into OUT/candidates (see train --help)",
+    )
+    parser.add_argument(
+        "--eval-policy", choices=EVAL_POLICY_NAMES, default=None, help="(default: the protocol's)"
+    )
+    parser.add_argument(
+        "--tip-forces", choices=TIP_FORCE_MODES, default=None, help="(default: the protocol's)"
     )
     parser.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2, 3])
     parser.add_argument("--episodes", type=int, default=5000)
@@ -96,7 +117,7 @@ def _jobs(args: argparse.Namespace) -> list[SweepJob]:
     import dataclasses
     from pathlib import Path
 
-    from grasp_affordance.runs import SweepJob, TrainConfig, train_grid
+    from grasp_affordance.runs import SweepJob, protocol_config, train_grid, with_paper_candidates
 
     overrides = {
         "episodes": args.episodes,
@@ -104,6 +125,8 @@ def _jobs(args: argparse.Namespace) -> list[SweepJob]:
         "eval_starts": args.eval_starts,
         "max_episode_steps": args.max_episode_steps,
         "clip_targets": args.clip_targets,
+        "eval_policy": args.eval_policy,
+        "tip_forces": args.tip_forces,
     }
     given: dict[str, Any] = {k: None if v == "all" else v for k, v in overrides.items() if v is not None}
     tasks = args.tasks or ["door"]
@@ -117,7 +140,7 @@ def _jobs(args: argparse.Namespace) -> list[SweepJob]:
 
         tasks = [task_of_candidates(CandidateSet.load(args.candidates).metadata)]
         given["candidates"] = args.candidates
-    base = dataclasses.replace(TrainConfig(), **given)
+    base = dataclasses.replace(protocol_config(args.protocol), **given)
     configs = train_grid(base, tasks, args.learners, args.optimism, args.seeds)
     if args.candidates_dir:
         configs = [
@@ -125,6 +148,8 @@ def _jobs(args: argparse.Namespace) -> list[SweepJob]:
             for c in configs
         ]
     out = Path(args.out)
+    # Under the paper protocol each task and seed has its own start states, shared by the seed's learners.
+    configs = [with_paper_candidates(c, out / "candidates") for c in configs]
     keys = ("task", "learner", "optimism")
     return [SweepJob(c.name, c, out / c.name, {k: getattr(c, k) for k in keys}) for c in configs]
 

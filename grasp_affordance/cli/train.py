@@ -24,11 +24,15 @@ from grasp_affordance.errors import InputError
 from grasp_affordance.vocabulary import (
     COUNT_KEYS,
     DEVICES,
+    EVAL_POLICY_NAMES,
     LEARNER_NAMES,
     OPTIMISM_NAMES,
+    PROTOCOL_NAMES,
     REWARD_NAMES,
     RUN_TASK_NAMES,
+    TIP_FORCE_MODES,
     UPDATE_MODES,
+    default_optimism,
 )
 from grasp_affordance.worker_process import WorkerProcess
 
@@ -64,6 +68,15 @@ class Option(NamedTuple):
 
 
 OPTIONS: dict[str, Option] = {
+    "protocol": Option(
+        "protocol",
+        str,
+        "the settings to start from: project (these defaults) or paper (the paper's and the authors' code's: "
+        "unclipped TD3 targets, their IVF schedule and heads, evaluation every 250 episodes on every start with "
+        "the behaviour policy, raw fingertip forces, the seed's own candidate set with the authors' share of "
+        "moving-part grasps); options given beside it are kept and listed as departures",
+        PROTOCOL_NAMES,
+    ),
     "task": Option(
         "task",
         str,
@@ -72,7 +85,13 @@ OPTIONS: dict[str, Option] = {
         default="door; with --candidates, the set's built-in task, else candidates",
     ),
     "learner": Option("learner", str, "the initiation learner", LEARNER_NAMES),
-    "optimism": Option("optimism", str, "the optimism bonus (random takes none)", OPTIMISM_NAMES),
+    "optimism": Option(
+        "optimism",
+        str,
+        "the optimism bonus",
+        OPTIMISM_NAMES,
+        default="none for random and binary, count (the paper's) for ivf and weighted",
+    ),
     "seed": Option("seed", int, "seed of everything"),
     "episodes": Option("episodes", int, "training episodes (a resumed run may raise it)"),
     "eval_every": Option("eval_every", int, "evaluate every this many episodes"),
@@ -82,7 +101,26 @@ OPTIONS: dict[str, Option] = {
         "evaluate on a fixed random subset of this many starts, or 'all' for the paper's evaluation over every "
         "start",
     ),
-    "candidates": Option("candidates", str, "candidate .npz file (empty: the shipped candidates/<task>.npz)"),
+    "eval_policy": Option(
+        "eval_policy",
+        str,
+        "what acts in evaluation rollouts: greedy (no noise) or behaviour (with the exploration noise, as the "
+        "authors evaluated)",
+        EVAL_POLICY_NAMES,
+    ),
+    "candidates": Option(
+        "candidates",
+        str,
+        "candidate .npz file",
+        default="the shipped candidates/<task>.npz; with --protocol paper the seed's own set, made once into "
+        "candidates/ beside the run directory",
+    ),
+    "tip_forces": Option(
+        "tip_forces",
+        str,
+        "fingertip forces in the observation: symlog of newtons, or raw newtons",
+        TIP_FORCE_MODES,
+    ),
     "success_threshold": Option(
         "success_threshold",
         float,
@@ -189,10 +227,15 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 
 
 def build_config(given: dict[str, Any], base: TrainConfig | None) -> TrainConfig:
-    """``base`` (or the defaults) with the options in ``given`` (keyed like ``OPTIONS``) applied."""
-    from grasp_affordance.runs import TrainConfig, config_from_dict, config_to_dict
+    """``base`` (or, for a new run, the defaults of ``given``'s protocol) with the options in ``given`` (keyed
+    like ``OPTIONS``) applied; a new run's optimism follows its learner unless given."""
+    from grasp_affordance.runs import TrainConfig, config_from_dict, config_to_dict, protocol_config
 
-    data = config_to_dict(base if base is not None else TrainConfig())
+    if base is None:
+        base = protocol_config(given.get("protocol", "project"))
+        if "learner" in given and "optimism" not in given:
+            given = {**given, "optimism": default_optimism(given["learner"])}
+    data = config_to_dict(base)
     for option, value in given.items():
         field = OPTIONS[option].field
         if field.startswith("td3."):
@@ -246,11 +289,13 @@ def _train(
 ) -> int:
     from grasp_affordance.runs import (
         CHECKPOINT_DIR,
+        departures,
         format_table,
         latest_checkpoint,
         load_candidates,
         stored_config,
         train,
+        with_paper_candidates,
     )
 
     if not resume and "candidates" in given and "task" not in given:
@@ -262,6 +307,11 @@ def _train(
     if resume and latest_checkpoint(Path(str(out)) / CHECKPOINT_DIR) is None:
         print(f"note: {out} has no checkpoint yet, so the run starts again from episode 0", file=sys.stderr)
     out = out or f"runs/{config.name}"
+    if not resume:
+        # A seed's own start states are shared by every run beside this one, so that learners compare on them.
+        config = with_paper_candidates(config, Path(out).parent / "candidates")
+    for departure in departures(config):
+        print(f"note: departs from the {config.protocol} protocol: {departure}", file=sys.stderr)
     hooks = None
     if args.rerun or args.rerun_spawn or args.rerun_connect is not None:
         from grasp_affordance.viz import RerunHook

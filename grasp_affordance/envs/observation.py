@@ -39,7 +39,6 @@ largest finite float32 to 88.7, so the inputs stay bounded without clipping away
 from __future__ import annotations
 
 from types import MappingProxyType
-from typing import Literal
 
 import mujoco
 import numpy as np
@@ -48,6 +47,7 @@ from numpy.typing import NDArray
 from grasp_affordance.errors import InputError
 from grasp_affordance.models import ARM_JOINT_NAMES, GRIP_SITE_NAME, HAND_BODY_NAME, SCENE_FINGER_JOINT_NAMES
 from grasp_affordance.models.scene_object import SceneObject
+from grasp_affordance.vocabulary import TIP_FORCE_MODES, TipForces
 
 _SIZES = (
     ("joint_pos_cos", 7),
@@ -85,9 +85,6 @@ TIP_FORCE_SENSORS = ("gripper0_right_left_tip_force", "gripper0_right_right_tip_
 """MuJoCo names of the (left, right) fingertip force sensors of ``TactilePandaGripper``."""
 TIP_FORCES = slice(32, 38)
 """Entries of both fingertip forces (left then right)."""
-TipForces = Literal["symlog", "raw"]
-"""How the fingertip forces enter the observation: ``symlog`` of newtons (default) or raw newtons."""
-TIP_FORCE_MODES: tuple[TipForces, ...] = ("symlog", "raw")
 
 
 def symlog(x: NDArray[np.floating]) -> NDArray[np.float64]:

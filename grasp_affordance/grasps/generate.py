@@ -84,10 +84,22 @@ class CandidateConfig:
     beyond the share are skipped (and, when moving grasps run out, dropped); the sampler draws this share of its
     seeds on moving geoms, and all of them once the fixed-part grasps are complete. 0 keeps grasps as they come
     (the paper's door set has 0.40 by chance)."""
+    moving_grasps: int | None = None
+    """Exactly this many of the ``n_grasps`` kept grasps on moving parts, the rest on fixed ones (the authors'
+    kept sets: door 39, lever 9, slide 3 of 50); moving grasps beyond it are skipped as fixed ones beyond
+    ``n_grasps - moving_grasps`` are. ``None`` leaves the split to ``moving_share``. When one kind runs out,
+    grasps of the other are dropped so that the kept set keeps the asked-for ratio."""
     sampler: GraspSamplerConfig = field(default_factory=GraspSamplerConfig)
     """Grasp sampler settings."""
     ik: IKConfig = field(default_factory=IKConfig)
     """IK solver settings (tolerances, joint margin to the limits)."""
+
+    @property
+    def moving_fraction(self) -> float:
+        """The share of kept grasps asked to lie on moving parts (0: as sampled)."""
+        if self.moving_grasps is not None:
+            return self.moving_grasps / self.n_grasps
+        return self.moving_share
 
     def __post_init__(self) -> None:
         for name in ("n_grasps", "ik_per_grasp", "max_sampling_rounds"):
@@ -106,6 +118,16 @@ class CandidateConfig:
                 raise InputError(f"{name} must be a finite number >= 0, got {value!r}")
         if not (isinstance(self.moving_share, int | float) and 0.0 <= self.moving_share <= 1.0):
             raise InputError(f"moving_share must be a fraction in [0, 1], got {self.moving_share!r}")
+        if self.moving_grasps is not None:
+            if not (isinstance(self.moving_grasps, int) and 0 <= self.moving_grasps <= self.n_grasps):
+                raise InputError(
+                    f"moving_grasps must be an integer in [0, n_grasps = {self.n_grasps}] or None, got "
+                    f"{self.moving_grasps!r}"
+                )
+            if self.moving_share > 0:
+                raise InputError(
+                    "give moving_grasps (an exact count) or moving_share (a least share), not both"
+                )
         if not isinstance(self.sampler, GraspSamplerConfig) or not isinstance(self.ik, IKConfig):
             raise InputError("sampler must be a GraspSamplerConfig and ik an IKConfig")
 
@@ -209,8 +231,9 @@ class _Search:
         self.stats = GenerationStats()
         self.shoulder, self.reach = _reach_m(kin)
         self.kept: list[_Kept] = []
-        # Fixed-part grasps beyond this count would leave less than moving_share of n_grasps on moving parts.
-        self.fixed_cap = math.floor((1.0 - cfg.moving_share) * cfg.n_grasps + 1e-9)
+        # Fixed-part grasps beyond this count would leave less than the asked share of n_grasps on moving parts.
+        self.fixed_cap = math.floor((1.0 - cfg.moving_fraction) * cfg.n_grasps + 1e-9)
+        self.moving_cap = cfg.n_grasps if cfg.moving_grasps is None else cfg.moving_grasps
         self.fixed_kept = 0
 
     def run(self) -> tuple[list[_Kept], GenerationStats]:
@@ -222,13 +245,15 @@ class _Search:
             and len(self.kept) > before
         ):
             before = len(self.kept)
-            moving_only = self.cfg.moving_share > 0 and self.fixed_kept >= self.fixed_cap
+            moving_only = self.cfg.moving_fraction > 0 and self.fixed_kept >= self.fixed_cap
             grasps = self.setup.sample(self.sample_rng, moving_only)
             self.stats.sampling_rounds += 1
             self.stats.grasps_sampled += len(grasps)
             self._round(grasps, offset)
             offset += len(grasps)
-        if self.cfg.moving_share > 0:
+        if self.cfg.moving_grasps is not None:
+            self._keep_ratio()
+        elif self.cfg.moving_share > 0:
             self._keep_moving_share()
         self.stats.grasps_kept = len(self.kept)
         return self.kept, self.stats
@@ -248,6 +273,34 @@ class _Search:
             out.append(k)
         self.kept = out
 
+    def _keep_ratio(self) -> None:
+        """With an exact ``moving_grasps``: where one kind ran short, drop the last grasps of the other so that
+        the kept set has the asked-for ratio (a smaller set, never a different mix)."""
+        cfg = self.cfg
+        assert cfg.moving_grasps is not None
+        moving = sum(bool(k.grasps.on_moving_part[k.row]) for k in self.kept)
+        fixed = len(self.kept) - moving
+        want_fixed = cfg.n_grasps - cfg.moving_grasps
+        # The largest scale of the (moving, fixed) split both kinds can fill.
+        scale = min(
+            moving / cfg.moving_grasps if cfg.moving_grasps else math.inf,
+            fixed / want_fixed if want_fixed else math.inf,
+            1.0,
+        )
+        allowed = {
+            True: math.floor(scale * cfg.moving_grasps + 1e-9),
+            False: math.floor(scale * want_fixed + 1e-9),
+        }
+        out, seen = [], {True: 0, False: 0}
+        for k in self.kept:
+            kind = bool(k.grasps.on_moving_part[k.row])
+            seen[kind] += 1
+            if seen[kind] > allowed[kind]:
+                self.stats.skipped_for_moving_share += 1
+                continue
+            out.append(k)
+        self.kept = out
+
     def _round(self, grasps: Grasps, offset: int) -> None:
         """Try one sampler output's grasps in a random order until enough are kept."""
         cfg, stats, T = self.cfg, self.stats, grasps.T_world_grasp
@@ -264,12 +317,18 @@ class _Search:
                 stats.rejected_out_of_reach += 1
             elif blocked[row]:
                 stats.rejected_pregrasp += 1
-            elif not grasps.on_moving_part[row] and self.fixed_kept >= self.fixed_cap:
+            elif self._kind_full(bool(grasps.on_moving_part[row])):
                 stats.skipped_for_moving_share += 1
             elif self._try(grasps, int(row), offset):
                 kept_hands.add(hand)
                 if len(self.kept) == cfg.n_grasps:
                     break
+
+    def _kind_full(self, moving: bool) -> bool:
+        """Whether grasps of this kind (on a moving part, or not) already fill their share of the set."""
+        if moving:
+            return len(self.kept) - self.fixed_kept >= self.moving_cap
+        return self.fixed_kept >= self.fixed_cap
 
     def _shoulder_distance_m(self, T_world_grasp: FloatArray) -> FloatArray:
         """Distance [m] from the shoulder to each grasp position (N,)."""
@@ -335,7 +394,9 @@ def _scene_metadata(obj: SceneObject | PointCloudObject, source: Path | None) ->
 def _object_setup(obj: SceneObject, cfg: CandidateConfig, kin: PandaKinematics, hand: PandaHand) -> _Setup:
     """Sampling on the object's collision surface; the arm checked by coal, then by MuJoCo in the task scene."""
     meshes = obj.collision_meshes()
-    share = cfg.sampler.moving_seed_share if cfg.sampler.moving_seed_share is not None else cfg.moving_share
+    share = (
+        cfg.sampler.moving_seed_share if cfg.sampler.moving_seed_share is not None else cfg.moving_fraction
+    )
     samplers = {
         False: dataclasses.replace(cfg.sampler, moving_seed_share=share) if share > 0 else cfg.sampler,
         True: dataclasses.replace(cfg.sampler, moving_seed_share=1.0),
@@ -438,7 +499,7 @@ def generate_candidates(
     For a :class:`PointCloudObject` the arm is checked against the table (coal) and the cloud points (inside
     the arm's convex parts); there is no object model for MuJoCo to verify against.
     """
-    if cfg.moving_share > 0 and (not isinstance(obj, SceneObject) or obj.joint_name is None):
+    if cfg.moving_fraction > 0 and (not isinstance(obj, SceneObject) or obj.joint_name is None):
         raise InputError(
             f"object {obj.name!r} has no moving part, so no share of its grasps can be on one; use moving_share 0 "
             "or an object with a joint"

@@ -32,6 +32,17 @@ from grasp_affordance.runs.evaluation import (
 from grasp_affordance.runs.hooks import EpisodeEvent, EvaluationEvent, HookList, RolloutEvent, TrainHooks
 from grasp_affordance.runs.loop import run_episodes
 from grasp_affordance.runs.metrics import MetricsTable, Value, format_table
+from grasp_affordance.runs.protocol import (
+    PAPER_MOVING_GRASPS,
+    PAPER_SETTINGS,
+    PROTOCOL_SETTINGS,
+    departures,
+    paper_candidates,
+    paper_candidates_path,
+    protocol_config,
+    with_paper_candidates,
+)
+from grasp_affordance.runs.provenance import code_version
 from grasp_affordance.runs.ranking import (
     RANKING_FILE,
     RankedStart,
@@ -70,6 +81,9 @@ __all__ = [
     "EVAL_FILE",
     "INPUTS_FILE",
     "METRICS_FILE",
+    "PAPER_MOVING_GRASPS",
+    "PAPER_SETTINGS",
+    "PROTOCOL_SETTINGS",
     "RANKING_FILE",
     "RUNNER",
     "START_CACHE_DIR",
@@ -98,8 +112,10 @@ __all__ = [
     "Value",
     "capture_rng",
     "checkpoint_path",
+    "code_version",
     "config_from_dict",
     "config_to_dict",
+    "departures",
     "evaluate",
     "find_runs",
     "flatten",
@@ -112,6 +128,9 @@ __all__ = [
     "make_env",
     "moving_precision",
     "open_run",
+    "paper_candidates",
+    "paper_candidates_path",
+    "protocol_config",
     "rank_starts",
     "resolve_task",
     "restore_rng",
@@ -123,5 +142,6 @@ __all__ = [
     "train",
     "train_grid",
     "train_job",
+    "with_paper_candidates",
     "write_ranking",
 ]

@@ -25,28 +25,42 @@ from grasp_affordance.vocabulary import (
     COUNT_KEYS,
     DEFAULT_LIFT_HEIGHT_M,
     DEVICES,
+    EVAL_POLICY_NAMES,
     LEARNER_NAMES,
     OPTIMISM_NAMES,
+    PROTOCOL_NAMES,
     REWARD_NAMES,
     RUN_TASK_NAMES,
+    TIP_FORCE_MODES,
     UPDATE_MODES,
     CountKey,
     DeviceName,
+    EvalPolicyName,
     LearnerName,
     OptimismName,
+    ProtocolName,
     RewardName,
     RunTaskName,
+    TipForces,
     UpdatesMode,
     check_learner,
     check_one_of,
+    default_optimism,
     valid_learner,
 )
+
+DEFAULT_OPTIMISM = "default"
+"""The optimism name in a grid that stands for each learner's own (``vocabulary.default_optimism``)."""
 
 
 @dataclass(frozen=True)
 class TrainConfig:
     """One run: a task's skill trained with TD3 while an initiation learner picks its start states."""
 
+    protocol: ProtocolName = "project"
+    """The set of settings the run started from: ``project`` (these defaults) or ``paper`` (the paper's and the
+    authors' code's, ``grasp_affordance.runs.protocol``). Every setting is stored beside it, and the ones that
+    depart from it are listed in ``summary.json``."""
     task: RunTaskName = "door"
     """Which task: ``door``, ``lever`` or ``slide``, or ``candidates``: the task the candidate set's own object
     makes (open its joint past ``success_threshold``, or lift it ``lift_height_m``)."""
@@ -62,8 +76,15 @@ class TrainConfig:
     """Evaluate (initiation accuracy, true size, success) every this many episodes, and after the last one."""
     eval_starts: int | None = 50
     """How many start states each evaluation rolls out from: a fixed random subset of this size drawn once per
-    run from the seed (one greedy rollout is up to 240 steps per start, so 50 keeps a smoke run's final
-    evaluation to seconds), or ``None`` for all of them, as in the paper (250)."""
+    run from the seed (one rollout is up to 240 steps per start, so 50 keeps a smoke run's final evaluation to
+    seconds), or ``None`` for all of them, as in the paper (250)."""
+    eval_policy: EvalPolicyName = "greedy"
+    """What acts in an evaluation rollout: ``greedy`` (the actor without noise) or ``behaviour`` (the actor plus
+    TD3's Gaussian exploration noise, σ = ``td3.exploration_sigma``, as the authors evaluated). The noise comes
+    from a generator of its own, seeded by the seed and the episode, so evaluating never changes training."""
+    tip_forces: TipForces = "symlog"
+    """Fingertip forces in the observation: ``symlog`` of newtons (bounded network inputs) or ``raw`` newtons
+    (the authors'); see ``grasp_affordance.envs.observation``."""
     candidates: str = ""
     """Candidate file (``.npz``) of the start states; empty for the shipped ``candidates/<task>.npz`` (task
     ``candidates`` needs one)."""
@@ -110,6 +131,9 @@ class TrainConfig:
     within about 90 (the fingertip forces enter as symlog)."""
 
     def __post_init__(self) -> None:
+        check_one_of("protocol", self.protocol, PROTOCOL_NAMES)
+        check_one_of("eval_policy", self.eval_policy, EVAL_POLICY_NAMES)
+        check_one_of("tip_forces", self.tip_forces, TIP_FORCE_MODES)
         check_one_of("task", self.task, RUN_TASK_NAMES)
         if self.task == CANDIDATES_TASK and not self.candidates:
             raise InputError(
@@ -159,10 +183,16 @@ class TrainConfig:
         return f"{task}_{self.learner}_{self.optimism}_s{self.seed}"
 
 
-EARLIER_DEFAULTS: Mapping[str, Any] = {"clip_targets": False}
-"""Settings whose default changed, with the value a run directory that lacks them ran with: such a run was
-started before the setting existed, when the package did what that value does. ``clip_targets`` came in off
-and became on (for the progress reward) later."""
+EARLIER_DEFAULTS: Mapping[str, Any] = {
+    "clip_targets": False,
+    "protocol": "project",
+    "eval_policy": "greedy",
+    "tip_forces": "symlog",
+}
+"""Settings whose default changed or that came later, with the value a run directory that lacks them ran with:
+such a run was started before the setting existed, when the package did what that value does. ``clip_targets``
+came in off and became on (for the progress reward) later; ``protocol``, ``eval_policy`` and ``tip_forces``
+came in with the paper protocol, at the values every earlier run had."""
 
 
 def train_grid(
@@ -175,23 +205,30 @@ def train_grid(
     """Every ``task × learner × optimism × seed`` variant of ``base`` that is a valid run.
 
     The ``random`` baseline takes no bonus, so it runs once per task and seed with optimism ``none`` whatever
-    ``optimisms`` holds; other pairs that are no learner (``binary`` with ``competence``: it has no IVF) are left
-    out, and unknown names are an ``InputError``.
+    ``optimisms`` holds; optimism ``default`` stands for each learner's own (``vocabulary.default_optimism``:
+    Figure 3's grid is ``random``, ``binary`` without and ``ivf`` and ``weighted`` with the count bonus); other
+    pairs that are no learner (``binary`` with ``competence``: it has no IVF) are left out, and unknown names
+    are an ``InputError``.
     """
-    unknown = sorted(set(learners) - set(LEARNER_NAMES)) + sorted(set(optimisms) - set(OPTIMISM_NAMES))
+    known = {*OPTIMISM_NAMES, DEFAULT_OPTIMISM}
+    unknown = sorted(set(learners) - set(LEARNER_NAMES)) + sorted(set(optimisms) - known)
     if unknown:
         raise InputError(
             f"unknown learners or optimism {unknown}; learners: {', '.join(LEARNER_NAMES)}; "
-            f"optimism: {', '.join(OPTIMISM_NAMES)}"
+            f"optimism: {', '.join(OPTIMISM_NAMES)} or {DEFAULT_OPTIMISM}"
         )
     configs: dict[str, TrainConfig] = {}
-    for task in tasks:
-        for learner in learners:
-            for optimism in optimisms:
-                bonus = "none" if learner == "random" else optimism
-                if not valid_learner(learner, bonus):
-                    continue
-                for seed in seeds:
+    # Seeds outermost: a sweep that stops early has whole comparisons (every learner on seed 0 first).
+    for seed in seeds:
+        for task in tasks:
+            for learner in learners:
+                for optimism in optimisms:
+                    if optimism == DEFAULT_OPTIMISM:
+                        bonus: str = default_optimism(learner)
+                    else:
+                        bonus = "none" if learner == "random" else optimism
+                    if not valid_learner(learner, bonus):
+                        continue
                     c = dataclasses.replace(
                         base,
                         task=typing.cast(RunTaskName, task),
@@ -253,6 +290,7 @@ def config_from_dict(cls: type[C], data: Mapping[str, Any]) -> C:
 
 
 __all__ = [
+    "DEFAULT_OPTIMISM",
     "EARLIER_DEFAULTS",
     "TrainConfig",
     "config_from_dict",

@@ -1,7 +1,7 @@
 """Rolling a policy out from a start state of the task env, and Appendix D's evaluation.
 
 Evaluation resets the task to each evaluated start, records the learner's initiation decision there, runs the
-greedy policy once and compares: accuracy is the agreement of decision and outcome, the true initiation-set
+policy once (greedy, or with its exploration noise) and compares: accuracy is the agreement of decision and outcome, the true initiation-set
 size the fraction of starts the policy succeeds from. Evaluation never changes the agent, the learner or any
 random stream of the runner, so a run evaluated more often trains exactly the same.
 """
@@ -114,7 +114,7 @@ class InitiationAgreement:
 
 @dataclass(frozen=True)
 class Evaluation(InitiationAgreement):
-    """Initiation decisions against greedy outcomes over the evaluated starts."""
+    """Initiation decisions against the outcomes of one rollout from each evaluated start."""
 
     starts: NDArray[np.int64]
     """Evaluated starts, ``(M,)``."""
@@ -122,8 +122,10 @@ class Evaluation(InitiationAgreement):
     """The learner's scores (probability plus bonus) at every start, ``(N,)``."""
 
     @property
-    def success_rate(self) -> float:
-        """Success probability of the greedy policy when starts are drawn as in training (∝ score)."""
+    def score_weighted_success(self) -> float:
+        """Success probability of the evaluated policy when starts are drawn as in training (∝ score): the mean
+        of the outcomes weighted by the learner's scores, not the fraction of starts that succeed
+        (``true_size``)."""
         p = self.scores[self.starts]
         total = float(p.sum())
         weights = p / total if total > 0 else np.full(len(p), 1.0 / len(p))
@@ -134,7 +136,7 @@ class Evaluation(InitiationAgreement):
         return {
             "episode": episode,
             **self.measures(),
-            "success_rate": self.success_rate,
+            "score_weighted_success": self.score_weighted_success,
             "n_starts": len(self.starts),
         }
 
@@ -146,7 +148,7 @@ def evaluate(
     start_observations: NDArray[np.float32],
     starts: NDArray[np.int64],
 ) -> Evaluation:
-    """Decide, roll out greedily and compare at each of ``starts`` (rows of ``start_observations``)."""
+    """Decide, roll ``policy`` out once and compare at each of ``starts`` (rows of ``start_observations``)."""
     starts = np.asarray(starts, dtype=np.int64)
     if starts.size == 0 or starts.min() < 0 or starts.max() >= len(start_observations):
         raise InputError(f"evaluated starts must be non-empty indices below {len(start_observations)}")

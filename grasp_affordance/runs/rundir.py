@@ -2,7 +2,8 @@
 
 ::
 
-    RUN/config.json       {"format_version", "runner", "config": {...}}: the full configuration
+    RUN/config.json       {"format_version", "runner", "config": {...}, "provenance": {...}}: the full
+                          configuration, and the environment, inputs and code versions it ran on
     RUN/metrics.csv       one row per training episode
     RUN/eval.csv          one row per evaluation
     RUN/checkpoints/      the latest checkpoint(s), see ``checkpoint.py``
@@ -35,6 +36,8 @@ METRICS_FILE = "metrics.csv"
 EVAL_FILE = "eval.csv"
 SUMMARY_FILE = "summary.json"
 CHECKPOINT_DIR = "checkpoints"
+PROVENANCE_KEY = "provenance"
+"""Key of ``config.json``'s record of what the run ran on besides its settings (``runs.provenance``)."""
 LOCK_FILE = ".lock"
 """Held (``flock``) by the process that trains the run; holds its pid."""
 
@@ -166,10 +169,24 @@ class RunDir:
         return self.path / name
 
     def write_config(self, runner: str, config: Mapping[str, Any]) -> None:
-        """Write ``config.json`` atomically."""
-        write_text_atomic(
-            self.config_path, _dump({"format_version": FORMAT_VERSION, "runner": runner, "config": config})
-        )
+        """Write ``config.json`` atomically (a ``provenance`` block already there stays)."""
+        record: dict[str, Any] = {"format_version": FORMAT_VERSION, "runner": runner, "config": config}
+        if self.config_path.is_file():
+            kept = _load_json(self.config_path).get(PROVENANCE_KEY)
+            if kept is not None:
+                record[PROVENANCE_KEY] = kept
+        write_text_atomic(self.config_path, _dump(record))
+
+    def provenance(self) -> dict[str, Any]:
+        """The ``provenance`` block of ``config.json`` (empty for a run written before it existed)."""
+        kept = self._record().get(PROVENANCE_KEY)
+        return dict(kept) if isinstance(kept, Mapping) else {}
+
+    def write_provenance(self, provenance: Mapping[str, Any]) -> None:
+        """Replace the ``provenance`` block of ``config.json`` (atomically; the settings stay as they are)."""
+        record = self._record()
+        record[PROVENANCE_KEY] = dict(provenance)
+        write_text_atomic(self.config_path, _dump(record))
 
     def _record(self) -> dict[str, Any]:
         record = _load_json(self.config_path)
@@ -241,6 +258,7 @@ __all__ = [
     "EVAL_FILE",
     "FORMAT_VERSION",
     "METRICS_FILE",
+    "PROVENANCE_KEY",
     "RETIRED_SETTINGS",
     "SUMMARY_FILE",
     "RunDir",

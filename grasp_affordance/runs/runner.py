@@ -43,10 +43,12 @@ from grasp_affordance.runs.checkpoint import (
     save_checkpoint,
 )
 from grasp_affordance.runs.config import EARLIER_DEFAULTS, TrainConfig, config_from_dict, config_to_dict
-from grasp_affordance.runs.evaluation import Evaluation, evaluate, run_episode
+from grasp_affordance.runs.evaluation import ActionFunction, Evaluation, evaluate, run_episode
 from grasp_affordance.runs.hooks import EpisodeEvent, EvaluationEvent, HookList, RolloutEvent, TrainHooks
 from grasp_affordance.runs.loop import run_episodes
-from grasp_affordance.runs.rundir import CONFIG_FILE, RunDir
+from grasp_affordance.runs.protocol import departures
+from grasp_affordance.runs.provenance import code_version
+from grasp_affordance.runs.rundir import CONFIG_FILE, RunDir, flatten
 from grasp_affordance.runs.start_cache import (
     cached_start_observations,
     start_observations_key,
@@ -62,6 +64,9 @@ RUNNER = "manipulation"
 """The ``runner`` name this loop writes into ``config.json``."""
 START_CACHE_DIR = "start_observations"
 """Folder of the run's (and of the machine-wide cache's) start observations, one ``<key>.npy`` per key."""
+EVAL_NOISE_STREAM = 0xE7A1
+"""Third entry of the evaluation noise's seed (after the run's seed and the episode): keeps it apart from any
+other generator seeded by ``(seed, episode)``."""
 INPUTS_FILE = "inputs.json"
 """The run's record of what it was started on: the candidate file and its content hash."""
 
@@ -187,6 +192,36 @@ class Trainer:
                 "or start a new run"
             )
 
+    def record_provenance(self) -> None:
+        """Write the run's environment, candidate file and hash, and this session's code version into
+        ``config.json`` (``runs.provenance``); a run resumed on another environment is refused."""
+        environment = config_to_dict(self.env.unwrapped.robosuite_env.config)  # type: ignore[attr-defined]
+        stored = self.run.provenance()
+        if "environment" in stored and stored["environment"] != environment:
+            changed = sorted(
+                k
+                for k in set(flatten(stored["environment"])) | set(flatten(environment))
+                if flatten(stored["environment"]).get(k) != flatten(environment).get(k)
+            )
+            raise InputError(
+                f"run {str(self.run.path)!r} was trained on another environment (changed: {', '.join(changed)}); "
+                "continue it with the code it started with, or start a new run"
+            )
+        sessions = list(stored.get("code", []))
+        sessions.append({**code_version(), "from_episode": self.episode})
+        self.run.write_provenance(
+            {
+                "environment": environment,
+                "candidates": {
+                    "path": self.config.candidates or "<shipped>",
+                    "sha256": self.candidates_sha256,
+                    "starts": len(self.candidates),
+                    "on_moving_part": int(np.sum(self.candidates.on_moving_part)),
+                },
+                "code": sessions,
+            }
+        )
+
     def _start_observations(self) -> NDArray[np.float32]:
         # Seeds the env's own generator whether or not the observations are cached (a checkpoint, when there is
         # one, then restores it).
@@ -309,10 +344,19 @@ class Trainer:
         row["wall_s"] = self.wall_s
         return EpisodeEvent(self.episode, row, scores, probabilities)
 
+    def evaluation_policy(self) -> ActionFunction:
+        """What acts in an evaluation after the current episode (``config.eval_policy``): the greedy policy, or
+        the behaviour policy with noise from a generator seeded by the seed and the episode (so an evaluation
+        draws the same noise whenever it is taken, and never from the training streams)."""
+        if self.config.eval_policy == "greedy":
+            return self.greedy
+        rng = np.random.default_rng([self.config.seed, self.episode, EVAL_NOISE_STREAM])
+        return lambda obs: self.agent.act(obs, explore=True, rng=rng)
+
     def evaluate(self, starts: NDArray[np.int64] | None = None) -> Evaluation:
         """Appendix D's evaluation over ``starts`` (default: the run's evaluation starts); changes nothing."""
         chosen = self.eval_starts if starts is None else starts
-        return evaluate(self.env, self.greedy, self.learner, self.start_observations, chosen)
+        return evaluate(self.env, self.evaluation_policy(), self.learner, self.start_observations, chosen)
 
     def _record_evaluation(self) -> None:
         ev = self.evaluate()
@@ -375,10 +419,16 @@ class Trainer:
             "startup_s": self.startup_s,
             "success_rate": float(s.mean()) if len(s) else 0.0,
             "success_rate_last_100": float(s[-100:].mean()) if len(s) else 0.0,
+            "success_rate_last_500": float(s[-500:].mean()) if len(s) else 0.0,
+            "protocol": c.protocol,
+            "departures_from_protocol": departures(c),
         }
         if self.last_eval is not None:
-            for key in ("accuracy", "true_size", "predicted_size", "success_rate"):
-                out[f"eval_{key}"] = self.last_eval[key]
+            # Runs evaluated before the score-weighted rate got its name call it success_rate.
+            renamed = {"score_weighted_success": "success_rate"}
+            for key in ("accuracy", "true_size", "predicted_size", "score_weighted_success"):
+                value = self.last_eval.get(key, self.last_eval.get(renamed.get(key, key)))
+                out[f"eval_{key}"] = value
             out["eval_episode"] = self.last_eval["episode"]
         return out
 
@@ -470,6 +520,7 @@ def train(
             raise
         try:
             trainer.restore_latest()
+            trainer.record_provenance()
             summary = trainer.train(progress=progress)
         finally:
             trainer.close()

@@ -36,7 +36,7 @@ def make_env(config: TrainConfig, candidates: CandidateSet | None = None) -> gym
     candidates = candidates if candidates is not None else load_candidates(config)
     horizon = config.max_episode_steps if config.max_episode_steps is not None else envs.EnvConfig().horizon
     try:
-        env_config = envs.EnvConfig(reward=config.reward, horizon=horizon)
+        env_config = envs.EnvConfig(reward=config.reward, horizon=horizon, tip_forces=config.tip_forces)
     except InputError as exc:
         raise InputError(f"max_episode_steps {horizon} does not fit the task: {exc}") from None
     # gymnasium's TimeLimit at the run's horizon

@@ -33,7 +33,7 @@ STEP_TIMELINE = "env_step"
 EPISODE_TIMELINE = "episode"
 """Sequence timeline of training episodes."""
 _EPISODE_SCALARS = ("success", "return", "length", "score", "probability", "object_qpos_max")
-_EVAL_SCALARS = ("accuracy", "true_size", "predicted_size", "success_rate")
+_EVAL_SCALARS = ("accuracy", "true_size", "predicted_size", "score_weighted_success")
 
 
 class RerunHook:
