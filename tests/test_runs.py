@@ -248,7 +248,9 @@ def test_reference_run_writes_the_run_directory(tiny: Tiny) -> None:
     assert any(c.startswith("learner_") for c in rows[0])
     evals = run.evals.read_rows()
     assert [r["episode"] for r in evals] == ["2", "4"]
-    assert {"accuracy", "true_size", "predicted_size", "score_weighted_success", "train_success_rate"} <= set(evals[0])
+    assert {"accuracy", "true_size", "predicted_size", "score_weighted_success", "train_success_rate"} <= set(
+        evals[0]
+    )
     assert [e for e, _ in list_checkpoints(run.checkpoints)] == [4]
     cached = list((run.path / "start_observations").glob("*.npy"))
     assert len(cached) == 1 and np.load(cached[0]).shape == (4, 51)
