@@ -66,6 +66,27 @@ def _dsc_args(p: argparse.ArgumentParser, grid: bool = False) -> None:
         help="subgoal among the parent's positives: most reachable (paper, default) or in proportion (authors)",
     )
     p.add_argument(
+        "--refit",
+        choices=("episode", "execution"),
+        default=None,
+        help="classifier refits: every option's once per episode (authors' code, default) or the executed "
+        "option's after each execution (paper's Algorithm 2)",
+    )
+    p.add_argument(
+        "--td3-updates",
+        choices=("transition", "step"),
+        default=None,
+        help="TD3 steps: one per stored transition, two per env step (authors' code, default), or one per "
+        "env step (Table 2)",
+    )
+    p.add_argument(
+        "--ant",
+        choices=("d4rl", "gymnasium"),
+        default=None,
+        help="antmaze-medium's ant: D4RL's, ±30 N·m (the authors', default), or gymnasium's as it comes, "
+        "±150 N·m (flips under random actions)",
+    )
+    p.add_argument(
         "--checkpoint-every", type=int, default=None, help="episodes between checkpoints (default 10)"
     )
     add_output_args(p, grid, "episode")
@@ -73,6 +94,7 @@ def _dsc_args(p: argparse.ArgumentParser, grid: bool = False) -> None:
 
 def dsc_config(a: argparse.Namespace) -> DSCConfig:
     """The ``DSCConfig`` the command's arguments describe (``initiation`` and ``seed`` must be single)."""
+    from hrl.antmaze import AntMazeConfig
     from hrl.dsc.config import DSCConfig, env_defaults
 
     settings: dict[str, Any] = {"env": a.env, "initiation": a.initiation, "seed": a.seed}
@@ -84,6 +106,9 @@ def dsc_config(a: argparse.Namespace) -> DSCConfig:
         "gestation": a.gestation,
         "tolerance_m": a.tolerance,
         "goal_sampling": a.goal_sampling,
+        "refit": a.refit,
+        "td3_updates": a.td3_updates,
+        "antmaze": None if a.ant is None else AntMazeConfig(robot=a.ant),
         "checkpoint_every": a.checkpoint_every,
     }
     settings.update({k: v for k, v in given.items() if v is not None})

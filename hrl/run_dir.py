@@ -6,7 +6,7 @@ import contextlib
 import dataclasses
 import os
 import resource
-from collections.abc import Callable, Iterator
+from collections.abc import Callable, Iterator, Mapping
 from pathlib import Path
 from typing import Any, Protocol, TypeVar
 
@@ -31,16 +31,33 @@ def max_rss_gib() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / float(1 << 20)
 
 
-_ADDED_SINCE = {"frame_replay": False}
+_ADDED_SINCE: dict[str, Any] = {
+    "frame_replay": False,
+    "refit": "execution",
+    "antmaze": {"robot": "gymnasium"},
+}
 """Settings added after runs were written, with the value those runs used where it is not the new default
-(accuracy runs before frame replay stored their image rows whole, and their checkpoints hold them so)."""
+(accuracy runs before frame replay stored their image rows whole, and their checkpoints hold them so; DSC runs
+before the per-episode refit refitted the executed option after each execution, on gymnasium's ant). A nested
+dict holds settings of a nested config."""
 
 
 def load_run_config(run: RunDir, runner: str, cls: type[C]) -> C:
     """The config a run directory written by ``runner`` holds."""
     if run.runner != runner:
         raise InputError(f"{str(run.path)!r} was written by runner {run.runner!r}, not {runner!r}")
-    return config_from_dict(cls, {**_added_since(cls), **run.config()})
+    return config_from_dict(cls, _with_missing(run.config(), _added_since(cls)))
+
+
+def _with_missing(stored: Mapping[str, Any], added: Mapping[str, Any]) -> dict[str, Any]:
+    """``stored`` with the settings of ``added`` it lacks, nested configs included."""
+    merged = dict(stored)
+    for key, value in added.items():
+        if key not in merged:
+            merged[key] = value
+        elif isinstance(value, Mapping) and isinstance(merged[key], Mapping):
+            merged[key] = _with_missing(merged[key], value)
+    return merged
 
 
 def _added_since(cls: type[Any]) -> dict[str, Any]:

@@ -1,5 +1,6 @@
-"""AntMaze: the maze geometry and its frames, the gymnasium-robotics ant against the spec's table (sec. 5),
-teleported starts, and the numpy point maze."""
+"""AntMaze: the maze geometry and its frames, the ant against the spec's table (sec. 5) with D4RL's robot (and
+gymnasium's as it comes, which flips under random actions where D4RL's does not), teleported starts, and the
+numpy point maze."""
 
 from __future__ import annotations
 
@@ -21,6 +22,8 @@ from hrl.antmaze import (
     PointMazeConfig,
     PointMazeTask,
     state_xy,
+    torso_up_z,
+    upside_down,
 )
 
 MEDIUM = MazeLayout.medium()
@@ -153,6 +156,53 @@ def test_ant_matches_the_spec_table(ant: AntMazeTask) -> None:
     np.testing.assert_allclose(s1, ant._state())
 
 
+def test_default_ant_is_d4rls_robot(ant: AntMazeTask) -> None:
+    # D4RL's locomotion/assets/ant.xml: gear 1 with ctrlrange ±30, 0.02 s steps, solref .02 1 and
+    # solimp .8 .8 .01 on every geom (walls and floor included); frame skip 5 for its 0.1 s step.
+    model = ant.model
+    assert model.opt.timestep == pytest.approx(0.02) and ant.dt == pytest.approx(0.1)
+    np.testing.assert_array_equal(model.actuator_gear[:, 0], np.ones(8))
+    np.testing.assert_array_equal(model.actuator_ctrlrange, np.tile([-30.0, 30.0], (8, 1)))
+    np.testing.assert_allclose(model.geom_solimp[:, :3], np.tile([0.8, 0.8, 0.01], (model.ngeom, 1)))
+    np.testing.assert_allclose(model.geom_solref, np.tile([0.02, 1.0], (model.ngeom, 1)))
+    # the agent's [−1, 1] lands on the motors as ±30 N·m (NormalizedBoxEnv's scaling), clipped beyond
+    ant.reset(np.random.default_rng(0))
+    ant.step(np.array([1.0, -1.0, 0.5, 0.0, 2.0, -3.0, 0.25, -0.5]))
+    np.testing.assert_allclose(ant.data.ctrl, [30.0, -30.0, 15.0, 0.0, 30.0, -30.0, 7.5, -15.0])
+
+
+def test_torso_up_axis_from_the_quaternion() -> None:
+    states = np.zeros((3, 29))
+    states[0, 3] = 1.0  # identity: upright
+    states[1, 4] = 2.0  # 180° about x, unnormalised: upside down
+    states[2, 3:5] = 1.0  # 90° about x: on its side
+    np.testing.assert_allclose(torso_up_z(states), [1.0, -1.0, 0.0], atol=1e-12)
+    assert upside_down(states).tolist() == [False, True, False]
+
+
+def _random_action_flips(task: AntMazeTask, starts: int, steps: int) -> list[bool]:
+    """Whether the torso turned upside down in each of ``starts`` teleported random-action rollouts."""
+    rng = np.random.default_rng(11)
+    flipped = []
+    for _ in range(starts):
+        task.reset_at(MEDIUM.sample_free_xy(rng, task.teleport_margin_m), rng)
+        states = np.stack([task.step(rng.uniform(-1, 1, 8)) for _ in range(steps)])
+        flipped.append(bool(upside_down(states).any()))
+    return flipped
+
+
+def test_d4rl_ant_stays_upright_under_random_actions_and_gymnasiums_flips(ant: AntMazeTask) -> None:
+    # DSC explores with 80 % uniformly random actions. Measured over 20 starts × 300 steps, gymnasium's ant
+    # (±150 N·m) was upside down in 87 % of the steps and every start flipped, D4RL's (±30 N·m) never.
+    assert not any(_random_action_flips(ant, starts=4, steps=150))
+    shipped = AntMazeTask(AntMazeConfig(robot="gymnasium"))
+    try:
+        assert shipped.dt == pytest.approx(0.1) and shipped.model.actuator_gear[0, 0] == 150.0
+        assert sum(_random_action_flips(shipped, starts=4, steps=150)) >= 3
+    finally:
+        shipped.close()
+
+
 def test_ant_reset_is_reproducible_and_noisy(ant: AntMazeTask) -> None:
     a = ant.reset(np.random.default_rng(5))
     b = ant.reset(np.random.default_rng(5))
@@ -203,6 +253,7 @@ def test_ant_bad_input_raises(ant: AntMazeTask) -> None:
     "kwargs,message",
     [
         ({"frame_skip": 0}, "frame_skip"),
+        ({"robot": "mujoco"}, "robot"),
         ({"start_qpos_noise": -0.1}, "start_qpos_noise"),
         ({"start_qvel_noise_std": float("nan")}, "start_qvel_noise_std"),
         ({"teleport_margin_m": 2.0}, "teleport_margin_m"),

@@ -1,9 +1,11 @@
 """Robust deep skill chaining: chain growth where the answer is known (a point in a straight corridor driven
-by an oracle controller), the example rule of the classifiers, smoke runs of the three initiation learners,
-exact resume, and the command line's contract."""
+by an oracle controller), the example rule of the classifiers, the refit and TD3 schedules, the global option,
+smoke runs of the three initiation learners, exact resume (of runs written before settings were added too),
+and the command line's contract."""
 
 from __future__ import annotations
 
+import json
 from dataclasses import replace
 from pathlib import Path
 from typing import Any
@@ -17,7 +19,17 @@ from grasp_affordance.learning import Trajectory
 from grasp_affordance.runs.rundir import RunDir
 from hrl.antmaze import MazeLayout, PointMazeConfig
 from hrl.cli import main
-from hrl.dsc import GLOBAL, DSCConfig, DSCExperiment, Option, run_dsc, run_episode
+from hrl.dsc import (
+    GLOBAL,
+    DSCConfig,
+    DSCExperiment,
+    Option,
+    SkillChain,
+    execute,
+    load_config,
+    run_dsc,
+    run_episode,
+)
 from hrl.dsc.config import dsc_classifier, dsc_td3
 
 TIMING = ("wall_s", "max_rss_gib")
@@ -120,6 +132,112 @@ def test_start_and_tail_examples_keep_the_start_and_the_end_of_successes_only() 
         ClassifierConfig(examples="start_and_tail", tail=0)
 
 
+def _execution(states: np.ndarray, success: bool) -> Trajectory:
+    """An execution through ``states`` ``(T + 1, D)`` as the chain takes it in (its outcome on the last step)."""
+    n = len(states) - 1
+    outcome = np.zeros(n, dtype=bool)
+    outcome[-1] = success
+    zeros = np.zeros(n, np.float32)
+    return Trajectory(
+        states[:-1], np.zeros((n, 2), np.float32), zeros, states[1:], zeros.astype(bool), outcome
+    )
+
+
+def _line(x0: float, x1: float, n: int = 11) -> np.ndarray:
+    """``n`` point states from ``(x0, 0)`` to ``(x1, 0)``."""
+    return np.stack([np.linspace(x0, x1, n), np.zeros(n)], axis=1).astype(np.float32)
+
+
+def _weights(option: Option) -> list[np.ndarray]:
+    assert option.classifier is not None and option.classifier.net is not None
+    return [p.detach().clone().numpy() for p in option.classifier.net.parameters()]
+
+
+@pytest.mark.parametrize("refit", ["episode", "execution"])
+def test_refit_schedule_refits_every_option_once_per_episode_or_the_executed_one(refit: str) -> None:
+    chain = SkillChain(_tiny("binary", refit=refit), 2, 2, np.array([2.0, -2.0]), seed=0)
+    chain.add_option()
+    for option in chain.options:  # 11 positives and one negative each: enough for a batch of 8
+        chain.learn_execution(option, _execution(_line(-2.0, 2.0), True))
+        chain.learn_execution(option, _execution(_line(-2.5, -1.0), False))
+    fitted = [o.classifier is not None and o.classifier.fitted for o in chain.options]
+    assert fitted == ([False, False] if refit == "episode" else [True, True])
+    metrics = chain.refit_all()
+    assert metrics == ({"classifiers_trained": 2.0} if refit == "episode" else {})
+    goal_before = _weights(chain.options[0])
+    # Only option 1 runs in the next episode: the per-episode schedule refits the goal option all the same (a
+    # new network each time), the per-execution one leaves it as it was.
+    chain.learn_execution(chain.options[1], _execution(_line(-2.0, 2.0), True))
+    chain.refit_all()
+    same = all(np.array_equal(a, b) for a, b in zip(goal_before, _weights(chain.options[0]), strict=True))
+    assert same == (refit == "execution")
+
+
+def _mature(chain: SkillChain, option: Option, *trajectories: np.ndarray) -> None:
+    option.successes = chain.cfg.gestation
+    option.positives.extend(trajectories)
+
+
+def test_global_option_aims_at_the_first_in_region_state_of_the_nearest_mature_option() -> None:
+    cfg = replace(
+        _tiny("ivf"), pointmaze=PointMazeConfig(layout=CORRIDOR, start_cell=(1, 1), goal_cell=(1, 5))
+    )
+    chain = SkillChain(cfg, 2, 2, np.array([4.0, 0.0]), seed=0)
+    left, right = np.array([-4.5, 0.0]), np.array([4.5, 0.0])
+    assert np.array_equal(chain.goal_for(chain.global_option, left), [4.0, 0.0])  # no option is mature
+    first = chain.add_option()
+    # Regions: the goal option's is x > 1.5, option 1's x > -2.5. Each positive trajectory is its execution's
+    # start followed by its last states; the subgoal is a trajectory's first state inside the region.
+    regions = {0: 1.5, 1: -2.5}
+
+    def pessimistic(option: Option, states: np.ndarray) -> np.ndarray:
+        return np.atleast_2d(states)[:, 0] > regions[option.index]
+
+    chain.pessimistic = pessimistic  # type: ignore[method-assign]
+    _mature(chain, chain.options[0], _line(1.0, 4.0, 7), _line(2.5, 4.0, 4))
+    _mature(chain, first, _line(-3.0, 1.5, 10), _line(-1.5, 1.5, 7))
+    # From the right the goal option is nearer (median distance), from the left option 1; the tail states
+    # near each option's own subgoal (x = 4, x = 1.5) are never drawn.
+    assert {tuple(chain.goal_for(chain.global_option, right)) for _ in range(30)} == {(2.0, 0.0), (2.5, 0.0)}
+    assert {tuple(chain.goal_for(chain.global_option, left)) for _ in range(30)} == {(-2.0, 0.0), (-1.5, 0.0)}
+    regions[0] = regions[1] = 10.0  # no positive inside any region: the task goal
+    assert np.array_equal(chain.goal_for(chain.global_option, left), [4.0, 0.0])
+
+
+def test_global_option_runs_until_the_task_goal_and_counts_its_successes() -> None:
+    cfg = replace(
+        _tiny("binary"),
+        option_horizon=20,
+        epsilon_successes=0,
+        td3=replace(dsc_td3(), hidden=(8,), learning_starts=10**9),
+        pointmaze=PointMazeConfig(layout=CORRIDOR, start_cell=(1, 1), goal_cell=(1, 5), start_noise_m=0.0),
+    )
+    experiment = DSCExperiment(cfg)
+    chain, task = experiment.chain, experiment.task
+    _oracle(chain)
+    assert chain.epsilon(chain.global_option) == cfg.epsilon_young
+    # A subgoal short of the task goal: the oracle reaches it after 4 steps and stays; the execution goes on
+    # to its horizon and fails (the task goal is its success), and its ε stays.
+    chain._global_goal = lambda state: np.array([-2.0, 0.0])  # type: ignore[method-assign]
+    run = execute(task, chain, chain.global_option, task.reset(experiment.rng), 100, learn=True)
+    assert len(run) == 20 and not run.success and np.allclose(run.states[4:, 0], -2.0)
+    assert chain.global_option.successes == 0
+    # Aimed at the task goal, 8 m away at 0.5 m a step, it stops there after 16 steps, a success that counts.
+    chain._global_goal = lambda state: chain.goal_xy.copy()  # type: ignore[method-assign]
+    run = execute(task, chain, chain.global_option, task.reset(experiment.rng), 100, learn=True)
+    assert len(run) == 16 and run.success and run.task_done
+    assert chain.global_option.successes == 1 and chain.epsilon(chain.global_option) == cfg.epsilon_mature
+
+
+@pytest.mark.parametrize("schedule,per_step", [("transition", 2), ("step", 1)])
+def test_td3_takes_one_or_two_steps_per_env_step(schedule: str, per_step: int) -> None:
+    cfg = _tiny("binary", td3_updates=schedule)
+    cfg = replace(cfg, td3=replace(cfg.td3, learning_starts=1))
+    experiment = DSCExperiment(cfg)
+    result = run_episode(experiment.task, experiment.chain, experiment.start(1), experiment.true_start)
+    assert result.metrics["td3_updates"] == per_step * result.steps
+
+
 @pytest.mark.parametrize("initiation", ["binary", "ivf", "weighted"])
 def test_smoke_run_writes_a_run_directory(tmp_path: Path, initiation: str) -> None:
     summary = run_dsc(_tiny(initiation), tmp_path / "run")
@@ -152,6 +270,21 @@ def test_resume_continues_exactly(tmp_path: Path) -> None:
         run_dsc(replace(cfg, seed=3), tmp_path / "straight", resume=True)
 
 
+def test_a_run_written_before_the_refit_and_robot_settings_resumes_as_it_ran(tmp_path: Path) -> None:
+    cfg = _tiny("weighted", episodes=2)
+    run_dsc(cfg, tmp_path / "old")
+    config = tmp_path / "old" / "config.json"
+    stored = json.loads(config.read_text())
+    # What a config.json written before the two settings holds: no refit, no robot, frame skip 10.
+    del stored["config"]["refit"], stored["config"]["antmaze"]["robot"]
+    stored["config"]["antmaze"]["frame_skip"] = 10
+    config.write_text(json.dumps(stored))
+    loaded = load_config(RunDir.open(tmp_path / "old"))
+    assert (loaded.refit, loaded.antmaze.robot, loaded.antmaze.frame_skip) == ("execution", "gymnasium", 10)
+    summary = run_dsc(replace(loaded, episodes=3), tmp_path / "old", resume=True)
+    assert summary["episodes"] == 3
+
+
 def test_config_rejects_bad_values() -> None:
     for bad in (
         {"initiation": "oracle"},
@@ -160,6 +293,8 @@ def test_config_rejects_bad_values() -> None:
         {"tolerance_m": 0.0},
         {"optimistic_threshold": 0.9},
         {"goal_sampling": "softmax"},
+        {"refit": "never"},
+        {"td3_updates": "twice"},
     ):
         with pytest.raises(InputError):
             DSCConfig(**bad)  # type: ignore[arg-type]
@@ -168,9 +303,13 @@ def test_config_rejects_bad_values() -> None:
 def test_cli_runs_resumes_and_reports_bad_input(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     out = tmp_path / "cli"
     tiny = ["--env", "pointmaze", "--episode-steps", "12", "--option-horizon", "4", "--no-progress"]
-    assert main(["dsc", "--initiation", "ivf", "--episodes", "2", "--out", str(out), *tiny]) == 0
+    schedules = ["--refit", "execution", "--td3-updates", "step", "--ant", "gymnasium"]
+    assert main(["dsc", "--initiation", "ivf", "--episodes", "2", "--out", str(out), *tiny, *schedules]) == 0
     printed = capsys.readouterr().out
     assert "episode 2:" in printed and "pointmaze_ivf_s0" in printed
+    stored = load_config(RunDir.open(out))
+    assert (stored.refit, stored.td3_updates) == ("execution", "step")
+    assert (stored.antmaze.robot, stored.antmaze.frame_skip) == ("gymnasium", 10)  # its own 0.1 s step
     assert main(["dsc", "--resume", "--episodes", "3", "--out", str(out), "--no-progress"]) == 0
     assert RunDir.open(out).metrics.read_columns()["episode"].tolist() == [1.0, 2.0, 3.0]
     for argv in (
@@ -189,6 +328,8 @@ def test_ant_smoke_run(tmp_path: Path) -> None:
     cfg = replace(_tiny("weighted", episodes=2), env="antmaze-medium", episode_steps=15, option_horizon=5)
     summary = run_dsc(cfg, tmp_path / "ant")
     assert summary["episodes"] == 2 and summary["total_steps"] > 0
+    upside_down = RunDir.open(tmp_path / "ant").metrics.read_columns()["upside_down"]
+    assert np.all((upside_down >= 0) & (upside_down <= 1))
     snapshot = np.load(tmp_path / "ant" / "episodes" / "ep_0000002.npz")
     assert (
         np.allclose(snapshot["goal_xy"], (10.0, -10.0))

@@ -5,7 +5,8 @@ A task never ends an episode and gives no reward: the agent decides what reachin
 budget), so the simulator's own reward and termination are ignored. Two tasks:
 
 - :class:`AntMazeTask`: gymnasium-robotics' ``AntMaze_Medium-v5`` set up like the authors' D4RL
-  ``antmaze-medium-play-v0`` (29-d state in D4RL order, 0.1 s steps, D4RL's start noise).
+  ``antmaze-medium-play-v0``: D4RL's ant (:mod:`hrl.antmaze.robot`), 29-d state in D4RL order, 0.1 s steps,
+  D4RL's start noise.
 - :class:`PointMazeTask`: a 2-d point mass in numpy, for fast tests and debugging the agent.
 """
 
@@ -14,8 +15,10 @@ from __future__ import annotations
 import contextlib
 import io
 import math
+import tempfile
 import warnings
 from dataclasses import dataclass, field
+from pathlib import Path
 from typing import Any, Protocol, TypeVar, cast, runtime_checkable
 
 import numpy as np
@@ -23,13 +26,14 @@ from numpy.typing import ArrayLike, NDArray
 
 from grasp_affordance.errors import InputError
 from hrl.antmaze.maze import MazeLayout
+from hrl.antmaze.robot import ANT_ROBOTS, STEP_FRAME_SKIP, AntRobot, d4rl_ant_xml
 
 ANT_ENV_ID = "AntMaze_Medium-v5"
 """The gymnasium-robotics env the ant task wraps."""
 ANT_STATE_DIM = 29
 """D4RL's ant state: qpos (x, y, z, quaternion w x y z, 8 joint angles) ⊕ qvel (6 torso, 8 joints)."""
 ANT_ACTION_DIM = 8
-"""Hip and ankle torques of the four legs, each in [−1, 1]."""
+"""Hip and ankle torques of the four legs, each in [−1, 1] (scaled onto the motors' control range)."""
 _NEVER = 10**9
 """A ``max_episode_steps`` no run reaches: the task never truncates (the agent counts its own budget)."""
 
@@ -111,9 +115,16 @@ class AntMazeConfig:
     reproducible given that generator.
     """
 
-    frame_skip: int = 10
-    """MuJoCo steps (0.01 s each) per task step: 10 gives D4RL's 0.1 s, so a 1000-step budget and H = 200 mean
-    the same simulated time as in the paper (gymnasium-robotics' own default, 5, gives 0.05 s)."""
+    robot: AntRobot = "d4rl"
+    """The ant: ``d4rl``, D4RL's (the authors': at most ±30 N·m, 0.02 s MuJoCo steps, softer contacts), or
+    ``gymnasium``, gymnasium-robotics' as it comes (±150 N·m, 0.01 s), kept for comparison and for the runs
+    made with it. Under uniformly random actions, 20 teleported starts × 300 steps, gymnasium's torso was
+    upside down in 87 % of the steps and every start flipped (after a median of 30.5 steps), none upright again
+    by the end; D4RL's never flipped, nor in 20 × 1000 steps."""
+    frame_skip: int | None = None
+    """MuJoCo steps per task step; ``None`` is replaced by the robot's own that make D4RL's 0.1 s step
+    (``d4rl`` 5 × 0.02 s, ``gymnasium`` 10 × 0.01 s), so a 1000-step budget and H = 200 mean the same simulated
+    time as in the paper. It is stored as that number: ``dataclasses.replace`` with another robot keeps it."""
     start_qpos_noise: float = 0.1
     """Half-width of the uniform noise added to every qpos coordinate at ``reset`` (D4RL's ant: 0.1) [m, rad;
     the quaternion's four numbers are perturbed unnormalised, as D4RL does; MuJoCo renormalises them]."""
@@ -132,9 +143,13 @@ class AntMazeConfig:
     """Cell ``(r, c)`` of the task goal: (6, 6), centre (10, −10) m (D4RL's (20, 20) before its goal noise)."""
 
     def __post_init__(self) -> None:
+        if self.robot not in ANT_ROBOTS:
+            raise InputError(f"robot {self.robot!r} unknown; valid: {', '.join(ANT_ROBOTS)}")
+        if self.frame_skip is None:
+            object.__setattr__(self, "frame_skip", STEP_FRAME_SKIP[self.robot])  # stored as the number used
         if not (isinstance(self.frame_skip, int) and self.frame_skip >= 1):
             raise InputError(
-                f"frame_skip must be an integer >= 1 (10: D4RL's 0.1 s step), got {self.frame_skip}"
+                f"frame_skip must be an integer >= 1 or None (the robot's 0.1 s step), got {self.frame_skip}"
             )
         _nonnegative("start_qpos_noise", self.start_qpos_noise)
         _nonnegative("start_qvel_noise_std", self.start_qvel_noise_std)
@@ -166,8 +181,10 @@ def _import_gymnasium_robotics() -> Any:
 
 
 class AntMazeTask:
-    """The ant in the medium maze: state = ``achieved_goal`` (x, y) ⊕ ``observation`` (27) = D4RL's 29-d
-    order, float32; actions ``(8,)`` in [−1, 1]; one step is ``dt`` = 0.1 s with the default frame skip.
+    """The ant in the medium maze: state = ``achieved_goal`` (x, y) ⊕ ``observation`` (27) = qpos ⊕ qvel, D4RL's
+    29-d order (the authors' ``expose_all_qpos`` state), float32; actions ``(8,)`` in [−1, 1], scaled onto the
+    motors' control range as D4RL's ``NormalizedBoxEnv`` did (×30 N·m for D4RL's ant); one step is ``dt`` =
+    0.1 s with the default frame skip.
 
     The env's own reset noise (±1 m on start and goal) is switched off; the start gets D4RL's noise instead and
     the goal is the goal cell's centre exactly. The env is stepped unwrapped (no TimeLimit, no order or
@@ -181,14 +198,21 @@ class AntMazeTask:
 
         gym.register_envs(robotics)
         self.layout = MazeLayout.medium()
-        self._env = gym.make(
-            ANT_ENV_ID,
-            continuing_task=False,
-            include_cfrc_ext_in_observation=False,
-            frame_skip=self.config.frame_skip,
-            max_episode_steps=_NEVER,
-            disable_env_checker=True,
-        )
+        settings: dict[str, Any] = {
+            "continuing_task": False,
+            "include_cfrc_ext_in_observation": False,
+            "frame_skip": self.config.frame_skip,
+            "max_episode_steps": _NEVER,
+            "disable_env_checker": True,
+        }
+        if self.config.robot == "gymnasium":
+            self._env = gym.make(ANT_ENV_ID, **settings)
+        else:
+            # The maze env reads the robot's file once, while it is built, so the file need not outlive make.
+            with tempfile.TemporaryDirectory() as tmp:
+                xml = Path(tmp) / "ant_d4rl.xml"
+                xml.write_text(d4rl_ant_xml())
+                self._env = gym.make(ANT_ENV_ID, xml_file=str(xml), **settings)
         self._maze: Any = cast(Any, self._env.unwrapped)  # gymnasium-robotics is untyped
         # Not a make-kwarg (passing it crashes): an attribute read at every reset.
         self._maze.position_noise_range = 0.0
@@ -209,7 +233,11 @@ class AntMazeTask:
         self.goal_xy = self.layout.cell_center_xy(*self.config.goal_cell)
         self.teleport_margin_m = self.config.teleport_margin_m
         self.dt = float(self._ant.dt)
-        """Seconds of simulated time per ``step`` (``frame_skip`` × MuJoCo's 0.01 s)."""
+        """Seconds of simulated time per ``step`` (frame skip × the robot's MuJoCo time step)."""
+        # An action a in [−1, 1] drives the motors with centre + half · a, as D4RL's NormalizedBoxEnv did (for
+        # gymnasium's ±1 range that is a itself).
+        low, high = model.actuator_ctrlrange.T.astype(np.float64)
+        self._ctrl_centre, self._ctrl_half = (high + low) / 2, (high - low) / 2
         self._options = {"reset_cell": list(self.config.start_cell), "goal_cell": list(self.config.goal_cell)}
         self._was_reset = False
 
@@ -251,10 +279,12 @@ class AntMazeTask:
         return self._state()
 
     def step(self, action: ArrayLike) -> NDArray[np.float32]:
-        """One step of ``dt`` seconds with torques ``action (8,)`` (clipped to [−1, 1]); the next state."""
+        """One step of ``dt`` seconds with ``action (8,)`` (clipped to [−1, 1], then scaled onto the control
+        range); the next state."""
         if not self._was_reset:
             raise InputError("call reset() or reset_at() before step()")
-        obs, *_ = self._maze.step(_action(action, ANT_ACTION_DIM))
+        ctrl = self._ctrl_centre + self._ctrl_half * _action(action, ANT_ACTION_DIM)
+        obs, *_ = self._maze.step(ctrl)
         return np.concatenate([obs["achieved_goal"], obs["observation"]]).astype(np.float32)
 
     def close(self) -> None:

@@ -27,6 +27,9 @@ from hrl.dsc.option import GLOBAL, Option
 
 CANDIDATE_FACTOR = 4
 """Parent positives screened per subgoal kept: the parent's pessimistic test on them is the costly part."""
+GLOBAL_GOAL_TRIES = 200
+"""Positive trajectories the global option's subgoal draw looks at before it falls back to the task goal (the
+authors' ``sample``)."""
 
 
 def with_goal(states: NDArray[Any], goal_xy: NDArray[Any]) -> NDArray[np.float32]:
@@ -218,11 +221,15 @@ class SkillChain:
         return goals[int(self.rng.choice(len(goals), p=weight / weight.sum()))].copy()
 
     def _global_goal(self, state: NDArray[Any]) -> NDArray[np.float64]:
-        """A positive state of the nearest mature option, inside its pessimistic region (else the task goal).
+        """The global option's subgoal (the authors'): the first state inside the pessimistic region of a
+        random positive trajectory of the nearest mature option, else the task goal.
 
-        Nearness is the median xy distance from ``state`` to those positives."""
+        Nearness is the median xy distance from ``state`` to the option's positives inside that region. A
+        positive trajectory starts with the state its execution started from, so the subgoal is mostly that
+        start: the edge of the option's region that faces away from its own subgoal, where the global option,
+        run from outside every region, arrives first."""
         xy = np.atleast_2d(state)[0, :2]
-        best: tuple[float, NDArray[np.float64]] | None = None
+        nearest: tuple[float, Option] | None = None
         for option in self.options:
             if option.gestating:
                 continue
@@ -230,11 +237,16 @@ class SkillChain:
             if not len(inside):
                 continue
             distance = float(np.median(np.linalg.norm(inside[:, :2] - xy, axis=1)))
-            if best is None or distance < best[0]:
-                best = (distance, inside[:, :2].astype(np.float64))
-        if best is None:
-            return self.goal_xy.copy()
-        return best[1][int(self.rng.integers(len(best[1])))].copy()
+            if nearest is None or distance < nearest[0]:
+                nearest = (distance, option)
+        if nearest is not None:
+            option = nearest[1]
+            for _ in range(GLOBAL_GOAL_TRIES):
+                trajectory = option.positives[int(self.rng.integers(len(option.positives)))]
+                inside_mask = self.pessimistic(option, trajectory)
+                if inside_mask.any():
+                    return trajectory[int(np.argmax(inside_mask)), :2].astype(np.float64)
+        return self.goal_xy.copy()
 
     def epsilon(self, option: Option) -> float:
         """Probability of a uniformly random action in an execution of ``option``."""
@@ -250,39 +262,60 @@ class SkillChain:
 
     # -- learning ---------------------------------------------------------------------------------------
 
-    def store(self, trajectory: Trajectory) -> int:
-        """Add goal-conditioned transitions to the policy's replay and take one TD3 step per transition once
-        learning has started; returns the steps taken."""
+    def store(self, trajectory: Trajectory, update: bool = True) -> int:
+        """Add goal-conditioned transitions to the policy's replay and, with ``update``, take one TD3 step per
+        transition once learning has started; returns the steps taken."""
         self.replay.add_trajectory(trajectory)
         steps = 0
-        if len(self.replay) >= self.cfg.td3.learning_starts:
+        if update and len(self.replay) >= self.cfg.td3.learning_starts:
             for _ in range(len(trajectory)):
                 self.td3.update(self.replay.sample(self.cfg.td3.batch_size, self.rng))
                 steps += 1
         return steps
 
     def learn_execution(self, option: Option, execution: Trajectory) -> dict[str, float]:
-        """Take in one execution of ``option`` (plain states, ``successes[-1]`` its outcome): examples and
-        gestation count, a refit of its classifier, then the chain-growth check is the caller's."""
+        """Take in one execution of ``option`` (plain states, ``successes[-1]`` its outcome): its success count
+        (the global option's too, which lowers its ε), examples, and with ``refit="execution"`` a refit of its
+        classifier; the chain-growth check is the caller's."""
         option.executions += 1
         success = bool(execution.successes[-1])
-        metrics: dict[str, float] = {}
-        if option.index == GLOBAL:
-            return metrics
         option.successes += int(success)
+        if option.index == GLOBAL:
+            return {}
         if success:
             tail = execution.next_observations[-self.cfg.classifier.tail :]
             option.positives.append(np.concatenate([execution.observations[:1], tail]).astype(np.float32))
+        metrics: dict[str, float] = {}
         if option.classifier is not None:
             option.classifier.observe(execution)
-            if isinstance(option.classifier, WeightedClassifier):
-                goals = self.subgoals(option)
-                option.weight_goal = (
-                    self.goal_xy.copy() if not len(goals) else goals[int(self.rng.integers(len(goals)))]
-                )
-            metrics = option.classifier.update()
+            if self.cfg.refit == "execution":
+                metrics = self._refit(option)
         self.changed()
         return metrics
+
+    def _refit(self, option: Option) -> dict[str, float]:
+        """Refit the option's classifier; a weighted one first draws the subgoal its Eq. 1 weights are read at
+        (one of its subgoals at random: the authors' goal drawn with no state)."""
+        assert option.classifier is not None
+        if isinstance(option.classifier, WeightedClassifier):
+            goals = self.subgoals(option)
+            option.weight_goal = (
+                self.goal_xy.copy() if not len(goals) else goals[int(self.rng.integers(len(goals)))]
+            )
+        return option.classifier.update()
+
+    def refit_all(self) -> dict[str, float]:
+        """With ``refit="episode"``: refit every option's classifier, in creation order (after the episode's IVF
+        update, as the authors did). ``classifiers_trained`` counts the refits that trained a network."""
+        if self.cfg.refit != "episode":
+            return {}
+        trained = 0.0
+        for option in self.options:
+            if option.classifier is not None:
+                trained += self._refit(option).get("classifier_trained", 0.0)
+                # A refitted parent moves its children's subgoal sets before the next option refits.
+                self.changed()
+        return {"classifiers_trained": trained}
 
     def update_ivf(self) -> dict[str, float]:
         """The IVF's gradient steps due (after each episode)."""

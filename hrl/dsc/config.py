@@ -1,8 +1,9 @@
 """``DSCConfig``: everything one deep-skill-chaining run depends on (stored in the run's ``config.json``).
 
 Defaults are the paper's Section 4.3 and Table 2 where it speaks, the authors' AntMaze code where it is silent
-(``../shared/specs/hrl-experiments.md`` §4), and the paper where the two disagree; the README's differences
-list names each such choice.
+(``../shared/specs/hrl-experiments.md`` §4), and the paper where the two disagree, except the refit schedule and
+the TD3 schedule, which follow the code for the reasons their settings give; the README's differences list
+names each such choice.
 """
 
 from __future__ import annotations
@@ -20,6 +21,10 @@ DSC_ENVS: tuple[DSCEnvName, ...] = ("antmaze-medium", "pointmaze")
 InitiationName = Literal["binary", "ivf", "weighted"]
 INITIATIONS: tuple[InitiationName, ...] = ("binary", "ivf", "weighted")
 GoalSampling = Literal["argmax", "proportional"]
+RefitSchedule = Literal["episode", "execution"]
+REFIT_SCHEDULES: tuple[RefitSchedule, ...] = ("episode", "execution")
+TD3Schedule = Literal["transition", "step"]
+TD3_SCHEDULES: tuple[TD3Schedule, ...] = ("transition", "step")
 
 
 def dsc_td3() -> TD3Config:
@@ -116,15 +121,29 @@ class DSCConfig:
     epsilon_mature: float = 0.2
     """Probability of a uniformly random action afterwards."""
     epsilon_successes: int = 3
-    """Successes after which ``epsilon_mature`` applies."""
+    """Successes after which ``epsilon_mature`` applies (the global option's successes are its executions
+    that reach the task goal)."""
     true_start_every: int = 10
     """Every this-many-th episode starts at the true start; the others at a uniformly random free xy."""
     eval_every: int = 10
     """Every this many episodes, one greedy, learning-free rollout from the true start (the success curve)."""
     size_grid_m: float = 1.0
     """Spacing [m] of the xy grid over free space on which initiation-set sizes are measured."""
+    refit: RefitSchedule = "episode"
+    """When classifiers refit: ``episode``, every option's once per episode, after the IVF's update (the
+    authors' code), or ``execution``, the executed option's after each of its executions (the paper's
+    Algorithm 2, line 12). ``episode`` refreshes the Eq. 1 weights of options that are no longer executed,
+    whose IVF values keep changing, and refits a parent that its children's executions end in but that is
+    itself not run; with ``execution`` such a parent's region stays as it was and the chain below it stalls."""
+    td3_updates: TD3Schedule = "transition"
+    """TD3 gradient steps: ``transition``, one per stored transition, so two per env step (the pursued goal
+    during the execution, the hindsight goal at its end; the authors' code), or ``step``, one per env step
+    (Table 2's one iteration per time step; the hindsight copies are stored without a step of their own),
+    which halves the updates, 85 % of an ant episode's time. The default is the code's: it is what produced
+    the authors' Figure 5, and no ant run here has reached the goal yet, so a run with D4RL's ant should not
+    also halve the policy's learning; ``step`` is to be measured against it."""
     td3: TD3Config = field(default_factory=dsc_td3)
-    """The shared goal-conditioned policy; one gradient step per stored transition (two per env step)."""
+    """The shared goal-conditioned policy (its gradient steps per env step: ``td3_updates``)."""
     ivf: IVFConfig = field(default_factory=dsc_ivf)
     """The shared goal-conditioned IVF (``ivf`` and ``weighted``)."""
     classifier: ClassifierConfig = field(default_factory=dsc_classifier)
@@ -147,6 +166,12 @@ class DSCConfig:
             raise InputError(f"initiation {self.initiation!r} unknown; valid: {', '.join(INITIATIONS)}")
         if self.goal_sampling not in ("argmax", "proportional"):
             raise InputError(f"goal_sampling must be 'argmax' or 'proportional', got {self.goal_sampling!r}")
+        if self.refit not in REFIT_SCHEDULES:
+            raise InputError(f"refit must be one of {', '.join(REFIT_SCHEDULES)}, got {self.refit!r}")
+        if self.td3_updates not in TD3_SCHEDULES:
+            raise InputError(
+                f"td3_updates must be one of {', '.join(TD3_SCHEDULES)}, got {self.td3_updates!r}"
+            )
         if self.seed < 0:
             raise InputError(f"seed must be >= 0, got {self.seed}")
         for name in (
@@ -185,10 +210,14 @@ class DSCConfig:
 __all__ = [
     "DSC_ENVS",
     "INITIATIONS",
+    "REFIT_SCHEDULES",
+    "TD3_SCHEDULES",
     "DSCConfig",
     "DSCEnvName",
     "GoalSampling",
     "InitiationName",
+    "RefitSchedule",
+    "TD3Schedule",
     "dsc_classifier",
     "dsc_ivf",
     "dsc_td3",

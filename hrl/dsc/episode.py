@@ -83,9 +83,11 @@ def execute(
 ) -> Execution:
     """Run ``option`` from ``state`` for at most ``min(option_horizon, steps_left)`` steps.
 
-    It stops once its subgoal is reached inside its termination region, or the task goal is reached. With
-    ``learn`` the policy explores and takes its TD3 steps as transitions arrive (pursued goal during the
-    execution, the hindsight goal at its end), and the IVF and the option's learner take in the execution.
+    It stops once its subgoal is reached inside its termination region, or the task goal is reached. The
+    global option pursues its subgoal but stops only at the task goal, which is its success (the authors'
+    code: its termination region is the task goal's). With ``learn`` the policy explores and takes its TD3
+    steps as transitions arrive (pursued goal during the execution; the hindsight goal at its end, with steps
+    of its own under ``td3_updates="transition"``), and the IVF and the option's learner take in the execution.
     """
     cfg = chain.cfg
     goal = chain.goal_for(option, state)
@@ -103,7 +105,7 @@ def execute(
         if learn:
             chain.store(_transitions(np.stack(states[-2:]), action[None], goal, cfg.tolerance_m))
         if option.index == GLOBAL:
-            success = reached
+            success = task_done
         elif reached or task_done:
             success = bool(chain.in_region(option, nxt)[0])
         if (reached and success) or task_done:
@@ -120,7 +122,7 @@ def _learn(chain: SkillChain, option: Option, run: Execution) -> dict[str, float
     cfg = chain.cfg
     pursued = _transitions(run.states, run.actions, run.goal_xy, cfg.tolerance_m)
     hindsight = _transitions(run.states, run.actions, run.states[-1, :2], cfg.tolerance_m)
-    chain.store(hindsight)
+    chain.store(hindsight, update=cfg.td3_updates == "transition")
     if chain.ivf is not None:
         chain.ivf.observe(pursued)
         chain.ivf.observe(hindsight)
@@ -146,7 +148,8 @@ def run_episode(
 ) -> EpisodeResult:
     """Executions chosen by the policy over options from ``state`` until the task goal or the episode's
     ``episode_steps``. With ``learn`` the chain learns from each execution and may grow after it (the growth
-    test asks whether ``true_start`` is covered); after the episode the IVF takes its steps."""
+    test asks whether ``true_start`` is covered); after the episode the IVF takes its steps, then, with
+    ``refit="episode"``, every classifier refits."""
     cfg = chain.cfg
     result = EpisodeResult(success=False, steps=0)
     created = 0
@@ -164,6 +167,7 @@ def run_episode(
             break
     if learn:
         result.metrics.update(chain.update_ivf())
+        result.metrics.update(chain.refit_all())
         result.metrics["td3_updates"] = float(chain.td3.n_updates - td3_before)
         result.metrics["options_created"] = float(created)
     return result

@@ -38,7 +38,8 @@ class Option:
         self.gestation = gestation
         """Successes needed before the option's learned initiation set replaces "everywhere"."""
         self.successes = 0
-        """Successful executions so far (the authors' ``num_goal_hits``)."""
+        """Successful executions so far (the authors' ``num_goal_hits``; the global option's are those that
+        reached the task goal)."""
         self.executions = 0
         """Executions so far."""
         self.positives: deque[NDArray[np.float32]] = deque(maxlen=max_positive_trajectories)

@@ -4,7 +4,8 @@
 
     RUN/config.json            runner "hrl-dsc" and the full DSCConfig
     RUN/metrics.csv            one row per episode: start, success, steps, options, each option's initiation-set
-                               size, evaluation success (every eval_every episodes), learning metrics
+                               size, evaluation success (every eval_every episodes), learning metrics, and on
+                               the ant the fraction of steps with its torso upside down
     RUN/episodes/ep_*.npz      per episode: the agent's xy path, its executions (option, subgoal, outcome), each
                                option's probability over an xy grid and its subgoals (the views read these)
     RUN/checkpoints/ckpt_*.pt  policy, replay, IVF, options, random streams
@@ -33,7 +34,7 @@ from grasp_affordance.runs.checkpoint import (
 )
 from grasp_affordance.runs.loop import run_episodes
 from grasp_affordance.runs.rundir import RunDir
-from hrl.antmaze import AntMazeTask, GoalTask, PointMazeTask
+from hrl.antmaze import AntMazeTask, GoalTask, PointMazeTask, upside_down
 from hrl.dsc.chain import SkillChain
 from hrl.dsc.config import DSCConfig
 from hrl.dsc.episode import EpisodeResult, run_episode
@@ -118,6 +119,8 @@ class DSCExperiment:
             "executions": float(len(result.executions)),
             "options": float(len(self.chain.options)),
         }
+        if self.cfg.env == "antmaze-medium":
+            row["upside_down"] = _upside_down_fraction(result)
         snapshot = self.snapshot(result)
         row.update(initiation_sizes(self.chain, snapshot["probability"]))
         row["eval_success"] = float("nan")
@@ -179,6 +182,12 @@ class DSCExperiment:
         restore_rng(state["rng"], {"starts": self.rng})
         self.total_steps = int(state["total_steps"])
         self.wall_s = float(state["wall_s"])
+
+
+def _upside_down_fraction(result: EpisodeResult) -> float:
+    """The fraction of an ant episode's steps that left its torso upside down (an ant on its back rarely
+    rights itself, so a high fraction means an episode lost to a flip)."""
+    return float(np.mean(upside_down(np.concatenate([e.states[1:] for e in result.executions]))))
 
 
 def _write_snapshot(run: RunDir, n: int, snapshot: dict[str, NDArray[Any]]) -> None:
