@@ -207,3 +207,22 @@ def test_moving_share_puts_that_share_of_grasps_on_the_moving_part(
     assert "has no moving part" in line
     line = _error_line(capsys, [*argv, "--moving-share", "1.5"])
     assert "moving_share must be a fraction in [0, 1]" in line
+
+
+def test_moving_grasps_keeps_exactly_that_many_grasps_on_the_moving_part(
+    tmp_path: Path, capsys: pytest.CaptureFixture[str]
+) -> None:
+    path = tmp_path / "flap.xml"
+    path.write_text(FLAP)
+    argv = ["candidates", "--mjcf", str(path), "--position", "0", "-0.3", "1.0", "--grasps", "4"]
+    for moving in (1, 3):
+        out = tmp_path / f"flap{moving}.npz"
+        assert main([*argv, "--ik-per-grasp", "1", "--moving-grasps", str(moving), "--out", str(out)]) == 0
+        cs = CandidateSet.load(out)
+        assert len(cs) == 4 and int(cs.on_moving_part.sum()) == moving
+        command = shlex.split(cs.metadata["command"])
+        assert command[command.index("--moving-grasps") + 1] == str(moving)
+    line = _error_line(capsys, [*argv, "--moving-grasps", "5"])
+    assert "moving_grasps must be an integer in [0, n_grasps = 4]" in line
+    line = _error_line(capsys, [*argv, "--moving-grasps", "1", "--moving-share", "0.5"])
+    assert "not both" in line

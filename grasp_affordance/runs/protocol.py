@@ -7,8 +7,9 @@
 - the authors' IVF: two sigmoid heads read out as their minimum, one gradient step after each episode
   (``init_gvf.update()``; the project takes one per env step) and prioritized replay without importance
   weights;
-- the authors' evaluation: every 250 episodes, over all 250 starts, with the behaviour policy's noise (their
-  loop had no evaluation mode; the project rolls out the noiseless policy on a 50-start subset);
+- the authors' evaluation: over all 250 starts (every 250 episodes, as the project's), with the behaviour
+  policy's noise (their loop had no evaluation mode; the project rolls out the noiseless policy on a 50-start
+  subset);
 - raw fingertip forces in newtons (the project feeds their ``symlog``), with the replay's guard against a
   simulation gone wrong raised to 1e5 so that hard presses (about 1000 N at most with the rate limiter) are
   kept, as the authors kept everything;
@@ -37,7 +38,6 @@ PAPER_MOVING_GRASPS: Mapping[TaskName, int] = {"door": 39, "lever": 9, "slide": 
 
 PAPER_SETTINGS: Mapping[str, Any] = {
     "clip_targets": False,
-    "eval_every": 250,
     "eval_starts": None,
     "eval_policy": "behaviour",
     "tip_forces": "raw",
