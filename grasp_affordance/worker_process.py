@@ -5,6 +5,7 @@ This module imports nothing heavy (no torch, no robosuite): the command line sta
 and the run configures it later with its agent's settings. The worker is a fresh interpreter (``python -c``),
 not a ``multiprocessing`` child, so it never re-imports the user's main script; it runs
 :func:`grasp_affordance.learning.td3_worker.serve` and exits when the socket closes. Messages are plain pickles.
+Ctrl-C and SIGTERM stop the loop, never the worker under it (``WORKER_CODE``).
 """
 
 from __future__ import annotations
@@ -35,6 +36,20 @@ def receive_message(conn: Connection) -> Any:
     return pickle.loads(conn.recv_bytes())
 
 
+WORKER_CODE = (
+    "import signal, sys\n"
+    "for stop in (signal.SIGINT, signal.SIGTERM):\n"
+    "    signal.signal(stop, signal.SIG_IGN)\n"
+    "from grasp_affordance.learning.td3_worker import serve\n"
+    "serve(int(sys.argv[1]))\n"
+)
+"""What the worker interpreter runs. Ctrl-C, ``timeout``, ``kill -- -PGID``, systemd and Slurm signal every
+process of the run, and stopping is the loop's to do (it finishes its episode, checkpoints with the worker's
+state, then closes the socket): the worker ignores SIGINT and SIGTERM from before its slow imports on. It stays
+in the loop's process group, so that Ctrl-Z pauses both, and it ends with the loop however the loop ends, since
+it exits when the socket closes."""
+
+
 class WorkerProcess:
     """The worker interpreter and the socket to it; started at once, configured when the run knows its agent.
 
@@ -43,10 +58,9 @@ class WorkerProcess:
 
     def __init__(self) -> None:
         ours, theirs = socket.socketpair()
-        code = "import sys; from grasp_affordance.learning.td3_worker import serve; serve(int(sys.argv[1]))"
         with theirs:
             self.process = subprocess.Popen(
-                [sys.executable, "-c", code, str(theirs.fileno())], pass_fds=[theirs.fileno()]
+                [sys.executable, "-c", WORKER_CODE, str(theirs.fileno())], pass_fds=[theirs.fileno()]
             )
         self.conn = Connection(ours.detach())
         self.configured = False

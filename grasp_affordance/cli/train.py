@@ -289,6 +289,7 @@ def _train(
 ) -> int:
     from grasp_affordance.runs import (
         CHECKPOINT_DIR,
+        RunDir,
         departures,
         format_table,
         latest_checkpoint,
@@ -297,6 +298,7 @@ def _train(
         train,
         with_paper_candidates,
     )
+    from grasp_affordance.runs.task_env import env_config
 
     if not resume and "candidates" in given and "task" not in given:
         from grasp_affordance.envs import task_of_candidates
@@ -308,6 +310,9 @@ def _train(
         print(f"note: {out} has no checkpoint yet, so the run starts again from episode 0", file=sys.stderr)
     out = out or f"runs/{config.name}"
     if not resume:
+        # Checked before the paper protocol makes the seed's candidate set (minutes); train() checks them again.
+        env_config(config)
+        RunDir(Path(out)).check_new()
         # A seed's own start states are shared by every run beside this one, so that learners compare on them.
         config = with_paper_candidates(config, Path(out).parent / "candidates")
     for departure in departures(config):

@@ -60,14 +60,28 @@ def _slot_file(n: int) -> tuple[str, NDArray[np.float32]]:
 def serve(
     fd: int,
 ) -> None:  # pragma: no cover (runs in the worker process; tested through WorkerUpdates)
-    """The worker process: answer the loop's messages on the socket ``fd`` until it closes."""
+    """The worker process: answer the loop's messages on the socket ``fd`` until it closes.
+
+    However the loop goes away (done, failed before or after configuring us, or killed), the worker exits
+    quietly and removes its parameter file if the loop never took it over: the loop's own error, if any, stays
+    the only thing on stderr, and nothing is left in ``/dev/shm``.
+    """
     conn = Connection(fd)
+    slot_path: list[str] = []
     try:
-        obs_dim, act_dim, cfg, seed, device, threads, rng_state = _recv(conn)
-    except EOFError:
-        # The run failed before configuring the worker (bad input): exit quietly, so that its one-line error
-        # stays the only thing on stderr.
-        return
+        _answer(conn, slot_path)
+    except (EOFError, ConnectionError):
+        for path in slot_path:
+            # The loop unlinks the file once it has mapped it; it may not have lived to.
+            Path(path).unlink(missing_ok=True)
+        # Nothing here needs the interpreter's slow teardown.
+        os._exit(0)
+
+
+def _answer(conn: Connection, slot_path: list[str]) -> None:
+    """Configure from the first message, then answer every further one; ``slot_path`` gets the parameter
+    file's path once it exists."""
+    obs_dim, act_dim, cfg, seed, device, threads, rng_state = _recv(conn)
     set_torch_threads(threads)
     agent = TD3(obs_dim, act_dim, cfg, seed=seed, device=device)
     replay = agent.make_replay()
@@ -75,6 +89,7 @@ def serve(
     rng.bit_generator.state = rng_state
     actor = agent.actor_parameters
     path, slots = _slot_file(actor.numel())
+    slot_path.append(path)
     slots[:] = actor.detach().cpu().numpy()
     in_slot = [0, 0]
     """Version of the parameters each slot holds."""
@@ -82,11 +97,7 @@ def serve(
     steps = 0
     _send(conn, ("ready", path))
     while True:
-        try:
-            message = _recv(conn)
-        except EOFError:
-            # The loop is done with us; nothing here needs the interpreter's slow teardown.
-            os._exit(0)
+        message = _recv(conn)
         kind = message[0]
         if kind in ("add", "skip"):
             if kind == "add":

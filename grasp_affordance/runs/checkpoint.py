@@ -10,6 +10,7 @@ any other object is refused. ``DeferredInterrupt`` lets Ctrl-C wait for a consis
 
 from __future__ import annotations
 
+import contextlib
 import os
 import pickle
 import random
@@ -17,7 +18,7 @@ import re
 import signal
 import sys
 import threading
-from collections.abc import Mapping
+from collections.abc import Iterator, Mapping
 from pathlib import Path
 from types import FrameType
 from typing import Any
@@ -179,6 +180,25 @@ class DeferredInterrupt:
         self._previous = {}
 
 
+@contextlib.contextmanager
+def terminate_as_interrupt() -> Iterator[None]:
+    """Within the block, SIGTERM raises ``KeyboardInterrupt`` as Ctrl-C does, so that a stop that comes before
+    a ``DeferredInterrupt`` takes over (a run still starting) unwinds through the run's clean-up instead of
+    ending the process where it stands. Outside the main thread it changes nothing."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+
+    def interrupt(signum: int, frame: FrameType | None) -> None:
+        raise KeyboardInterrupt
+
+    previous = signal.signal(signal.SIGTERM, interrupt)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
 def capture_rng(generators: Mapping[str, np.random.Generator]) -> dict[str, Any]:
     """The state of the given generators and of the process-wide ones (python, numpy legacy, torch)."""
     state: dict[str, Any] = {
@@ -219,5 +239,6 @@ __all__ = [
     "load_checkpoint",
     "restore_rng",
     "save_checkpoint",
+    "terminate_as_interrupt",
     "to_checkpoint",
 ]

@@ -19,12 +19,13 @@ import contextlib
 import fcntl
 import json
 import os
+import shutil
 from collections.abc import Iterable, Iterator, Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-from grasp_affordance.atomic import remove_stale_temporaries, write_text_atomic
+from grasp_affordance.atomic import TEMP_MARK, remove_stale_temporaries, write_text_atomic
 from grasp_affordance.errors import InputError
 from grasp_affordance.runs.metrics import MetricsTable
 
@@ -93,16 +94,30 @@ class RunDir:
 
     @classmethod
     def create(cls, path: str | os.PathLike[str], runner: str, config: Mapping[str, Any]) -> RunDir:
-        """Start a new run at ``path``; refuse to overwrite an existing run."""
+        """Start a new run at ``path``: a new folder, or an existing one holding nothing but what a start
+        stopped before it wrote its config leaves (its lock file, a temporary, an empty checkpoint folder).
+        Refuse an existing run, and a folder of anything else: the run would land among someone's files."""
         run = cls(Path(path))
-        if run.config_path.exists():
-            raise InputError(
-                f"{str(run.path)!r} already holds a run; pass --resume to continue it or choose another --out"
-            )
+        run.check_new()
         run.path.mkdir(parents=True, exist_ok=True)
         run.checkpoints.mkdir(exist_ok=True)
         run.write_config(runner, config)
         return run
+
+    def check_new(self) -> None:
+        """``InputError`` unless :meth:`create` may start a run here (a runner checks it before slow work)."""
+        if self.config_path.exists():
+            raise InputError(
+                f"{str(self.path)!r} already holds a run; pass --resume to continue it or choose another --out"
+            )
+        if self.path.is_dir():
+            foreign = sorted(entry.name for entry in self.path.iterdir() if not _start_leftover(entry))
+            if foreign:
+                shown = ", ".join(foreign[:3]) + (", ..." if len(foreign) > 3 else "")
+                raise InputError(
+                    f"{str(self.path)!r} is not empty and holds no run ({shown}); choose an empty folder or "
+                    "another --out"
+                )
 
     @classmethod
     def open(cls, path: str | os.PathLike[str]) -> RunDir:
@@ -237,6 +252,28 @@ class RunDir:
     def clear_summary(self) -> None:
         """Mark the run unfinished again (it is being continued)."""
         self.summary_path.unlink(missing_ok=True)
+
+    def discard(self, made: Iterable[Path] = ()) -> None:
+        """Delete everything in the run directory, then each folder of ``made`` (deepest first: the run
+        directory and the parents created for it) that is empty by then. For a new run stopped before it
+        finished an episode: that is no run, and the same command must start it afresh."""
+        if self.path.is_dir():
+            for entry in self.path.iterdir():
+                if entry.is_dir() and not entry.is_symlink():
+                    shutil.rmtree(entry)
+                else:
+                    entry.unlink(missing_ok=True)
+        for folder in made:
+            with contextlib.suppress(OSError):
+                folder.rmdir()
+
+
+def _start_leftover(entry: Path) -> bool:
+    """``entry`` of a folder without ``config.json`` is what a run's start leaves when it is killed before
+    writing its config: the lock file, an atomic write's temporary, or the empty checkpoint folder."""
+    if entry.name == CHECKPOINT_DIR:
+        return entry.is_dir() and not any(entry.iterdir())
+    return entry.name == LOCK_FILE or (entry.name.startswith(".") and TEMP_MARK in entry.name)
 
 
 def find_runs(paths: Iterable[str | os.PathLike[str]]) -> list[RunDir]:

@@ -13,8 +13,9 @@ run is evaluated (``eval.csv``) and every ``checkpoint_every`` episodes checkpoi
 Resume is exact: a checkpoint holds the networks, optimisers, replay buffer, learner state, counters and every
 random stream (the runner's, the env's, numpy's, python's and torch's), and episodes are independent of each
 other in the env, so N episodes equal N/2 episodes plus a resume to N, metric for metric. The first Ctrl-C
-lets the current episode finish, writes a checkpoint and then raises ``KeyboardInterrupt``; a second one
-stops at once (the last checkpoint stands).
+or SIGTERM lets the current episode finish, writes a checkpoint and then raises ``KeyboardInterrupt``; a
+second one stops at once (the last checkpoint stands). A new run stopped before its first episode is done
+removes its directory again.
 """
 
 from __future__ import annotations
@@ -41,6 +42,7 @@ from grasp_affordance.runs.checkpoint import (
     load_checkpoint,
     restore_rng,
     save_checkpoint,
+    terminate_as_interrupt,
 )
 from grasp_affordance.runs.config import EARLIER_DEFAULTS, TrainConfig, config_from_dict, config_to_dict
 from grasp_affordance.runs.evaluation import ActionFunction, Evaluation, evaluate, run_episode
@@ -53,7 +55,7 @@ from grasp_affordance.runs.start_cache import (
     cached_start_observations,
     start_observations_key,
 )
-from grasp_affordance.runs.task_env import load_candidates, make_env, resolve_task
+from grasp_affordance.runs.task_env import env_config, load_candidates, make_env, resolve_task
 from grasp_affordance.runs.updates import Updates, make_updates
 from grasp_affordance.worker_process import WorkerProcess
 
@@ -499,14 +501,20 @@ def train(
 ) -> TrainResult:
     """Train a run into ``out`` (a new run directory, or the one to continue with ``resume``).
 
-    ``hooks`` are closed when this returns or raises, whatever happened. ``worker``: a TD3 worker process the
-    caller started early (``config.updates == "worker"``), to overlap its start-up with this one's.
+    Every setting is checked before the run directory is written. A new run that stops before it finished an
+    episode (a failure, Ctrl-C or SIGTERM while it starts) removes what it wrote, so the same command can start
+    it again. ``hooks`` are closed when this returns or raises, whatever happened. ``worker``: a TD3 worker
+    process the caller started early (``config.updates == "worker"``), to overlap its start-up with this one's.
     """
+    made = [] if resume else [folder for folder in (Path(out), *Path(out).parents) if not folder.exists()]
     with contextlib.ExitStack() as held:
+        held.enter_context(terminate_as_interrupt())
+        run: RunDir | None = None
         try:
-            # Loaded before the run directory is made, so that a missing or broken file leaves nothing behind.
+            # Loaded and checked before the run directory is made, so that bad input leaves nothing behind.
             candidates = load_candidates(config)
             config = resolve_task(config, candidates)
+            env_config(config)
             # The run is held (RunDir.lock) before anything in it changes, so a second process is refused.
             if resume:
                 held.enter_context(RunDir.open(out).lock())
@@ -517,13 +525,20 @@ def train(
         except BaseException:
             if hooks is not None:
                 hooks.close()
+            if run is not None and not resume:
+                run.discard(made)
             raise
         try:
-            trainer.restore_latest()
-            trainer.record_provenance()
-            summary = trainer.train(progress=progress)
-        finally:
-            trainer.close()
+            try:
+                trainer.restore_latest()
+                trainer.record_provenance()
+                summary = trainer.train(progress=progress)
+            finally:
+                trainer.close()
+        except BaseException:
+            if not resume and trainer.episode == 0:
+                run.discard(made)
+            raise
     return TrainResult(run, summary)
 
 

@@ -14,7 +14,7 @@ from grasp_affordance.runs.config import TrainConfig
 from grasp_affordance.vocabulary import CANDIDATES_TASK, RewardName
 
 if TYPE_CHECKING:
-    from grasp_affordance.envs import TaskSpec
+    from grasp_affordance.envs import EnvConfig, TaskSpec
     from grasp_affordance.grasps.candidates import CandidateSet
 
 
@@ -29,29 +29,37 @@ def load_candidates(config: TrainConfig) -> CandidateSet:
     return CandidateSet.load(path)
 
 
+def env_config(config: TrainConfig) -> EnvConfig:
+    """The episode settings of ``config``'s task: its reward, horizon and fingertip forces; ``InputError`` when
+    its ``max_episode_steps`` leaves no step after the pregrasp. A run checks it before its directory is made."""
+    import grasp_affordance.envs as envs
+
+    horizon = config.max_episode_steps if config.max_episode_steps is not None else envs.EnvConfig().horizon
+    try:
+        return envs.EnvConfig(reward=config.reward, horizon=horizon, tip_forces=config.tip_forces)
+    except InputError as exc:
+        raise InputError(f"max_episode_steps {horizon} does not fit the task: {exc}") from None
+
+
 def make_env(config: TrainConfig, candidates: CandidateSet | None = None) -> gym.Env[Any, Any]:
     """The task env of ``config`` with its reward and horizon, on ``candidates`` (default: the config's)."""
     import grasp_affordance.envs as envs
 
     candidates = candidates if candidates is not None else load_candidates(config)
-    horizon = config.max_episode_steps if config.max_episode_steps is not None else envs.EnvConfig().horizon
-    try:
-        env_config = envs.EnvConfig(reward=config.reward, horizon=horizon, tip_forces=config.tip_forces)
-    except InputError as exc:
-        raise InputError(f"max_episode_steps {horizon} does not fit the task: {exc}") from None
+    env_settings = env_config(config)
     # gymnasium's TimeLimit at the run's horizon
-    steps = envs.agent_steps(env_config)
+    steps = envs.agent_steps(env_settings)
     if config.task == CANDIDATES_TASK:
         return gym.make(
             envs.FROM_CANDIDATES_ENV_ID,
             max_episode_steps=steps,
             candidates=candidates,
-            config=env_config,
+            config=env_settings,
             success_threshold=config.success_threshold,
             lift_height_m=config.lift_height_m,
         )
     return gym.make(
-        envs.ENV_IDS[config.task], max_episode_steps=steps, candidates=candidates, config=env_config
+        envs.ENV_IDS[config.task], max_episode_steps=steps, candidates=candidates, config=env_settings
     )
 
 
@@ -103,4 +111,4 @@ def return_range(spec: TaskSpec, reward: RewardName) -> tuple[float, float]:
     return 0.0, abs(spec.success_threshold - rest) + 1.0
 
 
-__all__ = ["load_candidates", "make_env", "resolve_task", "return_range"]
+__all__ = ["env_config", "load_candidates", "make_env", "resolve_task", "return_range"]
