@@ -517,14 +517,15 @@ def test_train_grid_keeps_valid_runs_once() -> None:
         TrainConfig(episodes=3), ["door"], ["random", "binary", "ivf"], ["none", "competence"], [0, 1]
     )
     names = [c.name for c in grid]
+    # Seed by seed: random once (it takes no bonus), binary without competence (it has no IVF).
     assert names == [
         "door_random_none_s0",
-        "door_random_none_s1",
         "door_binary_none_s0",
-        "door_binary_none_s1",
         "door_ivf_none_s0",
-        "door_ivf_none_s1",
         "door_ivf_competence_s0",
+        "door_random_none_s1",
+        "door_binary_none_s1",
+        "door_ivf_none_s1",
         "door_ivf_competence_s1",
     ]
     assert all(c.episodes == 3 for c in grid)
