@@ -1,0 +1,118 @@
+"""Figure 3 under the paper protocol: every number docs/results/README.md gives about these runs.
+
+Run from the repository root: ``.venv/bin/python docs/results/manipulation/fig3/readings.py [FOLDER]``
+(default: this script's folder; the sweep's own run folder works too). Reads each run's config.json,
+metrics.csv, eval.csv and summary.json (a run without summary.json is partial and said so), and the candidate
+sets under ``FOLDER/candidates`` (each run's config names its file there).
+
+Per run: episodes done, success over its last 500 episodes and over episodes 1..E (E the fewest episodes of any
+run in the folder, so that partial runs compare over the same episodes), the best 250-episode block (blocks
+1-250, 251-500, ...), the share of episodes started from a grasp on the moving part and their success rate, the
+TD3 critic loss per 500 episodes (mean) and its worst single episode, the calibration of the learner's
+probability at the chosen start against the training outcome, and the last evaluation. Per learner: the mean
+± standard error over seeds of the success over episodes 1..E and over each run's last 500.
+"""
+
+from __future__ import annotations
+
+import csv
+import json
+import math
+import sys
+from pathlib import Path
+
+import numpy as np
+
+HERE = Path(__file__).resolve().parent
+
+
+def rows(path: Path) -> list[dict[str, str]]:
+    with path.open(newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def column(table: list[dict[str, str]], name: str) -> np.ndarray:
+    return np.array([float(r[name]) if r.get(name) not in (None, "", "nan") else math.nan for r in table])
+
+
+def on_moving_part(folder: Path, config: dict) -> np.ndarray:
+    """The run's starts' on_moving_part flags, from its candidate file (found by name under folder/candidates)."""
+    name = Path(config["candidates"]).name
+    with np.load(folder / "candidates" / name, allow_pickle=False) as data:
+        return np.asarray(data["on_moving_part"], dtype=bool)
+
+
+def mean_se(values: list[float]) -> str:
+    v = np.asarray(values, dtype=float)
+    se = v.std(ddof=1) / math.sqrt(len(v)) if len(v) > 1 else math.nan
+    return f"{v.mean():.3f} ± {se:.3f} (n={len(v)}: {', '.join(f'{x:.3f}' for x in v)})"
+
+
+def main(folder: Path) -> None:
+    runs = sorted(p.parent for p in folder.glob("*/config.json"))
+    if not runs:
+        raise SystemExit(f"no runs under {folder}")
+    tables = {r: rows(r / "metrics.csv") for r in runs}
+    common = min(len(t) for t in tables.values())
+    print(f"runs: {len(runs)}; episodes compared for every run (1..E): E = {common}")
+    by_learner: dict[str, list[tuple[float, float]]] = {}
+    for run in runs:
+        config = json.loads((run / "config.json").read_text())["config"]
+        table = tables[run]
+        done = len(table)
+        finished = (run / "summary.json").is_file()
+        success = column(table, "success")
+        starts = column(table, "start").astype(int)
+        moving = on_moving_part(folder, config)[starts]
+        last = slice(max(0, done - 500), done)
+        blocks = [success[i : i + 250].mean() for i in range(0, done, 250)]
+        best = int(np.argmax(blocks))
+        critic = column(table, "td3_critic_loss")
+        per500 = [np.nanmean(critic[i : i + 500]) for i in range(0, done, 500)]
+        label = f"{run.name} ({'finished' if finished else 'partial'}, {done} episodes)"
+        print(f"\n{label}")
+        print(f"  protocol {config.get('protocol', 'project')}, clip_targets {config['clip_targets']}")
+        print(f"  success, last 500 (episodes {last.start + 1}-{done}): {success[last].mean():.3f}")
+        print(f"  success, episodes 1-{common}: {success[:common].mean():.3f}; whole run {success.mean():.3f}")
+        print(f"  best 250-block: {blocks[best]:.3f} (episodes {250 * best + 1}-{min(250 * best + 250, done)})")
+        share = moving[last].mean()
+        hit = success[last][moving[last]].mean() if moving[last].any() else math.nan
+        miss = success[last][~moving[last]].mean() if (~moving[last]).any() else math.nan
+        print(
+            f"  last 500: {share:.3f} of episodes from moving-part starts (the set: "
+            f"{on_moving_part(folder, config).mean():.3f} of its starts); success there {hit:.3f}, elsewhere {miss:.3f}"
+        )
+        print(
+            "  critic loss per 500: "
+            + ", ".join(f"{x:.4f}" for x in per500)
+            + f"; worst episode {np.nanmax(critic):.4f} (episode {int(np.nanargmax(critic)) + 1})"
+        )
+        probability = column(table, "probability")
+        if config["learner"] != "random":
+            edges = [0.0, 0.25, 0.5, 0.75, 1.0001]
+            cells = []
+            for lo, hi in zip(edges[:-1], edges[1:], strict=True):
+                inside = (probability[last] >= lo) & (probability[last] < hi)
+                if inside.any():
+                    cells.append(f"[{lo:.2f},{min(hi, 1):.2f}): {success[last][inside].mean():.2f} of {int(inside.sum())}")
+            print("  last 500, chosen start's probability -> training success: " + "; ".join(cells))
+        evals = rows(run / "eval.csv") if (run / "eval.csv").is_file() else []
+        if evals:
+            e = evals[-1]
+            sizes = ", ".join(f"{r['episode']}: {float(r['predicted_size']):.2f}" for r in evals)
+            print(
+                f"  evaluation at {e['episode']}: accuracy {float(e['accuracy']):.3f}, true size (fraction of starts "
+                f"that succeeded) {float(e['true_size']):.3f}, predicted size {float(e['predicted_size']):.3f}"
+            )
+            print(f"  predicted size over time: {sizes}")
+            print("  true size over time: " + ", ".join(f"{r['episode']}: {float(r['true_size']):.2f}" for r in evals))
+        key = f"{config['learner']}+{config['optimism']}" + (" clipped" if config["clip_targets"] else "")
+        by_learner.setdefault(key, []).append((success[:common].mean(), success[last].mean()))
+    print("\nper learner, mean ± standard error over seeds")
+    for key, values in sorted(by_learner.items()):
+        print(f"  {key}: episodes 1-{common} {mean_se([a for a, _ in values])}")
+        print(f"  {key}: last 500 of each run {mean_se([b for _, b in values])}")
+
+
+if __name__ == "__main__":
+    main(Path(sys.argv[1]) if len(sys.argv) > 1 else HERE)
