@@ -1,43 +1,68 @@
-"""``python -m hrl bench``: env steps/s and learner updates/s per domain and observation mode.
+"""``python -m hrl bench``: env steps/s and learner updates/s per domain and observation mode, each update
+beside its floor.
 
-Env steps are option rollouts under a uniformly random policy (batched as the runner does); learner updates
-are gradient steps of the shared Rainbow policy and of the IVF on replay filled with random transitions of
-the domain's input shape; for vector inputs Rainbow is timed with its hand-written passes and with autograd,
-side by side. Each figure is measured for about ``seconds`` of wall time on one torch thread, after one
-untimed warm-up call. Wall time: on a shared machine the figures fall with the load.
+First the floor's rate: this machine's best rate for one large float32 matrix product, measured on one thread
+and on every core (:func:`matmul_rate`). Then per domain and observation mode: env steps, option rollouts under
+a uniformly random policy (batched as the runner does); and the learners' gradient steps on replay filled with
+random transitions of the domain's input shape: the shared Rainbow policy (for vector inputs its hand-written
+passes, with autograd beside them), the IVF (batch 32) and the classifier's refits (the paper's 10 + 10 kept
+trajectories, rebuilt and trained one epoch at batch 32 each time; steps/s over whole refits). Then the DSC's
+goal-conditioned TD3 on the ant's sizes (batch 256). Each figure is measured for about ``seconds`` of wall
+time on one torch thread, after one untimed warm-up call. Wall time: on a shared machine the figures fall
+with the load.
+
+Each learner's line gives its FLOPs per update and the ratio of its time per update to the floor, those
+FLOPs at the product rate. FLOPs count the matrix products and convolutions alone, from the networks' shapes
+(:func:`products`): 2·m·k·n per ``(m × k)(k × n)`` product, 2·(C_in / groups)·kh·kw per output element of a
+convolution. A forward pass counts its products once; a backward pass counts every layer's weight gradient
+(as large as the layer's forward) and the input gradient (as large again) of every layer whose input carries a
+gradient, which is every layer but the network's first, so a trained pass costs about 3× its forward.
+Elementwise work, the optimiser, target updates and replay sampling are left out. What one update counts:
+Rainbow, online forward on ``s`` and ``s'``, target forward on ``s'``, online backward on ``s``
+(:func:`rainbow_step_flops`); the IVF, target Q and the policy's greedy network forward on ``s'``, Q forward
+and backward on ``s`` (:func:`ivf_step_flops`); the classifier, forward and backward on its batch
+(:func:`classifier_step_flops`); TD3, :func:`grasp_affordance.bench.td3.td3_update_flops`. Small products run
+below the large-product rate, so a ratio of 1 cannot be reached; it is a floor, not an estimate.
 
 Montezuma's pixel replay: bytes per row of real option executions (random policy, hindsight copies
 included) stored whole and with each frame once.
 
 Then whole Algorithm 1 sweeps: the first ``sweeps`` symbolic FourRooms sweeps with the defaults (weighted
 initiation, the paper's one Rainbow update per 4 transitions with no cap), for each Rainbow width in
-``sweep_widths``, in wall seconds. Beside each, the floor its Rainbow updates put on it: their matrix products
-alone (counted from the network's shapes, :meth:`hrl.rainbow.agent.Rainbow.step_flops`) at this machine's best
-rate for one large float32 product, measured first on one thread and on every core.
+``sweep_widths``, in wall seconds, each beside the floor its Rainbow updates put on it
+(:meth:`hrl.rainbow.agent.Rainbow.step_flops` at the product rate).
 
 The ant maze adds four rows: ``AntMazeTask.step`` under uniformly random torques and MuJoCo alone
 (``mj_step`` × frame skip on the same model and data), both in task steps of 0.1 s simulated time; the DSC
 learners' gradient steps (the UVFA TD3 on ``s ⊕ g``, batch 256, and the twin goal-conditioned IVF, batch 32);
 and whole DSC episodes (weighted initiation, 200 steps each, learning on), in env steps/s, which is where a
 run's time goes.
+
+``--json`` prints the figures (:func:`run_benchmarks`'s ``record``) as one JSON object on the last line.
 """
 
 from __future__ import annotations
 
-import os
+import math
 import time
 from collections.abc import Callable, Iterator
+from dataclasses import asdict, dataclass, replace
 from typing import Any, Literal
 
 import numpy as np
 import torch
 from numpy.typing import NDArray
+from torch import Tensor, nn
 
-from grasp_affordance.initiation import ActionSpec, InitiationValueFunction
-from grasp_affordance.learning.networks import EncoderConfig, set_torch_threads
+from grasp_affordance.bench.td3 import matmul_rate, td3_update_flops
+from grasp_affordance.errors import InputError
+from grasp_affordance.initiation import ActionSpec, BinaryClassifier, InitiationValueFunction
+from grasp_affordance.learning.networks import EncoderConfig, StackedMLP, set_torch_threads
 from hrl.accuracy.config import encoders_for, paper_initiation
+from hrl.accuracy.experiment import classifier_view
 from hrl.domain import OptionDomain
 from hrl.rainbow.agent import Rainbow, RainbowConfig
+from hrl.rainbow.noisy import NoisyLinear
 
 
 def _rate(work: Callable[[], int], seconds: float) -> float:
@@ -76,12 +101,129 @@ def _fill(
     )
 
 
-def _update_rates(domain: OptionDomain, seconds: float) -> tuple[float, float | None, float]:
-    """Gradient steps/s of Rainbow (hand-written passes, then autograd where the passes apply, else ``None``)
-    and of the IVF, on replay of the domain's input shape."""
-    shape = (domain.state_shape[0] + domain.goal_shape[0], *domain.state_shape[1:])
+@dataclass(frozen=True)
+class Products:
+    """FLOPs of one network's matrix products and convolutions per input row."""
 
-    def rainbow_rate(implementation: Literal["passes", "autograd"]) -> tuple[Rainbow, float]:
+    forward: int
+    """One forward pass."""
+    backward: int
+    """One backward pass: every layer's weight gradient, as large as its forward, and the input gradient, as
+    large again, of every layer whose input carries a gradient (all but the network's first products)."""
+
+
+def products(net: nn.Module, example: Tensor) -> Products:
+    """Count ``net``'s products from its layers' shapes, found by running it once on ``example`` (one row):
+    ``nn.Linear`` and ``NoisyLinear`` 2·in·out, ``nn.Conv2d`` 2·(C_in / groups)·kh·kw per output element,
+    ``StackedMLP`` 2·in·out per layer of each member evaluated. The run is under autograd, so a layer's input
+    is known to carry a gradient when it requires one; ``net``'s parameters must require gradients."""
+    forward = backward = 0
+
+    def count(module: nn.Module, args: tuple[Any, ...], kwargs: dict[str, Any], out: Tensor) -> None:
+        nonlocal forward, backward
+        x = args[0]
+        if isinstance(module, StackedMLP):
+            members = args[1] if len(args) > 1 else kwargs.get("members")
+            layers = [
+                2 * (module.n if members is None else members) * w.shape[1] * w.shape[2]
+                for w in module.weights
+            ]
+            # The inputs of the hidden layers always carry a gradient: they come out of the first layer.
+            flops, inputs = sum(layers), sum(layers[1:]) + (layers[0] if x.requires_grad else 0)
+        else:
+            if isinstance(module, nn.Conv2d):
+                flops = 2 * out.numel() * module.in_channels // module.groups * math.prod(module.kernel_size)
+            else:
+                assert isinstance(module, (nn.Linear, NoisyLinear))
+                flops = 2 * x.numel() * module.out_features
+            inputs = flops if x.requires_grad else 0
+        forward += flops
+        backward += flops + inputs
+
+    counted = [m for m in net.modules() if isinstance(m, (nn.Linear, NoisyLinear, nn.Conv2d, StackedMLP))]
+    hooks = [m.register_forward_hook(count, with_kwargs=True) for m in counted]
+    try:
+        with torch.enable_grad():
+            net(example)
+    finally:
+        for hook in hooks:
+            hook.remove()
+    return Products(forward, backward)
+
+
+def _example(shape: tuple[int, ...]) -> Tensor:
+    """One zero row of ``shape``: the counts need shapes only (image encoders take float pixels too)."""
+    return torch.zeros(1, *shape)
+
+
+def rainbow_step_flops(agent: Rainbow) -> int:
+    """FLOPs of one Rainbow gradient step's products (:func:`products`): the online network forward on ``s``
+    and ``s'`` (``2B`` rows), the target network forward on ``s'`` (``B``), the online backward on ``s``
+    (``B``). For vector inputs this is :meth:`Rainbow.step_flops` (the passes); the autograd step used for
+    images runs its backward over the ``s'`` rows as well (zero gradients there), which this floor leaves out."""
+    example = _example(agent.input_shape)
+    online, target = products(agent.online, example), products(agent.target, example)
+    b = agent.cfg.batch_size
+    return 2 * b * online.forward + b * target.forward + b * online.backward
+
+
+def ivf_step_flops(ivf: InitiationValueFunction, policy: nn.Module) -> int:
+    """FLOPs of one IVF gradient step's products (discrete actions, ``V(s') = Q'(s', π(s'))``): the target Q
+    forward on ``s'`` (``B`` rows), ``policy``'s forward on ``s'`` (the network whose greedy action the IVF
+    reads, ``B``), the Q forward and backward on ``s`` (``B``)."""
+    example = _example(ivf.obs_shape)
+    q = products(ivf.q, example)
+    rest = products(ivf.q_target, example).forward + products(policy, example).forward
+    return ivf.cfg.batch_size * (rest + q.forward + q.backward)
+
+
+def classifier_step_flops(classifier: BinaryClassifier, example: Tensor) -> int:
+    """FLOPs of one gradient step of a classifier refit: forward and backward on ``batch_size`` rows of what
+    the classifier sees (``example``, one row). Needs the network, so a first refit must have run."""
+    assert classifier.net is not None
+    net = products(classifier.net, example)
+    return classifier.cfg.batch_size * (net.forward + net.backward)
+
+
+@dataclass(frozen=True)
+class UpdateRate:
+    """Gradient steps of one learner on one input shape."""
+
+    updates_per_s: float
+    """Steps per wall second, replay sampling and the learner's bookkeeping included."""
+    flops_per_update: float
+    """FLOPs of one step's matrix products and convolutions, counted from the networks' shapes."""
+
+    def floor_ratio(self, peak: float) -> float:
+        """Time per step over its floor, ``flops_per_update / peak``, at the product rate ``peak`` [FLOP/s]."""
+        return peak / (self.updates_per_s * self.flops_per_update)
+
+    def as_dict(self, peak: float) -> dict[str, float]:
+        """The figures and the floor ratio at ``peak`` (for JSON)."""
+        return {**asdict(self), "floor_ratio": self.floor_ratio(peak)}
+
+    def text(self, peak: float) -> str:
+        """``updates/s, MFLOP per update, ratio to the floor`` on one line."""
+        return (
+            f"{self.updates_per_s:8.1f} updates/s {self.flops_per_update / 1e6:8.2f} MFLOP/update "
+            f"{self.floor_ratio(peak):6.1f}x floor"
+        )
+
+
+CLASSIFIER_EXAMPLES = (10, 48)
+"""Kept trajectories per class and states per trajectory of the timed classifier refits: the paper's 10 + 10
+trajectories, 960 examples, 30 batches of 32 (every one holding both classes, so none is skipped)."""
+
+
+def _update_rates(domain: OptionDomain, seconds: float) -> dict[str, UpdateRate]:
+    """Gradient steps/s and FLOPs per step, on replay of the domain's input shape, of Rainbow (``rainbow``, its
+    default implementation; ``rainbow_autograd`` too where the passes apply), of the IVF (``ivf``, batch 32,
+    evaluating Rainbow's greedy policy) and of the classifier's refits (``classifier``: steps/s over whole
+    refits, the network rebuilt each time as the paper's runs do)."""
+    shape = (domain.state_shape[0] + domain.goal_shape[0], *domain.state_shape[1:])
+    rates: dict[str, UpdateRate] = {}
+
+    def rainbow_rate(implementation: Literal["passes", "autograd"]) -> tuple[Rainbow, UpdateRate]:
         agent = Rainbow(
             shape,
             domain.n_actions,
@@ -94,13 +236,18 @@ def _update_rates(domain: OptionDomain, seconds: float) -> tuple[float, float | 
             agent._step()
             return 1
 
-        return agent, _rate(rainbow_steps, seconds)
+        return agent, UpdateRate(_rate(rainbow_steps, seconds), rainbow_step_flops(agent))
 
-    agent, passes = rainbow_rate("passes")
-    autograd = None if agent._passes is None else rainbow_rate("autograd")[1]
-    cfg = encoders_for(paper_initiation(), len(shape) == 3).ivf
+    agent, rates["rainbow"] = rainbow_rate("passes")
+    if agent._passes is not None:
+        rates["rainbow_autograd"] = rainbow_rate("autograd")[1]
+    initiation = encoders_for(paper_initiation(), len(shape) == 3)
     ivf = InitiationValueFunction(
-        shape, ActionSpec(domain.n_actions, discrete=True), agent.greedy, cfg, obs_dtype=domain.state_dtype
+        shape,
+        ActionSpec(domain.n_actions, discrete=True),
+        agent.greedy,
+        initiation.ivf,
+        obs_dtype=domain.state_dtype,
     )
     _fill(ivf.replay.add_batch, shape, domain.state_dtype, domain.n_actions)
 
@@ -108,7 +255,48 @@ def _update_rates(domain: OptionDomain, seconds: float) -> tuple[float, float | 
         ivf._step()
         return 1
 
-    return passes, autograd, _rate(ivf_steps, seconds)
+    rates["ivf"] = UpdateRate(_rate(ivf_steps, seconds), ivf_step_flops(ivf, agent.online))
+    view = classifier_view(domain.state_shape)
+    classifier = BinaryClassifier(shape, initiation.classifier, view=view)
+    rng = np.random.default_rng(0)
+    per_class, length = CLASSIFIER_EXAMPLES
+    scale = 255 if domain.state_dtype == np.uint8 else 1
+    for examples in (classifier.positives, classifier.negatives):
+        examples.extend(
+            (rng.random((length, *shape)) * scale).astype(domain.state_dtype) for _ in range(per_class)
+        )
+    batches = -(-2 * per_class * length // initiation.classifier.batch_size) * initiation.classifier.epochs
+
+    def classifier_steps() -> int:
+        return batches - int(classifier.update()["classifier_skipped_batches"])
+
+    steps = _rate(classifier_steps, seconds)
+    seen = torch.from_numpy(view(np.zeros((1, *shape), dtype=np.float32)))
+    rates["classifier"] = UpdateRate(steps, classifier_step_flops(classifier, seen))
+    return rates
+
+
+def _td3_rate(seconds: float) -> UpdateRate:
+    """Updates/s and FLOPs per update of the DSC's goal-conditioned TD3 (the ant's ``s ⊕ g``, its actions,
+    batch 256, :func:`hrl.dsc.config.dsc_td3`) on replay filled with random transitions."""
+    from grasp_affordance.learning.td3 import TD3
+    from hrl.antmaze.task import ANT_ACTION_DIM, ANT_STATE_DIM
+    from hrl.dsc.config import dsc_td3
+
+    cfg = replace(dsc_td3(), buffer_size=4096)
+    agent = TD3(ANT_STATE_DIM + 2, ANT_ACTION_DIM, cfg)
+    replay = agent.make_replay()
+    rng = np.random.default_rng(0)
+    n = cfg.buffer_size
+    obs = rng.normal(size=(n, agent.obs_dim)).astype(np.float32)
+    actions = rng.uniform(-1, 1, (n, agent.act_dim)).astype(np.float32)
+    replay.add_batch(obs, actions, -np.ones(n, np.float32), obs[::-1].copy(), np.zeros(n, np.float32))
+
+    def td3_steps() -> int:
+        agent.update(replay.sample(cfg.batch_size, rng))
+        return 1
+
+    return UpdateRate(_rate(td3_steps, seconds), td3_update_flops(agent, cfg.batch_size))
 
 
 def _replay_row(domain: OptionDomain, n_rollouts: int) -> str:
@@ -146,40 +334,21 @@ def _replay_row(domain: OptionDomain, n_rollouts: int) -> str:
     )
 
 
-def matmul_rate(seconds: float, size: int = 1024) -> tuple[float, int]:
-    """The best float32 matrix-product rate of this machine [FLOP/s] and the torch thread count that gave it:
-    ``(size × size)(size × size)`` products timed for ``seconds`` on one thread and on every core. Products
-    as small as Rainbow's run slower, so this rate makes a floor, not an estimate. Leaves torch on one thread."""
-    a, b = torch.randn(size, size), torch.randn(size, size)
-    out = torch.empty(size, size)
-
-    def product() -> int:
-        torch.mm(a, b, out=out)
-        return 1
-
-    best = (0.0, 1)
-    for threads in sorted({1, os.cpu_count() or 1}):
-        torch.set_num_threads(threads)
-        best = max(best, (2 * size**3 * _rate(product, seconds), threads))
-    torch.set_num_threads(1)
-    return best
-
-
 def _sweep_rows(
-    n_sweeps: int, widths: tuple[int, ...], seconds: float, start_stride: int = 1
+    n_sweeps: int,
+    widths: tuple[int, ...],
+    peak: float,
+    start_stride: int = 1,
+    record: list[dict[str, float]] | None = None,
 ) -> Iterator[str]:
     """Wall seconds of the first ``n_sweeps`` symbolic FourRooms sweeps with the defaults (weighted initiation,
     no cap on the policy's updates), for each Rainbow width: one line per sweep, with the floor of its Rainbow
-    updates' matrix products at :func:`matmul_rate`. ``start_stride`` thins the starts (tests)."""
+    updates' matrix products at the product rate ``peak`` [FLOP/s]. ``start_stride`` thins the starts (tests);
+    each sweep's figures are appended to ``record`` when given."""
     from hrl.accuracy.config import AccuracyConfig
     from hrl.accuracy.experiment import AccuracyExperiment
     from hrl.fourrooms.domain import FourRoomsConfig
 
-    rate, threads = matmul_rate(seconds)
-    yield (
-        f"{'matmul peak':20s} {rate / 1e9:6.1f} GFLOP/s (float32 1024 x 1024 products, torch, {threads} "
-        f"thread{'s' if threads > 1 else ''}): the rate the sweeps' floors assume"
-    )
     for width in widths:
         rainbow = RainbowConfig(hidden=width, encoder=EncoderConfig(kind="mlp", hidden=(width,)))
         cfg = AccuracyConfig(
@@ -194,9 +363,20 @@ def _sweep_rows(
         for sweep in range(1, n_sweeps + 1):
             start = time.perf_counter()
             row = experiment.episode()
-            floor = row["policy_updates"] * flops / rate
+            seconds = time.perf_counter() - start
+            floor = row["policy_updates"] * flops / peak
+            if record is not None:
+                record.append(
+                    {
+                        "width": width,
+                        "sweep": sweep,
+                        "seconds": seconds,
+                        "rainbow_updates": row["policy_updates"],
+                        "floor_seconds": floor,
+                    }
+                )
             yield (
-                f"{'fourrooms sweep':20s} width {width:4d} sweep {sweep}: {time.perf_counter() - start:6.1f} s "
+                f"{'fourrooms sweep':20s} width {width:4d} sweep {sweep}: {seconds:6.1f} s "
                 f"(rollouts {row['rollout_seconds']:.1f} s, {row['policy_updates']:.0f} rainbow updates, "
                 f"{row.get('ivf_updates', 0.0):.0f} ivf updates, {row['executed']:.0f} executions); "
                 f"floor {floor:.1f} s: the updates' matrix products alone, {flops / 1e6:.1f} MFLOP each"
@@ -292,6 +472,18 @@ def _dsc_loop_row(seconds: float) -> str:
     )
 
 
+NAMED_ENTRIES: dict[str, tuple[str, str]] = {
+    "rainbow_symbolic": ("fourrooms symbolic", "rainbow"),
+    "rainbow_pixels": ("fourrooms pixels", "rainbow"),
+    "ivf": ("fourrooms symbolic", "ivf"),
+    "ivf_pixels": ("fourrooms pixels", "ivf"),
+    "classifier": ("fourrooms symbolic", "classifier"),
+    "classifier_pixels": ("fourrooms pixels", "classifier"),
+}
+"""Top-level keys of the JSON record: ``(domain, learner)`` of ``domains`` each repeats (FourRooms, which every
+run measures, so the keys are always there); ``td3`` sits beside them."""
+
+
 def run_benchmarks(
     seconds: float = 3.0,
     montezuma: bool = True,
@@ -299,12 +491,28 @@ def run_benchmarks(
     sweeps: int = 3,
     sweep_widths: tuple[int, ...] = (256, 64),
     replay_rollouts: int = 32,
+    record: dict[str, Any] | None = None,
 ) -> Iterator[str]:
-    """Measure and yield one line per domain and observation mode, one per FourRooms sweep and width, and the
-    ant maze's rows last."""
+    """Measure and yield the product-rate line, then per domain and observation mode one env line and one per
+    learner, the TD3 line, one per FourRooms sweep and width, and the ant maze's rows last.
+
+    ``record``, when given, is filled as the figures come (the ``--json`` object): ``matmul_peak_flops`` and
+    ``matmul_threads``; ``domains``: per domain its env steps/s and each learner's ``updates_per_s``,
+    ``flops_per_update`` and ``floor_ratio``; the :data:`NAMED_ENTRIES` and ``td3`` (the same three figures,
+    with the ``input`` they were measured on); ``sweeps``: each timed sweep's seconds and floor. The ant maze's
+    rows are printed only."""
+    if not seconds > 0 or sweeps < 0 or replay_rollouts < 1 or min(sweep_widths, default=1) < 1:
+        raise InputError("bench needs seconds > 0, sweeps >= 0, replay_rollouts >= 1 and widths >= 1")
     set_torch_threads(1)
     from hrl.fourrooms.domain import FourRoomsConfig, FourRoomsDomain
 
+    record = {} if record is None else record
+    peak, threads = matmul_rate(seconds)
+    record.update(matmul_peak_flops=peak, matmul_threads=threads, domains={})
+    yield (
+        f"{'matmul peak':20s} {peak / 1e9:6.1f} GFLOP/s (float32 1024 x 1024 products, torch, {threads} "
+        f"thread{'s' if threads > 1 else ''}): the rate every floor below assumes"
+    )
     domains: list[tuple[str, Callable[[], OptionDomain], int]] = [
         ("fourrooms symbolic", lambda: FourRoomsDomain(FourRoomsConfig(obs="symbolic")), 1024),
         ("fourrooms pixels", lambda: FourRoomsDomain(FourRoomsConfig(obs="pixels")), 1024),
@@ -324,17 +532,45 @@ def run_benchmarks(
             yield _replay_row(domain, replay_rollouts)
         wall, cpu = time.perf_counter(), time.process_time()
         steps = _env_rate(domain, seconds, batch)
-        rainbow, autograd, ivf = _update_rates(domain, seconds)
+        rates = _update_rates(domain, seconds)
         share = (time.process_time() - cpu) / (time.perf_counter() - wall)
-        versus = "" if autograd is None else f" (autograd {autograd:.1f}, {rainbow / autograd:.2f}x)"
-        yield (
-            f"{name:20s} env {steps:9.0f} steps/s (random policy, batch {batch})   "
-            f"rainbow {rainbow:6.1f} updates/s{versus}   ivf {ivf:6.1f} updates/s (batch 32)   "
-            f"cpu share {share:.2f}"
-        )
-    yield from _sweep_rows(sweeps, sweep_widths, seconds)
+        record["domains"][name] = {
+            "env_steps_per_s": steps,
+            "env_batch": batch,
+            "cpu_share": share,
+            **{kind: rate.as_dict(peak) for kind, rate in rates.items()},
+        }
+        yield f"{name:20s} env {steps:9.0f} steps/s (random policy, batch {batch})   cpu share {share:.2f}"
+        autograd = rates.pop("rainbow_autograd", None)
+        notes = {
+            "rainbow": ""
+            if autograd is None
+            else f" (passes; autograd {autograd.updates_per_s:.1f} updates/s, "
+            f"{rates['rainbow'].updates_per_s / autograd.updates_per_s:.2f}x)",
+            "ivf": " (batch 32)",
+            "classifier": f" (whole refits of {2 * CLASSIFIER_EXAMPLES[0] * CLASSIFIER_EXAMPLES[1]} examples, batch 32)",
+        }
+        for kind, rate in rates.items():
+            yield f"  {kind:18s} {rate.text(peak)}{notes[kind]}"
+    for key, (name, kind) in NAMED_ENTRIES.items():
+        record[key] = {**record["domains"][name][kind], "input": name}
+    td3 = _td3_rate(seconds)
+    record["td3"] = {**td3.as_dict(peak), "input": "dsc ant s+g"}
+    yield f"{'td3':20s} {td3.text(peak)} (the DSC's goal-conditioned TD3 on the ant, batch 256)"
+    record["sweeps"] = []
+    yield from _sweep_rows(sweeps, sweep_widths, peak, record=record["sweeps"])
     if antmaze:
         yield from _antmaze_rows(seconds)
 
 
-__all__ = ["matmul_rate", "run_benchmarks"]
+__all__ = [
+    "NAMED_ENTRIES",
+    "Products",
+    "UpdateRate",
+    "classifier_step_flops",
+    "ivf_step_flops",
+    "matmul_rate",
+    "products",
+    "rainbow_step_flops",
+    "run_benchmarks",
+]

@@ -273,17 +273,23 @@ def _run_starts(a: argparse.Namespace) -> int:
 
 
 def _run_bench(a: argparse.Namespace) -> int:
+    import json
+
     from hrl.bench import run_benchmarks
 
+    record: dict[str, Any] = {}
     lines = run_benchmarks(
         a.seconds,
         montezuma=not a.no_montezuma,
         antmaze=not a.no_antmaze,
         sweeps=a.sweeps,
         sweep_widths=tuple(a.sweep_widths),
+        record=record,
     )
     for line in lines:
         print(line, flush=True)
+    if a.json:
+        print(json.dumps(record), flush=True)
     return 0
 
 
@@ -327,6 +333,12 @@ def build_parser() -> argparse.ArgumentParser:
     )
     p.add_argument(
         "--sweep-widths", type=int, nargs="+", default=[256, 64], help="Rainbow widths of the timed sweeps"
+    )
+    p.add_argument(
+        "--json",
+        action="store_true",
+        help="then the figures as one JSON object on the last line (matmul_peak_flops, rainbow_symbolic, "
+        "rainbow_pixels, ivf, classifier, td3, ...: updates_per_s, flops_per_update, floor_ratio)",
     )
     p.set_defaults(func=_run_bench)
     return parser

@@ -232,12 +232,14 @@ def test_hrl_bench_times_rainbow_both_ways_and_whole_sweeps() -> None:
     from hrl.bench import _sweep_rows, _update_rates
     from hrl.fourrooms.domain import FourRoomsConfig, FourRoomsDomain
 
-    passes, autograd, ivf = _update_rates(FourRoomsDomain(FourRoomsConfig(obs="symbolic")), 0.05)
-    assert passes > 0 and autograd is not None and autograd > 0 and ivf > 0
-    peak, *rows = list(_sweep_rows(2, (8,), 0.05, start_stride=60))
-    assert peak.startswith("matmul peak") and float(peak.split()[2]) > 0
+    rates = _update_rates(FourRoomsDomain(FourRoomsConfig(obs="symbolic")), 0.05)
+    assert set(rates) == {"rainbow", "rainbow_autograd", "ivf", "classifier"}
+    assert all(r.updates_per_s > 0 and r.flops_per_update > 0 for r in rates.values())
+    record: list[dict[str, float]] = []
+    rows = list(_sweep_rows(2, (8,), 1e10, start_stride=60, record=record))
     assert len(rows) == 2 and all("width    8" in r and "rainbow updates" in r and "floor" in r for r in rows)
     assert rows[0].split("sweep 1:")[1].split("s")[0].strip().replace(".", "").isdigit()
+    assert [r["sweep"] for r in record] == [1, 2] and all(r["floor_seconds"] >= 0 for r in record)
 
 
 @pytest.mark.parametrize(

@@ -2,13 +2,20 @@
 
 Both sides sample from a filled replay buffer inside the timed loop, as they do in training. Each side is
 timed ``repeats`` times, alternating, and the median rate is reported (the machine may be shared).
+
+Beside them, the floor under our update: the floating-point operations of its matrix products, counted from
+the networks' shapes (:func:`td3_update_flops`), at the machine's best rate for one large float32 product
+(:func:`matmul_rate`), measured in the same run. Our rate's ratio to that floor says how far the update is
+from its products alone.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import os
 import statistics
 import time
+from collections.abc import Callable
 from dataclasses import asdict, dataclass
 from typing import Any
 
@@ -17,7 +24,7 @@ import numpy as np
 import torch
 
 from grasp_affordance.errors import InputError
-from grasp_affordance.learning.networks import set_torch_threads
+from grasp_affordance.learning.networks import StackedMLP, set_torch_threads
 from grasp_affordance.learning.td3 import TD3, TD3Config
 
 TARGET_RATIO = 1.5
@@ -48,10 +55,21 @@ class TD3BenchmarkResult:
     """Median updates per second of ``stable_baselines3.TD3.train`` (replay sampling included)."""
     ratio: float
     """``ours / sb3``."""
+    flops_per_update: float
+    """Matrix-product FLOPs of one of our updates (:func:`td3_update_flops`)."""
+    matmul_peak_flops: float
+    """The machine's best float32 product rate in this run [FLOP/s] (:func:`matmul_rate`)."""
+    matmul_threads: int
+    """Torch threads that gave ``matmul_peak_flops``."""
+
+    @property
+    def floor_ratio(self) -> float:
+        """Our time per update over its floor, ``flops_per_update / matmul_peak_flops``."""
+        return self.matmul_peak_flops / (self.ours_updates_per_s * self.flops_per_update)
 
     def as_dict(self) -> dict[str, Any]:
         """The record as a plain dict (for JSON)."""
-        return asdict(self)
+        return {**asdict(self), "floor_ratio": self.floor_ratio}
 
     def format(self) -> list[str]:
         """Human-readable lines, with the ≥ 1.5× target check."""
@@ -62,6 +80,8 @@ class TD3BenchmarkResult:
             f"  ours  {self.ours_updates_per_s:8.1f} updates/s (hand-written passes)",
             f"  ours  {self.autograd_updates_per_s:8.1f} updates/s (implementation='autograd', the reference)",
             f"  SB3   {self.sb3_updates_per_s:8.1f} updates/s",
+            f"  floor {self.flops_per_update / 1e6:8.1f} MFLOP per update at {self.matmul_peak_flops / 1e9:.1f} "
+            f"GFLOP/s ({self.matmul_threads} thread(s)): ours runs {self.floor_ratio:.1f}x its products alone",
             f"  ratio {self.ratio:8.3f}× ({verdict} the {TARGET_RATIO}× target)",
         ]
 
@@ -83,20 +103,88 @@ def run_td3_update_benchmark(
     repeats: int = 5,
     replay_size: int = 20_000,
     threads: int | None = None,
+    matmul_seconds: float = 1.0,
 ) -> TD3BenchmarkResult:
-    """Updates per second of our TD3 and SB3's TD3 (net_arch [256, 256], policy delay 2, same batch).
+    """Updates per second of our TD3 and SB3's TD3 (net_arch [256, 256], policy delay 2, same batch), and the
+    floor of our update's products at the product rate :func:`matmul_rate` measures for ``matmul_seconds``
+    per thread count.
 
     ``threads``: torch intra-op threads during the measurement (default: as torch is set, one per core).
     """
     if min(obs_dim, act_dim, batch, n_updates, repeats, replay_size) < 1:
         raise InputError("obs_dim, act_dim, batch, n_updates, repeats and replay_size must all be >= 1")
+    if not matmul_seconds > 0:
+        raise InputError(f"matmul_seconds must be > 0, got {matmul_seconds}")
     before = torch.get_num_threads()
     if threads is not None:
         set_torch_threads(threads)
     try:
-        return _measure(obs_dim, act_dim, batch, n_updates, seed, repeats, replay_size)
+        return _measure(obs_dim, act_dim, batch, n_updates, seed, repeats, replay_size, matmul_seconds)
     finally:
         torch.set_num_threads(before)
+
+
+def _rate(work: Callable[[], int], seconds: float) -> float:
+    work()  # warm-up: kernels and allocations are made once, outside the timing
+    done, start = 0, time.perf_counter()
+    while True:
+        done += work()
+        elapsed = time.perf_counter() - start
+        if elapsed >= seconds:
+            return done / elapsed
+
+
+def matmul_rate(seconds: float, size: int = 1024) -> tuple[float, int]:
+    """The best float32 matrix-product rate of this machine [FLOP/s] and the torch thread count that gave it:
+    ``(size × size)(size × size)`` products timed for ``seconds`` on one thread and on every core. The small
+    products of the learners run slower, so this rate makes a floor, not an estimate. Leaves torch's thread
+    count as it found it."""
+    a, b = torch.randn(size, size), torch.randn(size, size)
+    out = torch.empty(size, size)
+
+    def product() -> int:
+        torch.mm(a, b, out=out)
+        return 1
+
+    before = torch.get_num_threads()
+    best = (0.0, 1)
+    try:
+        for threads in sorted({1, os.cpu_count() or 1}):
+            torch.set_num_threads(threads)
+            best = max(best, (2 * size**3 * _rate(product, seconds), threads))
+    finally:
+        torch.set_num_threads(before)
+    return best
+
+
+def _layer_flops(net: StackedMLP) -> list[int]:
+    """``2 · in · out`` of each layer of one member of ``net``: its forward FLOPs per input row."""
+    return [2 * w.shape[1] * w.shape[2] for w in net.weights]
+
+
+def td3_update_flops(agent: TD3, batch: int) -> float:
+    """Floating-point operations in the matrix products of one update of ``agent`` through its hand-written
+    passes on ``batch`` rows (2·m·k·n per ``(m × k)(k × n)`` product; elementwise work, Adam, the Polyak update
+    and replay sampling are left out), averaged over the policy delay.
+
+    Every update: the target actor forward on ``s'``, the twin target critics forward on ``(s', a')``, the
+    twin critics forward on ``(s, a)`` and backward (every layer's weight gradient, each as large as its
+    forward, and every layer's input gradient but the first's). Every ``policy_delay``-th update also: the
+    actor forward on ``s``, the first critic forward on ``(s, π(s))`` and its input gradient (every layer's,
+    the first only for the action columns), the actor backward (weights, and inputs but the first layer's).
+    A training pass thus costs about 3× its forward. A floor: no implementation of this update does fewer.
+    """
+    critic, actor = _layer_flops(agent.critic.heads), _layer_flops(agent.actor.body)
+    n_critics = agent.critic.n_critics
+    first_hidden = agent.critic.heads.weights[0].shape[2]
+    critic_step = sum(actor) + 2 * n_critics * sum(critic) + n_critics * (2 * sum(critic) - critic[0])
+    actor_step = (
+        sum(actor)
+        + sum(critic)
+        + (sum(critic) - critic[0] + 2 * agent.act_dim * first_hidden)
+        + (2 * sum(actor) - actor[0])
+    )
+    return batch * (critic_step + actor_step / agent.cfg.policy_delay)
 
 
 class UpdateTimer:
@@ -160,8 +248,16 @@ class UpdateTimer:
 
 
 def _measure(
-    obs_dim: int, act_dim: int, batch: int, n_updates: int, seed: int, repeats: int, replay_size: int
+    obs_dim: int,
+    act_dim: int,
+    batch: int,
+    n_updates: int,
+    seed: int,
+    repeats: int,
+    replay_size: int,
+    matmul_seconds: float,
 ) -> TD3BenchmarkResult:
+    peak, peak_threads = matmul_rate(matmul_seconds)
     timer = UpdateTimer(obs_dim, act_dim, batch, seed, replay_size)
     ours_rates, autograd_rates, sb3_rates = [], [], []
     for _ in range(repeats):
@@ -181,7 +277,17 @@ def _measure(
         autograd_updates_per_s=statistics.median(autograd_rates),
         sb3_updates_per_s=sb3_rate,
         ratio=ours_rate / sb3_rate,
+        flops_per_update=td3_update_flops(timer.ours, batch),
+        matmul_peak_flops=peak,
+        matmul_threads=peak_threads,
     )
 
 
-__all__ = ["TARGET_RATIO", "TD3BenchmarkResult", "UpdateTimer", "run_td3_update_benchmark"]
+__all__ = [
+    "TARGET_RATIO",
+    "TD3BenchmarkResult",
+    "UpdateTimer",
+    "matmul_rate",
+    "run_td3_update_benchmark",
+    "td3_update_flops",
+]

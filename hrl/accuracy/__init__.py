@@ -9,7 +9,7 @@ from hrl.accuracy.config import (
     encoders_for,
     paper_initiation,
 )
-from hrl.accuracy.experiment import AccuracyExperiment, OptionPolicy, make_domain
+from hrl.accuracy.experiment import AccuracyExperiment, OptionPolicy, SweepProgress, make_domain
 from hrl.accuracy.initiation import (
     METHODS,
     OPTIMISMS,
@@ -23,6 +23,7 @@ from hrl.accuracy.relabel import hindsight_trajectory, option_trajectory, stack_
 from hrl.accuracy.runner import (
     RUNNER,
     SNAPSHOT_DIR,
+    SweepBar,
     list_snapshots,
     load_config,
     max_rss_gib,
@@ -48,6 +49,8 @@ __all__ = [
     "OptionIVF",
     "OptionInitiationSets",
     "OptionPolicy",
+    "SweepBar",
+    "SweepProgress",
     "budgeted",
     "default_optimism",
     "encoders_for",

@@ -10,12 +10,15 @@ initiation sets, so rolling them out in lock-step batches changes nothing.
 from __future__ import annotations
 
 import time
-from typing import Any, Protocol
+from collections.abc import Callable
+from dataclasses import dataclass
+from typing import Any, Literal, Protocol
 
 import numpy as np
 from numpy.typing import NDArray
 from torch import Tensor
 
+from grasp_affordance.initiation import StateView
 from grasp_affordance.learning.trajectory import Trajectory
 from grasp_affordance.runs.checkpoint import capture_rng, restore_rng
 from grasp_affordance.runs.evaluation import InitiationAgreement
@@ -47,6 +50,35 @@ class OptionPolicy(Protocol):
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
         """Restore what ``state_dict`` returned."""
+
+
+SweepPhase = Literal["rollouts", "policy update", "initiation update"]
+
+
+@dataclass(frozen=True)
+class SweepProgress:
+    """Where the sweep under way stands, as :meth:`AccuracyExperiment.episode` reports it."""
+
+    phase: SweepPhase
+    """``rollouts``, then ``policy update``, then ``initiation update`` (the shared IVF, then the classifiers)."""
+    pairs_done: int
+    """Scored (start, option) pairs decided and rolled out so far."""
+    pairs: int
+    """Scored pairs of the sweep."""
+    executed: int
+    """Of the pairs done, those the initiation sets admitted (their trajectories feed the learners)."""
+    updates_due: int
+    """Gradient steps the phase's learner takes this sweep: the Rainbow policy's, or the shared IVF's; 0 during
+    the rollouts, without an IVF, and for a policy that does not count them."""
+
+
+def classifier_view(state_shape: tuple[int, ...]) -> StateView:
+    """What the option classifiers see of a goal-stacked input whose state has ``state_shape``: the state
+    without the goal, that is the newest frame of an image stack, or the vector."""
+    n_state = state_shape[0]
+    if len(state_shape) == 3:
+        return lambda x: x[:, n_state - 1 : n_state]
+    return lambda x: x[:, :n_state]
 
 
 def make_domain(cfg: AccuracyConfig) -> OptionDomain:
@@ -81,9 +113,6 @@ class AccuracyExperiment:
             self.input_shape, d.n_actions, sized.rainbow, seed=cfg.seed, input_dtype=d.state_dtype
         )
         images = len(d.state_shape) == 3
-        n_state = d.state_shape[0]
-        # The classifier sees the state without the goal: the newest frame of an image stack, or the vector.
-        view = (lambda x: x[:, n_state - 1 : n_state]) if images else (lambda x: x[:, :n_state])
         self.initiation = OptionInitiationSets(
             cfg.method,
             cfg.optimism,
@@ -92,7 +121,7 @@ class AccuracyExperiment:
             d.n_actions,
             self.agent.greedy,
             encoders_for(sized.initiation, images),
-            view,
+            classifier_view(d.state_shape),
             seed=cfg.seed,
             input_dtype=d.state_dtype,
         )
@@ -119,13 +148,29 @@ class AccuracyExperiment:
             x[sel] = self.initiation.decide(o, self.start_inputs[o][self.pair_starts[sel]])
         return x
 
-    def episode(self) -> dict[str, float]:
-        """Run one sweep and the updates after it; returns the metrics row (without the episode number)."""
+    def updates_taken(self) -> tuple[int, int]:
+        """Gradient steps the policy (0 for a policy other than Rainbow) and the shared IVF (0 without one) have
+        taken so far. Plain counters, so another thread may read them while a sweep runs."""
+        policy = self.agent.n_updates if isinstance(self.agent, Rainbow) else 0
+        ivf = self.initiation.ivf
+        return policy, 0 if ivf is None else ivf.n_updates
+
+    def episode(self, progress: Callable[[SweepProgress], None] | None = None) -> dict[str, float]:
+        """Run one sweep and the updates after it; returns the metrics row (without the episode number).
+
+        ``progress`` is told where the sweep stands: once the pairs are decided, after each batch of rollouts,
+        and as each update phase starts. It only reads: the row is the same with it or without."""
         t0 = time.perf_counter()
         d, cfg = self.domain, self.cfg
         x = self.decisions()
         y = np.zeros_like(x)
         steps = executed = 0
+
+        def report(phase: SweepPhase, pairs_done: int, updates_due: int = 0) -> None:
+            if progress is not None:
+                progress(SweepProgress(phase, pairs_done, len(x), executed, updates_due))
+
+        report("rollouts", 0)
         batch = cfg.rollout_batch or DEFAULT_ROLLOUT_BATCH[cfg.env]
         for lo in range(0, len(x), batch):
             idx = np.arange(lo, min(lo + batch, len(x)))
@@ -142,6 +187,7 @@ class AccuracyExperiment:
                 if her is not None:
                     self.agent.observe(her)
                 self.initiation.observe(r.option, traj, her)
+            report("rollouts", int(idx[-1]) + 1)
         t1 = time.perf_counter()
         row: dict[str, float] = {
             **InitiationAgreement(x, y).measures(),
@@ -152,7 +198,10 @@ class AccuracyExperiment:
             sel = self.pair_options == o
             row |= {f"{k}_o{o}": v for k, v in InitiationAgreement(x[sel], y[sel]).measures().items()}
             row[f"gestating_o{o}"] = float(self.initiation.gestating(o))
+        report("policy update", len(x), self.agent.n_updates_due() if isinstance(self.agent, Rainbow) else 0)
         row.update(self.agent.update())
+        ivf = self.initiation.ivf
+        report("initiation update", len(x), 0 if ivf is None else ivf.n_updates_due())
         row.update(self.initiation.update())
         t2 = time.perf_counter()
         row["rollout_seconds"] = t1 - t0
@@ -201,4 +250,11 @@ class AccuracyExperiment:
         restore_rng(state["rng"], {"run": self.rng})
 
 
-__all__ = ["AccuracyExperiment", "OptionPolicy", "make_domain"]
+__all__ = [
+    "AccuracyExperiment",
+    "OptionPolicy",
+    "SweepPhase",
+    "SweepProgress",
+    "classifier_view",
+    "make_domain",
+]

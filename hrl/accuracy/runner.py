@@ -12,11 +12,13 @@
 from __future__ import annotations
 
 import os
+import threading
 from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
 import numpy as np
+from tqdm import tqdm
 
 from grasp_affordance.atomic import atomic_path
 from grasp_affordance.learning.networks import set_torch_threads
@@ -24,7 +26,7 @@ from grasp_affordance.runs.checkpoint import latest_checkpoint, load_checkpoint,
 from grasp_affordance.runs.loop import run_episodes
 from grasp_affordance.runs.rundir import RunDir
 from hrl.accuracy.config import AccuracyConfig
-from hrl.accuracy.experiment import AccuracyExperiment
+from hrl.accuracy.experiment import AccuracyExperiment, SweepProgress
 from hrl.run_dir import episode_file, episode_files, held_run, load_run_config, max_rss_gib
 
 RUNNER = "hrl-accuracy"
@@ -33,6 +35,59 @@ SNAPSHOT_DIR = "initiation"
 """Run sub-folder of the initiation snapshots."""
 SUMMARY_WINDOW = 10
 """The summary's ``*_last`` values average this many final episodes."""
+
+
+class SweepBar:
+    """A second progress bar, under the episodes', for the sweep under way: (start, option) pairs rolled out of
+    the sweep's and executions admitted, then, through each update phase, the gradient steps taken of those
+    due. The steps are taken inside the learners' ``update``, which reports nothing, so a thread re-reads
+    :meth:`AccuracyExperiment.updates_taken` every ``interval`` seconds; it reads counters only, so the run's
+    results do not depend on the bar. Pass the object as ``episode``'s ``progress``; :meth:`close` it."""
+
+    def __init__(self, experiment: AccuracyExperiment, interval: float = 1.0) -> None:
+        self.experiment = experiment
+        self.bar = tqdm(total=0, unit="pair", position=1, leave=False, dynamic_ncols=True, desc="rollouts")
+        self._state: SweepProgress | None = None
+        self._taken_before = (0, 0)
+        self._lock = threading.Lock()
+        self._stop = threading.Event()
+        self._interval = interval
+        self._ticker = threading.Thread(target=self._tick, name="sweep-bar", daemon=True)
+        self._ticker.start()
+
+    def __call__(self, state: SweepProgress) -> None:
+        with self._lock:
+            if state.pairs_done == 0:
+                self.bar.set_description(state.phase, refresh=False)  # reset() redraws the bar
+                self.bar.reset(total=state.pairs)
+            if self._state is None or state.phase != self._state.phase:
+                self._taken_before = self.experiment.updates_taken()
+            self._state = state
+            self.bar.n = state.pairs_done
+            self._show()
+
+    def _show(self) -> None:
+        state = self._state
+        if state is None:
+            return
+        postfix = {"executed": str(state.executed)}
+        if state.phase != "rollouts":
+            which = 0 if state.phase == "policy update" else 1
+            taken = self.experiment.updates_taken()[which] - self._taken_before[which]
+            postfix["updates"] = f"{taken}/{state.updates_due}"
+        self.bar.set_description(state.phase, refresh=False)
+        self.bar.set_postfix(postfix, refresh=True)
+
+    def _tick(self) -> None:
+        while not self._stop.wait(self._interval):
+            with self._lock:
+                self._show()
+
+    def close(self) -> None:
+        """Stop the thread and clear the bar."""
+        self._stop.set()
+        self._ticker.join()
+        self.bar.close()
 
 
 def snapshot_path(run: RunDir, episode: int) -> Path:
@@ -70,7 +125,8 @@ def run_accuracy(
 ) -> dict[str, Any]:
     """Run (or with ``resume``, continue from its last checkpoint) the experiment into ``out``.
 
-    ``log(episode, row)`` is called after each episode's row is on disk. Ctrl-C or SIGTERM finishes the
+    ``log(episode, row)`` is called after each episode's row is on disk. ``progress`` shows the episodes on a
+    bar and, under it, the sweep under way (:class:`SweepBar`). Ctrl-C or SIGTERM finishes the
     sweep under way, checkpoints and raises ``KeyboardInterrupt`` (:func:`grasp_affordance.runs.run_episodes`).
     Returns the summary.
     """
@@ -97,8 +153,10 @@ def _run(
     run.metrics.truncate(done)
     run.clear_summary()
 
+    sweep_bar = SweepBar(experiment) if progress else None
+
     def episode(n: int) -> dict[str, str]:
-        row: dict[str, float] = {"episode": n, **experiment.episode(), "max_rss_gib": max_rss_gib()}
+        row: dict[str, float] = {"episode": n, **experiment.episode(sweep_bar), "max_rss_gib": max_rss_gib()}
         run.metrics.append([row])
         if n == 1 or n % cfg.snapshot_every == 0 or n == cfg.episodes:
             path = snapshot_path(run, n)
@@ -112,7 +170,11 @@ def _run(
     def save(n: int) -> None:
         save_checkpoint(run.checkpoints, n, experiment.state_dict(), cfg.keep_checkpoints)
 
-    run_episodes(done, cfg.episodes, episode, save, cfg.checkpoint_every, progress=progress)
+    try:
+        run_episodes(done, cfg.episodes, episode, save, cfg.checkpoint_every, progress=progress)
+    finally:
+        if sweep_bar is not None:
+            sweep_bar.close()
     summary = {**_summary(run, cfg), "memory": experiment.memory.as_dict()}
     run.write_summary(summary)
     return summary
@@ -126,6 +188,7 @@ def run_accuracy_job(cfg: AccuracyConfig, out: Path) -> Mapping[str, Any]:
 __all__ = [
     "RUNNER",
     "SNAPSHOT_DIR",
+    "SweepBar",
     "list_snapshots",
     "load_config",
     "max_rss_gib",
