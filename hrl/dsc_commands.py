@@ -191,7 +191,9 @@ def run_dsc_view_command(a: argparse.Namespace) -> int:
     """``python -m hrl dsc-view``: the run's rerun recording and/or its chain figure (both, into the run
     directory, when neither ``--rrd`` nor ``--png`` is given)."""
     from grasp_affordance.atomic import check_writable
-    from hrl.dsc.view import figure_chain, open_dsc_run, record_dsc
+    from hrl.dsc.chain_figure import figure_chain
+    from hrl.dsc.view import record_dsc
+    from hrl.dsc.viewed_run import open_dsc_run
 
     rrd, png = a.rrd, a.png
     if rrd is None and png is None:

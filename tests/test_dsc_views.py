@@ -15,7 +15,6 @@ import hrl.dsc.config
 from grasp_affordance import viz
 from grasp_affordance.errors import InputError
 from grasp_affordance.plots import group_runs, load_runs, mean_curve, write_figures
-from grasp_affordance.plots.figures import DSC_RUNNER
 from grasp_affordance.runs.config import config_to_dict
 from grasp_affordance.runs.rundir import RunDir
 from hrl.cli import main
@@ -24,15 +23,24 @@ from hrl.dsc import (
     RUNNER,
     DSCConfig,
     Option,
+    Snapshot,
     chain_figure_size_in,
+    draw_chain,
     figure_chain,
+    free_grid_xy,
     list_snapshots,
+    open_dsc_run,
     option_name,
     record_dsc,
     run_dsc,
+    snapshot_file,
     strided_episodes,
 )
-from hrl.dsc.view import CHAIN_DPI, EPISODE_TIMELINE, WORLD
+from hrl.dsc.chain_figure import CHAIN_DPI
+from hrl.dsc.chain_legend import MAX_ENTRIES, PanelMarks, legend_entries, option_rgb01
+from hrl.dsc.snapshot import ARRAY_NAMES
+from hrl.dsc.view import EPISODE_TIMELINE, WORLD
+from hrl.figures import figure_dsc
 
 EPISODES = 3
 
@@ -103,6 +111,103 @@ def test_default_stride_keeps_a_long_run_small() -> None:
     assert strided_episodes(range(1, 8), every=3) == [1, 3, 6, 7]
     with pytest.raises(InputError, match="at least 1"):
         strided_episodes([1, 2], every=0)
+
+
+def test_snapshots_the_runner_writes_are_snapshot_records(dsc_run: Path, tmp_path: Path) -> None:
+    for episode, path in list_snapshots(RunDir.open(dsc_run)):
+        snap = Snapshot.load(path, episode)
+        again = Snapshot.load(snap.save(tmp_path / "again" / path.name), episode)
+        with np.load(path) as written, np.load(tmp_path / "again" / path.name) as rewritten:
+            assert written.files == rewritten.files == list(ARRAY_NAMES)
+            for name in ARRAY_NAMES:  # the same file format: names, dtypes and values
+                assert written[name].dtype == rewritten[name].dtype, name
+                np.testing.assert_array_equal(written[name], rewritten[name], err_msg=name)
+        assert again.episode == episode and again.n_options == snap.n_options
+        assert sum(len(s) - 1 for s in snap.segments()) == len(snap.path_xy) - 1
+
+
+def test_unreadable_or_incomplete_snapshots_are_input_errors(dsc_run: Path, tmp_path: Path) -> None:
+    broken = tmp_path / "broken.npz"
+    broken.write_bytes(b"not a zip")
+    with pytest.raises(InputError, match=r"not a readable \.npz"):
+        Snapshot.load(broken, 1)
+    snap = Snapshot.load(dict(list_snapshots(RunDir.open(dsc_run)))[1], 1)
+    partial = tmp_path / "partial.npz"
+    np.savez(partial, **{k: v for k, v in snap.arrays().items() if k != "parent"})
+    with pytest.raises(InputError, match="lacks parent"):
+        Snapshot.load(partial, 1)
+
+
+def _synthetic_run(root: Path, executed: list[int], contours: bool) -> Path:
+    """A DSC run of one snapshot: four options, executions of ``executed`` (−1 the global option); with
+    ``contours`` regions that cross both thresholds, else regions of zeros."""
+    cfg = DSCConfig(env="pointmaze")
+    run = RunDir.create(root, RUNNER, config_to_dict(cfg))
+    grid = free_grid_xy(cfg.pointmaze.layout, cfg.size_grid_m)
+    k = 4
+    peaks = grid[np.arange(k) * len(grid) // k]
+    near = 1 - np.linalg.norm(grid[None] - peaks[:, None], axis=-1) / 3
+    probability = np.clip(near, 0, 1) if contours else np.zeros((k, len(grid)))
+    bounds = np.arange(len(executed) + 1) * 5
+    path = np.linspace(grid[-1], grid[0], bounds[-1] + 1)
+    snap = Snapshot.from_arrays(
+        1,
+        {
+            "path_xy": path,
+            "execution_option": executed,
+            "execution_goal_xy": path[bounds[1:]],
+            "execution_success": [True] * len(executed),
+            "execution_bounds": bounds,
+            "grid_xy": grid,
+            "probability": probability,
+            "gestating": [False, False, False, True],
+            "parent": [-1, 0, 1, 2],
+            "subgoal_xy": grid[:3],
+            "subgoal_option": [1, 2, 2],
+            "thresholds": [0.5, 0.75],
+            "goal_xy": grid[0],
+            "true_start_xy": grid[-1],
+        },
+    )
+    snap.save(snapshot_file(run, 1))
+    run.metrics.append([{"episode": 1, "success": 0.0}])
+    return run.path
+
+
+def _legend(run: Path) -> list[str]:
+    opened = open_dsc_run(run)
+    (legend,) = draw_chain(opened, opened.load(1)).legends
+    return [t.get_text() for t in legend.get_texts()]
+
+
+def test_chain_legend_lists_what_the_panels_drew(tmp_path: Path) -> None:
+    assert _legend(_synthetic_run(tmp_path / "ran", [GLOBAL, 2, 1, 2], contours=True)) == [
+        "episode path",
+        "the option's executions",
+        "subgoals they pursued",
+        "candidate subgoals",
+        "goal",
+        "true start",
+        "optimistic 0.5",
+        "pessimistic 0.75",
+    ]
+    # Only the global option ran and no region crosses a threshold: no entries for marks no panel has.
+    bare = _synthetic_run(tmp_path / "global", [GLOBAL], contours=False)
+    assert _legend(bare) == ["episode path", "candidate subgoals", "goal", "true start"]
+
+
+def test_chain_legend_shows_each_option_that_ran_in_its_colour(tmp_path: Path) -> None:
+    snap = open_dsc_run(_synthetic_run(tmp_path / "run", [1, 3], contours=True)).load(1)
+    panels = [PanelMarks(k, k in (1, 3), False, (True, False)) for k in range(4)]
+    entries = {e.label: e.key for e in legend_entries(snap, panels)}
+    assert len(entries) <= MAX_ENTRIES and "pessimistic 0.75" not in entries
+    for label, color in (
+        ("the option's executions", "get_color"),
+        ("subgoals they pursued", "get_markerfacecolor"),
+    ):
+        key = entries[label]
+        assert isinstance(key, tuple), label
+        assert [getattr(h, color)() for h in key] == [option_rgb01(1), option_rgb01(3)], label
 
 
 def test_chain_figure_is_one_panel_per_option(dsc_run: Path, tmp_path: Path) -> None:
@@ -192,7 +297,7 @@ def test_figure_5_from_two_seeds_of_two_learners(tmp_path: Path) -> None:
     unevaluated = RunDir.create(root / "young", RUNNER, config_to_dict(DSCConfig(seed=9)))
     unevaluated.metrics.append([{"episode": 1, "success": 0.0, "eval_success": float("nan"), "options": 1.0}])
     runs = load_runs([root])
-    assert {r.config["runner"] for r in runs} == {DSC_RUNNER}
+    assert {r.config["runner"] for r in runs} == {RUNNER}
     written = write_figures(runs, tmp_path / "figs")
     assert [p.name for p in written] == ["fig5_dsc.png"]
     assert _png_size(written[0])[0] > 400 and written[0].stat().st_size > 10_000
@@ -200,8 +305,8 @@ def test_figure_5_from_two_seeds_of_two_learners(tmp_path: Path) -> None:
     curve = mean_curve(groups[("ivf",)], "metrics", "eval_success", window=2)
     np.testing.assert_array_equal(curve.x, [10, 20, 30, 40, 50, 60])
     assert curve.n_runs == 2 and np.all((curve.mean >= 0) & (curve.mean <= 1))
-    with pytest.raises(InputError, match="dsc_window"):
-        write_figures(runs, tmp_path / "figs", dsc_window=0)
+    with pytest.raises(InputError, match="at least 1 evaluation"):
+        figure_dsc(runs, tmp_path / "figs" / "x.png", window=0)
 
 
 def test_plot_command_writes_figure_5(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:

@@ -8,8 +8,19 @@ import numpy as np
 import pytest
 
 from grasp_affordance.errors import InputError
-from grasp_affordance.plots import HRL_RUNNER, group_runs, load_runs, mean_curve, write_figures
+from grasp_affordance.plots import (
+    FIGURES_GROUP,
+    figure_writer,
+    group_runs,
+    load_runs,
+    mean_curve,
+    write_figures,
+    write_manipulation_figures,
+)
 from grasp_affordance.runs import RunDir
+from hrl.accuracy import RUNNER as ACCURACY_RUNNER
+from hrl.dsc import RUNNER as DSC_RUNNER
+from hrl.figures import write_accuracy_figures, write_dsc_figures
 
 
 def _fake_run(
@@ -114,7 +125,7 @@ def _fake_accuracy_run(root: Path, method: str, optimism: str, seed: int, n_epis
     rng = np.random.default_rng(seed)
     run = RunDir.create(
         root / f"fourrooms_{method}_{optimism}_s{seed}",
-        HRL_RUNNER,
+        ACCURACY_RUNNER,
         {"env": "fourrooms", "method": method, "optimism": optimism, "seed": seed},
     )
     run.metrics.append(
@@ -141,10 +152,31 @@ def test_hrl_accuracy_runs_get_figures_2_and_9(
             for seed in (0, 1):
                 _fake_accuracy_run(hrl_root, method, optimism, seed)
     runs = load_runs([hrl_root])
-    assert {r.config["runner"] for r in runs} == {HRL_RUNNER}
+    assert {r.config["runner"] for r in runs} == {ACCURACY_RUNNER}
     written = write_figures(runs, out / "hrl")
     assert [p.name for p in written] == ["fig2_accuracy.png", "fig9_optimism.png"]
     curve = mean_curve(group_runs(runs, ["method", "optimism"])[("ivf", "none")], "metrics", "true_size")
     np.testing.assert_allclose(curve.mean, np.arange(1, 21) / 20)
     both = write_figures(load_runs([sweep_dir, hrl_root]), out / "all", window=5)
     assert len(both) == 5 and all(p.stat().st_size > 10_000 for p in both)
+
+
+def test_hrl_registers_its_runners_figures_through_entry_points() -> None:
+    from importlib.metadata import entry_points
+
+    # A stale editable install lacks them: `pip install --no-deps -e .` refreshes it.
+    names = {e.name for e in entry_points(group=FIGURES_GROUP)}
+    assert {ACCURACY_RUNNER, DSC_RUNNER} <= names
+    assert figure_writer(ACCURACY_RUNNER) is write_accuracy_figures
+    assert figure_writer(DSC_RUNNER) is write_dsc_figures
+    for unregistered in ("manipulation", "bench", ""):
+        assert figure_writer(unregistered) is write_manipulation_figures
+
+
+def test_runners_share_the_manipulation_figures_unless_registered(sweep_dir: Path, tmp_path: Path) -> None:
+    # A bench run is a manipulation run under another runner name: its figures are drawn with the others'.
+    bench = RunDir.create(sweep_dir / "bench_run", "bench", {"task": "door", "learner": "random", "seed": 9})
+    bench.metrics.append([{"episode": e, "success": 0.0} for e in range(1, 31)])
+    written = write_figures(load_runs([sweep_dir]), tmp_path / "figs", window=5)
+    # the bench run has no eval.csv, so not every run has initiation accuracy: no Figure 8
+    assert [p.name for p in written] == ["fig3_success.png", "fig10_optimism.png"]

@@ -1,5 +1,6 @@
-"""``grasp-affordance plot RUNS... --out DIR``: the paper's figures from run directories: 3, 8 and 10
-(manipulation), 2 and 9 (accuracy runs), 5 (DSC runs)."""
+"""``grasp-affordance plot RUNS... --out DIR``: the paper's figures from run directories: 3, 8 and 10 of
+manipulation runs, and those other packages register for their runners (``hrl``: 2 and 9 of accuracy runs, 5 of
+DSC runs; :mod:`grasp_affordance.plots.registry`)."""
 
 from __future__ import annotations
 

@@ -1,14 +1,10 @@
-"""The paper's figures drawn from run directories (matplotlib, Agg canvas)."""
+"""The paper's figures drawn from run directories (matplotlib, Agg canvas): the manipulation runs' here, other
+runners' through the entry points :mod:`grasp_affordance.plots.registry` reads."""
 
 from grasp_affordance.plots.figures import (
-    DSC_RUNNER,
-    DSC_WINDOW,
-    HRL_RUNNER,
     Curve,
     RunData,
-    figure_accuracy,
-    figure_accuracy_optimism,
-    figure_dsc,
+    draw_curve,
     figure_grid,
     figure_initiation,
     figure_optimism,
@@ -17,25 +13,27 @@ from grasp_affordance.plots.figures import (
     group_runs,
     load_runs,
     mean_curve,
-    write_figures,
+    save_figure,
+    write_manipulation_figures,
 )
+from grasp_affordance.plots.registry import FIGURES_GROUP, FigureWriter, figure_writer, write_figures
 
 __all__ = [
-    "DSC_RUNNER",
-    "DSC_WINDOW",
-    "HRL_RUNNER",
+    "FIGURES_GROUP",
     "Curve",
+    "FigureWriter",
     "RunData",
-    "figure_accuracy",
-    "figure_accuracy_optimism",
-    "figure_dsc",
+    "draw_curve",
     "figure_grid",
     "figure_initiation",
     "figure_optimism",
     "figure_run",
     "figure_success",
+    "figure_writer",
     "group_runs",
     "load_runs",
     "mean_curve",
+    "save_figure",
     "write_figures",
+    "write_manipulation_figures",
 ]

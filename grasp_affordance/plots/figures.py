@@ -1,6 +1,6 @@
-"""The paper's figures from run directories: success rate (Fig. 3), initiation accuracy and size (Fig. 8), the
-optimism ablation (Fig. 10) for the manipulation runs, the Algorithm 1 accuracy curves (Fig. 2) and their
-optimism ablation (Fig. 9), and robust deep skill chaining's evaluation success (Fig. 5) for ``hrl``'s runs.
+"""The paper's figures from run directories: success rate (Fig. 3), initiation accuracy and size (Fig. 8) and the
+optimism ablation (Fig. 10) for the manipulation runs; other packages' runners register theirs
+(:mod:`grasp_affordance.plots.registry`).
 
 Reading and grouping are generic: runs are grouped by keys of their ``config.json`` (dotted for nested
 configs) and any column of ``metrics.csv`` or ``eval.csv`` can be drawn as mean ± standard error over the
@@ -19,7 +19,6 @@ from typing import Any, Literal
 import numpy as np
 from matplotlib.axes import Axes
 from matplotlib.figure import Figure
-from matplotlib.ticker import MaxNLocator
 from numpy.typing import NDArray
 
 from grasp_affordance.atomic import atomic_path
@@ -116,12 +115,14 @@ def _label(values: tuple[Any, ...]) -> str:
     return ", ".join(str(v) for v in values)
 
 
-def _draw(ax: Axes, curve: Curve, label: str) -> None:
+def draw_curve(ax: Axes, curve: Curve, label: str) -> None:
+    """``curve`` on ``ax``: its mean as a line labelled ``label (n=…)`` and ± its standard error as a band."""
     (line,) = ax.plot(curve.x, curve.mean, label=f"{label} (n={curve.n_runs})")
     ax.fill_between(curve.x, curve.mean - curve.se, curve.mean + curve.se, color=line.get_color(), alpha=0.2)
 
 
-def _save(fig: Figure, path: Path) -> Path:
+def save_figure(fig: Figure, path: Path) -> Path:
+    """``fig`` laid out tightly, written as a PNG to ``path`` (atomically); returns ``path``."""
     fig.tight_layout()
     with atomic_path(path) as tmp:
         fig.savefig(tmp, format="png", dpi=110)
@@ -154,7 +155,7 @@ def figure_grid(
                 group = [run for run in row_runs if run.config.get(col_key) == col_value]
                 smooth = window if table == "metrics" else 1
                 for values, lines in group_runs(group, line_keys).items():
-                    _draw(ax, mean_curve(lines, table, column, window=smooth), _label(values))
+                    draw_curve(ax, mean_curve(lines, table, column, window=smooth), _label(values))
                 where = [f"{row_key} = {row_values[0]}"] if row_key else []
                 ax.set_title(", ".join([*where, f"{col_key} = {col_value}"]), fontsize="medium")
                 ax.set_ylabel(ylabel)
@@ -166,7 +167,7 @@ def figure_grid(
                     ax.legend(fontsize="small")
     if title:
         fig.suptitle(title)
-    return _save(fig, Path(out))
+    return save_figure(fig, Path(out))
 
 
 def figure_success(runs: Sequence[RunData], out: str | os.PathLike[str], window: int = 50) -> Path:
@@ -205,122 +206,22 @@ def figure_run(run_dir: str | os.PathLike[str], out: str | os.PathLike[str], win
     return figure_grid(runs, out, panels, "task", ["learner", "optimism"], window=window, title=str(run_dir))
 
 
-HRL_RUNNER = "hrl-accuracy"
-"""``runner`` of the run directories that ``hrl``'s Algorithm 1 experiment writes."""
-
-_HRL_PANELS: list[tuple[Table, str, str]] = [
-    ("metrics", "accuracy", "initiation accuracy"),
-    ("metrics", "true_size", "true initiation-set size"),
-    ("metrics", "predicted_size", "predicted initiation-set size"),
-]
-
-
-def figure_accuracy(runs: Sequence[RunData], out: str | os.PathLike[str], window: int = 1) -> Path:
-    """Figure 2: initiation accuracy and true (and predicted) size per episode of Algorithm 1, one panel per
-    domain, one line per method (and bonus)."""
-    return figure_grid(
-        runs, out, _HRL_PANELS, "env", ["method", "optimism"], window=window, title="Initiation-set quality"
-    )
-
-
-def figure_accuracy_optimism(runs: Sequence[RunData], out: str | os.PathLike[str], window: int = 1) -> Path:
-    """Figure 9: the competence-progress ablation of Algorithm 1, one row per domain, one panel per method."""
-    return figure_grid(
-        runs,
-        out,
-        _HRL_PANELS,
-        "method",
-        ["optimism"],
-        row_key="env",
-        window=window,
-        title="Optimism ablation",
-    )
-
-
-DSC_RUNNER = "hrl-dsc"
-"""``runner`` of the run directories that ``hrl``'s deep-skill-chaining experiment writes."""
-DSC_WINDOW = 20
-"""Evaluations in Figure 5's moving average (the authors' ``plot.py``: 20 points, one every 10 episodes)."""
-
-
-def figure_dsc(runs: Sequence[RunData], out: str | os.PathLike[str], window: int = DSC_WINDOW) -> Path:
-    """Figure 5 (left): evaluation success of robust DSC against training episodes (top; the rows of
-    ``metrics.csv`` that hold an evaluation, each run's series a trailing mean over ``window`` evaluations) and
-    the number of options in the chain (bottom, unsmoothed), one panel column per env, one line per initiation
-    learner, mean ± standard error over seeds."""
-    if window < 1:
-        raise InputError(f"window must be at least 1 evaluation, got {window}")
-    envs = sorted({r.config.get("env") for r in runs}, key=str)
-    panels: list[tuple[str, int, str, tuple[float, float] | None]] = [
-        ("eval_success", window, f"evaluation success (mean of last {window})", (-0.02, 1.02)),
-        ("options", 1, "options in the chain", None),
-    ]
-    fig = Figure(figsize=(5.2 * len(envs), 3.4 * len(panels)))
-    axes = fig.subplots(len(panels), len(envs), squeeze=False)
-    for c, env in enumerate(envs):
-        group = [r for r in runs if r.config.get("env") == env]
-        for p, (column, smooth, ylabel, ylim) in enumerate(panels):
-            ax = axes[p][c]
-            for values, lines in group_runs(group, ["initiation"]).items():
-                _draw(ax, mean_curve(lines, "metrics", column, window=smooth), _label(values))
-            ax.set_title(str(env), fontsize="medium")
-            ax.set_xlabel("episode")
-            ax.set_ylabel(ylabel)
-            if ylim is not None:
-                ax.set_ylim(*ylim)
-            else:  # a count of options
-                ax.yaxis.set_major_locator(MaxNLocator(integer=True))
-            ax.grid(alpha=0.3)
-            ax.legend(fontsize="small", title="initiation", title_fontsize="small")
-    fig.suptitle("Robust deep skill chaining")
-    return _save(fig, Path(out))
-
-
-def write_figures(
-    runs: Sequence[RunData],
-    out_dir: str | os.PathLike[str],
-    window: int = 50,
-    dsc_window: int = DSC_WINDOW,
-) -> list[Path]:
-    """The figures the runs can give: for manipulation runs Figures 3, 8 and 10 (``fig3_success.png``,
-    ``fig8_initiation.png``, ``fig10_optimism.png``); for ``hrl`` accuracy runs Figures 2 and 9
-    (``fig2_accuracy.png``, ``fig9_optimism.png``, smoothed over ``window`` episodes at most a tenth of the run);
-    for ``hrl`` DSC runs Figure 5 (``fig5_dsc.png``, smoothed over ``dsc_window`` evaluations, at most a tenth
-    of the shortest run's; runs without an evaluation yet are left out)."""
-    if dsc_window < 1:
-        raise InputError(f"dsc_window must be at least 1 evaluation, got {dsc_window}")
-    d = Path(out_dir)
-    written = []
-    hrl = [r for r in runs if r.config.get("runner") == HRL_RUNNER]
-    dsc = [r for r in runs if r.config.get("runner") == DSC_RUNNER]
-    manipulation = [r for r in runs if r.config.get("runner") not in (HRL_RUNNER, DSC_RUNNER)]
-    if manipulation:
-        written.append(figure_success(manipulation, d / "fig3_success.png", window))
-        if all("accuracy" in r.evals for r in manipulation):
-            written.append(figure_initiation(manipulation, d / "fig8_initiation.png"))
-        written.append(figure_optimism(manipulation, d / "fig10_optimism.png", window))
-    if hrl:
-        shortest = min(len(r.metrics.get("episode", ())) for r in hrl)
-        smooth = max(1, min(window, shortest // 10))
-        written.append(figure_accuracy(hrl, d / "fig2_accuracy.png", smooth))
-        written.append(figure_accuracy_optimism(hrl, d / "fig9_optimism.png", smooth))
-    evaluated = {id(r): int(np.sum(~np.isnan(r.metrics.get("eval_success", np.zeros(0))))) for r in dsc}
-    dsc = [r for r in dsc if evaluated[id(r)]]
-    if dsc:
-        smooth = max(1, min(dsc_window, min(evaluated[id(r)] for r in dsc) // 10))
-        written.append(figure_dsc(dsc, d / "fig5_dsc.png", smooth))
+def write_manipulation_figures(runs: Sequence[RunData], out_dir: Path, window: int) -> list[Path]:
+    """Figures 3, 8 and 10 of manipulation runs into ``out_dir`` (``fig3_success.png``, ``fig8_initiation.png``
+    when every run has evaluations of its initiation set, ``fig10_optimism.png``), success rates smoothed over
+    ``window`` episodes."""
+    written = [figure_success(runs, out_dir / "fig3_success.png", window)]
+    if all("accuracy" in r.evals for r in runs):
+        written.append(figure_initiation(runs, out_dir / "fig8_initiation.png"))
+    written.append(figure_optimism(runs, out_dir / "fig10_optimism.png", window))
     return written
 
 
 __all__ = [
-    "DSC_RUNNER",
-    "DSC_WINDOW",
-    "HRL_RUNNER",
     "Curve",
     "RunData",
-    "figure_accuracy",
-    "figure_accuracy_optimism",
-    "figure_dsc",
+    "Table",
+    "draw_curve",
     "figure_grid",
     "figure_initiation",
     "figure_optimism",
@@ -329,5 +230,6 @@ __all__ = [
     "group_runs",
     "load_runs",
     "mean_curve",
-    "write_figures",
+    "save_figure",
+    "write_manipulation_figures",
 ]

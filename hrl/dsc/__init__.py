@@ -2,9 +2,11 @@
 with a learned initiation set (binary classifier, IVF or weighted classifier), on the Ant Medium Maze."""
 
 from hrl.dsc.chain import SkillChain, near, with_goal
+from hrl.dsc.chain_figure import chain_figure_size_in, draw_chain, figure_chain
 from hrl.dsc.config import DSC_ENVS, INITIATIONS, DSCConfig, DSCEnvName, GoalSampling, InitiationName
 from hrl.dsc.episode import EpisodeResult, Execution, execute, run_episode
 from hrl.dsc.option import GLOBAL, Option
+from hrl.dsc.palette import option_name, option_rgb
 from hrl.dsc.regions import free_grid_xy, grid_states, initiation_sizes, region_probabilities
 from hrl.dsc.runner import (
     RUNNER,
@@ -17,16 +19,9 @@ from hrl.dsc.runner import (
     run_dsc_job,
     snapshot_file,
 )
-from hrl.dsc.view import (
-    DSCRun,
-    chain_figure_size_in,
-    figure_chain,
-    open_dsc_run,
-    option_name,
-    option_rgb,
-    record_dsc,
-    strided_episodes,
-)
+from hrl.dsc.snapshot import Snapshot
+from hrl.dsc.view import record_dsc, strided_episodes
+from hrl.dsc.viewed_run import DSCRun, open_dsc_run
 
 __all__ = [
     "DSC_ENVS",
@@ -44,7 +39,9 @@ __all__ = [
     "InitiationName",
     "Option",
     "SkillChain",
+    "Snapshot",
     "chain_figure_size_in",
+    "draw_chain",
     "execute",
     "figure_chain",
     "free_grid_xy",
