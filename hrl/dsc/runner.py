@@ -23,7 +23,6 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from grasp_affordance.atomic import atomic_path
 from grasp_affordance.learning.networks import set_torch_threads
 from grasp_affordance.runs.checkpoint import (
     capture_rng,
@@ -39,6 +38,7 @@ from hrl.dsc.chain import SkillChain
 from hrl.dsc.config import DSCConfig
 from hrl.dsc.episode import EpisodeResult, run_episode
 from hrl.dsc.regions import free_grid_xy, grid_states, initiation_sizes, region_probabilities
+from hrl.dsc.snapshot import Snapshot
 from hrl.run_dir import episode_file, episode_files, held_run, load_run_config, max_rss_gib
 
 RUNNER = "hrl-dsc"
@@ -190,13 +190,6 @@ def _upside_down_fraction(result: EpisodeResult) -> float:
     return float(np.mean(upside_down(np.concatenate([e.states[1:] for e in result.executions]))))
 
 
-def _write_snapshot(run: RunDir, n: int, snapshot: dict[str, NDArray[Any]]) -> None:
-    target = snapshot_file(run, n)
-    target.parent.mkdir(exist_ok=True)
-    with atomic_path(target) as tmp, open(tmp, "wb") as f:
-        np.savez_compressed(f, allow_pickle=False, **snapshot)
-
-
 def _summary(run: RunDir, cfg: DSCConfig) -> dict[str, Any]:
     cols = run.metrics.read_columns()
     evals = cols.get("eval_success", np.zeros(0))
@@ -241,7 +234,7 @@ def run_dsc(
             def episode(n: int) -> dict[str, str]:
                 row, result, snapshot = experiment.episode(n)
                 run.metrics.append([row])
-                _write_snapshot(run, n, snapshot)
+                Snapshot.from_arrays(n, snapshot).save(snapshot_file(run, n))
                 if log is not None:
                     log(n, row, result)
                 return {"options": f"{row['options']:.0f}", "success": f"{row['success']:.0f}"}
