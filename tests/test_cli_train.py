@@ -77,6 +77,24 @@ def test_no_training_settings_means_the_default_run(
     assert RunDir.open(tmp_path / "d").read_summary()["episodes"] == 2
 
 
+def test_train_reads_its_candidate_file_once(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    from grasp_affordance.grasps.candidates import CandidateSet
+
+    candidates = write_tiny_candidates(tmp_path / "door.npz")
+    read: list[str] = []
+    load = CandidateSet.load
+
+    def counted(path: str | Path) -> CandidateSet:
+        read.append(str(path))
+        return load(path)
+
+    monkeypatch.setattr(CandidateSet, "load", counted)
+    # The set names its task and the rerun view draws its grasps, beside the runner's own use of it.
+    argv = ["train", "--candidates", str(candidates), "--out", str(tmp_path / "run"), "--updates", "inline"]
+    assert main([*argv, *TINY, "--rerun", str(tmp_path / "view.rrd")]) == 0
+    assert read == [str(candidates.resolve())]
+
+
 def test_eval_and_rank(trained: Trained, capsys: pytest.CaptureFixture[str], tmp_path: Path) -> None:
     _, _, out, _ = trained
     details = tmp_path / "details.csv"

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import itertools
+import typing
 from collections.abc import Iterator
 from pathlib import Path
 from typing import Any
@@ -15,9 +16,12 @@ import pytest
 import grasp_affordance.envs.gym_env as gym_env_module
 from grasp_affordance.envs import (
     ACTION_DIM,
+    BUILTIN_TASKS,
     ENV_IDS,
+    FROM_CANDIDATES_ENV_ID,
     OBS_DIM,
     OBSERVATION_LAYOUT,
+    TASK_ENVS,
     TASK_NAMES,
     ControllerConfig,
     EnvConfig,
@@ -25,6 +29,7 @@ from grasp_affordance.envs import (
     ObservationReader,
     agent_steps,
     arm_qpos_from_obs,
+    builtin_task,
     symlog,
     tip_forces_newton,
 )
@@ -38,6 +43,7 @@ from grasp_affordance.models import (
     scene_metadata,
     set_configuration,
 )
+from grasp_affordance.vocabulary import TaskName
 
 HOME = np.array([0, np.pi / 16, 0, -np.pi / 2 - np.pi / 3, 0, np.pi - 0.2, np.pi / 4])
 NEAR_LIMIT = HOME.copy()
@@ -95,8 +101,20 @@ def zero_action() -> np.ndarray:
 
 
 def test_ids_are_registered() -> None:
-    assert set(ENV_IDS) == {"door", "lever", "slide"}
-    assert all(env_id in gymnasium.registry for env_id in ENV_IDS.values())
+    assert ENV_IDS == {
+        "door": "grasp_affordance/Door-v0",
+        "lever": "grasp_affordance/Lever-v0",
+        "slide": "grasp_affordance/Slide-v0",
+    }
+    assert gymnasium.spec(FROM_CANDIDATES_ENV_ID).kwargs == {"task": "candidates"}
+    for name, task in BUILTIN_TASKS.items():
+        assert gymnasium.spec(task.env_id).kwargs == {"task": name}
+        assert builtin_task(name) is task and task.spec.name == name
+
+
+def test_the_task_table_and_the_vocabulary_name_the_same_tasks() -> None:
+    assert tuple(BUILTIN_TASKS) == TASK_NAMES == typing.get_args(TaskName)
+    assert set(TASK_ENVS) == set(ENV_IDS) == set(TASK_NAMES)
 
 
 @pytest.mark.parametrize("task", TASK_NAMES)

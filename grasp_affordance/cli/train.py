@@ -298,13 +298,12 @@ def _train(
         train,
         with_paper_candidates,
     )
-    from grasp_affordance.runs.task_env import env_config
+    from grasp_affordance.runs.task_env import env_config, read_candidates
 
     if not resume and "candidates" in given and "task" not in given:
         from grasp_affordance.envs import task_of_candidates
-        from grasp_affordance.grasps.candidates import CandidateSet
 
-        given["task"] = task_of_candidates(CandidateSet.load(given["candidates"]).metadata)
+        given["task"] = task_of_candidates(read_candidates(given["candidates"]).metadata)
     config = build_config(given, stored_config(out) if resume and out is not None else None)
     if resume and latest_checkpoint(Path(str(out)) / CHECKPOINT_DIR) is None:
         print(f"note: {out} has no checkpoint yet, so the run starts again from episode 0", file=sys.stderr)

@@ -16,6 +16,7 @@ from grasp_affordance.envs.candidates_task import (
     candidates_task,
     check_builtin_candidates,
     default_success_threshold,
+    fitted_task,
     task_of_candidates,
 )
 from grasp_affordance.envs.controller import (
@@ -29,10 +30,8 @@ from grasp_affordance.envs.controller import (
     TorqueRateLimiter,
     pregrasp_action,
 )
-from grasp_affordance.envs.door import DOOR_TASK, DoorEnv
 from grasp_affordance.envs.frames import CameraConfig, FrameRenderer
 from grasp_affordance.envs.gym_env import EpisodeOverError, ManipulationTaskEnv
-from grasp_affordance.envs.lever import LEVER_TASK, LeverEnv
 from grasp_affordance.envs.observation import (
     OBS_DIM,
     OBSERVATION_LAYOUT,
@@ -48,59 +47,54 @@ from grasp_affordance.envs.observation import (
 )
 from grasp_affordance.envs.osc import NULLSPACE_KP, LeanGripper, LeanOSC
 from grasp_affordance.envs.registration import (
+    BUILTIN_TASKS,
     ENV_IDS,
     FROM_CANDIDATES_ENV_ID,
     TASK_ENVS,
     TASK_NAMES,
-    TASK_SPECS,
+    BuiltinTask,
     TaskEnvFactory,
     agent_steps,
+    builtin_task,
     default_candidates_path,
     register_envs,
-    task_env_class,
 )
-from grasp_affordance.envs.slide import SLIDE_TASK, SlideEnv
 
 register_envs()
 
 __all__ = [
     "ACTION_DIM",
     "BACKENDS",
+    "BUILTIN_TASKS",
     "DEFAULT_LIFT_HEIGHT_M",
     "DELTA_POSE",
-    "DOOR_TASK",
     "ENV_IDS",
     "FORK_TORQUE_RATE_LIMIT",
     "FROM_CANDIDATES_ENV_ID",
     "GRIPPER",
-    "LEVER_TASK",
     "MEASURES",
     "NULLSPACE_KP",
     "OBSERVATION_LAYOUT",
     "OBS_DIM",
     "PROPRIO_DIM",
-    "SLIDE_TASK",
     "STIFFNESS",
     "TASK_ENVS",
     "TASK_NAMES",
-    "TASK_SPECS",
     "TIP_FORCES",
     "TIP_FORCE_MODES",
     "TIP_FORCE_SENSORS",
     "ArticulatedEnv",
+    "BuiltinTask",
     "CameraConfig",
     "ControllerConfig",
-    "DoorEnv",
     "EnvConfig",
     "EpisodeOverError",
     "FrameRenderer",
     "LeanGripper",
     "LeanOSC",
-    "LeverEnv",
     "ManipulationTaskEnv",
     "Measure",
     "ObservationReader",
-    "SlideEnv",
     "StepOutcome",
     "TaskEnvFactory",
     "TaskSpec",
@@ -108,15 +102,16 @@ __all__ = [
     "TorqueRateLimiter",
     "agent_steps",
     "arm_qpos_from_obs",
+    "builtin_task",
     "candidates_task",
     "check_builtin_candidates",
     "default_candidates_path",
     "default_success_threshold",
+    "fitted_task",
     "joint_rest",
     "pregrasp_action",
     "register_envs",
     "symlog",
-    "task_env_class",
     "task_of_candidates",
     "tip_forces_newton",
 ]

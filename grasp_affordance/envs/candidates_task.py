@@ -1,4 +1,5 @@
-"""The task a candidate set's own object makes, and the check that a built-in task's set is of its object.
+"""The task a candidate set's own object makes, the check that a built-in task's set is of its object, and
+:func:`fitted_task`, which picks between them for a task name.
 
 An articulated object (one hinge or slide joint) makes a ``joint`` task: success when the joint passes
 ``success_threshold`` in the joint's units, by default halfway from where it rests (0, clipped into its range)
@@ -13,6 +14,7 @@ from collections.abc import Mapping
 from typing import Any
 
 from grasp_affordance.envs.articulated import TaskSpec, joint_rest
+from grasp_affordance.envs.registration import builtin_task
 from grasp_affordance.errors import InputError
 from grasp_affordance.grasps.candidates import CandidateSet
 from grasp_affordance.models import object_from_metadata, record_kind, same_object
@@ -93,10 +95,33 @@ def check_builtin_candidates(spec: TaskSpec, candidates: CandidateSet, where: st
         )
 
 
+def fitted_task(
+    task: str,
+    candidates: CandidateSet,
+    where: str,
+    success_threshold: float | None = None,
+    lift_height_m: float = DEFAULT_LIFT_HEIGHT_M,
+) -> TaskSpec:
+    """The spec ``task`` runs on ``candidates``: a built-in task's own once the set is checked to be of its
+    object (``where`` names the set in the error), or task ``candidates``'s made from the set's object with
+    ``success_threshold`` and ``lift_height_m``; ``InputError`` when they do not fit."""
+    if task == CANDIDATES_TASK:
+        return candidates_task(candidates.metadata, success_threshold, lift_height_m)
+    spec = builtin_task(task).spec
+    if success_threshold is not None or lift_height_m != DEFAULT_LIFT_HEIGHT_M:
+        raise InputError(
+            f"task {task!r} has its own success test; success_threshold and lift_height_m belong to task "
+            f"{CANDIDATES_TASK!r}"
+        )
+    check_builtin_candidates(spec, candidates, where)
+    return spec
+
+
 __all__ = [
     "DEFAULT_LIFT_HEIGHT_M",
     "candidates_task",
     "check_builtin_candidates",
     "default_success_threshold",
+    "fitted_task",
     "task_of_candidates",
 ]

@@ -23,15 +23,11 @@ from gymnasium import spaces
 from numpy.typing import NDArray
 
 from grasp_affordance.envs.articulated import ArticulatedEnv, EnvConfig, StepOutcome
-from grasp_affordance.envs.candidates_task import (
-    DEFAULT_LIFT_HEIGHT_M,
-    candidates_task,
-    check_builtin_candidates,
-)
+from grasp_affordance.envs.candidates_task import DEFAULT_LIFT_HEIGHT_M, fitted_task
 from grasp_affordance.envs.controller import ACTION_DIM
 from grasp_affordance.envs.frames import CameraConfig, FrameRenderer
 from grasp_affordance.envs.observation import OBS_DIM
-from grasp_affordance.envs.registration import TASK_SPECS, default_candidates_path, task_env_class
+from grasp_affordance.envs.registration import default_candidates_path
 from grasp_affordance.errors import InputError
 from grasp_affordance.grasps.candidates import CandidateSet
 from grasp_affordance.vocabulary import CANDIDATES_TASK, RewardName
@@ -70,29 +66,18 @@ class ManipulationTaskEnv(gymnasium.Env[NDArray[np.float32], NDArray[np.float32]
         """Image size and viewing direction of ``render()``."""
         self._frames: FrameRenderer | None = None
         env_config = config or EnvConfig(reward=reward)
-        if task == CANDIDATES_TASK:
-            if candidates is None:
-                raise InputError(
-                    f"task {CANDIDATES_TASK!r} is made from a candidate set: pass candidates=PATH.npz or a CandidateSet"
-                )
-            self.candidates = _load_candidates(task, candidates)
-            spec = candidates_task(self.candidates.metadata, success_threshold, lift_height_m)
-            self.robosuite_env: ArticulatedEnv = ArticulatedEnv(spec, env_config)
-        else:
-            env_class = task_env_class(task)
-            if success_threshold is not None or lift_height_m != DEFAULT_LIFT_HEIGHT_M:
-                raise InputError(
-                    f"task {task!r} has its own success test; success_threshold and lift_height_m belong to task "
-                    f"{CANDIDATES_TASK!r}"
-                )
-            self.candidates = _load_candidates(task, candidates)
-            where = (
-                "the given candidate set"
-                if isinstance(candidates, CandidateSet)
-                else f"candidate set {str(candidates or default_candidates_path(task))!r}"
+        if task == CANDIDATES_TASK and candidates is None:
+            raise InputError(
+                f"task {CANDIDATES_TASK!r} is made from a candidate set: pass candidates=PATH.npz or a CandidateSet"
             )
-            check_builtin_candidates(TASK_SPECS[task], self.candidates, where)
-            self.robosuite_env = env_class(env_config)
+        self.candidates = _load_candidates(task, candidates)
+        where = (
+            "the given candidate set"
+            if isinstance(candidates, CandidateSet)
+            else f"candidate set {str(candidates or default_candidates_path(task))!r}"
+        )
+        spec = fitted_task(task, self.candidates, where, success_threshold, lift_height_m)
+        self.robosuite_env = ArticulatedEnv(spec, env_config)
         self.task = task
         self.observation_space = spaces.Box(-np.inf, np.inf, shape=(OBS_DIM,), dtype=np.float32)
         self.action_space = spaces.Box(-1.0, 1.0, shape=(ACTION_DIM,), dtype=np.float32)

@@ -1,32 +1,68 @@
-"""The tasks by name and their gymnasium ids (registered when ``grasp_affordance.envs`` is imported)."""
+"""The built-in tasks in one table, and their gymnasium ids (registered when ``grasp_affordance.envs`` is
+imported). Their names, specs, robosuite envs and ids all come from :data:`BUILTIN_TASKS`."""
 
 from __future__ import annotations
 
 import importlib.resources
 from collections.abc import Callable
+from dataclasses import dataclass
 from pathlib import Path
 
 import gymnasium
 
 import grasp_affordance
 from grasp_affordance.envs.articulated import ArticulatedEnv, EnvConfig, TaskSpec
-from grasp_affordance.envs.door import DOOR_TASK, DoorEnv
-from grasp_affordance.envs.lever import LEVER_TASK, LeverEnv
-from grasp_affordance.envs.slide import SLIDE_TASK, SlideEnv
 from grasp_affordance.errors import InputError
+from grasp_affordance.models import DoorObject, LeverObject, SlideObject
 from grasp_affordance.vocabulary import CANDIDATES_TASK, TASK_NAMES
+
+
+@dataclass(frozen=True)
+class BuiltinTask:
+    """One of the paper's tasks: its object and success test, and the gymnasium id it is made by."""
+
+    spec: TaskSpec
+    """Object, success threshold and dense-reward goal (task spec §3)."""
+    env_id: str
+    """gymnasium id, e.g. ``"grasp_affordance/Door-v0"``."""
+
+    @property
+    def name(self) -> str:
+        """The task's name in the vocabulary (``TaskName``)."""
+        return self.spec.name
+
+    def robosuite_env(self, config: EnvConfig | None = None) -> ArticulatedEnv:
+        """The task's robosuite env with episode settings ``config`` (None: the paper's)."""
+        return ArticulatedEnv(self.spec, config)
+
+
+BUILTIN_TASKS: dict[str, BuiltinTask] = {
+    task.name: task
+    # Thresholds and goals in the joint's units (task spec §3): [rad] for the door's and the lever's hinges, [m]
+    # for the slider; the door's dense goal is its hinge limit.
+    for task in (
+        BuiltinTask(
+            TaskSpec("door", DoorObject, success_threshold=0.3, dense_goal=0.4), "grasp_affordance/Door-v0"
+        ),
+        BuiltinTask(
+            TaskSpec("lever", LeverObject, success_threshold=0.5, dense_goal=0.6), "grasp_affordance/Lever-v0"
+        ),
+        BuiltinTask(
+            TaskSpec("slide", SlideObject, success_threshold=0.2, dense_goal=0.3), "grasp_affordance/Slide-v0"
+        ),
+    )
+}
+"""The paper's tasks by name, in the vocabulary's order."""
+# The vocabulary keeps the names on their own so that the command line's choices cost no simulator import.
+if tuple(BUILTIN_TASKS) != TASK_NAMES:
+    raise RuntimeError(f"the task table's {tuple(BUILTIN_TASKS)} and the vocabulary's {TASK_NAMES} differ")
 
 TaskEnvFactory = Callable[[EnvConfig | None], ArticulatedEnv]
 """Builds a task's robosuite env from its episode settings (None: the paper's)."""
-
-TASK_ENVS: dict[str, TaskEnvFactory] = {"door": DoorEnv, "lever": LeverEnv, "slide": SlideEnv}
-"""robosuite env class of each task."""
-TASK_SPECS: dict[str, TaskSpec] = {"door": DOOR_TASK, "lever": LEVER_TASK, "slide": SLIDE_TASK}
-"""Object, success test and dense goal of each built-in task."""
-if tuple(TASK_ENVS) != TASK_NAMES:
-    raise RuntimeError(f"the task envs {tuple(TASK_ENVS)} and the vocabulary's {TASK_NAMES} differ")
-ENV_IDS = {task: f"grasp_affordance/{task.capitalize()}-v0" for task in TASK_NAMES}
-"""gymnasium id of each task, e.g. ``"grasp_affordance/Door-v0"``."""
+TASK_ENVS: dict[str, TaskEnvFactory] = {name: task.robosuite_env for name, task in BUILTIN_TASKS.items()}
+"""robosuite env of each task (a view of :data:`BUILTIN_TASKS`)."""
+ENV_IDS: dict[str, str] = {name: task.env_id for name, task in BUILTIN_TASKS.items()}
+"""gymnasium id of each task (a view of :data:`BUILTIN_TASKS`)."""
 FROM_CANDIDATES_ENV_ID = "grasp_affordance/FromCandidates-v0"
 """gymnasium id of the task any candidate set makes of its own object (``candidates=`` is required)."""
 
@@ -36,10 +72,10 @@ SHIPPED_PACKAGE_DIR = "shipped_candidates"
 _ENTRY_POINT = "grasp_affordance.envs.gym_env:ManipulationTaskEnv"
 
 
-def task_env_class(task: str) -> TaskEnvFactory:
-    """robosuite env class of ``task``; ``InputError`` listing the known tasks otherwise."""
+def builtin_task(task: str) -> BuiltinTask:
+    """The built-in task named ``task``; ``InputError`` listing the known tasks otherwise."""
     try:
-        return TASK_ENVS[task]
+        return BUILTIN_TASKS[task]
     except KeyError:
         raise InputError(f"unknown task {task!r}; known tasks are {', '.join(TASK_NAMES)}") from None
 
@@ -48,7 +84,7 @@ def default_candidates_path(task: str) -> Path:
     """Where the shipped candidate set of ``task`` lives: in the installed package
     (``grasp_affordance/shipped_candidates/<task>.npz``, which a wheel carries), else at the repository root
     (``candidates/<task>.npz``, a source checkout or an editable install)."""
-    task_env_class(task)
+    builtin_task(task)
     packaged = importlib.resources.files(grasp_affordance) / SHIPPED_PACKAGE_DIR / f"{task}.npz"
     if packaged.is_file():
         return Path(str(packaged))
@@ -61,8 +97,8 @@ def agent_steps(config: EnvConfig) -> int:
 
 
 def register_envs() -> None:
-    """Register the gymnasium ids of the three tasks and ``FROM_CANDIDATES_ENV_ID`` (idempotent), each with the
-    paper's horizon in ``max_episode_steps``."""
+    """Register the gymnasium ids of the built-in tasks and ``FROM_CANDIDATES_ENV_ID`` (idempotent), each with
+    the paper's horizon in ``max_episode_steps``."""
     for task, env_id in (*ENV_IDS.items(), (CANDIDATES_TASK, FROM_CANDIDATES_ENV_ID)):
         if env_id not in gymnasium.registry:
             # The env truncates at its own horizon; the spec says the same for the tools that read it (SB3,
@@ -79,15 +115,16 @@ def register_envs() -> None:
 
 
 __all__ = [
+    "BUILTIN_TASKS",
     "ENV_IDS",
     "FROM_CANDIDATES_ENV_ID",
     "SHIPPED_PACKAGE_DIR",
     "TASK_ENVS",
     "TASK_NAMES",
-    "TASK_SPECS",
+    "BuiltinTask",
     "TaskEnvFactory",
     "agent_steps",
+    "builtin_task",
     "default_candidates_path",
     "register_envs",
-    "task_env_class",
 ]

@@ -4,6 +4,8 @@ gymnasium env."""
 from __future__ import annotations
 
 import dataclasses
+import functools
+import os
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -19,13 +21,37 @@ if TYPE_CHECKING:
 
 
 def load_candidates(config: TrainConfig) -> CandidateSet:
-    """The start states of ``config``: its candidate file, or the task's shipped one."""
+    """The start states of ``config``: its candidate file, or the task's shipped one (:func:`read_candidates`)."""
     # Imported here, not at the top: robosuite and the grasp pipeline are slow to load, and the hrl runners
     # import this package without ever building a manipulation env.
     from grasp_affordance.envs import default_candidates_path
+
+    return read_candidates(config.candidates or default_candidates_path(config.task))
+
+
+def read_candidates(path: str | Path) -> CandidateSet:
+    """The candidate set in ``path``, read once while the file stays as it is.
+
+    One command reads a run's set in several places (the command line for the task a set trains and for the
+    rerun view, the runner when the run starts); they all get the one ``CandidateSet`` of the first read, so
+    they agree on what they trained. A file written again since (a new inode, size or modification time) is
+    read again.
+    """
     from grasp_affordance.grasps.candidates import CandidateSet
 
-    path = Path(config.candidates) if config.candidates else default_candidates_path(config.task)
+    try:
+        stat = os.stat(path)
+    except OSError:
+        return CandidateSet.load(path)  # its InputError says what is wrong with the path
+    return _read_file(Path(path).resolve(), (stat.st_dev, stat.st_ino, stat.st_size, stat.st_mtime_ns))
+
+
+@functools.lru_cache(maxsize=1)
+def _read_file(path: Path, version: tuple[int, int, int, int]) -> CandidateSet:
+    """``version`` (device, inode, size, modification time) goes unused but keys the cache, so that a file
+    written again misses it."""
+    from grasp_affordance.grasps.candidates import CandidateSet
+
     return CandidateSet.load(path)
 
 
@@ -49,17 +75,15 @@ def make_env(config: TrainConfig, candidates: CandidateSet | None = None) -> gym
     env_settings = env_config(config)
     # gymnasium's TimeLimit at the run's horizon
     steps = envs.agent_steps(env_settings)
-    if config.task == CANDIDATES_TASK:
-        return gym.make(
-            envs.FROM_CANDIDATES_ENV_ID,
-            max_episode_steps=steps,
-            candidates=candidates,
-            config=env_settings,
-            success_threshold=config.success_threshold,
-            lift_height_m=config.lift_height_m,
-        )
+    env_id = envs.FROM_CANDIDATES_ENV_ID if config.task == CANDIDATES_TASK else envs.ENV_IDS[config.task]
+    # A built-in task's config leaves the success settings at their defaults (TrainConfig checks it).
     return gym.make(
-        envs.ENV_IDS[config.task], max_episode_steps=steps, candidates=candidates, config=env_settings
+        env_id,
+        max_episode_steps=steps,
+        candidates=candidates,
+        config=env_settings,
+        success_threshold=config.success_threshold,
+        lift_height_m=config.lift_height_m,
     )
 
 
@@ -70,16 +94,12 @@ def resolve_task(config: TrainConfig, candidates: CandidateSet) -> TrainConfig:
 
     A run calls it before its directory is made, so a mismatch leaves nothing behind.
     """
-    from grasp_affordance.envs import TASK_SPECS, candidates_task, check_builtin_candidates
+    from grasp_affordance.envs import fitted_task
 
     where = f"candidate set {config.candidates!r}" if config.candidates else f"the shipped {config.task} set"
-    if config.task != CANDIDATES_TASK:
-        spec = TASK_SPECS[config.task]
-        check_builtin_candidates(spec, candidates, where)
-    else:
-        spec = candidates_task(candidates.metadata, config.success_threshold, config.lift_height_m)
-        if spec.measure == "joint" and config.success_threshold is None:
-            config = dataclasses.replace(config, success_threshold=spec.success_threshold)
+    spec = fitted_task(config.task, candidates, where, config.success_threshold, config.lift_height_m)
+    if config.task == CANDIDATES_TASK and spec.measure == "joint" and config.success_threshold is None:
+        config = dataclasses.replace(config, success_threshold=spec.success_threshold)
     clip = config.reward == "progress" if config.clip_targets is None else config.clip_targets
     config = dataclasses.replace(config, clip_targets=clip)
     if clip and config.td3.target_range is None:
@@ -111,4 +131,4 @@ def return_range(spec: TaskSpec, reward: RewardName) -> tuple[float, float]:
     return 0.0, abs(spec.success_threshold - rest) + 1.0
 
 
-__all__ = ["env_config", "load_candidates", "make_env", "resolve_task", "return_range"]
+__all__ = ["env_config", "load_candidates", "make_env", "read_candidates", "resolve_task", "return_range"]
