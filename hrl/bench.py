@@ -400,11 +400,15 @@ def _antmaze_rows(seconds: float) -> Iterator[str]:
             task.step(a)
         return len(actions)
 
+    # The same torques the task applies: its actions scaled onto the motors' control range (D4RL's ±30 N·m).
+    low, high = task.model.actuator_ctrlrange.T
+    torques = (high + low) / 2 + (high - low) / 2 * actions
+
     def physics_steps() -> int:
         task.reset(rng)
         model, data = task.model, task.data
-        for a in actions:
-            data.ctrl[:] = a
+        for ctrl in torques:
+            data.ctrl[:] = ctrl
             mujoco.mj_step(model, data, nstep=frame_skip)
         return len(actions)
 
