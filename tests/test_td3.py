@@ -1,10 +1,12 @@
-"""TD3 and its networks: stacked-critic maths, encoders, learning a 1-D reach task, exact resume, benchmark smoke."""
+"""TD3 and its networks: stacked-critic maths, encoders, learning a 1-D reach task, the hand-written passes against
+the plain update, exact resume (across implementations and from older checkpoints), benchmark smoke."""
 
 from __future__ import annotations
 
 import copy
 import dataclasses
 from collections.abc import Iterator
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -26,6 +28,9 @@ from grasp_affordance.learning import (
     seeded_torch,
     set_torch_threads,
 )
+from grasp_affordance.learning.adam import load_adam_state
+
+DATA = Path(__file__).parent / "data"
 
 
 @pytest.fixture(autouse=True, scope="module")
@@ -181,8 +186,9 @@ def _filled_replay(rng: np.random.Generator) -> ReplayBuffer:
     return replay
 
 
-def test_resume_continues_with_identical_numbers() -> None:
-    cfg = TD3Config(hidden=(32, 32), batch_size=16)
+@pytest.mark.parametrize("implementation", ["passes", "autograd"])
+def test_resume_continues_with_identical_numbers(implementation: str) -> None:
+    cfg = TD3Config(hidden=(32, 32), batch_size=16, implementation=implementation)  # type: ignore[arg-type]
     rng = np.random.default_rng(0)
     replay = _filled_replay(rng)
     agent = TD3(4, 2, cfg, seed=3)
@@ -219,78 +225,147 @@ def test_policy_delay_and_targets() -> None:
     )
 
 
-def _reference_step(
-    ref: TD3, batch: Batch, noise_gen: torch.Generator, optimizers: list[torch.optim.Adam]
-) -> dict[str, float]:
-    """TD3 as usually written (autograd, Fujimoto et al.), to check the hand-written passes against."""
-    cfg = ref.cfg
-    with torch.no_grad():
-        noise = (torch.randn(batch.actions.shape, generator=noise_gen) * cfg.policy_noise).clamp(
-            -cfg.noise_clip, cfg.noise_clip
-        )
-        next_actions = (ref.actor_target(batch.next_observations) + noise).clamp(-1.0, 1.0)
-        next_q = ref.critic_target(batch.next_observations, next_actions).amin(dim=0)[:, 0]
-        y = batch.rewards + cfg.gamma * (1.0 - batch.terminals) * next_q
-    critic_opt, actor_opt = optimizers
-    q = ref.critic(batch.observations, batch.actions)[:, :, 0]
-    critic_loss = (q - y).square().mean(dim=1).sum()
-    critic_opt.zero_grad()
-    critic_loss.backward(inputs=list(ref.critic.parameters()))
-    critic_opt.step()
-    actions = ref.actor(batch.observations)
-    actor_loss = -ref.critic(batch.observations, actions)[0].mean()
-    actor_opt.zero_grad()
-    actor_loss.backward(inputs=list(ref.actor.parameters()))
-    actor_opt.step()
-    with torch.no_grad():
-        for target, online in ((ref.actor_target, ref.actor), (ref.critic_target, ref.critic)):
-            for t, o in zip(target.parameters(), online.parameters(), strict=True):
-                t.lerp_(o, cfg.tau)
-    return {"critic_loss": float(critic_loss.detach()), "actor_loss": float(actor_loss.detach())}
+def _grads(agent: TD3, name: str) -> list[torch.Tensor | None]:
+    return [p.grad for p in getattr(agent, name).parameters()]
 
 
-def test_update_matches_an_autograd_reference() -> None:
-    cfg = TD3Config(hidden=(16, 16), batch_size=16, policy_delay=1)
-    agent, ref = TD3(4, 2, cfg, seed=0), TD3(4, 2, cfg, seed=0)
-    noise_gen = torch.Generator()
-    noise_gen.set_state(agent.state_dict()["noise_generator"])
-    optimizers = [
-        make_adam(list(ref.critic.parameters()), cfg.critic_lr),
-        make_adam(list(ref.actor.parameters()), cfg.actor_lr),
-    ]
-    rng = np.random.default_rng(4)
-    replay = _filled_replay(rng)
-    for _ in range(5):
-        batch = replay.sample(16, rng)
-        got, expected = agent.update(batch), _reference_step(ref, batch, noise_gen, optimizers)
-        assert got == pytest.approx(expected, rel=1e-5)
-        # Same gradients, not only the same Adam steps (whose size hardly depends on the gradient's).
-        for name in ("actor", "critic"):
-            for p, q in zip(getattr(agent, name).parameters(), getattr(ref, name).parameters(), strict=True):
-                torch.testing.assert_close(p.grad, q.grad, rtol=1e-4, atol=1e-6)
-    for name in ("actor", "critic", "actor_target", "critic_target"):
-        for p, q in zip(getattr(agent, name).parameters(), getattr(ref, name).parameters(), strict=True):
-            torch.testing.assert_close(p, q, rtol=1e-4, atol=1e-6)
-
-
-@pytest.mark.parametrize("layer_norm", [False, True])
-def test_the_autograd_implementation_is_the_same_update(layer_norm: bool) -> None:
-    cfg = TD3Config(hidden=(16, 16), batch_size=16, policy_delay=2, critic_layer_norm=layer_norm)
-    fast = TD3(4, 2, cfg, seed=0)
+@pytest.mark.parametrize(("layer_norm", "target_range"), [(False, None), (True, None), (False, (-1.0, 1.0))])
+def test_the_passes_compute_the_plain_update(
+    layer_norm: bool, target_range: tuple[float, float] | None
+) -> None:
+    cfg = TD3Config(
+        hidden=(16, 16),
+        batch_size=16,
+        policy_delay=2,
+        critic_layer_norm=layer_norm,
+        target_range=target_range,
+    )
     plain = TD3(4, 2, dataclasses.replace(cfg, implementation="autograd"), seed=0)
+    fast = TD3(4, 2, dataclasses.replace(cfg, implementation="passes"), seed=0)
     rng = np.random.default_rng(5)
     replay = _filled_replay(rng)
-    for _ in range(6):
+    for step in range(1, 7):
         batch = replay.sample(16, rng)
-        assert plain.update(batch) == pytest.approx(fast.update(batch), rel=1e-5)
+        expected = plain.update(batch)
+        assert fast.update(batch) == pytest.approx(expected, rel=1e-5)
+        assert ("actor_loss" in expected) == (step % 2 == 0)
+        # Same gradients, not only the same Adam steps (whose size hardly depends on the gradient's).
+        for name in ("critic", "actor") if step % 2 == 0 else ("critic",):
+            for got, want in zip(_grads(fast, name), _grads(plain, name), strict=True):
+                torch.testing.assert_close(got, want, rtol=1e-4, atol=1e-6)
     for name in ("actor", "critic", "actor_target", "critic_target"):
         for p, q in zip(getattr(fast, name).parameters(), getattr(plain, name).parameters(), strict=True):
             torch.testing.assert_close(p, q, rtol=1e-4, atol=1e-6)
-    # Its gradients land in the flat gradient the fused Adam step reads.
-    assert plain.actor_parameters.grad is not None and plain.actor_parameters.grad.abs().sum() > 0
     norms = list(fast.critic.heads.norm_gains)
     assert len(norms) == (2 if layer_norm else 0)
     assert all(not torch.equal(g, torch.ones_like(g)) for g in norms), "the gains were trained"
+    obs = rng.normal(size=(3, 4)).astype(np.float32)
+    np.testing.assert_allclose(fast.act(obs, False, rng), plain.act(obs, False, rng), rtol=1e-5, atol=1e-6)
+
+
+def test_the_plain_update_steps_torch_adam_on_ordinary_parameters() -> None:
+    agent = TD3(4, 2, TD3Config(hidden=(16,), batch_size=8, implementation="autograd"), seed=0)
+    assert isinstance(agent.critic_optimizer, torch.optim.Adam)
+    assert agent.critic_optimizer.param_groups[0]["params"] == list(agent.critic.parameters())
+    assert agent.actor_optimizer.param_groups[0]["params"] == list(agent.actor.parameters())
+    before = agent.actor_parameters.clone()
+    rng = np.random.default_rng(0)
+    replay = _filled_replay(rng)
+    agent.update(replay.sample(8, rng))
+    agent.update(replay.sample(8, rng))
+    # Adam's in-place steps land in the flat tensor a worker publishes.
+    assert not torch.equal(agent.actor_parameters, before)
+    flat = torch.cat([p.detach().reshape(-1) for p in agent.actor.parameters()])
+    assert torch.equal(agent.actor_parameters.detach(), flat)
+
+
+@pytest.mark.parametrize("implementation", ["passes", "autograd"])
+def test_writing_the_actor_parameters_changes_the_policy(implementation: str) -> None:
+    agent = TD3(3, 2, TD3Config(hidden=(16,), implementation=implementation), seed=0)  # type: ignore[arg-type]
+    other = TD3(3, 2, TD3Config(hidden=(16,), implementation=implementation), seed=1)  # type: ignore[arg-type]
+    obs = np.array([0.1, -0.2, 0.3], dtype=np.float32)
+    rng = np.random.default_rng(0)
+    assert not np.array_equal(agent.act(obs, False, rng), other.act(obs, False, rng))
+    agent.actor_parameters.data.copy_(other.actor_parameters.detach())
+    np.testing.assert_array_equal(agent.act(obs, False, rng), other.act(obs, False, rng))
+
+
+def _continue(agent: TD3, batches: list[Batch]) -> list[dict[str, float]]:
+    return [agent.update(b) for b in batches]
+
+
+def _assert_close_losses(got: list[dict[str, float]], expected: list[dict[str, float]]) -> None:
+    assert len(got) == len(expected)
+    for g, e in zip(got, expected, strict=True):
+        assert g == pytest.approx(e, rel=1e-5)
+
+
+@pytest.mark.parametrize("saved_by", ["passes", "autograd"])
+@pytest.mark.parametrize("loaded_by", ["passes", "autograd"])
+def test_either_implementation_resumes_the_others_checkpoint(saved_by: str, loaded_by: str) -> None:
+    cfg = TD3Config(hidden=(16, 16), batch_size=16, policy_delay=2, critic_layer_norm=True)
+    rng = np.random.default_rng(6)
+    replay = _filled_replay(rng)
+    writer = TD3(4, 2, dataclasses.replace(cfg, implementation=saved_by), seed=0)  # type: ignore[arg-type]
+    _continue(writer, [replay.sample(16, rng) for _ in range(5)])
+    state = copy.deepcopy(writer.state_dict())
+    batches = [replay.sample(16, rng) for _ in range(4)]
+    expected = _continue(writer, batches)
+    reader = TD3(4, 2, dataclasses.replace(cfg, implementation=loaded_by), seed=9)  # type: ignore[arg-type]
+    reader.load_state_dict(state)
+    got = _continue(reader, batches)
+    if saved_by == loaded_by:
+        assert got == expected
+    else:
+        _assert_close_losses(got, expected)
+    for name in ("actor", "critic", "actor_target", "critic_target"):
+        for p, q in zip(getattr(reader, name).parameters(), getattr(writer, name).parameters(), strict=True):
+            torch.testing.assert_close(p, q, rtol=1e-4, atol=1e-6)
+    # The optimisers' states went over into the reader's own layout and settings.
+    for optimizer in (reader.actor_optimizer, reader.critic_optimizer):
+        group = optimizer.param_groups[0]
+        assert set(optimizer.state) == set(group["params"])
+        assert bool(group["fused"]) == (loaded_by == "passes")
+
+
+@pytest.mark.parametrize("implementation", ["passes", "autograd"])
+def test_a_checkpoint_written_before_the_plain_update_resumes(implementation: str) -> None:
+    # Written by the TD3 of commit bde59c8 (hand-written passes, one flat Adam state per network): its state
+    # after 5 updates, the next 4 batches, and its losses and state after them.
+    saved = torch.load(DATA / "td3_state_bde59c8.pt", weights_only=True)
+    config = saved["config"]
+    cfg = TD3Config(
+        hidden=tuple(config["hidden"]),
+        batch_size=config["batch_size"],
+        policy_delay=config["policy_delay"],
+        critic_layer_norm=config["critic_layer_norm"],
+        target_range=tuple(config["target_range"]),
+        implementation=implementation,  # type: ignore[arg-type]
+    )
+    agent = TD3(4, 2, cfg, seed=1)
+    agent.load_state_dict(saved["state"])
+    batches = [Batch(**b, indices=np.zeros(16, np.int64)) for b in saved["batches"]]
+    losses = _continue(agent, batches)
+    after = agent.state_dict()
+    assert after["n_updates"] == saved["after"]["n_updates"] == 9
+    if implementation == "passes":
+        assert losses == saved["losses"]
+        for name in ("actor", "critic", "actor_target", "critic_target"):
+            assert all(torch.equal(after[name][k], v) for k, v in saved["after"][name].items())
+    else:
+        _assert_close_losses(losses, saved["losses"])
+        for name in ("actor", "critic", "actor_target", "critic_target"):
+            for k, v in saved["after"][name].items():
+                torch.testing.assert_close(after[name][k], v, rtol=1e-4, atol=1e-6)
+
+
+def test_an_adam_state_of_other_parameters_is_refused() -> None:
+    small = make_adam([torch.zeros(3, requires_grad=True)], 1e-3)
+    small.param_groups[0]["params"][0].grad = torch.ones(3)
+    small.step()
+    large = torch.optim.Adam([torch.zeros(2, requires_grad=True), torch.zeros(2, requires_grad=True)])
+    with pytest.raises(InputError, match="holds 3 moments"):
+        load_adam_state(large, small.state_dict())
 
 
 @pytest.mark.parametrize("implementation", ["passes", "autograd"])

@@ -50,7 +50,7 @@ class TD3BenchmarkResult:
     ours_updates_per_s: float
     """Median updates per second of :class:`TD3` (replay sampling included)."""
     autograd_updates_per_s: float
-    """Median updates per second of :class:`TD3` with ``implementation="autograd"``, the plain reference."""
+    """Median updates per second of :class:`TD3` with ``implementation="autograd"``, the plain update."""
     sb3_updates_per_s: float
     """Median updates per second of ``stable_baselines3.TD3.train`` (replay sampling included)."""
     ratio: float
@@ -78,7 +78,7 @@ class TD3BenchmarkResult:
             f"TD3 update, obs {self.obs_dim}, act {self.act_dim}, batch {self.batch}, "
             f"{self.n_updates} updates × {self.repeats} repeats, {self.torch_threads} torch thread(s)",
             f"  ours  {self.ours_updates_per_s:8.1f} updates/s (hand-written passes)",
-            f"  ours  {self.autograd_updates_per_s:8.1f} updates/s (implementation='autograd', the reference)",
+            f"  ours  {self.autograd_updates_per_s:8.1f} updates/s (implementation='autograd', the plain update)",
             f"  SB3   {self.sb3_updates_per_s:8.1f} updates/s",
             f"  floor {self.flops_per_update / 1e6:8.1f} MFLOP per update at {self.matmul_peak_flops / 1e9:.1f} "
             f"GFLOP/s ({self.matmul_threads} thread(s)): ours runs {self.floor_ratio:.1f}x its products alone",
@@ -203,7 +203,7 @@ class UpdateTimer:
         terminals = self.rng.random(replay_size) < 0.01
 
         cfg = TD3Config(batch_size=batch, buffer_size=replay_size)
-        self.ours = TD3(obs_dim, act_dim, cfg, seed=seed)
+        self.ours = TD3(obs_dim, act_dim, dataclasses.replace(cfg, implementation="passes"), seed=seed)
         self.reference = TD3(obs_dim, act_dim, dataclasses.replace(cfg, implementation="autograd"), seed=seed)
         self.replay = self.ours.make_replay()
         self.replay.add_batch(obs, actions, rewards, next_obs, terminals)
@@ -232,8 +232,8 @@ class UpdateTimer:
         self.time_sb3(2)
 
     def time_ours(self, n_updates: int, reference: bool = False) -> float:
-        """Our updates per second over ``n_updates`` updates, replay sampling included (``reference``: the
-        autograd implementation)."""
+        """Our updates per second over ``n_updates`` updates, replay sampling included: the hand-written passes,
+        or with ``reference`` the plain update."""
         agent = self.reference if reference else self.ours
         start = time.perf_counter()
         for _ in range(n_updates):

@@ -1,5 +1,6 @@
-"""Throughput of training: the bare env, our TD3 update, our whole loop, and Stable-Baselines3's TD3 on the same
-task, network and batch, measured in one process in interleaved rounds.
+"""Throughput of training: the bare env, our TD3 update, our whole loop (with TD3's hand-written passes and with
+its plain update), and Stable-Baselines3's TD3 on the same task, network and batch, measured in one process in
+interleaved rounds.
 
 Targets: the loop reaches at least 80 % of ``1 / (t_env + t_update)`` (it adds little beyond stepping the env
 and updating TD3 once per step), and our TD3 update is at least 1.5 times as fast as SB3's. ``t_env`` is the
@@ -18,7 +19,7 @@ import time
 import typing
 from dataclasses import asdict, dataclass
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 import torch
@@ -61,7 +62,12 @@ class TrainBenchResult:
     sb3_updates_per_s: float
     """SB3 TD3 ``train`` updates per second on the same network and batch."""
     loop_steps_per_s: float
-    """Agent steps per second of our training loop (one TD3 update per step, ``random`` learner)."""
+    """Agent steps per second of our training loop (one TD3 update per step, ``random`` learner), TD3 through
+    its hand-written passes."""
+    plain_loop_steps_per_s: float
+    """The same loop with TD3's plain update (``implementation="autograd"``), timed in the same rounds."""
+    loop_ratios: tuple[float, ...]
+    """``loop / plain loop`` steps per second in each round: their spread is the noise of the comparison."""
     sb3_learn_steps_per_s: float
     """Agent steps per second of SB3's ``TD3.learn`` on our env (one update per step)."""
     workload: WorkloadResult | None = None
@@ -113,7 +119,10 @@ class TrainBenchResult:
                 f"{self.loop_env_s * 1e3:.2f} ms",
                 f"  TD3 update, ours               {self.td3_updates_per_s:8.1f} updates/s",
                 f"  TD3 update, SB3                {self.sb3_updates_per_s:8.1f} updates/s",
-                f"  training loop, ours            {self.loop_steps_per_s:8.1f} steps/s",
+                f"  training loop, ours            {self.loop_steps_per_s:8.1f} steps/s (hand-written passes)",
+                f"  training loop, plain update    {self.plain_loop_steps_per_s:8.1f} steps/s "
+                f"(passes / plain {statistics.median(self.loop_ratios):.3f}x, rounds "
+                f"{min(self.loop_ratios):.3f}-{max(self.loop_ratios):.3f}x)",
                 f"  TD3.learn, SB3 on our env      {self.sb3_learn_steps_per_s:8.1f} steps/s",
                 f"  loop >= {LOOP_TARGET:.0%} of 1/(t_env + t_update) = {bound:.1f} steps/s: "
                 f"{self.loop_steps_per_s / bound:.0%}, {'met' if self.loop_target_met else 'NOT met'}",
@@ -152,10 +161,16 @@ class _BareEnv:
 
 
 class _OurLoop:
-    """Our training loop (episodes, updates, metrics rows), past its random-action warm-up."""
+    """Our training loop (episodes, updates, metrics rows) with TD3's ``implementation``, past its random-action
+    warm-up."""
 
-    def __init__(self, config: TrainConfig, root: Path) -> None:
-        self.run = RunDir.create(root / "run", "bench", config_to_dict(config))
+    def __init__(
+        self, config: TrainConfig, root: Path, implementation: Literal["passes", "autograd"]
+    ) -> None:
+        config = dataclasses.replace(
+            config, td3=dataclasses.replace(config.td3, implementation=implementation)
+        )
+        self.run = RunDir.create(root / implementation, "bench", config_to_dict(config))
         self.trainer = Trainer(config, self.run)
         while self.trainer.total_steps < config.td3.learning_starts:
             self.trainer.train_episode()
@@ -242,30 +257,37 @@ def run_train_benchmark(
     set_torch_threads(config.torch_threads)
     chunk = steps // repeats
     rounds: dict[str, list[float]] = {
-        k: [] for k in ("step", "env", "reset", "ours", "sb3", "loop", "episodes", "sb3_learn")
+        k: [] for k in ("step", "env", "reset", "ours", "sb3", "loop", "plain_loop", "episodes", "sb3_learn")
     }
     with tempfile.TemporaryDirectory() as tmp:
         bare = _BareEnv(config, np.random.default_rng(seed))
-        loop = _OurLoop(config, Path(tmp))
+        loop = _OurLoop(config, Path(tmp), "passes")
+        plain_loop = _OurLoop(config, Path(tmp), "autograd")
         sb3 = _SB3Learn(config, buffer_size, seed)
         obs_dim = int(np.prod(bare.env.observation_space.shape or (1,)))
         act_dim = int(np.prod(bare.env.action_space.shape or (1,)))
         updates = UpdateTimer(obs_dim, act_dim, batch, seed, replay_size=20_000)
         try:
-            for _ in range(repeats):
+            for round_ in range(repeats):
                 step_rate, env_rate, resets = bare.chunk(chunk)
                 rounds["step"].append(step_rate)
                 rounds["env"].append(env_rate)
                 rounds["reset"].extend(resets)
                 rounds["ours"].append(updates.time_ours(chunk))
                 rounds["sb3"].append(updates.time_sb3(chunk))
+                # The two loops take turns going first, so that neither always follows the same part.
+                if round_ % 2:
+                    rounds["plain_loop"].append(plain_loop.chunk(chunk)[0])
                 loop_rate, episodes_per_step = loop.chunk(chunk)
                 rounds["loop"].append(loop_rate)
                 rounds["episodes"].append(episodes_per_step)
+                if not round_ % 2:
+                    rounds["plain_loop"].append(plain_loop.chunk(chunk)[0])
                 rounds["sb3_learn"].append(sb3.chunk(chunk))
         finally:
             bare.env.close()
             loop.trainer.close()
+            plain_loop.trainer.close()
             sb3.env.close()
     median = {k: statistics.median(v) for k, v in rounds.items()}
     workload = None if baseline is None else run_workload_benchmark(baseline=baseline, seed=seed)
@@ -281,6 +303,8 @@ def run_train_benchmark(
         td3_updates_per_s=median["ours"],
         sb3_updates_per_s=median["sb3"],
         loop_steps_per_s=median["loop"],
+        plain_loop_steps_per_s=median["plain_loop"],
+        loop_ratios=tuple(a / b for a, b in zip(rounds["loop"], rounds["plain_loop"], strict=True)),
         sb3_learn_steps_per_s=median["sb3_learn"],
         workload=workload,
     )

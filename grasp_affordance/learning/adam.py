@@ -3,12 +3,18 @@
 ``torch.optim.Adam.step`` spends more time in Python (hooks, grouping tensors by device and dtype, checks) than its
 fused kernel needs for a 165 k-parameter network on one CPU thread. :func:`adam_step` calls that same kernel on
 the optimiser's own state, so the numbers, ``state_dict`` and resumption are those of ``step()``.
+:func:`load_adam_state` reads a saved state into an Adam whose parameters are cut into other tensors (TD3's plain
+update keeps one per parameter, its hand-written passes one flat tensor per network).
 """
 
 from __future__ import annotations
 
+from typing import Any
+
 import torch
 from torch import Tensor
+
+from grasp_affordance.errors import InputError
 
 _FUSED_ADAM = getattr(torch, "_fused_adam_", None)
 """torch's fused Adam kernel: a private op (pyproject bounds torch to the releases checked), so its absence
@@ -68,4 +74,36 @@ def adam_step(optimizer: torch.optim.Adam) -> None:
     )
 
 
-__all__ = ["adam_step", "make_adam"]
+def load_adam_state(optimizer: torch.optim.Adam, state: dict[str, Any]) -> None:
+    """Load into ``optimizer`` the ``state`` (an Adam ``state_dict``) of an Adam over the same parameters in the
+    same order, however they were cut into tensors: one flat tensor of them all, or one tensor each.
+
+    The moments are joined in parameter order and cut to ``optimizer``'s tensors; the step count, which every
+    tensor shares, is kept; the hyperparameters are ``optimizer``'s own. An optimiser that never stepped loads
+    as it is.
+    """
+    params = [p for group in optimizer.param_groups for p in group["params"]]
+    saved = state["state"]
+    order = [i for group in state["param_groups"] for i in group["params"]]
+    regrouped: dict[int, dict[str, Tensor]] = {}
+    if saved:
+        steps = {float(saved[i]["step"]) for i in order}
+        moments = {k: torch.cat([saved[i][k].reshape(-1) for i in order]) for k in ("exp_avg", "exp_avg_sq")}
+        size = sum(p.numel() for p in params)
+        if len(steps) != 1 or moments["exp_avg"].numel() != size:
+            raise InputError(
+                f"the Adam state holds {moments['exp_avg'].numel()} moments at step counts {sorted(steps)}; "
+                f"this optimiser needs {size} at one step count"
+            )
+        offset = 0
+        for index, p in enumerate(params):
+            n = p.numel()
+            regrouped[index] = {
+                "step": saved[order[0]]["step"].clone(),
+                **{k: v[offset : offset + n].view_as(p).clone() for k, v in moments.items()},
+            }
+            offset += n
+    optimizer.load_state_dict({"state": regrouped, "param_groups": optimizer.state_dict()["param_groups"]})
+
+
+__all__ = ["adam_step", "load_adam_state", "make_adam"]

@@ -1,16 +1,17 @@
-"""TD3 (Fujimoto et al., 2018) for vector observations.
+"""TD3 (Fujimoto et al., 2018, Algorithm 1) for vector observations.
 
-Two implementations of the same update, chosen by ``TD3Config.implementation``:
+:meth:`TD3.update` is the update as the paper writes it, in plain torch: autograd and ``torch.optim.Adam``.
+``TD3Config.implementation`` says who computes it:
 
-- ``autograd``, the reference: the update as it is usually written (read :meth:`TD3._update_autograd` first). Change
-  the networks here (a LayerNorm, another activation) and it keeps working.
-- ``passes``, the default, written for CPU speed: both critics run as one stacked MLP; every gradient step goes
-  through hand-written forward and backward passes into buffers allocated once per batch size (:class:`MLPPass`:
-  no autograd graph, no fresh tensors per step); the actor step takes only the first critic's input gradient.
-  It computes exactly the reference's update (tested to float rounding) for the MLPs this class builds.
+- ``autograd``: that code, top to bottom. Change the networks here (a LayerNorm, another activation) and it keeps
+  working.
+- ``passes``: the same update through hand-written forward and backward passes (:mod:`grasp_affordance.learning
+  .fast.td3`), tested against ``autograd`` to float rounding, for the MLPs this class builds.
 
-In both, each network's parameters sit in one flat tensor, so its fused Adam step (:func:`adam_step`) and the
-Polyak ``_foreach_lerp_`` are one kernel each.
+``passes`` is the default while ``bench`` shows it faster on whole training steps. Measured side by side at
+1 torch thread on a 2-core machine loaded by two training runs (``docs/bench.md``): 1.24-1.27× the plain
+update's updates per second (``bench td3``), 1.15-1.31× its training loop's steps per second (``bench train``'s
+two loops, three runs).
 """
 
 from __future__ import annotations
@@ -26,9 +27,9 @@ from numpy.typing import NDArray
 from torch import Tensor
 
 from grasp_affordance.errors import InputError
-from grasp_affordance.learning.adam import adam_step, make_adam
+from grasp_affordance.learning.adam import load_adam_state
+from grasp_affordance.learning.fast.td3 import TD3Passes
 from grasp_affordance.learning.flat_params import flatten_parameters
-from grasp_affordance.learning.mlp_pass import MLPPass
 from grasp_affordance.learning.networks import Actor, CriticEnsemble, FlattenEncoder, seeded_torch
 from grasp_affordance.learning.replay import Batch, ReplayBuffer
 
@@ -67,8 +68,8 @@ class TD3Config:
     max_action: float = 1.0
     """Actions lie in ``[-max_action, max_action]``."""
     implementation: Literal["passes", "autograd"] = "passes"
-    """``passes``: hand-written forward and backward passes (fast); ``autograd``: the plain reference update
-    (about 1.7× slower at 2 threads; use it to change the networks)."""
+    """Who computes the update: ``autograd``, the plain code of :meth:`TD3.update`; ``passes``, hand-written
+    forward and backward passes of the same update (speeds: ``docs/bench.md``)."""
     target_range: tuple[float, float] | None = None
     """Clip the TD target ``r + γ(1 − d)·min Q'`` into ``[low, high]``, the discounted returns the task can give
     (as HER clips its targets): an overestimating critic then cannot bootstrap past a return no episode can
@@ -117,41 +118,6 @@ class TD3Config:
             )
 
 
-@dataclass(frozen=True)
-class _Passes:
-    """The hand-written passes one batch size needs (the targets only ever run forward).
-
-    Each actor reads its state columns from the input of the critic that scores its action, so ``s'`` (and
-    ``s``) is copied once per step and the actions are written straight after it.
-    """
-
-    critic_targets: MLPPass
-    actor_target: MLPPass
-    critics: MLPPass
-    first_critic: MLPPass
-    actor: MLPPass
-    d_actor_loss: Tensor
-    """``∂(−mean Q₁)/∂Q₁ = −1/B`` for every row, ``(1, B, 1)``."""
-    noise: Tensor
-    """Buffer for the target-policy smoothing noise, ``(B, act_dim)``."""
-
-    @classmethod
-    def build(cls, agent: TD3, batch: int) -> _Passes:
-        critic_targets = MLPPass(agent.critic_target.heads, batch)
-        first_critic = MLPPass(agent.critic.heads, batch, members=1)
-        return cls(
-            critic_targets=critic_targets,
-            actor_target=MLPPass(
-                agent.actor_target.body, batch, inputs=critic_targets.inputs[:, : agent.obs_dim]
-            ),
-            critics=MLPPass(agent.critic.heads, batch),
-            first_critic=first_critic,
-            actor=MLPPass(agent.actor.body, batch, inputs=first_critic.inputs[:, : agent.obs_dim]),
-            d_actor_loss=torch.full((1, batch, 1), -1.0 / batch, device=agent.device),
-            noise=torch.empty(batch, agent.act_dim, device=agent.device),
-        )
-
-
 class TD3:
     """Twin-delayed DDPG agent with ``obs_dim``-D observations and ``act_dim``-D actions.
 
@@ -185,28 +151,28 @@ class TD3:
         self.critic.to(self.device)
         self.actor_target = copy.deepcopy(self.actor).requires_grad_(False)
         self.critic_target = copy.deepcopy(self.critic).requires_grad_(False)
-        # One flat tensor per network: each Adam step and the Polyak update are then one fused kernel per network.
-        actor_flat = flatten_parameters(self.actor)
-        critic_flat = flatten_parameters(self.critic)
-        self._online = [actor_flat, critic_flat]
-        self._targets = [
-            flatten_parameters(self.actor_target, with_grad=False),
-            flatten_parameters(self.critic_target, with_grad=False),
-        ]
-        self.actor_optimizer = make_adam([actor_flat], self.cfg.actor_lr)
-        self.critic_optimizer = make_adam([critic_flat], self.cfg.critic_lr)
-        self._noise = torch.Generator(device=self.device)
-        self._noise.manual_seed(seed + 1)
+        self.noise_generator = torch.Generator(device=self.device)
+        """The stream of the target-policy smoothing noise."""
+        self.noise_generator.manual_seed(seed + 1)
         self.n_updates = 0
         """Critic updates done so far (the actor is updated when this is a multiple of ``policy_delay``)."""
-        self._passes: dict[int, _Passes] = {}
-        self._act_passes: dict[int, MLPPass] = {}
+        self._passes = TD3Passes(self) if self.cfg.implementation == "passes" else None
+        if self._passes is None:
+            # The actor's parameters are views of one flat tensor (to the optimiser they are ordinary
+            # parameters) so that a worker process can publish the policy as one array.
+            self._actor_flat = flatten_parameters(self.actor, with_grad=False)
+            self.actor_optimizer = torch.optim.Adam(self.actor.parameters(), lr=self.cfg.actor_lr)
+            self.critic_optimizer = torch.optim.Adam(self.critic.parameters(), lr=self.cfg.critic_lr)
+        else:
+            self._actor_flat = self._passes.actor_flat
+            self.actor_optimizer = self._passes.actor_optimizer
+            self.critic_optimizer = self._passes.critic_optimizer
 
     @property
     def actor_parameters(self) -> Tensor:
         """All of the actor's parameters as one flat tensor, which the actor's layers are views of: writing it
         changes the policy (e.g. to act with parameters published by another process)."""
-        return self._online[0]
+        return self._actor_flat
 
     def make_replay(self) -> ReplayBuffer:
         """An empty replay buffer with this agent's shapes and ``cfg.buffer_size``."""
@@ -216,114 +182,68 @@ class TD3:
         """Action(s) for ``obs`` ``(obs_dim,)`` or ``(N, obs_dim)``; with ``explore`` Gaussian noise is added."""
         single = np.ndim(obs) == 1
         obs_t = torch.as_tensor(np.atleast_2d(obs), dtype=torch.float32, device=self.device)
-        n = obs_t.shape[0]
-        # The training loop calls this once per env step; a cached pass skips the module's per-call allocations.
-        policy = self._act_passes.get(n)
-        if policy is None:
-            policy = self._act_passes[n] = MLPPass(self.actor.body, n)
-        policy.load(obs_t)
-        m = self.cfg.max_action
-        action = torch.tanh(policy.forward()[0]).mul_(m).cpu().numpy()
+        if self._passes is not None:
+            action_t = self._passes.policy(obs_t)
+        else:
+            with torch.no_grad():
+                action_t = self.actor(obs_t)
+        action = action_t.cpu().numpy()
         if explore:
+            m = self.cfg.max_action
             action += rng.normal(0.0, self.cfg.exploration_sigma * m, action.shape)
             np.clip(action, -m, m, out=action)
         return action[0] if single else action
 
     def update(self, batch: Batch) -> dict[str, float]:
-        """One critic step (and, every ``policy_delay`` steps, an actor step and target update)."""
-        if self.cfg.implementation == "autograd":
-            return self._update_autograd(batch)
-        return self._update_passes(batch)
-
-    def _update_autograd(self, batch: Batch) -> dict[str, float]:
-        """The update as usually written, with autograd: the reference the hand-written passes are checked against."""
+        """One critic step (and, every ``policy_delay`` steps, an actor step and target update): the loop body of
+        Algorithm 1 after sampling the minibatch."""
         cfg = self.cfg
         m = cfg.max_action
         self.n_updates += 1
+        actor_step = self.n_updates % cfg.policy_delay == 0
+        if self._passes is not None:
+            return self._passes.update(batch, actor_step)
         obs, actions = batch.observations, batch.actions
         with torch.no_grad():
-            noise = torch.randn(actions.shape, generator=self._noise, device=self.device) * (
+            # Target policy smoothing: a' = clip(π'(s') + clip(ε, −c, c), −m, m) with ε ~ N(0, σ).
+            noise = torch.randn(actions.shape, generator=self.noise_generator, device=self.device) * (
                 cfg.policy_noise * m
             )
             noise = noise.clamp(-cfg.noise_clip * m, cfg.noise_clip * m)
             next_actions = (self.actor_target(batch.next_observations) + noise).clamp(-m, m)
+            # Clipped double Q-learning: y = r + γ (1 − d) min_i Q'_i(s', a').
             next_q = self.critic_target(batch.next_observations, next_actions).amin(dim=0)[:, 0]
             target = batch.rewards + cfg.gamma * (1.0 - batch.terminals) * next_q
             if cfg.target_range is not None:
                 target = target.clamp(*cfg.target_range)
-        # Both critics regress on the same target: the loss is the sum of their mean squared errors.
+        # Both critics regress on y: the loss is the sum of their mean squared errors.
         q = self.critic(obs, actions)[:, :, 0]
         critic_loss = (q - target).square().mean(dim=1).sum()
-        self._step(critic_loss, self.critic, self.critic_optimizer)
-        metrics = {"critic_loss": float(critic_loss.detach())}
-        if self.n_updates % cfg.policy_delay == 0:
-            actor_loss = -self.critic(obs, self.actor(obs))[0].mean()
-            self._step(actor_loss, self.actor, self.actor_optimizer)
-            metrics["actor_loss"] = float(actor_loss.detach())
+        self.critic_optimizer.zero_grad()
+        critic_loss.backward()
+        self.critic_optimizer.step()
+        metrics = {"critic_loss": critic_loss.item()}
+        if actor_step:
+            # Delayed policy update: ascend Q_1(s, π(s)); only the actor's gradients are needed.
+            actor_loss = -self.critic(obs, self.actor(obs), members=1).mean()
+            self.actor_optimizer.zero_grad()
+            actor_loss.backward(inputs=list(self.actor.parameters()))
+            self.actor_optimizer.step()
+            metrics["actor_loss"] = actor_loss.item()
+            # The targets follow: θ' ← τ θ + (1 − τ) θ'.
+            online = [*self.actor.parameters(), *self.critic.parameters()]
+            targets = [*self.actor_target.parameters(), *self.critic_target.parameters()]
             with torch.no_grad():
-                torch._foreach_lerp_(self._targets, self._online, cfg.tau)
+                for p, p_target in zip(online, targets, strict=True):
+                    p_target.lerp_(p, cfg.tau)
         return metrics
-
-    @staticmethod
-    def _step(loss: Tensor, network: torch.nn.Module, optimizer: torch.optim.Adam) -> None:
-        # The gradients of the network's parameters (views into its flat gradient) only.
-        flat = optimizer.param_groups[0]["params"][0]
-        flat.grad.zero_()
-        loss.backward(inputs=list(network.parameters()))
-        adam_step(optimizer)
-
-    def _update_passes(self, batch: Batch) -> dict[str, float]:
-        cfg = self.cfg
-        m = cfg.max_action
-        n = batch.observations.shape[0]
-        passes = self._passes.get(n)
-        if passes is None:
-            passes = self._passes[n] = _Passes.build(self, n)
-        self.n_updates += 1
-        with torch.no_grad():
-            noise = passes.noise.normal_(0.0, cfg.policy_noise * m, generator=self._noise)
-            noise.clamp_(-cfg.noise_clip * m, cfg.noise_clip * m)
-            targets = passes.critic_targets
-            targets.load(batch.next_observations)
-            next_actions = targets.inputs[:, -self.act_dim :]
-            torch.add(noise, passes.actor_target.forward()[0].tanh_(), alpha=m, out=next_actions).clamp_(
-                -m, m
-            )
-            next_q = targets.forward().amin(dim=0)  # (B, 1)
-            target = torch.addcmul(
-                batch.rewards.reshape(n, 1), 1.0 - batch.terminals.reshape(n, 1), next_q, value=cfg.gamma
-            )
-            if cfg.target_range is not None:
-                target.clamp_(*cfg.target_range)
-            passes.critics.load(batch.observations, batch.actions)
-            # Loss: the sum over critics of the mean squared TD error, Σ error² / B; its gradient is 2·error / B.
-            error = passes.critics.forward().sub_(target)  # (2, B, 1)
-            flat_error = error.view(-1)
-            metrics = {"critic_loss": float(torch.dot(flat_error, flat_error)) / n}
-            passes.critics.backward(error.mul_(2.0 / n))
-            adam_step(self.critic_optimizer)
-            if self.n_updates % cfg.policy_delay == 0:
-                metrics["actor_loss"] = self._actor_step(passes, batch)
-                torch._foreach_lerp_(self._targets, self._online, cfg.tau)
-        return metrics
-
-    def _actor_step(self, passes: _Passes, batch: Batch) -> float:
-        """Ascend ``mean Q₁(s, π(s))``: only the actor's weights get gradients, the critic gives an input gradient."""
-        m = self.cfg.max_action
-        critic = passes.first_critic
-        critic.load(batch.observations)
-        squashed = passes.actor.forward()[0].tanh_()
-        torch.mul(squashed, m, out=critic.inputs[:, -self.act_dim :])
-        actor_loss = -float(critic.forward().mean())
-        d_action = critic.input_grad(passes.d_actor_loss, slice(-self.act_dim, None))
-        # Through a = m·tanh(z): ∂a/∂z = m·(1 − tanh²z).
-        d_pre = torch.addcmul(d_action, d_action, squashed.square(), value=-1.0).mul_(m)
-        passes.actor.backward(d_pre)
-        adam_step(self.actor_optimizer)
-        return actor_loss
 
     def state_dict(self) -> dict[str, Any]:
-        """Networks, target networks, optimisers, the update counter and the smoothing-noise generator."""
+        """Networks, target networks, optimisers, the update counter and the smoothing-noise generator.
+
+        The optimisers' states hold one tensor per parameter (``autograd``) or one flat tensor per network
+        (``passes``); :meth:`load_state_dict` reads either into either.
+        """
         return {
             "actor": self.actor.state_dict(),
             "critic": self.critic.state_dict(),
@@ -332,11 +252,12 @@ class TD3:
             "actor_optimizer": self.actor_optimizer.state_dict(),
             "critic_optimizer": self.critic_optimizer.state_dict(),
             "n_updates": self.n_updates,
-            "noise_generator": self._noise.get_state(),
+            "noise_generator": self.noise_generator.get_state(),
         }
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
-        """Restore what :meth:`state_dict` returned; training then continues with identical numbers."""
+        """Restore what :meth:`state_dict` returned, by either implementation; training then continues with
+        identical numbers (with the other implementation: equal to float rounding)."""
         try:
             self.actor.load_state_dict(state["actor"])
             self.critic.load_state_dict(state["critic"])
@@ -350,10 +271,10 @@ class TD3:
                 f"TD3 state does not fit this agent's network sizes (hidden {self.cfg.hidden}) or was written "
                 f"by an older grasp-affordance: {detail}"
             ) from exc
-        self.actor_optimizer.load_state_dict(state["actor_optimizer"])
-        self.critic_optimizer.load_state_dict(state["critic_optimizer"])
+        load_adam_state(self.actor_optimizer, state["actor_optimizer"])
+        load_adam_state(self.critic_optimizer, state["critic_optimizer"])
         self.n_updates = int(state["n_updates"])
-        self._noise.set_state(state["noise_generator"])
+        self.noise_generator.set_state(state["noise_generator"])
 
 
 __all__ = ["TD3", "TD3Config"]
