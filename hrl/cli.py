@@ -196,12 +196,10 @@ def resumed_config(a: argparse.Namespace, given: set[str]) -> AccuracyConfig:
     A missing run is an error (a fresh run starts without ``--resume``); settings given on the command line must
     be the stored ones.
     """
-    from hrl.accuracy.config import AccuracyConfig
-    from hrl.accuracy.runner import RUNNER
-    from hrl.run_dir import resumed_config as stored_config
+    from hrl.accuracy.runner import ACCURACY
 
     spelled = (lambda: accuracy_config(a)) if given - SETTINGS_FREE else None
-    return stored_config(a.out, RUNNER, AccuracyConfig, spelled, a.episodes)
+    return ACCURACY.resumed(a.out, spelled, a.episodes)
 
 
 def _run_accuracy(a: argparse.Namespace, given: set[str]) -> int:

@@ -118,12 +118,10 @@ def dsc_config(a: argparse.Namespace) -> DSCConfig:
 def resumed_dsc_config(a: argparse.Namespace, given: set[str]) -> DSCConfig:
     """The stored configuration of the run at ``--out``, ``--episodes`` applied; settings given on the command
     line must be the stored ones."""
-    from hrl.dsc.config import DSCConfig
-    from hrl.dsc.runner import RUNNER
-    from hrl.run_dir import resumed_config
+    from hrl.dsc.runner import DSC
 
     spelled = (lambda: dsc_config(a)) if given - SETTINGS_FREE else None
-    return resumed_config(a.out, RUNNER, DSCConfig, spelled, a.episodes)
+    return DSC.resumed(a.out, spelled, a.episodes)
 
 
 def run_dsc_command(a: argparse.Namespace, argv: Sequence[str]) -> int:

@@ -294,14 +294,14 @@ def test_the_one_call_api_and_version(trained: Trained, capsys: pytest.CaptureFi
 
 
 def test_critic_options_reach_td3(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
-    from grasp_affordance.runs.runner import stored_config
+    from grasp_affordance.runs import MANIPULATION
 
     candidates = write_tiny_candidates(tmp_path / "door.npz")
     out = tmp_path / "run"
     args = ["train", "--candidates", str(candidates), "--out", str(out), *TINY, "--episodes", "1"]
     critic = ["--critic-layer-norm", "on", "--critic-lr", "1e-4", "--clip-targets", "on"]
     assert main([*args, *critic, "--updates", "inline"]) == 0
-    stored = stored_config(out)
+    stored = MANIPULATION.stored(out)
     assert stored.td3.critic_layer_norm and stored.td3.critic_lr == 1e-4
     # The door opens 0.3 rad from rest 0 for success, which then pays 1: no return exceeds 1.3.
     assert stored.clip_targets and stored.td3.target_range == pytest.approx((0.0, 1.3))

@@ -19,6 +19,7 @@ from grasp_affordance.runs import (
     TrainHooks,
     TrainResult,
     capture_rng,
+    differences,
     find_runs,
     format_table,
     latest_checkpoint,
@@ -35,10 +36,11 @@ def test_rundir_round_trip(tmp_path: Path) -> None:
     again = RunDir.open(tmp_path / "r")
     assert again.config() == config
     assert again.runner == "manipulation"
-    assert again.differences(config) == []
+    assert differences(again.config(), config) == []
     changed = dict(config, seed=4, td3={"batch_size": 128, "hidden": [256, 256]})
-    assert again.differences(changed) == ["seed", "td3.batch_size"]
-    assert again.differences(changed, ignore=["seed"]) == ["td3.batch_size"]
+    assert differences(again.config(), changed) == ["seed", "td3.batch_size"]
+    assert differences(again.config(), changed, ignore=["seed"]) == ["td3.batch_size"]
+    assert differences(config, {"task": "door"}) == ["seed", "td3.batch_size", "td3.hidden"]
     assert not again.finished
     again.write_summary({"success_rate": 0.5})
     assert again.finished and again.read_summary() == {"success_rate": 0.5}
@@ -467,27 +469,29 @@ def test_config_json_round_trip() -> None:
 
 
 def test_runs_written_with_the_retired_goal_as_channels_load_and_resume(tmp_path: Path) -> None:
-    from grasp_affordance.runs import config_to_dict, open_run, stored_config
+    from grasp_affordance.runs import MANIPULATION, config_to_dict, held_run
 
     config = TrainConfig(task="slide")
     data = config_to_dict(config)
     for part in ("classifier", "ivf"):  # as every run wrote it before goal conditioning went
         data["initiation"][part]["encoder"]["goal_as_channels"] = False
     RunDir.create(tmp_path / "old", "manipulation", data)
-    assert stored_config(tmp_path / "old") == config
-    open_run(tmp_path / "old", config, resume=True)
+    assert MANIPULATION.stored(tmp_path / "old") == config
+    with held_run(MANIPULATION, config, tmp_path / "old", resume=True):
+        pass
+    # Resuming rewrites the record as the package reads it.
     assert "goal_as_channels" not in RunDir.open(tmp_path / "old").config_path.read_text()
     data["initiation"]["ivf"]["encoder"]["goal_as_channels"] = True  # a goal-image run cannot be reproduced
     RunDir.create(tmp_path / "goals", "manipulation", data)
     with pytest.raises(InputError, match="goal_as_channels"):
-        stored_config(tmp_path / "goals")
+        MANIPULATION.stored(tmp_path / "goals")
 
 
 def test_targets_are_clipped_by_default_with_the_progress_reward_and_older_runs_stay_unclipped(
     tiny: Tiny, tmp_path: Path
 ) -> None:
     from grasp_affordance.grasps import CandidateSet
-    from grasp_affordance.runs import config_to_dict, open_run, resolve_task, stored_config
+    from grasp_affordance.runs import MANIPULATION, config_to_dict, held_run, resolve_task
 
     candidates, _ = tiny
     cands = CandidateSet.load(candidates)
@@ -504,10 +508,14 @@ def test_targets_are_clipped_by_default_with_the_progress_reward_and_older_runs_
     record = config_to_dict(old)
     del record["clip_targets"]
     RunDir.create(tmp_path / "old", "manipulation", record)
-    assert stored_config(tmp_path / "old") == old
-    open_run(tmp_path / "old", old, resume=True)
-    with pytest.raises(InputError, match="clip_targets"):
-        open_run(tmp_path / "old", default, resume=True)
+    assert MANIPULATION.stored(tmp_path / "old") == old
+    with held_run(MANIPULATION, old, tmp_path / "old", resume=True):
+        pass
+    with (
+        pytest.raises(InputError, match="clip_targets"),
+        held_run(MANIPULATION, default, tmp_path / "old", True),
+    ):
+        pass
 
 
 def test_train_grid_keeps_valid_runs_once() -> None:

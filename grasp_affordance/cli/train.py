@@ -289,12 +289,12 @@ def _train(
 ) -> int:
     from grasp_affordance.runs import (
         CHECKPOINT_DIR,
+        MANIPULATION,
         RunDir,
         departures,
         format_table,
         latest_checkpoint,
         load_candidates,
-        stored_config,
         train,
         with_paper_candidates,
     )
@@ -304,7 +304,7 @@ def _train(
         from grasp_affordance.envs import task_of_candidates
 
         given["task"] = task_of_candidates(read_candidates(given["candidates"]).metadata)
-    config = build_config(given, stored_config(out) if resume and out is not None else None)
+    config = build_config(given, MANIPULATION.stored(out) if resume and out is not None else None)
     if resume and latest_checkpoint(Path(str(out)) / CHECKPOINT_DIR) is None:
         print(f"note: {out} has no checkpoint yet, so the run starts again from episode 0", file=sys.stderr)
     out = out or f"runs/{config.name}"

@@ -189,8 +189,9 @@ EARLIER_DEFAULTS: Mapping[str, Any] = {
     "eval_policy": "greedy",
     "tip_forces": "symlog",
 }
-"""Settings whose default changed or that came later, with the value a run directory that lacks them ran with:
-such a run was started before the setting existed, when the package did what that value does. ``clip_targets``
+"""Settings whose default changed or that came later, with the value a run directory that lacks them ran with
+(the manipulation runner's ``runs.engine.RunKind.earlier``): such a run was started before the setting existed,
+when the package did what that value does. ``clip_targets``
 came in off and became on (for the progress reward) later; ``protocol``, ``eval_policy`` and ``tip_forces``
 came in with the paper protocol, at the values every earlier run had."""
 

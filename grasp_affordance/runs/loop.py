@@ -1,8 +1,9 @@
 """The episode loop every runner shares: episodes up to a total, checkpoints on a schedule, and a deferred
 interrupt, so that Ctrl-C or SIGTERM finishes the episode under way, checkpoints and stops.
 
-The manipulation trainer and the hrl accuracy runner both run through :func:`run_episodes`; what an episode
-does and how a checkpoint is written stay theirs.
+Every runner's episodes run through :func:`run_episodes`, called by the run engine
+(``grasp_affordance.runs.engine.run_experiment``); what an episode does and what a checkpoint holds stay the
+runner's.
 """
 
 from __future__ import annotations

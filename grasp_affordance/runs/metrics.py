@@ -17,6 +17,7 @@ import csv
 import io
 import math
 import os
+import resource
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
@@ -178,4 +179,10 @@ def format_table(rows: Sequence[Mapping[str, Value | None]], columns: Sequence[s
     return "\n".join(lines)
 
 
-__all__ = ["MetricsTable", "Value", "format_table"]
+def max_rss_gib() -> float:
+    """Peak resident memory of this process so far [GiB] (Linux reports ``ru_maxrss`` in KiB): the hrl runners'
+    ``max_rss_gib`` column."""
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / float(1 << 20)
+
+
+__all__ = ["MetricsTable", "Value", "format_table", "max_rss_gib"]

@@ -43,22 +43,6 @@ LOCK_FILE = ".lock"
 """Held (``flock``) by the process that trains the run; holds its pid."""
 
 
-RETIRED_SETTINGS: Mapping[str, Any] = {"goal_as_channels": False}
-"""Settings removed from the package (by their last key) with the value every stored run holds, under which the run
-ran as the package runs now. :meth:`RunDir.config` drops them, so run directories written before keep loading and
-resuming (``config_from_dict`` rejects unknown keys, resuming compares every key). ``goal_as_channels`` was the
-encoder's goal-image option, which left with the learners' goal conditioning; no run ever set it."""
-
-
-def _without_retired(config: Mapping[str, Any]) -> dict[str, Any]:
-    # A retired key with another value stays, so loading it fails as any unknown setting does.
-    return {
-        key: _without_retired(value) if isinstance(value, Mapping) else value
-        for key, value in config.items()
-        if not (key in RETIRED_SETTINGS and value == RETIRED_SETTINGS[key])
-    }
-
-
 def _dump(obj: Mapping[str, Any]) -> str:
     return json.dumps(obj, indent=2, sort_keys=True, allow_nan=True) + "\n"
 
@@ -83,6 +67,14 @@ def flatten(config: Mapping[str, Any], prefix: str = "") -> dict[str, Any]:
         else:
             flat[name] = value
     return flat
+
+
+def differences(a: Mapping[str, Any], b: Mapping[str, Any], ignore: Iterable[str] = ()) -> list[str]:
+    """The dotted keys (sorted) whose values differ between two nested config dicts, except ``ignore``; a key
+    one of them lacks differs."""
+    flat_a, flat_b = flatten(a), flatten(b)
+    keys = sorted((set(flat_a) | set(flat_b)) - set(ignore))
+    return [k for k in keys if flat_a.get(k) != flat_b.get(k)]
 
 
 @dataclass(frozen=True)
@@ -123,9 +115,14 @@ class RunDir:
     def open(cls, path: str | os.PathLike[str]) -> RunDir:
         """An existing run; ``InputError`` when ``path`` holds none."""
         run = cls(Path(path))
-        if not run.config_path.is_file():
+        if not run.exists:
             raise InputError(f"{str(run.path)!r} is not a run directory (it has no {CONFIG_FILE})")
         return run
+
+    @property
+    def exists(self) -> bool:
+        """True once ``config.json`` is written: there is a run here to resume."""
+        return self.config_path.is_file()
 
     @property
     def config_path(self) -> Path:
@@ -179,9 +176,16 @@ class RunDir:
             fcntl.flock(handle, fcntl.LOCK_UN)
             handle.close()
 
-    def cache(self, name: str) -> Path:
-        """Path of a per-run cache file (computed once, reused on resume)."""
-        return self.path / name
+    def episode_file(self, folder: str, episode: int) -> Path:
+        """Where the per-episode file of ``episode`` in the run's sub-folder ``folder`` lives."""
+        return self.path / folder / f"ep_{episode:07d}.npz"
+
+    def episode_files(self, folder: str) -> list[tuple[int, Path]]:
+        """``(episode, path)`` of every per-episode file in the run's sub-folder ``folder``, oldest first."""
+        directory = self.path / folder
+        if not directory.is_dir():
+            return []
+        return sorted((int(p.stem.split("_")[1]), p) for p in directory.glob("ep_*.npz"))
 
     def write_config(self, runner: str, config: Mapping[str, Any]) -> None:
         """Write ``config.json`` atomically (a ``provenance`` block already there stays)."""
@@ -218,21 +222,9 @@ class RunDir:
         return str(self._record().get("runner", ""))
 
     def config(self) -> dict[str, Any]:
-        """The stored configuration as a (nested) dict, without :data:`RETIRED_SETTINGS`."""
-        return _without_retired(self._record()["config"])
-
-    def differences(
-        self, config: Mapping[str, Any], ignore: Iterable[str] = (), defaults: Mapping[str, Any] | None = None
-    ) -> list[str]:
-        """Dotted keys whose value differs between the stored config and ``config`` (except ``ignore``).
-
-        A setting the stored config lacks (one added to the package after the run started) counts as its value
-        in ``defaults``, when given: the run ran with what that setting's default does.
-        """
-        stored, given = {**flatten(defaults or {}), **flatten(self.config())}, flatten(config)
-        skip = set(ignore)
-        keys = sorted((set(stored) | set(given)) - skip)
-        return [k for k in keys if stored.get(k) != given.get(k)]
+        """The stored configuration as a (nested) dict, as written (``runs.engine.RunKind.stored`` reads it as
+        the package does now)."""
+        return dict(self._record()["config"])
 
     @property
     def finished(self) -> bool:
@@ -296,9 +288,9 @@ __all__ = [
     "FORMAT_VERSION",
     "METRICS_FILE",
     "PROVENANCE_KEY",
-    "RETIRED_SETTINGS",
     "SUMMARY_FILE",
     "RunDir",
+    "differences",
     "find_runs",
     "flatten",
 ]

@@ -10,20 +10,17 @@ The run directory records the candidate set's content hash (``inputs.json``): a 
 or to be evaluated, on a candidate file whose content changed. Every ``eval_every`` episodes the
 run is evaluated (``eval.csv``) and every ``checkpoint_every`` episodes checkpointed.
 
-Resume is exact: a checkpoint holds the networks, optimisers, replay buffer, learner state, counters and every
-random stream (the runner's, the env's, numpy's, python's and torch's), and episodes are independent of each
-other in the env, so N episodes equal N/2 episodes plus a resume to N, metric for metric. The first Ctrl-C
-or SIGTERM lets the current episode finish, writes a checkpoint and then raises ``KeyboardInterrupt``; a
-second one stops at once (the last checkpoint stands). A new run stopped before its first episode is done
-removes its directory again.
+The trainer is an ``Experiment`` of the run engine (``grasp_affordance.runs.engine``), which opens or resumes
+the run, checkpoints it and stops it on Ctrl-C or SIGTERM. Resume is exact: a checkpoint holds the networks,
+optimisers, replay buffer, learner state, counters and every random stream (the runner's, the env's, numpy's,
+python's and torch's), and episodes are independent of each other in the env, so N episodes equal N/2
+episodes plus a resume to N, metric for metric.
 """
 
 from __future__ import annotations
 
-import contextlib
 import json
 import time
-from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
@@ -36,21 +33,14 @@ from grasp_affordance.cache import cache_dir
 from grasp_affordance.errors import InputError
 from grasp_affordance.initiation import ActionSpec, make_learner, sample_start
 from grasp_affordance.learning import TD3, set_torch_threads
-from grasp_affordance.runs.checkpoint import (
-    capture_rng,
-    latest_checkpoint,
-    load_checkpoint,
-    restore_rng,
-    save_checkpoint,
-    terminate_as_interrupt,
-)
-from grasp_affordance.runs.config import EARLIER_DEFAULTS, TrainConfig, config_from_dict, config_to_dict
+from grasp_affordance.runs.checkpoint import terminate_as_interrupt
+from grasp_affordance.runs.config import EARLIER_DEFAULTS, TrainConfig, config_to_dict
+from grasp_affordance.runs.engine import Experiment, RunKind, RunResult, restore_latest, run_experiment
 from grasp_affordance.runs.evaluation import ActionFunction, Evaluation, evaluate, run_episode
 from grasp_affordance.runs.hooks import EpisodeEvent, EvaluationEvent, HookList, RolloutEvent, TrainHooks
-from grasp_affordance.runs.loop import run_episodes
 from grasp_affordance.runs.protocol import departures
 from grasp_affordance.runs.provenance import code_version
-from grasp_affordance.runs.rundir import CONFIG_FILE, RunDir, flatten
+from grasp_affordance.runs.rundir import RunDir, flatten
 from grasp_affordance.runs.start_cache import (
     cached_start_observations,
     start_observations_key,
@@ -64,6 +54,8 @@ if TYPE_CHECKING:
 
 RUNNER = "manipulation"
 """The ``runner`` name this loop writes into ``config.json``."""
+MANIPULATION = RunKind(RUNNER, TrainConfig, EARLIER_DEFAULTS)
+"""The manipulation runs' entry in ``config.json``."""
 START_CACHE_DIR = "start_observations"
 """Folder of the run's (and of the machine-wide cache's) start observations, one ``<key>.npy`` per key."""
 EVAL_NOISE_STREAM = 0xE7A1
@@ -73,8 +65,8 @@ INPUTS_FILE = "inputs.json"
 """The run's record of what it was started on: the candidate file and its content hash."""
 
 
-class Trainer:
-    """Env, agent, replay, learner and counters of one run, with the episode loop and their checkpoints."""
+class Trainer(Experiment):
+    """Env, agent, replay, learner and counters of one run: its episodes, evaluations and state."""
 
     def __init__(
         self,
@@ -86,7 +78,8 @@ class Trainer:
         worker: WorkerProcess | None = None,
     ) -> None:
         """``training=False`` (inspecting a run: eval, rank, view) runs no worker process whatever the mode;
-        ``worker``: a worker process started earlier for this run (the trainer closes it)."""
+        ``worker``: a worker process started earlier for this run (the trainer closes it). ``hooks`` stay
+        their caller's to close."""
         if worker is None and training and config.updates == "worker":
             worker = WorkerProcess()
         # Imported after the worker started, so that its start-up overlaps with this: robosuite is slow to
@@ -169,6 +162,8 @@ class Trainer:
         self.wall_before_s = 0.0
         self.successes: list[bool] = []
         self.last_eval: dict[str, float | int] | None = None
+        self._last_event: EpisodeEvent | None = None
+        """The newest episode's event, for the hooks once its checkpoint is written."""
         self._segment_start = time.perf_counter()
         self.startup_s: float | None = None
         """Seconds from this process's import of ``grasp_affordance`` until training could start."""
@@ -245,11 +240,10 @@ class Trainer:
         return self.wall_before_s + time.perf_counter() - self._segment_start
 
     def state_dict(self) -> dict[str, Any]:
-        """Everything needed to continue exactly."""
+        """Networks, optimisers, replay, learner and counters (the engine adds the random streams)."""
         return {
             **self.updates.state_dict(),
             "learner": self.learner.state_dict(),
-            "rng": capture_rng(self._generators()),
             "total_steps": self.total_steps,
             "wall_s": self.wall_s,
             "successes": list(self.successes),
@@ -257,10 +251,9 @@ class Trainer:
         }
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
-        """Restore a checkpoint written by :meth:`save`."""
+        """Restore a checkpoint's state (:meth:`state_dict`, and the ``episode`` the checkpoint was taken at)."""
         self.updates.load_state_dict(state)
         self.learner.load_state_dict(state["learner"])
-        restore_rng(state["rng"], self._generators())
         self.episode = int(state["episode"])
         self.total_steps = int(state["total_steps"])
         self.wall_before_s = float(state["wall_s"])
@@ -268,22 +261,9 @@ class Trainer:
         self.successes = [bool(s) for s in state["successes"]]
         self.last_eval = state["last_eval"]
 
-    def _generators(self) -> dict[str, np.random.Generator]:
+    def generators(self) -> dict[str, np.random.Generator]:
+        """The runner's streams and the env's."""
         return {**self.rngs, "env": self.env.unwrapped.np_random}
-
-    def save(self) -> Path:
-        """Checkpoint the run after ``self.episode`` episodes."""
-        return save_checkpoint(
-            self.run.checkpoints, self.episode, self.state_dict(), self.config.keep_checkpoints
-        )
-
-    def restore_latest(self) -> None:
-        """Continue from the newest checkpoint (if any) and drop table rows written after it."""
-        latest = latest_checkpoint(self.run.checkpoints)
-        if latest is not None:
-            self.load_state_dict(load_checkpoint(latest[1]))
-        self.run.metrics.truncate(self.episode)
-        self.run.evals.truncate(self.episode)
 
     # -- acting -------------------------------------------------------------------------------------------
     def greedy(self, obs: NDArray[np.float32]) -> NDArray[np.float32]:
@@ -371,36 +351,26 @@ class Trainer:
             EvaluationEvent(self.episode, row, ev.starts, ev.decisions, ev.successes, ev.scores)
         )
 
-    # -- the loop -----------------------------------------------------------------------------------------
-    def train(self, progress: bool = False) -> dict[str, Any]:
-        """Train until ``config.episodes``; returns the summary (also written to ``summary.json``)."""
+    # -- the run -------------------------------------------------------------------------------------------
+    def start(self, episode: int) -> None:
+        """Record this session's provenance (from the restored episode on) and wait for the update worker."""
+        self.record_provenance()
         self.updates.wait_ready()
         self.startup_s = time.monotonic() - IMPORTED_AT
 
-        events: list[EpisodeEvent] = []
+    def run_episode(self, n: int) -> dict[str, str]:
+        """Train episode ``n``, write its row and, when due, evaluate after it."""
+        event = self.train_episode()
+        self.run.metrics.append([event.row])
+        if n % self.config.eval_every == 0 or n == self.config.episodes:
+            self._record_evaluation()
+        self._last_event = event
+        return {"success": f"{np.mean(self.successes[-100:]):.2f}", "steps": str(self.total_steps)}
 
-        def episode(n: int) -> dict[str, str]:
-            event = self.train_episode()
-            self.run.metrics.append([event.row])
-            if n % self.config.eval_every == 0 or n == self.config.episodes:
-                self._record_evaluation()
-            events.append(event)
-            return {"success": f"{np.mean(self.successes[-100:]):.2f}", "steps": str(self.total_steps)}
-
-        latest = latest_checkpoint(self.run.checkpoints)
-        run_episodes(
-            self.episode,
-            self.config.episodes,
-            episode,
-            lambda n: self.save(),
-            self.config.checkpoint_every,
-            progress=progress,
-            saved=None if latest is None else latest[0],
-            after=lambda n: self.hooks.on_episode(events.pop()),
-        )
-        summary = self.summary()
-        self.run.write_summary(summary)
-        return summary
+    def after_episode(self, n: int) -> None:
+        """Tell the hooks, once the episode's checkpoint is written."""
+        if self._last_event is not None:
+            self.hooks.on_episode(self._last_event)
 
     def summary(self) -> dict[str, Any]:
         """Headline numbers of the run so far."""
@@ -435,8 +405,7 @@ class Trainer:
         return out
 
     def close(self) -> None:
-        """Close the env, the hooks and the updates' worker."""
-        self.hooks.close()
+        """Close the env and the updates' worker."""
         self.env.close()
         self.updates.close()
 
@@ -446,49 +415,8 @@ def within(x: NDArray[Any], limit: float) -> bool:
     return bool(np.all(np.abs(x) <= limit))
 
 
-@dataclass(frozen=True)
-class TrainResult:
-    """What ``train`` returns."""
-
-    run: RunDir
-    """The run directory."""
-    summary: dict[str, Any]
-    """The summary written to ``summary.json``."""
-
-
-def open_run(out: str | Path, config: TrainConfig, resume: bool) -> RunDir:
-    """Create the run directory, or check that ``config`` continues the run found there."""
-    if not resume:
-        return RunDir.create(out, RUNNER, config_to_dict(config))
-    run = RunDir.open(out)
-    if run.runner != RUNNER:
-        raise InputError(f"{str(run.path)!r} holds a {run.runner!r} run, not a {RUNNER!r} one")
-    latest = latest_checkpoint(run.checkpoints)
-    if latest is not None and config.episodes < latest[0]:
-        raise InputError(
-            f"the run has done {latest[0]} episodes (its last checkpoint); --episodes must be at least that, "
-            f"got {config.episodes}"
-        )
-    diffs = run.differences(
-        config_to_dict(config),
-        ignore=["episodes"],
-        defaults={**config_to_dict(TrainConfig()), **EARLIER_DEFAULTS},
-    )
-    if diffs:
-        raise InputError(
-            f"cannot resume with other settings than the run's (only episodes may change): {diffs}"
-        )
-    run.write_config(RUNNER, config_to_dict(config))
-    run.clear_summary()
-    return run
-
-
-def stored_config(path: str | Path) -> TrainConfig:
-    """The configuration of the manipulation run at ``path``."""
-    run = RunDir.open(path)
-    if run.runner != RUNNER:
-        raise InputError(f"{str(run.path)!r} holds a {run.runner!r} run, not a {RUNNER!r} one")
-    return config_from_dict(TrainConfig, {**EARLIER_DEFAULTS, **run.config()})
+TrainResult = RunResult
+"""What ``train`` returns: the run directory and its summary."""
 
 
 def train(
@@ -499,75 +427,59 @@ def train(
     progress: bool = False,
     worker: WorkerProcess | None = None,
 ) -> TrainResult:
-    """Train a run into ``out`` (a new run directory, or the one to continue with ``resume``).
+    """Train a run into ``out`` (a new run directory, or the one to continue with ``resume``) through the run
+    engine (``runs.engine.run_experiment``).
 
-    Every setting is checked before the run directory is written. A new run that stops before it finished an
-    episode (a failure, Ctrl-C or SIGTERM while it starts) removes what it wrote, so the same command can start
-    it again. ``hooks`` are closed when this returns or raises, whatever happened. ``worker``: a TD3 worker
-    process the caller started early (``config.updates == "worker"``), to overlap its start-up with this one's.
+    The candidate set and every setting are checked before the run directory is written. ``hooks`` are closed
+    when this returns or raises, whatever happened. ``worker``: a TD3 worker process the caller started early
+    (``config.updates == "worker"``), to overlap its start-up with this one's.
     """
-    made = [] if resume else [folder for folder in (Path(out), *Path(out).parents) if not folder.exists()]
-    with contextlib.ExitStack() as held:
-        held.enter_context(terminate_as_interrupt())
-        run: RunDir | None = None
-        try:
+    try:
+        # A stop while the candidates load unwinds too (the engine holds its own while the run starts).
+        with terminate_as_interrupt():
             # Loaded and checked before the run directory is made, so that bad input leaves nothing behind.
             candidates = load_candidates(config)
-            config = resolve_task(config, candidates)
-            env_config(config)
-            # The run is held (RunDir.lock) before anything in it changes, so a second process is refused.
-            if resume:
-                held.enter_context(RunDir.open(out).lock())
-            run = open_run(out, config, resume)
-            if not resume:
-                held.enter_context(run.lock())
-            trainer = Trainer(config, run, hooks, candidates, worker=worker)
-        except BaseException:
-            if hooks is not None:
-                hooks.close()
-            if run is not None and not resume:
-                run.discard(made)
-            raise
-        try:
-            try:
-                trainer.restore_latest()
-                trainer.record_provenance()
-                summary = trainer.train(progress=progress)
-            finally:
-                trainer.close()
-        except BaseException:
-            if not resume and trainer.episode == 0:
-                run.discard(made)
-            raise
-    return TrainResult(run, summary)
+            resolved = resolve_task(config, candidates)
+            env_config(resolved)
+            return run_experiment(
+                MANIPULATION,
+                resolved,
+                out,
+                resume,
+                lambda run: Trainer(resolved, run, hooks, candidates, worker=worker),
+                progress,
+            )
+    finally:
+        if hooks is not None:
+            hooks.close()
 
 
 def load_trainer(path: str | Path) -> Trainer:
     """A run's trainer restored from its newest checkpoint, for evaluating or ranking it now."""
-    config = stored_config(path)
-    trainer = Trainer(config, RunDir.open(path), training=False)
-    latest = latest_checkpoint(trainer.run.checkpoints)
-    if latest is None:
+    run = RunDir.open(path)
+    trainer = Trainer(MANIPULATION.stored(run), run, training=False)
+    try:
+        if restore_latest(trainer, run) == 0:
+            raise InputError(f"run {str(path)!r} has no checkpoint yet")
+    except BaseException:
         trainer.close()
-        raise InputError(f"run {str(path)!r} has no checkpoint yet")
-    trainer.load_state_dict(load_checkpoint(latest[1]))
+        raise
     return trainer
 
 
 def train_job(config: TrainConfig, out: Path) -> dict[str, Any]:
     """Sweep run function: start the run at ``out``, or resume it when it exists."""
-    return train(config, out, resume=(out / CONFIG_FILE).is_file()).summary
+    return train(config, out, resume=RunDir(out).exists).summary
 
 
 __all__ = [
     "INPUTS_FILE",
+    "MANIPULATION",
     "RUNNER",
     "START_CACHE_DIR",
     "TrainResult",
     "Trainer",
     "load_trainer",
-    "open_run",
-    "stored_config",
     "train",
     "train_job",
 ]

@@ -1,4 +1,5 @@
-"""``run_accuracy``: an accuracy experiment written as a run directory (the same shape as every runner's).
+"""``run_accuracy``: an accuracy experiment written as a run directory (the same shape as every runner's), run
+by the run engine (``grasp_affordance.runs.engine``) as the Experiment :class:`AccuracyRunner`.
 
 ::
 
@@ -22,15 +23,17 @@ from tqdm import tqdm
 
 from grasp_affordance.atomic import atomic_path
 from grasp_affordance.learning.networks import set_torch_threads
-from grasp_affordance.runs.checkpoint import latest_checkpoint, load_checkpoint, save_checkpoint
-from grasp_affordance.runs.loop import run_episodes
+from grasp_affordance.runs.engine import Experiment, RunKind, run_experiment
+from grasp_affordance.runs.metrics import max_rss_gib
 from grasp_affordance.runs.rundir import RunDir
 from hrl.accuracy.config import AccuracyConfig
 from hrl.accuracy.experiment import AccuracyExperiment, SweepProgress
-from hrl.run_dir import episode_file, episode_files, held_run, load_run_config, max_rss_gib
 
 RUNNER = "hrl-accuracy"
 """The ``runner`` name in ``config.json``."""
+ACCURACY = RunKind(RUNNER, AccuracyConfig, {"frame_replay": False})
+"""The accuracy runs' entry in ``config.json``; runs written before frame replay stored their image rows whole,
+and their checkpoints hold them so."""
 SNAPSHOT_DIR = "initiation"
 """Run sub-folder of the initiation snapshots."""
 SUMMARY_WINDOW = 10
@@ -92,28 +95,93 @@ class SweepBar:
 
 def snapshot_path(run: RunDir, episode: int) -> Path:
     """Where the initiation snapshot taken after ``episode`` lives."""
-    return episode_file(run, SNAPSHOT_DIR, episode)
+    return run.episode_file(SNAPSHOT_DIR, episode)
 
 
 def list_snapshots(run: RunDir) -> list[tuple[int, Path]]:
     """``(episode, path)`` of every snapshot of a run, oldest first."""
-    return episode_files(run, SNAPSHOT_DIR)
+    return run.episode_files(SNAPSHOT_DIR)
 
 
 def load_config(run: RunDir) -> AccuracyConfig:
     """The ``AccuracyConfig`` a run directory was written with."""
-    return load_run_config(run, RUNNER, AccuracyConfig)
+    return ACCURACY.stored(run)
 
 
-def _summary(run: RunDir, cfg: AccuracyConfig) -> dict[str, Any]:
-    cols = run.metrics.read_columns()
-    last = {k: float(v[-1]) for k, v in cols.items() if len(v)}
-    tail = {
-        f"{k}_last{SUMMARY_WINDOW}": float(np.nanmean(cols[k][-SUMMARY_WINDOW:]))
-        for k in ("accuracy", "true_size", "predicted_size")
-        if k in cols
-    }
-    return {"name": cfg.name, "episodes": int(last.get("episode", 0)), "final": last, **tail}
+class AccuracyRunner(Experiment):
+    """An :class:`AccuracyExperiment` as the run engine runs it: its rows, snapshots and summary in ``run``."""
+
+    def __init__(
+        self,
+        cfg: AccuracyConfig,
+        run: RunDir,
+        log: Callable[[int, Mapping[str, float]], None] | None = None,
+        progress: bool = False,
+    ) -> None:
+        self.cfg = cfg
+        self.run = run
+        self.experiment = AccuracyExperiment(cfg)
+        self.log = log
+        """Told each episode's row once it is on disk."""
+        self.sweep_bar = SweepBar(self.experiment) if progress else None
+        self._row: dict[str, float] = {}
+
+    def run_episode(self, n: int) -> dict[str, str]:
+        """One sweep and its updates: the metrics row and, when due, the snapshot after it."""
+        row: dict[str, float] = {
+            "episode": n,
+            **self.experiment.episode(self.sweep_bar),
+            "max_rss_gib": max_rss_gib(),
+        }
+        self.run.metrics.append([row])
+        cfg = self.cfg
+        if n == 1 or n % cfg.snapshot_every == 0 or n == cfg.episodes:
+            path = snapshot_path(self.run, n)
+            path.parent.mkdir(exist_ok=True)
+            with atomic_path(path) as tmp, open(tmp, "wb") as f:
+                np.savez_compressed(f, allow_pickle=False, **self.experiment.snapshot())
+        self._row = row
+        return {k: f"{row[k]:.2f}" for k in ("accuracy", "true_size", "predicted_size")}
+
+    def after_episode(self, n: int) -> None:
+        """Log the episode's row."""
+        if self.log is not None:
+            self.log(n, self._row)
+
+    def generators(self) -> dict[str, np.random.Generator]:
+        """The rollouts' stream."""
+        return {"run": self.experiment.rng}
+
+    def state_dict(self) -> dict[str, Any]:
+        """Policy and initiation learners (the experiment's own record, its stream too)."""
+        return self.experiment.state_dict()
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        """Restore what :meth:`state_dict` returned."""
+        self.experiment.load_state_dict(state)
+
+    def summary(self) -> dict[str, Any]:
+        """The final row, the means of the last :data:`SUMMARY_WINDOW` episodes and the memory plan."""
+        cols = self.run.metrics.read_columns()
+        last = {k: float(v[-1]) for k, v in cols.items() if len(v)}
+        tail = {
+            f"{k}_last{SUMMARY_WINDOW}": float(np.nanmean(cols[k][-SUMMARY_WINDOW:]))
+            for k in ("accuracy", "true_size", "predicted_size")
+            if k in cols
+        }
+        memory = self.experiment.memory.as_dict()
+        return {
+            "name": self.cfg.name,
+            "episodes": int(last.get("episode", 0)),
+            "final": last,
+            **tail,
+            "memory": memory,
+        }
+
+    def close(self) -> None:
+        """Stop the sweep's progress bar."""
+        if self.sweep_bar is not None:
+            self.sweep_bar.close()
 
 
 def run_accuracy(
@@ -128,66 +196,24 @@ def run_accuracy(
     ``log(episode, row)`` is called after each episode's row is on disk. ``progress`` shows the episodes on a
     bar and, under it, the sweep under way (:class:`SweepBar`). Ctrl-C or SIGTERM finishes the
     sweep under way, checkpoints and raises ``KeyboardInterrupt`` (:func:`grasp_affordance.runs.run_episodes`).
-    Returns the summary.
+    A budget the buffers cannot fit is an ``InputError`` that leaves nothing behind. Returns the summary.
     """
     set_torch_threads(cfg.torch_threads)
-    # Built first: a budget the buffers cannot fit is an InputError before anything is written.
-    experiment = AccuracyExperiment(cfg)
-    with held_run(cfg, Path(out), resume, RUNNER) as run:
-        return _run(experiment, run, cfg, resume, log, progress)
-
-
-def _run(
-    experiment: AccuracyExperiment,
-    run: RunDir,
-    cfg: AccuracyConfig,
-    resume: bool,
-    log: Callable[[int, Mapping[str, float]], None] | None,
-    progress: bool,
-) -> dict[str, Any]:
-    done = 0
-    found = latest_checkpoint(run.checkpoints) if resume else None
-    if found is not None:
-        done, path = found
-        experiment.load_state_dict(load_checkpoint(path))
-    run.metrics.truncate(done)
-    run.clear_summary()
-
-    sweep_bar = SweepBar(experiment) if progress else None
-
-    def episode(n: int) -> dict[str, str]:
-        row: dict[str, float] = {"episode": n, **experiment.episode(sweep_bar), "max_rss_gib": max_rss_gib()}
-        run.metrics.append([row])
-        if n == 1 or n % cfg.snapshot_every == 0 or n == cfg.episodes:
-            path = snapshot_path(run, n)
-            path.parent.mkdir(exist_ok=True)
-            with atomic_path(path) as tmp, open(tmp, "wb") as f:
-                np.savez_compressed(f, allow_pickle=False, **experiment.snapshot())
-        if log is not None:
-            log(n, row)
-        return {k: f"{row[k]:.2f}" for k in ("accuracy", "true_size", "predicted_size")}
-
-    def save(n: int) -> None:
-        save_checkpoint(run.checkpoints, n, experiment.state_dict(), cfg.keep_checkpoints)
-
-    try:
-        run_episodes(done, cfg.episodes, episode, save, cfg.checkpoint_every, progress=progress)
-    finally:
-        if sweep_bar is not None:
-            sweep_bar.close()
-    summary = {**_summary(run, cfg), "memory": experiment.memory.as_dict()}
-    run.write_summary(summary)
-    return summary
+    return run_experiment(
+        ACCURACY, cfg, out, resume, lambda run: AccuracyRunner(cfg, run, log, progress), progress
+    ).summary
 
 
 def run_accuracy_job(cfg: AccuracyConfig, out: Path) -> Mapping[str, Any]:
     """The sweep's run function: start the run at ``out``, or resume it from its last checkpoint."""
-    return run_accuracy(cfg, out, resume=True)
+    return run_accuracy(cfg, out, resume=RunDir(out).exists)
 
 
 __all__ = [
+    "ACCURACY",
     "RUNNER",
     "SNAPSHOT_DIR",
+    "AccuracyRunner",
     "SweepBar",
     "list_snapshots",
     "load_config",

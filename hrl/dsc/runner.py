@@ -1,4 +1,5 @@
-"""``run_dsc``: a robust-DSC run written as a run directory (the same shape as every runner's).
+"""``run_dsc``: a robust-DSC run written as a run directory (the same shape as every runner's), run by the run
+engine (``grasp_affordance.runs.engine``) as the Experiment :class:`DSCRunner`.
 
 ::
 
@@ -24,14 +25,8 @@ import numpy as np
 from numpy.typing import NDArray
 
 from grasp_affordance.learning.networks import set_torch_threads
-from grasp_affordance.runs.checkpoint import (
-    capture_rng,
-    latest_checkpoint,
-    load_checkpoint,
-    restore_rng,
-    save_checkpoint,
-)
-from grasp_affordance.runs.loop import run_episodes
+from grasp_affordance.runs.engine import Experiment, RunKind, run_experiment
+from grasp_affordance.runs.metrics import max_rss_gib
 from grasp_affordance.runs.rundir import RunDir
 from hrl.antmaze import AntMazeTask, GoalTask, PointMazeTask, upside_down
 from hrl.dsc.chain import SkillChain
@@ -39,10 +34,12 @@ from hrl.dsc.config import DSCConfig
 from hrl.dsc.episode import EpisodeResult, run_episode
 from hrl.dsc.regions import free_grid_xy, grid_states, initiation_sizes, region_probabilities
 from hrl.dsc.snapshot import Snapshot
-from hrl.run_dir import episode_file, episode_files, held_run, load_run_config, max_rss_gib
 
 RUNNER = "hrl-dsc"
 """The ``runner`` name in ``config.json``."""
+DSC = RunKind(RUNNER, DSCConfig, {"refit": "execution", "antmaze": {"robot": "gymnasium"}})
+"""The DSC runs' entry in ``config.json``; runs written before the per-episode refit refitted the executed
+option after each execution, on gymnasium's ant."""
 SNAPSHOT_DIR = "episodes"
 """Run sub-folder of the per-episode snapshots."""
 SUMMARY_EVALS = 10
@@ -61,17 +58,17 @@ def make_task(cfg: DSCConfig) -> GoalTask:
 
 def snapshot_file(run: RunDir, episode: int) -> Path:
     """Where the snapshot taken after ``episode`` lives (:meth:`DSCExperiment.snapshot`)."""
-    return episode_file(run, SNAPSHOT_DIR, episode)
+    return run.episode_file(SNAPSHOT_DIR, episode)
 
 
 def list_snapshots(run: RunDir) -> list[tuple[int, Path]]:
     """``(episode, path)`` of every snapshot of a run, oldest first."""
-    return episode_files(run, SNAPSHOT_DIR)
+    return run.episode_files(SNAPSHOT_DIR)
 
 
 def load_config(run: RunDir) -> DSCConfig:
     """The ``DSCConfig`` a run directory was written with."""
-    return load_run_config(run, RUNNER, DSCConfig)
+    return DSC.stored(run)
 
 
 class DSCExperiment:
@@ -168,18 +165,12 @@ class DSCExperiment:
         }
 
     def state_dict(self) -> dict[str, Any]:
-        """Everything needed to continue exactly."""
-        return {
-            "chain": self.chain.state_dict(),
-            "rng": capture_rng({"starts": self.rng}),
-            "total_steps": self.total_steps,
-            "wall_s": self.wall_s,
-        }
+        """The chain and the counters (the run engine adds :attr:`rng` with the process-wide streams)."""
+        return {"chain": self.chain.state_dict(), "total_steps": self.total_steps, "wall_s": self.wall_s}
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
         """Restore what :meth:`state_dict` returned."""
         self.chain.load_state_dict(state["chain"])
-        restore_rng(state["rng"], {"starts": self.rng})
         self.total_steps = int(state["total_steps"])
         self.wall_s = float(state["wall_s"])
 
@@ -190,21 +181,63 @@ def _upside_down_fraction(result: EpisodeResult) -> float:
     return float(np.mean(upside_down(np.concatenate([e.states[1:] for e in result.executions]))))
 
 
-def _summary(run: RunDir, cfg: DSCConfig) -> dict[str, Any]:
-    cols = run.metrics.read_columns()
-    evals = cols.get("eval_success", np.zeros(0))
-    evals = evals[~np.isnan(evals)]
-    steps = cols.get("total_steps", np.zeros(1))
-    wall = cols.get("wall_s", np.ones(1))
-    return {
-        "name": cfg.name,
-        "episodes": int(cols["episode"][-1]) if len(cols.get("episode", [])) else 0,
-        f"eval_success_last{SUMMARY_EVALS}": float(np.mean(evals[-SUMMARY_EVALS:])) if len(evals) else None,
-        "train_success": float(np.mean(cols["success"])) if len(cols.get("success", [])) else None,
-        "options": int(cols["options"][-1]) if len(cols.get("options", [])) else 0,
-        "total_steps": int(steps[-1]),
-        "env_steps_per_s": float(steps[-1] / max(wall[-1], 1e-9)),
-    }
+class DSCRunner(Experiment):
+    """A :class:`DSCExperiment` as the run engine runs it: its rows, snapshots and summary in ``run``."""
+
+    def __init__(self, cfg: DSCConfig, run: RunDir, log: EpisodeLog | None = None) -> None:
+        self.cfg = cfg
+        self.run = run
+        self.experiment = DSCExperiment(cfg)
+        self.log = log
+        """Told each episode's row and result once they are on disk."""
+        self._last: tuple[dict[str, float], EpisodeResult] | None = None
+
+    def run_episode(self, n: int) -> dict[str, str]:
+        """Train episode ``n``: its metrics row and the snapshot after it."""
+        row, result, snapshot = self.experiment.episode(n)
+        self.run.metrics.append([row])
+        Snapshot.from_arrays(n, snapshot).save(snapshot_file(self.run, n))
+        self._last = row, result
+        return {"options": f"{row['options']:.0f}", "success": f"{row['success']:.0f}"}
+
+    def after_episode(self, n: int) -> None:
+        """Log the episode."""
+        if self.log is not None and self._last is not None:
+            self.log(n, *self._last)
+
+    def generators(self) -> dict[str, np.random.Generator]:
+        """The training starts' stream."""
+        return {"starts": self.experiment.rng}
+
+    def state_dict(self) -> dict[str, Any]:
+        """The experiment's state."""
+        return self.experiment.state_dict()
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        """Restore what :meth:`state_dict` returned."""
+        self.experiment.load_state_dict(state)
+
+    def summary(self) -> dict[str, Any]:
+        """Episodes, the mean of the last :data:`SUMMARY_EVALS` evaluations, training success, options, speed."""
+        cols = self.run.metrics.read_columns()
+        evals = cols.get("eval_success", np.zeros(0))
+        evals = evals[~np.isnan(evals)]
+        steps = cols.get("total_steps", np.zeros(1))
+        wall = cols.get("wall_s", np.ones(1))
+        last_evals = float(np.mean(evals[-SUMMARY_EVALS:])) if len(evals) else None
+        return {
+            "name": self.cfg.name,
+            "episodes": int(cols["episode"][-1]) if len(cols.get("episode", [])) else 0,
+            f"eval_success_last{SUMMARY_EVALS}": last_evals,
+            "train_success": float(np.mean(cols["success"])) if len(cols.get("success", [])) else None,
+            "options": int(cols["options"][-1]) if len(cols.get("options", [])) else 0,
+            "total_steps": int(steps[-1]),
+            "env_steps_per_s": float(steps[-1] / max(wall[-1], 1e-9)),
+        }
+
+    def close(self) -> None:
+        """Close the task."""
+        self.experiment.task.close()
 
 
 def run_dsc(
@@ -220,45 +253,20 @@ def run_dsc(
     (:func:`grasp_affordance.runs.run_episodes`). Returns the summary.
     """
     set_torch_threads(cfg.torch_threads)
-    experiment = DSCExperiment(cfg)
-    try:
-        with held_run(cfg, Path(out), resume, RUNNER) as run:
-            done = 0
-            found = latest_checkpoint(run.checkpoints) if resume else None
-            if found is not None:
-                done, path = found
-                experiment.load_state_dict(load_checkpoint(path))
-            run.metrics.truncate(done)
-            run.clear_summary()
-
-            def episode(n: int) -> dict[str, str]:
-                row, result, snapshot = experiment.episode(n)
-                run.metrics.append([row])
-                Snapshot.from_arrays(n, snapshot).save(snapshot_file(run, n))
-                if log is not None:
-                    log(n, row, result)
-                return {"options": f"{row['options']:.0f}", "success": f"{row['success']:.0f}"}
-
-            def save(n: int) -> None:
-                save_checkpoint(run.checkpoints, n, experiment.state_dict(), cfg.keep_checkpoints)
-
-            run_episodes(done, cfg.episodes, episode, save, cfg.checkpoint_every, progress=progress)
-            summary = _summary(run, cfg)
-            run.write_summary(summary)
-            return summary
-    finally:
-        experiment.task.close()
+    return run_experiment(DSC, cfg, out, resume, lambda run: DSCRunner(cfg, run, log), progress).summary
 
 
 def run_dsc_job(cfg: DSCConfig, out: Path) -> Mapping[str, Any]:
     """The sweep's run function: start the run at ``out``, or resume it from its last checkpoint."""
-    return run_dsc(cfg, out, resume=True)
+    return run_dsc(cfg, out, resume=RunDir(out).exists)
 
 
 __all__ = [
+    "DSC",
     "RUNNER",
     "SNAPSHOT_DIR",
     "DSCExperiment",
+    "DSCRunner",
     "EpisodeLog",
     "list_snapshots",
     "load_config",

@@ -1,0 +1,313 @@
+"""The run engine: everything a run does besides its episodes, written once for every runner.
+
+A runner (the manipulation trainer, the hrl accuracy runner, DSC) is an :class:`Experiment`: it runs one episode,
+does what follows it, hands over its state and its summary. :func:`run_experiment` does the rest, the same way
+for all of them:
+
+1. open the run directory (:func:`held_run`): a new run's is created (``RunDir.create`` refuses an existing run
+   and a folder of other files); a resumed run's is held first (``RunDir.lock``), then its stored settings are
+   migrated (:meth:`RunKind.stored`) and must equal the ones given except ``episodes``, which may only grow
+   past the last checkpoint; ``config.json`` is rewritten when they differ from what it holds (more episodes,
+   or a record written before a setting existed);
+2. build the experiment, restore the newest checkpoint and every random stream (:func:`restore_latest`), and
+   drop the table rows written after it;
+3. run the episodes through the shared loop (``runs.loop.run_episodes``: checkpoints on schedule, SIGINT and
+   SIGTERM finish the episode under way and checkpoint it);
+4. write ``summary.json``.
+
+A new run that stops before it finished its first episode (a failure, or a stop while it starts) removes what
+it wrote, so that the same command starts it again.
+
+Old run directories are read through one migration (:func:`migrate`): a setting added since a run was written
+takes the value that run ran with (``RunKind.earlier``), a retired one is dropped (:data:`RETIRED_SETTINGS`).
+"""
+
+from __future__ import annotations
+
+import contextlib
+import dataclasses
+import os
+from collections.abc import Callable, Iterator, Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Generic, Protocol, TypeVar
+
+import numpy as np
+
+from grasp_affordance.errors import InputError
+from grasp_affordance.runs.checkpoint import (
+    capture_rng,
+    latest_checkpoint,
+    load_checkpoint,
+    restore_rng,
+    save_checkpoint,
+    terminate_as_interrupt,
+)
+from grasp_affordance.runs.config import config_from_dict, config_to_dict
+from grasp_affordance.runs.loop import run_episodes
+from grasp_affordance.runs.rundir import RunDir, differences
+
+RNG_KEY = "rng"
+"""Checkpoint key of every random stream's state (``capture_rng``): the experiment's own generators and the
+process-wide ones."""
+
+RETIRED_SETTINGS: Mapping[str, Any] = {"goal_as_channels": False}
+"""Settings removed from the package (by their last key, in any nested config) with the value every stored run
+holds, under which the run ran as the package runs now: :func:`migrate` drops them. A retired key with another
+value stays, so loading it fails as any unknown setting does. ``goal_as_channels`` was the encoder's goal-image
+option, which left with the learners' goal conditioning; no run ever set it."""
+
+
+class RunConfig(Protocol):
+    """What the engine reads of a run's configuration (a frozen dataclass)."""
+
+    @property
+    def episodes(self) -> int:
+        """Episodes of the run (the one setting a resumed run may change, upwards)."""
+        ...
+
+    @property
+    def checkpoint_every(self) -> int:
+        """Episodes between checkpoints."""
+        ...
+
+    @property
+    def keep_checkpoints(self) -> int:
+        """Newest checkpoints kept on disk."""
+        ...
+
+
+C = TypeVar("C", bound=RunConfig)
+
+
+class Experiment(Protocol):
+    """One runner as the engine runs it. Subclass it to inherit the do-nothing defaults (``start``,
+    ``after_episode``, ``close``); the bodies say ``return None`` so that they are not abstract."""
+
+    def start(self, episode: int) -> None:
+        """Called once the run stands restored after ``episode`` episodes (0 for a new run), before the first
+        episode runs."""
+        return None
+
+    def run_episode(self, n: int) -> Mapping[str, str] | None:
+        """Run episode ``n`` to its end, its rows on disk; may return the progress bar's postfix."""
+        ...
+
+    def after_episode(self, n: int) -> None:
+        """Called once episode ``n`` and its checkpoint (when one was due) are written: hooks, logs."""
+        return None
+
+    def generators(self) -> Mapping[str, np.random.Generator]:
+        """The experiment's own random streams by name; the engine checkpoints and restores them with the
+        process-wide ones (python, numpy, torch)."""
+        ...
+
+    def state_dict(self) -> dict[str, Any]:
+        """Everything else needed to continue exactly (networks, replay, learners, counters)."""
+        ...
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        """Restore what :meth:`state_dict` returned (the checkpoint also holds ``episode`` and ``rng``)."""
+        ...
+
+    def summary(self) -> dict[str, Any]:
+        """The run's headline numbers (``summary.json``)."""
+        ...
+
+    def close(self) -> None:
+        """Release what the experiment holds (envs, worker processes, progress bars)."""
+        return None
+
+
+def migrate(stored: Mapping[str, Any], earlier: Mapping[str, Any]) -> dict[str, Any]:
+    """A stored configuration as the package reads it now: the settings of ``earlier`` it lacks added (nested
+    configs included), the :data:`RETIRED_SETTINGS` it holds at their retired value dropped."""
+    merged = {
+        key: value
+        for key, value in stored.items()
+        if not (key in RETIRED_SETTINGS and value == RETIRED_SETTINGS[key])
+    }
+    for key, value in merged.items():
+        if isinstance(value, Mapping):
+            nested = earlier.get(key)
+            merged[key] = migrate(value, nested if isinstance(nested, Mapping) else {})
+    for key, value in earlier.items():
+        merged.setdefault(key, value)
+    return merged
+
+
+@dataclass(frozen=True)
+class RunKind(Generic[C]):
+    """A runner's entry in ``config.json``: its name, its configuration class and how older records read."""
+
+    runner: str
+    """The ``runner`` name written into ``config.json``."""
+    config: type[C]
+    """The configuration class stored under ``config``."""
+    earlier: Mapping[str, Any] = field(default_factory=dict)
+    """Settings whose default changed or that came after runs were written, with the value a record that lacks
+    them ran with (a nested dict holds a nested config's). A setting absent from the record and from here takes
+    its default: the package did what the default does when the run was written."""
+
+    def stored(self, run: RunDir | str | os.PathLike[str]) -> C:
+        """The configuration of the run at ``run``, migrated (:func:`migrate`); another runner's run, or a
+        record that does not load, is an ``InputError``."""
+        opened = run if isinstance(run, RunDir) else RunDir.open(run)
+        if opened.runner != self.runner:
+            raise InputError(f"{str(opened.path)!r} holds a {opened.runner!r} run, not a {self.runner!r} one")
+        return config_from_dict(self.config, migrate(opened.config(), self.earlier))
+
+    def resumed(
+        self, out: str | os.PathLike[str], given: Callable[[], C] | None = None, episodes: int | None = None
+    ) -> C:
+        """The configuration a command's ``--resume`` continues: the stored one, with ``episodes`` if given.
+
+        A missing run is an error (a fresh run starts without ``--resume``). ``given`` builds the configuration
+        the command line describes when it spelled out run settings: they must be the stored ones.
+        """
+        stored = self.stored(out)
+        if given is not None:
+            changed = _changed(stored, given())
+            if changed:
+                raise InputError(
+                    "--resume continues the run with its stored settings; leave out the options that differ "
+                    f"({', '.join(changed)})"
+                )
+        return stored if episodes is None else dataclasses.replace(stored, episodes=episodes)  # type: ignore[type-var]
+
+
+def _changed(stored: RunConfig, given: RunConfig) -> list[str]:
+    """The dotted settings in which ``given`` departs from ``stored``, besides ``episodes``."""
+    return differences(config_to_dict(stored), config_to_dict(given), ignore=("episodes",))
+
+
+@contextlib.contextmanager
+def held_run(kind: RunKind[C], config: C, out: str | os.PathLike[str], resume: bool) -> Iterator[RunDir]:
+    """The run directory at ``out`` for ``config``, held by this process (``RunDir.lock``) while the block runs.
+
+    A new run's directory is created. With ``resume`` the run there is held before anything in it changes (a
+    second process is refused), its stored settings must be ``config``'s except ``episodes``, which may not fall
+    below its last checkpoint, and ``config.json`` is rewritten when it holds other values than ``config`` (the
+    new episode budget, or a record migrated from an earlier version); ``summary.json`` goes, as the run goes on.
+    """
+    if not resume:
+        run = RunDir.create(out, kind.runner, config_to_dict(config))
+        with run.lock():
+            yield run
+        return
+    run = RunDir.open(out)
+    with run.lock():
+        changed = _changed(kind.stored(run), config)
+        if changed:
+            raise InputError(
+                f"cannot resume with other settings than the run's (only episodes may change): {changed}"
+            )
+        latest = latest_checkpoint(run.checkpoints)
+        if latest is not None and config.episodes < latest[0]:
+            raise InputError(
+                f"the run has done {latest[0]} episodes (its last checkpoint); episodes must be at least that, "
+                f"got {config.episodes}"
+            )
+        record = config_to_dict(config)
+        if run.config() != record:
+            run.write_config(kind.runner, record)
+        run.clear_summary()
+        yield run
+
+
+def restore_latest(experiment: Experiment, run: RunDir) -> int:
+    """Restore ``experiment`` and every random stream from the run's newest checkpoint; returns the episodes it
+    holds (0 when there is none)."""
+    latest = latest_checkpoint(run.checkpoints)
+    if latest is None:
+        return 0
+    state = load_checkpoint(latest[1])
+    experiment.load_state_dict(state)
+    # Last, so that nothing restoring the state draws from a stream after it is put back.
+    restore_rng(state[RNG_KEY], experiment.generators())
+    return latest[0]
+
+
+def _save(experiment: Experiment, run: RunDir, episode: int, keep: int) -> Path:
+    """Checkpoint ``experiment`` and every random stream after ``episode`` episodes; keep the newest ``keep``."""
+    state = {**experiment.state_dict(), RNG_KEY: capture_rng(experiment.generators())}
+    return save_checkpoint(run.checkpoints, episode, state, keep)
+
+
+@dataclass(frozen=True)
+class RunResult:
+    """What :func:`run_experiment` returns."""
+
+    run: RunDir
+    """The run directory."""
+    summary: dict[str, Any]
+    """The summary written to ``summary.json``."""
+
+
+def run_experiment(
+    kind: RunKind[C],
+    config: C,
+    out: str | os.PathLike[str],
+    resume: bool,
+    build: Callable[[RunDir], Experiment],
+    progress: bool = False,
+) -> RunResult:
+    """Run ``config``'s episodes into ``out`` (a new run, or with ``resume`` the one there, continued from its
+    newest checkpoint); ``build(run)`` makes the experiment once the run directory is held. Returns the summary,
+    also written to ``summary.json``. Ctrl-C or SIGTERM finishes the episode under way, checkpoints it and raises
+    ``KeyboardInterrupt``; while the run starts, they stop it at once (``terminate_as_interrupt``).
+    """
+    out = Path(out)
+    made = [] if resume else [folder for folder in (out, *out.parents) if not folder.exists()]
+    finished = 0
+    run: RunDir | None = None
+    with contextlib.ExitStack() as held:
+        held.enter_context(terminate_as_interrupt())
+        try:
+            run = held.enter_context(held_run(kind, config, out, resume))
+            experiment = build(run)
+            try:
+                done = finished = restore_latest(experiment, run)
+                run.metrics.truncate(done)
+                run.evals.truncate(done)
+                experiment.start(done)
+
+                def episode(n: int) -> Mapping[str, str] | None:
+                    nonlocal finished
+                    postfix = experiment.run_episode(n)
+                    finished = n
+                    return postfix
+
+                run_episodes(
+                    done,
+                    config.episodes,
+                    episode,
+                    lambda n: _save(experiment, run, n, config.keep_checkpoints),
+                    config.checkpoint_every,
+                    progress=progress,
+                    after=experiment.after_episode,
+                )
+                summary = experiment.summary()
+                run.write_summary(summary)
+            finally:
+                experiment.close()
+        except BaseException:
+            # ``run`` is set once this process made the run directory (a refused start made nothing).
+            if run is not None and not resume and finished == 0:
+                run.discard(made)
+            raise
+    return RunResult(run, summary)
+
+
+__all__ = [
+    "RETIRED_SETTINGS",
+    "RNG_KEY",
+    "Experiment",
+    "RunConfig",
+    "RunKind",
+    "RunResult",
+    "held_run",
+    "migrate",
+    "restore_latest",
+    "run_experiment",
+]
