@@ -25,6 +25,12 @@ def fake_run(config: dict[str, Any], out: Path) -> dict[str, Any]:
     return summary
 
 
+def interrupted_run(config: dict[str, Any], out: Path) -> dict[str, Any]:
+    """A run function whose run is stopped by Ctrl-C (as a run that checkpoints and re-raises)."""
+    out.mkdir(parents=True)
+    raise KeyboardInterrupt
+
+
 def _jobs(root: Path, fails: list[int]) -> list[SweepJob]:
     return [
         SweepJob(f"job{i}", {"fail": f, "value": 10 * i}, root / f"job{i}", {"i": i})
@@ -43,6 +49,14 @@ def test_pool_retries_then_reports(tmp_path: Path) -> None:
     assert outcomes[2].summary is None
     assert outcomes[2].error == "RuntimeError: attempt 2 crashed"
     assert sorted(o.job.name for o in seen) == ["job0", "job1", "job2"]
+
+
+def test_an_interrupted_sweep_starts_no_further_run(tmp_path: Path) -> None:
+    jobs = _jobs(tmp_path, [0, 0, 0, 0])
+    with pytest.raises(KeyboardInterrupt):
+        run_sweep(interrupted_run, jobs, SweepConfig(workers=2))
+    # The two runs in flight were stopped; the two waiting were never handed to the pool.
+    assert sorted(p.name for p in tmp_path.iterdir()) == ["job0", "job1"]
 
 
 def test_finished_runs_are_skipped(tmp_path: Path) -> None:

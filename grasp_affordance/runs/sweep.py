@@ -129,6 +129,10 @@ def run_sweep(
 class _Backend(Protocol):
     """Where the attempts run: submit one, wait for any, collect its result (raising the run's error)."""
 
+    capacity: int | None
+    """Attempts in flight at most (None: as many as there are); the rest wait here, not in the backend, so that
+    an interrupted sweep starts none of them."""
+
     def submit(self, job: SweepJob) -> Any: ...
 
     def wait_any(self, handles: list[Any]) -> list[Any]: ...
@@ -148,10 +152,14 @@ def _drive(backend: _Backend, jobs: Sequence[SweepJob], retries: int) -> list[Sw
         attempts[job.name] = attempts.get(job.name, 0) + 1
         running[backend.submit(job)] = (job, time.perf_counter())
 
+    waiting = list(jobs)
+    capacity = backend.capacity or len(waiting)
     try:
-        for job in jobs:
-            submit(job)
-        while running:
+        while waiting or running:
+            # A process pool queues more calls than it has workers, and a queued call starts even after Ctrl-C
+            # stopped the sweep; so attempts are handed over only as workers free up.
+            while waiting and len(running) < capacity:
+                submit(waiting.pop(0))
             for handle in backend.wait_any(list(running)):
                 job, started = running.pop(handle)
                 try:
@@ -159,7 +167,7 @@ def _drive(backend: _Backend, jobs: Sequence[SweepJob], retries: int) -> list[Sw
                 except Exception as exc:
                     seconds[job.name] = seconds.get(job.name, 0.0) + time.perf_counter() - started
                     if attempts[job.name] <= retries:
-                        submit(job)
+                        waiting.insert(0, job)
                     else:
                         done.append(
                             SweepOutcome(
@@ -178,6 +186,7 @@ class _PoolBackend:
     def __init__(self, run_fn: RunFunction, workers: int) -> None:
         self.run_fn = run_fn
         self.workers = workers
+        self.capacity: int | None = workers
         self.pool = self._new_pool()
 
     def _new_pool(self) -> ProcessPoolExecutor:
@@ -223,6 +232,8 @@ class _RayBackend:
                 except ConnectionError as exc:
                     raise InputError(f"cannot join the Ray cluster at {cfg.ray_address!r} ({exc})") from None
         self.run_fn = run_fn
+        # The cluster schedules the attempts itself.
+        self.capacity: int | None = None
         # Retries are ours (they resume the run and are reported), so Ray must not retry on its own.
         self.call = ray.remote(num_cpus=cfg.cpus_per_run, max_retries=0)(_call)
 
