@@ -68,13 +68,15 @@ def main(folder: Path) -> None:
         blocks = [success[i : i + 250].mean() for i in range(0, done, 250)]
         best = int(np.argmax(blocks))
         critic = column(table, "td3_critic_loss")
-        per500 = [np.nanmean(critic[i : i + 500]) for i in range(0, done, 500)]
+        critic500 = [np.nanmean(critic[i : i + 500]) for i in range(0, done, 500)]
         label = f"{run.name} ({'finished' if finished else 'partial'}, {done} episodes)"
         print(f"\n{label}")
         print(f"  protocol {config.get('protocol', 'project')}, clip_targets {config['clip_targets']}")
         print(f"  success, last 500 (episodes {last.start + 1}-{done}): {success[last].mean():.3f}")
         print(f"  success, episodes 1-{common}: {success[:common].mean():.3f}; whole run {success.mean():.3f}")
         print(f"  best 250-block: {blocks[best]:.3f} (episodes {250 * best + 1}-{min(250 * best + 250, done)})")
+        per500 = [f"{i + 1}-{min(i + 500, done)}: {success[i : i + 500].mean():.3f}" for i in range(0, done, 500)]
+        print("  success per 500: " + ", ".join(per500))
         share = moving[last].mean()
         hit = success[last][moving[last]].mean() if moving[last].any() else math.nan
         miss = success[last][~moving[last]].mean() if (~moving[last]).any() else math.nan
@@ -84,7 +86,7 @@ def main(folder: Path) -> None:
         )
         print(
             "  critic loss per 500: "
-            + ", ".join(f"{x:.4f}" for x in per500)
+            + ", ".join(f"{x:.4f}" for x in critic500)
             + f"; worst episode {np.nanmax(critic):.4f} (episode {int(np.nanargmax(critic)) + 1})"
         )
         probability = column(table, "probability")
