@@ -136,9 +136,9 @@ def _jobs(args: argparse.Namespace) -> list[SweepJob]:
                 "--candidates sweeps one set's own task: give it without --tasks and --candidates-dir"
             )
         from grasp_affordance.envs import task_of_candidates
-        from grasp_affordance.runs.task_env import read_candidates
+        from grasp_affordance.grasps.candidates import CandidateSet
 
-        tasks = [task_of_candidates(read_candidates(args.candidates).metadata)]
+        tasks = [task_of_candidates(CandidateSet.load(args.candidates).metadata)]
         given["candidates"] = args.candidates
     base = dataclasses.replace(protocol_config(args.protocol), **given)
     configs = train_grid(base, tasks, args.learners, args.optimism, args.seeds)

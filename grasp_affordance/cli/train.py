@@ -287,6 +287,7 @@ def _train(
     resume: bool,
     worker: WorkerProcess | None,
 ) -> int:
+    from grasp_affordance.grasps.candidates import CandidateSet
     from grasp_affordance.runs import (
         CHECKPOINT_DIR,
         MANIPULATION,
@@ -298,12 +299,15 @@ def _train(
         train,
         with_paper_candidates,
     )
-    from grasp_affordance.runs.task_env import env_config, read_candidates
+    from grasp_affordance.runs.task_env import env_config
 
+    # The set is read once, here, and handed to the rerun view and the run.
+    read: tuple[str, CandidateSet] | None = None
     if not resume and "candidates" in given and "task" not in given:
         from grasp_affordance.envs import task_of_candidates
 
-        given["task"] = task_of_candidates(read_candidates(given["candidates"]).metadata)
+        read = (given["candidates"], CandidateSet.load(given["candidates"]))
+        given["task"] = task_of_candidates(read[1].metadata)
     config = build_config(given, MANIPULATION.stored(out) if resume and out is not None else None)
     if resume and latest_checkpoint(Path(str(out)) / CHECKPOINT_DIR) is None:
         print(f"note: {out} has no checkpoint yet, so the run starts again from episode 0", file=sys.stderr)
@@ -316,18 +320,27 @@ def _train(
         config = with_paper_candidates(config, Path(out).parent / "candidates")
     for departure in departures(config):
         print(f"note: departs from the {config.protocol} protocol: {departure}", file=sys.stderr)
+    candidates = read[1] if read is not None and read[0] == config.candidates else load_candidates(config)
     hooks = None
     if args.rerun or args.rerun_spawn or args.rerun_connect is not None:
         from grasp_affordance.viz import RerunHook
 
         hooks = RerunHook(
-            load_candidates(config),
+            candidates,
             out=args.rerun,
             spawn=args.rerun_spawn,
             connect=args.rerun_connect,
             rollout_every=args.rerun_rollout_every,
         )
-    result = train(config, out, resume=resume, hooks=hooks, progress=not args.no_progress, worker=worker)
+    result = train(
+        config,
+        out,
+        resume=resume,
+        hooks=hooks,
+        progress=not args.no_progress,
+        worker=worker,
+        candidates=candidates,
+    )
     rows = [{"metric": k, "value": v} for k, v in result.summary.items()]
     print(format_table(rows))
     from grasp_affordance.plots import figure_run  # matplotlib is slow to import: only once training is done

@@ -426,19 +426,22 @@ def train(
     hooks: TrainHooks | None = None,
     progress: bool = False,
     worker: WorkerProcess | None = None,
+    candidates: CandidateSet | None = None,
 ) -> TrainResult:
     """Train a run into ``out`` (a new run directory, or the one to continue with ``resume``) through the run
     engine (``runs.engine.run_experiment``).
 
     The candidate set and every setting are checked before the run directory is written. ``hooks`` are closed
     when this returns or raises, whatever happened. ``worker``: a TD3 worker process the caller started early
-    (``config.updates == "worker"``), to overlap its start-up with this one's.
+    (``config.updates == "worker"``), to overlap its start-up with this one's. ``candidates``: the set of
+    ``config.candidates`` when the caller has read it already (read once per command), else it is read here.
     """
     try:
         # A stop while the candidates load unwinds too (the engine holds its own while the run starts).
         with terminate_as_interrupt():
             # Loaded and checked before the run directory is made, so that bad input leaves nothing behind.
-            candidates = load_candidates(config)
+            if candidates is None:
+                candidates = load_candidates(config)
             resolved = resolve_task(config, candidates)
             env_config(resolved)
             return run_experiment(

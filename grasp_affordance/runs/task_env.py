@@ -4,9 +4,6 @@ gymnasium env."""
 from __future__ import annotations
 
 import dataclasses
-import functools
-import os
-from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 import gymnasium as gym
@@ -21,38 +18,13 @@ if TYPE_CHECKING:
 
 
 def load_candidates(config: TrainConfig) -> CandidateSet:
-    """The start states of ``config``: its candidate file, or the task's shipped one (:func:`read_candidates`)."""
+    """The start states of ``config``: its candidate file, or the task's shipped one."""
     # Imported here, not at the top: robosuite and the grasp pipeline are slow to load, and the hrl runners
     # import this package without ever building a manipulation env.
     from grasp_affordance.envs import default_candidates_path
-
-    return read_candidates(config.candidates or default_candidates_path(config.task))
-
-
-def read_candidates(path: str | Path) -> CandidateSet:
-    """The candidate set in ``path``, read once while the file stays as it is.
-
-    One command reads a run's set in several places (the command line for the task a set trains and for the
-    rerun view, the runner when the run starts); they all get the one ``CandidateSet`` of the first read, so
-    they agree on what they trained. A file written again since (a new inode, size or modification time) is
-    read again.
-    """
     from grasp_affordance.grasps.candidates import CandidateSet
 
-    try:
-        stat = os.stat(path)
-    except OSError:
-        return CandidateSet.load(path)  # its InputError says what is wrong with the path
-    return _read_file(Path(path).resolve(), (stat.st_dev, stat.st_ino, stat.st_size, stat.st_mtime_ns))
-
-
-@functools.lru_cache(maxsize=1)
-def _read_file(path: Path, version: tuple[int, int, int, int]) -> CandidateSet:
-    """``version`` (device, inode, size, modification time) goes unused but keys the cache, so that a file
-    written again misses it."""
-    from grasp_affordance.grasps.candidates import CandidateSet
-
-    return CandidateSet.load(path)
+    return CandidateSet.load(config.candidates or default_candidates_path(config.task))
 
 
 def env_config(config: TrainConfig) -> EnvConfig:
@@ -131,4 +103,4 @@ def return_range(spec: TaskSpec, reward: RewardName) -> tuple[float, float]:
     return 0.0, abs(spec.success_threshold - rest) + 1.0
 
 
-__all__ = ["env_config", "load_candidates", "make_env", "read_candidates", "resolve_task", "return_range"]
+__all__ = ["env_config", "load_candidates", "make_env", "resolve_task", "return_range"]
