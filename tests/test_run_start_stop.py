@@ -114,6 +114,16 @@ def _running(pid: int) -> bool:
     return state != "Z"  # an orphan's zombie waits for a reaper that a container may not have
 
 
+def _ignores(pid: int, signals: tuple[signal.Signals, ...]) -> bool:
+    """Whether process ``pid`` ignores every one of ``signals`` (the ``SigIgn`` mask of /proc/PID/status)."""
+    try:
+        lines = Path(f"/proc/{pid}/status").read_text().splitlines()
+    except (FileNotFoundError, ProcessLookupError):
+        return False
+    mask = int(next(line.split()[1] for line in lines if line.startswith("SigIgn:")), 16)
+    return all(mask >> (int(s) - 1) & 1 for s in signals)
+
+
 def test_the_worker_ignores_stop_signals_and_ends_with_its_loop() -> None:
     code = (
         "import sys, time\nfrom grasp_affordance.worker_process import WorkerProcess\n"
@@ -123,7 +133,12 @@ def test_the_worker_ignores_stop_signals_and_ends_with_its_loop() -> None:
     try:
         assert loop.stdout is not None
         worker = int(loop.stdout.readline())
-        time.sleep(1.0)  # past the worker interpreter's first line, which ignores the signals
+        # Past the worker interpreter's first line, which ignores the signals: wait for the kernel to say so
+        # (a fixed sleep was too short on a busy machine).
+        deadline = time.monotonic() + 60
+        while not _ignores(worker, (signal.SIGINT, signal.SIGTERM)):
+            assert time.monotonic() < deadline, "the worker never came to ignore SIGINT and SIGTERM"
+            time.sleep(0.05)
         for stop in (signal.SIGINT, signal.SIGTERM):
             os.kill(worker, stop)
         time.sleep(0.5)
