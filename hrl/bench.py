@@ -54,7 +54,7 @@ import torch
 from numpy.typing import NDArray
 from torch import Tensor, nn
 
-from grasp_affordance.bench.td3 import matmul_rate, td3_update_flops
+from grasp_affordance.bench.td3 import matmul_rate, td3_update_flops, work_rate
 from grasp_affordance.errors import InputError
 from grasp_affordance.initiation import ActionSpec, BinaryClassifier, InitiationValueFunction
 from grasp_affordance.learning.networks import EncoderConfig, StackedMLP, set_torch_threads
@@ -65,16 +65,6 @@ from hrl.rainbow.agent import Rainbow, RainbowConfig
 from hrl.rainbow.noisy import NoisyLinear
 
 
-def _rate(work: Callable[[], int], seconds: float) -> float:
-    work()  # warm-up: emulators, torch kernels and allocations are made once, outside the timing
-    done, start = 0, time.perf_counter()
-    while True:
-        done += work()
-        elapsed = time.perf_counter() - start
-        if elapsed >= seconds:
-            return done / elapsed
-
-
 def _env_rate(domain: OptionDomain, seconds: float, batch: int) -> float:
     rng = np.random.default_rng(0)
     starts = rng.integers(0, domain.n_starts, batch)
@@ -83,7 +73,7 @@ def _env_rate(domain: OptionDomain, seconds: float, batch: int) -> float:
     def act(states: NDArray[Any], goals: NDArray[Any]) -> NDArray[np.int64]:
         return rng.integers(0, domain.n_actions, len(states))
 
-    return _rate(lambda: sum(len(r) for r in domain.rollout(starts, options, act, rng)), seconds)
+    return work_rate(lambda: sum(len(r) for r in domain.rollout(starts, options, act, rng)), seconds)
 
 
 def _fill(
@@ -236,7 +226,7 @@ def _update_rates(domain: OptionDomain, seconds: float) -> dict[str, UpdateRate]
             agent._step()
             return 1
 
-        return agent, UpdateRate(_rate(rainbow_steps, seconds), rainbow_step_flops(agent))
+        return agent, UpdateRate(work_rate(rainbow_steps, seconds), rainbow_step_flops(agent))
 
     agent, rates["rainbow"] = rainbow_rate("passes")
     if agent._passes is not None:
@@ -255,7 +245,7 @@ def _update_rates(domain: OptionDomain, seconds: float) -> dict[str, UpdateRate]
         ivf._step()
         return 1
 
-    rates["ivf"] = UpdateRate(_rate(ivf_steps, seconds), ivf_step_flops(ivf, agent.online))
+    rates["ivf"] = UpdateRate(work_rate(ivf_steps, seconds), ivf_step_flops(ivf, agent.online))
     view = classifier_view(domain.state_shape)
     classifier = BinaryClassifier(shape, initiation.classifier, view=view)
     rng = np.random.default_rng(0)
@@ -270,7 +260,7 @@ def _update_rates(domain: OptionDomain, seconds: float) -> dict[str, UpdateRate]
     def classifier_steps() -> int:
         return batches - int(classifier.update()["classifier_skipped_batches"])
 
-    steps = _rate(classifier_steps, seconds)
+    steps = work_rate(classifier_steps, seconds)
     seen = torch.from_numpy(view(np.zeros((1, *shape), dtype=np.float32)))
     rates["classifier"] = UpdateRate(steps, classifier_step_flops(classifier, seen))
     return rates
@@ -296,7 +286,7 @@ def _td3_rate(seconds: float) -> UpdateRate:
         agent.update(replay.sample(cfg.batch_size, rng))
         return 1
 
-    return UpdateRate(_rate(td3_steps, seconds), td3_update_flops(agent, cfg.batch_size))
+    return UpdateRate(work_rate(td3_steps, seconds), td3_update_flops(agent, cfg.batch_size))
 
 
 def _replay_row(domain: OptionDomain, n_rollouts: int) -> str:
@@ -419,7 +409,7 @@ def _antmaze_rows(seconds: float) -> Iterator[str]:
     try:
         for name, work, what in rows:
             wall, cpu = time.perf_counter(), time.process_time()
-            steps = _rate(work, seconds)
+            steps = work_rate(work, seconds)
             share = (time.process_time() - cpu) / (time.perf_counter() - wall)
             yield f"{name:20s} env {steps:9.0f} steps/s ({what})   cpu share {share:.2f}"
     finally:
@@ -453,7 +443,7 @@ def _dsc_learner_row(seconds: float) -> str:
         ivf._step()
         return 1
 
-    td3, value = _rate(td3_steps, seconds), _rate(ivf_steps, seconds)
+    td3, value = work_rate(td3_steps, seconds), work_rate(ivf_steps, seconds)
     return f"{'antmaze dsc learners':20s} td3 {td3:6.1f} updates/s (batch 256)   ivf {value:6.1f} updates/s (batch 32)"
 
 
@@ -466,7 +456,7 @@ def _dsc_loop_row(seconds: float) -> str:
     episodes = iter(range(1, 10**9))
     try:
         wall, cpu = time.perf_counter(), time.process_time()
-        steps = _rate(lambda: int(experiment.episode(next(episodes))[0]["steps"]), seconds)
+        steps = work_rate(lambda: int(experiment.episode(next(episodes))[0]["steps"]), seconds)
         share = (time.process_time() - cpu) / (time.perf_counter() - wall)
     finally:
         experiment.task.close()

@@ -124,8 +124,10 @@ def run_td3_update_benchmark(
         torch.set_num_threads(before)
 
 
-def _rate(work: Callable[[], int], seconds: float) -> float:
-    work()  # warm-up: kernels and allocations are made once, outside the timing
+def work_rate(work: Callable[[], int], seconds: float) -> float:
+    """Units of ``work`` per second: ``work()`` returns how many it did; called once to warm up (kernels,
+    allocations, emulators are made once, outside the timing), then until ``seconds`` have passed."""
+    work()
     done, start = 0, time.perf_counter()
     while True:
         done += work()
@@ -151,7 +153,7 @@ def matmul_rate(seconds: float, size: int = 1024) -> tuple[float, int]:
     try:
         for threads in sorted({1, os.cpu_count() or 1}):
             torch.set_num_threads(threads)
-            best = max(best, (2 * size**3 * _rate(product, seconds), threads))
+            best = max(best, (2 * size**3 * work_rate(product, seconds), threads))
     finally:
         torch.set_num_threads(before)
     return best
@@ -290,4 +292,5 @@ __all__ = [
     "matmul_rate",
     "run_td3_update_benchmark",
     "td3_update_flops",
+    "work_rate",
 ]
