@@ -180,17 +180,15 @@ def test_bad_inputs_are_one_line_errors(
     _one_line_error(capsys, ["bench", "td3", "--steps", "5"], "belong to 'bench env' and 'bench train'")
     _one_line_error(capsys, ["bench", "ik", "--threads", "2"], "belongs to 'bench td3'")
     _one_line_error(capsys, ["bench", "td3", "--threads", "0"], "--threads must be >= 1")
-    _one_line_error(
-        capsys, ["bench", "td3", "--baseline", "HEAD"], "belongs to 'bench train' and 'bench workload'"
-    )
-    _one_line_error(capsys, ["bench", "workload", "--baseline", "no-such-commit"], "cannot export commit")
+    _one_line_error(capsys, ["bench", "td3", "--rounds", "2"], "belongs to 'bench workload'")
+    _one_line_error(capsys, ["bench", "workload", "--rounds", "0"], "rounds must be >= 1")
 
 
 def test_bench_train_smoke(trained: Trained) -> None:
     from grasp_affordance.bench.train import run_train_benchmark
 
     _, candidates, _, _ = trained
-    result = run_train_benchmark(steps=20, candidates=str(candidates), batch=8, baseline=None)
+    result = run_train_benchmark(steps=20, candidates=str(candidates), batch=8)
     values = result.as_dict()
     for key in (
         "env_per_s",
@@ -219,14 +217,16 @@ def test_bench_env_smoke() -> None:
 
 
 def test_bench_workload_smoke() -> None:
-    # HEAD stands in for the earlier commit: it is in every clone, shallow ones included.
-    from grasp_affordance.bench.workload import run_workload_benchmark
+    from grasp_affordance.bench.workload import MODES, run_workload_benchmark
 
-    result = run_workload_benchmark(episodes=1, baseline="HEAD")
-    assert [r.steps > 0 for r in result.runs] == [True] * 4
-    assert all(r.startup_s is not None and r.startup_s > 0 for r in result.runs[1:])
-    assert result.ratio > 0 and result.cold_ratio > 0
-    assert "current (warm) >= 2.5x HEAD" in result.format() and "current (cold)" in result.format()
+    result = run_workload_benchmark(episodes=1, rounds=2)
+    assert [(r.round, r.steps > 0) for r in result.runs] == [(0, True)] * len(MODES) + [(1, True)] * len(
+        MODES
+    )
+    assert [r.mode for r in result.runs[: len(MODES)]] != [r.mode for r in result.runs[len(MODES) :]]
+    assert all(r.startup_s is not None and r.startup_s > 0 for r in result.runs)
+    assert all(result.median(mode) > 0 for mode in MODES) and result.floor_s > 0
+    assert "floor:" in result.format()
 
 
 def test_usage_errors_and_odd_resumes_are_one_line(

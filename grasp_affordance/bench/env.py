@@ -172,4 +172,14 @@ def run_env_benchmark(
     )
 
 
-__all__ = ["TARGET_RATIO", "EnvBenchResult", "run_env_benchmark"]
+def physics_ms(task: str, candidates: CandidateSet, seed: int = 0, steps: int = 300) -> float:
+    """The raw physics of one lean env step [ms], timed as ``run_env_benchmark`` does over ``steps`` steps."""
+    lean = _Stepper(task, "lean", candidates, seed)
+    try:
+        lean.chunk(50)  # compiles the controller's kernels
+        return 1e3 * lean.physics(lean.chunk(steps, record=True)[1], lean.env._substeps)
+    finally:
+        lean.env.close()
+
+
+__all__ = ["TARGET_RATIO", "EnvBenchResult", "physics_ms", "run_env_benchmark"]

@@ -25,7 +25,6 @@ import numpy as np
 import torch
 
 from grasp_affordance.bench.td3 import UpdateTimer
-from grasp_affordance.bench.workload import BASELINE_COMMIT, WorkloadResult, run_workload_benchmark
 from grasp_affordance.errors import InputError
 from grasp_affordance.learning import TD3Config, set_torch_threads
 from grasp_affordance.runs import RunDir, TrainConfig, Trainer, config_to_dict, make_env
@@ -70,8 +69,6 @@ class TrainBenchResult:
     """``loop / plain loop`` steps per second in each round: their spread is the noise of the comparison."""
     sb3_learn_steps_per_s: float
     """Agent steps per second of SB3's ``TD3.learn`` on our env (one update per step)."""
-    workload: WorkloadResult | None = None
-    """Whole-process throughput against an earlier commit (``grasp_affordance.bench.workload``)."""
 
     @property
     def loop_env_s(self) -> float:
@@ -97,7 +94,6 @@ class TrainBenchResult:
         """The measurements and the target checks as a plain dict."""
         return {
             **asdict(self),
-            "workload": None if self.workload is None else self.workload.as_dict(),
             "loop_env_s": self.loop_env_s,
             "loop_bound_steps_per_s": self.loop_bound_steps_per_s,
             "loop_target_met": self.loop_target_met,
@@ -128,7 +124,6 @@ class TrainBenchResult:
                 f"{self.loop_steps_per_s / bound:.0%}, {'met' if self.loop_target_met else 'NOT met'}",
                 f"  update >= {UPDATE_TARGET}x SB3 at {self.torch_threads} thread(s): {ratio:.3f}x, "
                 f"{'met' if self.update_target_met else 'NOT met'} (bench td3 --threads N for other counts)",
-                *([] if self.workload is None else [self.workload.format()]),
             ]
         )
 
@@ -230,10 +225,8 @@ def run_train_benchmark(
     seed: int = 0,
     batch: int = 256,
     repeats: int = 8,
-    baseline: str | None = BASELINE_COMMIT,
 ) -> TrainBenchResult:
-    """Time every part of training for ``steps`` agent steps each (``batch`` warm-up steps first), then the
-    whole-process workload against the ``baseline`` commit (``None``: skip it).
+    """Time every part of training for ``steps`` agent steps each (``batch`` warm-up steps first).
 
     The machine may be shared, so the parts are timed in ``repeats`` rounds of ``steps / repeats`` steps, one
     part after the other within a round, and each figure is the median over the rounds: every part then sees
@@ -290,7 +283,6 @@ def run_train_benchmark(
             plain_loop.trainer.close()
             sb3.env.close()
     median = {k: statistics.median(v) for k, v in rounds.items()}
-    workload = None if baseline is None else run_workload_benchmark(baseline=baseline, seed=seed)
     return TrainBenchResult(
         task=task,
         steps=steps,
@@ -306,7 +298,6 @@ def run_train_benchmark(
         plain_loop_steps_per_s=median["plain_loop"],
         loop_ratios=tuple(a / b for a, b in zip(rounds["loop"], rounds["plain_loop"], strict=True)),
         sb3_learn_steps_per_s=median["sb3_learn"],
-        workload=workload,
     )
 
 

@@ -1,50 +1,64 @@
-"""Whole-process training throughput against an earlier commit, measured side by side in one benchmark run.
+"""Whole training processes, start-up to exit, of each way to run the TD3 updates, alternated in one run.
 
-The workload is one ``grasp-affordance train`` process, start-up to exit: LEVER, the ``random`` learner, 60
-episodes, evaluation cut to one start (the earlier code always evaluates after the last episode). The earlier
-commit's package is exported from this checkout's git history into a temporary folder and run there with the
-same Python and libraries; the current code runs with ``--updates worker``, once with an empty start cache
-(``cold``) and once with the cache that run left (``warm``), and once ``--updates inline`` (warm). The figure
-of each is agent steps over the process's wall time. Target: at least 2.5 times the earlier commit, checked for
-the warm run (a machine that has trained on the set before) and for the cold one (its first run: the compiled
-model and the 250 start observations are made from scratch).
+The workload is one ``grasp-affordance train`` process: LEVER, the ``random`` learner, ``episodes`` episodes,
+evaluation cut to one start. An untimed one-episode run first fills the start cache and the compiled model,
+so every timed run starts warm. Then ``rounds`` rounds run each mode of :data:`MODES` once; the order rotates
+by one mode each round, so that no mode always follows the same one (the machine may be shared). The figure
+of a run is agent steps over the process's wall time; each mode's figure is the median over the rounds, and
+each pair of modes is compared round by round, so that the spread of those ratios shows the noise.
+
+Beside them, the floor of the workload on this machine: its TD3 updates (one per step after the first
+``learning_starts`` steps) times one update's matrix-product FLOPs
+(:func:`grasp_affordance.bench.td3.td3_update_flops`) at the machine's best product rate
+(:func:`grasp_affordance.bench.td3.matmul_rate`), plus its steps times the raw physics of an env step
+(:func:`grasp_affordance.bench.env.physics_ms`), all measured in the same run. No implementation trains the
+workload faster than that; start-up, evaluation and Python come on top.
 """
 
 from __future__ import annotations
 
-import io
 import json
 import os
+import statistics
 import subprocess
 import sys
-import tarfile
 import tempfile
 import time
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
-import grasp_affordance
+from grasp_affordance.bench.env import physics_ms
+from grasp_affordance.bench.td3 import matmul_rate, td3_update_flops
+from grasp_affordance.envs import default_candidates_path
 from grasp_affordance.errors import InputError
+from grasp_affordance.grasps.candidates import CandidateSet
+from grasp_affordance.learning import TD3, TD3Config
 
-BASELINE_COMMIT = "a99cc0b"
-"""The commit the throughput issue measured (73 steps/s, one core busy)."""
-TARGET_RATIO = 2.5
-"""The current code's whole-process steps per second over the baseline's."""
+MODES: dict[str, tuple[str, ...]] = {
+    "worker": ("--updates", "worker"),
+    "inline, 1 thread": ("--updates", "inline", "--threads", "1"),
+    "inline, 2 threads": ("--updates", "inline", "--threads", "2"),
+}
+"""Label -> the ``train`` options of each mode compared."""
+OBS_DIM, ACT_DIM = 51, 13
+"""The robot tasks' observation and action sizes (the networks whose products the floor counts)."""
 
 
 @dataclass(frozen=True)
 class ProcessRun:
     """One training process, timed from launch to exit."""
 
-    label: str
-    """What ran."""
+    mode: str
+    """The mode (a key of :data:`MODES`)."""
+    round: int
+    """The round it ran in (from 0)."""
     wall_s: float
     """Launch to exit [s]."""
     steps: int
     """Agent steps it trained."""
     startup_s: float | None
-    """Its own report of the start-up, where the code reports one [s]."""
+    """Its own report of the start-up [s]."""
 
     @property
     def steps_per_s(self) -> float:
@@ -54,120 +68,144 @@ class ProcessRun:
 
 @dataclass(frozen=True)
 class WorkloadResult:
-    """The baseline and the current code on the same workload."""
+    """Every mode's runs, and the workload's floor on this machine."""
 
     task: str
     """Task of the workload."""
     episodes: int
     """Episodes per run."""
-    baseline_commit: str
-    """Commit of the baseline."""
     runs: tuple[ProcessRun, ...]
-    """Baseline first, then the current code's runs."""
+    """Every timed run, in the order they ran."""
+    flops_per_update: float
+    """Matrix-product FLOPs of one TD3 update."""
+    matmul_peak_flops: float
+    """The machine's best float32 product rate in this run [FLOP/s]."""
+    physics_ms: float
+    """Raw physics of one env step [ms]."""
+    learning_starts: int
+    """Steps before the first update."""
+    cores: int
+    """CPU cores this process may run on."""
+
+    def rates(self, mode: str) -> list[float]:
+        """``mode``'s steps per second, round by round."""
+        return [r.steps_per_s for r in sorted(self.runs, key=lambda r: r.round) if r.mode == mode]
+
+    def median(self, mode: str) -> float:
+        """``mode``'s median steps per second over the rounds."""
+        return statistics.median(self.rates(mode))
+
+    def ratios(self, mode: str, other: str) -> list[float]:
+        """``mode``'s steps per second over ``other``'s, round by round."""
+        return [a / b for a, b in zip(self.rates(mode), self.rates(other), strict=True)]
 
     @property
-    def ratio(self) -> float:
-        """Warm-cache worker run over the baseline, in steps per second."""
-        return self.runs[2].steps_per_s / self.runs[0].steps_per_s
-
-    @property
-    def cold_ratio(self) -> float:
-        """Cold-cache worker run over the baseline, in steps per second."""
-        return self.runs[1].steps_per_s / self.runs[0].steps_per_s
+    def floor_s(self) -> float:
+        """Products plus physics of the median run's steps [s]."""
+        steps = statistics.median(r.steps for r in self.runs)
+        updates = max(0.0, steps - self.learning_starts)
+        return updates * self.flops_per_update / self.matmul_peak_flops + steps * self.physics_ms / 1e3
 
     def as_dict(self) -> dict[str, Any]:
         """The figures as a plain dict."""
-        return {**asdict(self), "ratio": self.ratio, "cold_ratio": self.cold_ratio}
+        return {
+            **asdict(self),
+            "medians": {mode: self.median(mode) for mode in MODES},
+            "floor_s": self.floor_s,
+        }
 
     def format(self) -> str:
-        """The figures and the target check as text."""
+        """Each run, each mode's median, the round-by-round ratios and the floor, as text."""
         lines = [
             f"workload: {self.task}, random learner, {self.episodes} episodes, one whole process each "
-            f"(start-up included)"
+            f"(start-up included), {len(self.runs) // len(MODES)} rounds, {self.cores} core(s)"
         ]
         for r in self.runs:
             start = "" if r.startup_s is None else f", start-up {r.startup_s:5.2f} s"
             lines.append(
-                f"  {r.label:34s} {r.steps:6d} steps in {r.wall_s:6.1f} s = {r.steps_per_s:6.1f} steps/s{start}"
+                f"  round {r.round}  {r.mode:18s} {r.steps:6d} steps in {r.wall_s:6.1f} s = "
+                f"{r.steps_per_s:6.1f} steps/s{start}"
             )
-        for name, ratio in (("warm", self.ratio), ("cold", self.cold_ratio)):
-            met = "met" if ratio >= TARGET_RATIO else "NOT met"
-            lines.append(f"  current ({name}) >= {TARGET_RATIO}x {self.baseline_commit}: {ratio:.2f}x, {met}")
+        for mode in MODES:
+            rates = ", ".join(f"{v:.1f}" for v in self.rates(mode))
+            lines.append(f"  median {mode:18s} {self.median(mode):6.1f} steps/s ({rates})")
+        names = list(MODES)
+        for i, mode in enumerate(names):
+            for other in names[i + 1 :]:
+                ratios = self.ratios(mode, other)
+                lines.append(
+                    f"  {mode} / {other}: median {statistics.median(ratios):.3f}x, rounds "
+                    + ", ".join(f"{v:.3f}" for v in ratios)
+                )
+        steps = statistics.median(r.steps for r in self.runs)
+        lines.append(
+            f"  floor: {max(0.0, steps - self.learning_starts):.0f} updates x {self.flops_per_update / 1e6:.1f} "
+            f"MFLOP at {self.matmul_peak_flops / 1e9:.1f} GFLOP/s + {steps:.0f} steps x {self.physics_ms:.2f} ms "
+            f"physics = {self.floor_s:.1f} s, {steps / self.floor_s:.1f} steps/s at most"
+        )
         return "\n".join(lines)
 
 
-def _export(commit: str, into: Path) -> None:
-    root = Path(grasp_affordance.__file__).resolve().parents[1]
-    try:
-        archive = subprocess.run(
-            ["git", "-C", str(root), "archive", "--format=tar", commit, "grasp_affordance", "candidates"],
-            check=True,
-            capture_output=True,
-        ).stdout
-    except (OSError, subprocess.CalledProcessError) as exc:
-        detail = exc.stderr.decode().strip() if isinstance(exc, subprocess.CalledProcessError) else str(exc)
-        raise InputError(
-            f"cannot export commit {commit!r} from {str(root)!r} ({detail or 'no git'}); the workload benchmark "
-            "needs a git clone of grasp-affordance that holds it"
-        ) from None
-    with tarfile.open(fileobj=io.BytesIO(archive)) as tar:
-        tar.extractall(into, filter="data")
-
-
-def _train(label: str, cwd: Path, args: list[str], out: Path, cache: Path) -> ProcessRun:
-    env = dict(os.environ, PYTHONPATH=str(cwd), XDG_CACHE_HOME=str(cache))
+def _train(mode: str, round_: int, args: list[str], out: Path, cache: Path) -> ProcessRun:
+    env = dict(os.environ, XDG_CACHE_HOME=str(cache))
     command = [sys.executable, "-m", "grasp_affordance", "train", *args, "--out", str(out), "--no-progress"]
     start = time.perf_counter()
-    done = subprocess.run(command, cwd=cwd, env=env, capture_output=True, text=True)
+    done = subprocess.run(command, env=env, capture_output=True, text=True)
     wall = time.perf_counter() - start
     if done.returncode != 0:
         tail = (done.stderr or done.stdout).strip().splitlines()[-1:] or ["no output"]
-        raise InputError(f"the {label} run failed (exit code {done.returncode}): {tail[0]}")
+        raise InputError(f"the {mode} run failed (exit code {done.returncode}): {tail[0]}")
     summary = json.loads((out / "summary.json").read_text())
-    return ProcessRun(label, wall, int(summary["total_steps"]), summary.get("startup_s"))
+    run = ProcessRun(mode, round_, wall, int(summary["total_steps"]), summary.get("startup_s"))
+    # Each run as it ends: a run cut short (the machine lent for minutes) still leaves its figures.
+    print(f"  ran round {round_} {mode}: {run.steps_per_s:.1f} steps/s", file=sys.stderr, flush=True)
+    return run
 
 
 def run_workload_benchmark(
-    episodes: int = 60, task: str = "lever", baseline: str = BASELINE_COMMIT, seed: int = 0
+    episodes: int = 60, task: str = "lever", seed: int = 0, rounds: int = 3
 ) -> WorkloadResult:
-    """Train the workload with the ``baseline`` commit and with the current code, one process each."""
-    if episodes < 1:
-        raise InputError(f"episodes must be >= 1, got {episodes}")
+    """Train the workload once per mode and round, alternated, and measure its floor."""
+    for name, value in (("episodes", episodes), ("rounds", rounds)):
+        if value < 1:
+            raise InputError(f"{name} must be >= 1, got {value}")
     workload = [
         *("--task", task, "--learner", "random", "--optimism", "none", "--seed", str(seed)),
         *("--episodes", str(episodes), "--eval-every", str(episodes), "--eval-starts", "1"),
     ]
-    here = Path(grasp_affordance.__file__).resolve().parents[1]
+    modes = list(MODES)
+    runs: list[ProcessRun] = []
     with tempfile.TemporaryDirectory(prefix="ga-workload-") as tmp:
-        root = Path(tmp)
-        old = root / "baseline"
-        _export(baseline, old)
-        cache = root / "cache"
-        runs = (
-            _train(f"commit {baseline}", old, workload, root / "run_baseline", root / "cache_baseline"),
-            _train(
-                "current, worker, cold start cache",
-                here,
-                [*workload, "--updates", "worker"],
-                root / "cold",
-                cache,
-            ),
-            _train(
-                "current, worker, warm start cache",
-                here,
-                [*workload, "--updates", "worker"],
-                root / "warm",
-                cache,
-            ),
-            _train(
-                "current, inline, warm start cache",
-                here,
-                [*workload, "--updates", "inline"],
-                root / "inl",
-                cache,
-            ),
-        )
-    return WorkloadResult(task, episodes, baseline, runs)
+        root, cache = Path(tmp), Path(tmp) / "cache"
+        warm = [
+            *workload[:-6],
+            "--episodes",
+            "1",
+            "--eval-every",
+            "1",
+            "--eval-starts",
+            "1",
+            "--updates",
+            "inline",
+        ]
+        _train("warm-up", -1, warm, root / "warm", cache)
+        for round_ in range(rounds):
+            for mode in modes[round_ % len(modes) :] + modes[: round_ % len(modes)]:
+                out = root / f"r{round_}_{modes.index(mode)}"
+                runs.append(_train(mode, round_, [*workload, *MODES[mode]], out, cache))
+    cfg = TD3Config()
+    peak, _ = matmul_rate(1.0)
+    physics = physics_ms(task, CandidateSet.load(default_candidates_path(task)), seed)
+    return WorkloadResult(
+        task=task,
+        episodes=episodes,
+        runs=tuple(runs),
+        flops_per_update=td3_update_flops(TD3(OBS_DIM, ACT_DIM, cfg), cfg.batch_size),
+        matmul_peak_flops=peak,
+        physics_ms=physics,
+        learning_starts=cfg.learning_starts,
+        cores=len(os.sched_getaffinity(0)),
+    )
 
 
-__all__ = ["BASELINE_COMMIT", "TARGET_RATIO", "ProcessRun", "WorkloadResult", "run_workload_benchmark"]
+__all__ = ["MODES", "ProcessRun", "WorkloadResult", "run_workload_benchmark"]

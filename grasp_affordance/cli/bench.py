@@ -1,9 +1,9 @@
 """``grasp-affordance bench TARGET``: speed benchmarks; each prints its figures and target checks.
 
 Targets: ``env`` (one env step, lean and robosuite controllers, against its raw physics; ``--steps``,
-``--task``, ``--candidates``), ``workload`` (whole training processes, start-up included, against an earlier
-commit; ``--baseline``), ``train`` (env, TD3 update, training loop, SB3 TD3, then the workload; ``--steps``,
-``--task``, ``--candidates``, ``--baseline``),
+``--task``, ``--candidates``), ``workload`` (whole training processes, start-up included, of each way to run
+the TD3 updates, alternated; ``--rounds``), ``train`` (env, TD3 update, training loop, SB3 TD3; ``--steps``,
+``--task``, ``--candidates``),
 ``candidates`` (IK, grasp sampler and full candidate sets), ``ik`` (our IK against ikpy), ``grasps`` (the
 grasp sampler), ``td3`` (our TD3 update against SB3's; ``--threads``). Each target's module is imported only when it runs.
 """
@@ -42,9 +42,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--threads", type=int, default=None, help="td3: torch threads (default: one per core)"
     )
     parser.add_argument(
-        "--baseline",
-        default=None,
-        help="train, workload: the earlier commit to measure against (default a99cc0b); 'none' skips it (train)",
+        "--rounds", type=int, default=None, help="workload: rounds of every mode, alternated (default 3)"
     )
     parser.add_argument("--seed", type=int, default=0, help="seed of the benchmark's random inputs")
 
@@ -82,12 +80,10 @@ def run(args: argparse.Namespace) -> int:
         raise InputError(f"--threads must be >= 1, got {args.threads}")
     kwargs: dict[str, Any] = {"seed": args.seed}
     kwargs.update({k: v for k, v in train_only.items() if v is not None})
-    if args.baseline is not None:
-        if args.target not in ("train", "workload"):
-            raise InputError("--baseline belongs to 'bench train' and 'bench workload'")
-        if args.baseline == "none" and args.target == "workload":
-            raise InputError("'bench workload' needs a baseline commit")
-        kwargs["baseline"] = None if args.baseline == "none" else args.baseline
+    if args.rounds is not None:
+        if args.target != "workload":
+            raise InputError("--rounds belongs to 'bench workload'")
+        kwargs["rounds"] = args.rounds
     if args.threads is not None:
         kwargs["threads"] = args.threads
     print(_text(getattr(module, function_name)(**kwargs)))
