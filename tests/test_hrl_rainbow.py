@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import dataclasses
+
 import numpy as np
 import pytest
 import torch
@@ -272,3 +274,31 @@ def test_step_flops_counts_every_product_the_step_runs(encoder: EncoderConfig | 
             counted += 2 * m * k * n
     assert counted > 0 and agent.step_flops() == counted
     assert Rainbow((1, 36, 36), 2, RainbowConfig(learning_starts=0, buffer_size=8)).step_flops() is None
+
+
+def test_checkpoints_of_either_implementation_resume_with_either() -> None:
+    # The passes keep Adam over one flat tensor, autograd one tensor per parameter: a state of either loads
+    # into either, and the next steps agree to float rounding.
+    cfg = RainbowConfig(hidden=12, n_atoms=11, learning_starts=8, batch_size=8, update_every=1)
+    rng = np.random.default_rng(2)
+    obs = rng.normal(size=(30, 5)).astype(np.float32)
+    traj = Trajectory(
+        obs,
+        rng.integers(0, 3, 30),
+        rng.random(30).astype(np.float32),
+        np.roll(obs, -1, axis=0),
+        rng.random(30) < 0.1,
+        np.zeros(30, dtype=bool),
+    )
+    for saved_impl in ("passes", "autograd"):
+        source = Rainbow((5,), 3, dataclasses.replace(cfg, implementation=saved_impl), seed=1)  # type: ignore[arg-type]
+        source.observe(traj)
+        for _ in range(3):
+            source._step()
+        state = source.state_dict()
+        resumed = []
+        for impl in ("passes", "autograd"):
+            agent = Rainbow((5,), 3, dataclasses.replace(cfg, implementation=impl), seed=9)  # type: ignore[arg-type]
+            agent.load_state_dict(state)
+            resumed.append([agent._step() for _ in range(3)])
+        np.testing.assert_allclose(resumed[0], resumed[1], rtol=1e-5)

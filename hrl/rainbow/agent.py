@@ -16,7 +16,7 @@ from numpy.typing import DTypeLike, NDArray
 from torch import Tensor
 
 from grasp_affordance.errors import InputError
-from grasp_affordance.learning.adam import adam_step, make_adam
+from grasp_affordance.learning.adam import load_adam_state, make_adam
 from grasp_affordance.learning.networks import EncoderConfig, as_tensor, make_encoder, seeded_torch
 from grasp_affordance.learning.prioritized import PrioritizedConfig, PrioritizedReplayBuffer
 from grasp_affordance.learning.replay import Batch
@@ -24,7 +24,7 @@ from grasp_affordance.learning.trajectory import Trajectory
 from hrl.rainbow.network import DuelingDistributionalQ
 from hrl.rainbow.noisy import noisy_layers, reset_all_noise
 from hrl.rainbow.nstep import nstep_targets
-from hrl.rainbow.passes import DistributionalPass, supports_passes
+from hrl.rainbow.passes import RainbowPasses, supports_passes
 from hrl.rainbow.projection import project_distribution
 
 
@@ -144,7 +144,17 @@ class Rainbow:
         self.target.requires_grad_(False)
         self._online_noisy, self._target_noisy = noisy_layers(self.online), noisy_layers(self.target)
         self.support = torch.linspace(c.v_min, c.v_max, c.n_atoms, device=self.device)
-        self.optimizer = make_adam(list(self.online.parameters()), c.lr, c.adam_eps)
+        self._passes: RainbowPasses | None = None
+        if c.implementation == "passes" and supports_passes(self.online):
+            self._passes = RainbowPasses(
+                self.online, self.target, c.batch_size, self.support, c.lr, c.adam_eps
+            )
+        self.optimizer = (
+            self._passes.optimizer
+            if self._passes is not None
+            else make_adam(list(self.online.parameters()), c.lr, c.adam_eps)
+        )
+        """Adam over the online network: one tensor per parameter (``autograd``) or one flat tensor (``passes``)."""
         self.replay = PrioritizedReplayBuffer(
             c.buffer_size,
             self.input_shape,
@@ -166,28 +176,13 @@ class Rainbow:
         """Transitions observed so far (the clock of the target sync)."""
         self.n_target_syncs = 0
         """Target copies made so far."""
-        b = c.batch_size
-        self._passes: tuple[DistributionalPass, DistributionalPass] | None = None
-        if c.implementation == "passes" and supports_passes(self.online):
-            # The online pass runs s and s' together (2B rows); the target's runs s' alone.
-            self._passes = (DistributionalPass(self.online, 2 * b), DistributionalPass(self.target, b))
-        self._greedy_passes: dict[int, DistributionalPass] = {}
-        """Mean-weight passes by batch size, for :meth:`greedy` (the IVF's policy)."""
-        self._rows = torch.arange(b, device=self.device)
+        self._rows = torch.arange(c.batch_size, device=self.device)
         """``0 .. batch_size - 1``: the row index of every step's batch, made once."""
-        self._d_logits = torch.zeros(b, n_actions, c.n_atoms, device=self.device)
-        """∂L/∂logits of the passes' step; only the taken actions' rows are written, the rest stay 0."""
 
     def step_flops(self) -> int | None:
         """Floating-point operations in the matrix products of one gradient step through the passes (online
         forward on ``s`` and ``s'``, target forward on ``s'``, online backward on ``s``); ``None`` for images."""
-        if self._passes is None:
-            return None
-        online, target_net = self._passes
-        b = self.cfg.batch_size
-        return (
-            online.product_flops(2 * b) + target_net.product_flops(b) + online.product_flops(b, backward=True)
-        )
+        return None if self._passes is None else self._passes.step_flops()
 
     def _q(self, net: DuelingDistributionalQ, obs: Tensor) -> Tensor:
         return (net(obs) * self.support).sum(dim=2)
@@ -202,12 +197,7 @@ class Rainbow:
     def greedy(self, states: Tensor) -> Tensor:
         """Noise-free greedy actions ``(B,)`` on goal-stacked tensors (the policy the IVF evaluates)."""
         if self._passes is not None:
-            n = len(states)
-            p = self._greedy_passes.get(n)
-            if p is None:
-                p = self._greedy_passes[n] = DistributionalPass(self.online, n)
-            p.inputs.copy_(states.reshape(n, -1))
-            return (p.forward(noisy=False).exp_() * self.support).sum(dim=2).argmax(dim=1)
+            return self._passes.greedy(states)
         self.online.eval()
         try:
             with torch.no_grad():
@@ -263,18 +253,16 @@ class Rainbow:
         c = self.cfg
         batch = self.replay.sample(c.batch_size, self._rng, self.device)
         discounts = torch.from_numpy(self._discounts[batch.indices]).to(self.device)
-        reset_all_noise(self._online_noisy, self._noise)
-        reset_all_noise(self._target_noisy, self._noise)
         weights = batch.weights if batch.weights is not None else torch.ones(c.batch_size, device=self.device)
-        step = self._step_autograd if self._passes is None else self._step_passes
-        losses = step(batch, discounts, weights)
+        if self._passes is None:
+            reset_all_noise(self._online_noisy, self._noise)
+            reset_all_noise(self._target_noisy, self._noise)
+            losses = self._step_autograd(batch, discounts, weights)
+        else:
+            losses = self._passes.step(batch, discounts, weights, self._noise)
         self.replay.update_priorities(batch.indices, losses.cpu().numpy())
         self.n_updates += 1
         return float((weights * losses).mean())
-
-    def _target(self, best: Tensor, batch: Batch, discounts: Tensor, next_probs: Tensor) -> Tensor:
-        """The projected target distribution ``(B, K)`` from the target network's ``p(z | s', a)``."""
-        return project_distribution(next_probs[self._rows, best], batch.rewards, discounts, self.support)
 
     def _step_autograd(self, batch: Batch, discounts: Tensor, weights: Tensor) -> Tensor:
         """The gradient step as usually written (the reference); returns the per-transition losses ``(B,)``."""
@@ -283,7 +271,8 @@ class Rainbow:
         log_all = self.online.log_probs(torch.cat([batch.observations, batch.next_observations]))
         with torch.no_grad():
             best = (log_all[b:].exp() * self.support).sum(dim=2).argmax(dim=1)
-            target = self._target(best, batch, discounts, self.target(batch.next_observations))
+            next_probs = self.target(batch.next_observations)[rows, best]
+            target = project_distribution(next_probs, batch.rewards, discounts, self.support)
         log_p = log_all[:b][rows, batch.actions.long()]
         losses = -(target * log_p).sum(dim=1)
         loss = (weights * losses).mean()
@@ -291,30 +280,6 @@ class Rainbow:
         loss.backward()
         self.optimizer.step()
         return losses.detach()
-
-    def _step_passes(self, batch: Batch, discounts: Tensor, weights: Tensor) -> Tensor:
-        """The same step through the hand-written passes; returns the per-transition losses ``(B,)``."""
-        assert self._passes is not None
-        online, target_net = self._passes
-        b, rows = self.cfg.batch_size, self._rows
-        torch.cat(
-            [batch.observations.reshape(b, -1), batch.next_observations.reshape(b, -1)],
-            out=online.inputs,
-        )
-        log_all = online.forward()
-        best = (log_all[b:].exp() * self.support).sum(dim=2).argmax(dim=1)
-        target_net.inputs.copy_(batch.next_observations.reshape(b, -1))
-        target = self._target(best, batch, discounts, target_net.forward().exp_())
-        actions = batch.actions.long()
-        log_p = log_all[:b][rows, actions]
-        losses = -(target * log_p).sum(dim=1)
-        # ∂/∂logits of −Σ_z t_z log softmax(logits)_z is p Σ_z t_z − t, on the taken action's logits only.
-        d_logits, scale = self._d_logits, (weights / b).unsqueeze(1)
-        d_logits[rows, actions] = scale * (log_p.exp() * target.sum(dim=1, keepdim=True) - target)
-        online.backward(d_logits)
-        d_logits[rows, actions] = 0.0
-        adam_step(self.optimizer)
-        return losses
 
     def state_dict(self) -> dict[str, Any]:
         """Networks, optimiser, replay (with per-slot discounts), random states and counters."""
@@ -341,7 +306,8 @@ class Rainbow:
             self.target.load_state_dict(state["target"])
         except RuntimeError as exc:
             raise InputError(f"Rainbow state does not fit this network: {str(exc).splitlines()[0]}") from exc
-        self.optimizer.load_state_dict(state["optimizer"])
+        # Either implementation's layout (one tensor per parameter, or one flat tensor) loads into either.
+        load_adam_state(self.optimizer, state["optimizer"])
         self.replay.load_state_dict(state["replay"])
         d = np.asarray(state["discounts"], dtype=np.float32)
         self._discounts[: len(d)] = d

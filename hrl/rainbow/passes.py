@@ -1,11 +1,14 @@
-"""Forward and backward passes of :class:`DuelingDistributionalQ` on vector inputs, written out by hand.
+"""Rainbow's gradient step on vector inputs through forward and backward passes written out by hand.
 
 A Rainbow gradient step on the symbolic FourRooms network is a few dozen small products. Through autograd, most
-of its time went to building the graph, allocating every activation and gradient afresh, and the noisy layers'
-per-call weight composition, not to the products. A :class:`DistributionalPass` owns the activations of one
-batch size, composes each noisy layer's weights once per pass, runs the two streams' first layers as one
-product, and writes every parameter's gradient into its ``.grad`` tensor, where Adam reads it. The autograd
-update (``RainbowConfig.implementation = "autograd"``) is the reference it is tested against.
+of its time went to building the graph, allocating every activation and gradient afresh, the noisy layers'
+per-call weight composition and per-tensor optimiser work, not to the products. :class:`RainbowPasses` draws the
+noise of every layer of both networks into one flat tensor and scales it in one pass, composes each network's
+noisy weights once per step (:class:`NoisyWeights`), runs each batch size through a :class:`DistributionalPass`
+(activations allocated once, the two streams' first layers as one product, every gradient written into its
+``.grad``), and keeps the online network's parameters and gradients as views of one flat tensor, so that Adam is
+one fused kernel. The autograd step (``RainbowConfig.implementation = "autograd"``) is the reference it is
+tested against.
 
 Only the encoders of vector inputs (``flatten`` and ``mlp``) are written out; image inputs keep autograd.
 """
@@ -16,15 +19,44 @@ import torch
 from torch import Tensor, nn
 
 from grasp_affordance.errors import InputError
+from grasp_affordance.learning.adam import adam_step, make_adam
+from grasp_affordance.learning.flat_params import flatten_parameters
 from grasp_affordance.learning.mlp_pass import grad_buffer, relu_backward_
 from grasp_affordance.learning.networks import FlattenEncoder, MLPEncoder
+from grasp_affordance.learning.replay import Batch
 from hrl.rainbow.network import DuelingDistributionalQ
-from hrl.rainbow.noisy import NoisyLinear
+from hrl.rainbow.noisy import NoisyLinear, noisy_layers
+from hrl.rainbow.projection import project_distribution
 
 
 def supports_passes(net: DuelingDistributionalQ) -> bool:
     """Whether ``net``'s encoder is one :class:`DistributionalPass` can run (vector inputs)."""
     return isinstance(net.encoder, FlattenEncoder | MLPEncoder)
+
+
+class FlatNoise:
+    """The ``ε_in`` and ``ε_out`` buffers of ``layers`` made views of one flat tensor, so that new noise for all
+    of them is scaled in one pass. :meth:`draw` gives what :func:`~hrl.rainbow.noisy.reset_all_noise` gives on
+    the same generator: each vector is drawn on its own, in the same order, and the scaling is elementwise."""
+
+    def __init__(self, layers: list[NoisyLinear]) -> None:
+        vectors = [(m, name) for m in layers for name in ("eps_in", "eps_out")]
+        self.flat = torch.cat([getattr(m, name) for m, name in vectors])
+        """Every noise vector, in drawing order."""
+        self._views: list[Tensor] = []
+        offset = 0
+        for m, name in vectors:
+            view = self.flat[offset : offset + getattr(m, name).numel()]
+            setattr(m, name, view)  # a registered buffer: the layer and its state_dict now read the view
+            self._views.append(view)
+            offset += view.numel()
+
+    def draw(self, generator: torch.Generator) -> None:
+        """New factorised noise ``f(x) = sgn(x)√|x|`` of standard normal draws in every layer."""
+        for view in self._views:
+            torch.randn(view.shape, generator=generator, out=view)
+        x = self.flat
+        torch.mul(x.sign(), x.abs().sqrt_(), out=x)
 
 
 class _NoisyWeights:
@@ -39,17 +71,12 @@ class _NoisyWeights:
         self.noise = torch.empty_like(weight)
         """``ε_out ε_inᵀ``, kept for the gradient of ``σ_W``."""
 
-    def compose(self, noisy: bool) -> None:
-        """The weights of the current noise, or (``noisy`` False) the mean weights."""
+    def compose(self) -> None:
+        """The weights of the current noise."""
         m = self.layer
-        with torch.no_grad():
-            if not noisy:
-                self.weight.copy_(m.weight_mu)
-                self.bias.copy_(m.bias_mu)
-                return
-            torch.outer(m.eps_out, m.eps_in, out=self.noise)
-            torch.addcmul(m.weight_mu, m.weight_sigma, self.noise, out=self.weight)
-            torch.addcmul(m.bias_mu, m.bias_sigma, m.eps_out, out=self.bias)
+        torch.outer(m.eps_out, m.eps_in, out=self.noise)
+        torch.addcmul(m.weight_mu, m.weight_sigma, self.noise, out=self.weight)
+        torch.addcmul(m.bias_mu, m.bias_sigma, m.eps_out, out=self.bias)
 
     def backward(self, d_out: Tensor, inputs: Tensor) -> None:
         """Gradients of ``μ`` and ``σ`` (weight and bias) given ``d_out`` = ∂L/∂outputs ``(B, out)`` of ``inputs``."""
@@ -60,17 +87,47 @@ class _NoisyWeights:
         torch.mul(d_bias, m.eps_out, out=grad_buffer(m.bias_sigma))
 
 
+class NoisyWeights:
+    """The effective weights of ``net``'s four noisy layers, composed by :meth:`compose` once per noise draw and
+    read by every :class:`DistributionalPass` of the network. The streams' first layers are stacked (value
+    rows, then advantage rows), so that one product computes both."""
+
+    def __init__(self, net: DuelingDistributionalQ) -> None:
+        value_1, value_2 = (m for m in net.value if isinstance(m, NoisyLinear))
+        adv_1, adv_2 = (m for m in net.advantage if isinstance(m, NoisyLinear))
+        hidden = value_1.out_features
+        like = value_1.weight_mu
+        first_weight = like.new_empty(2 * hidden, value_1.in_features)
+        first_bias = like.new_empty(2 * hidden)
+        self.value_1 = _NoisyWeights(value_1, first_weight[:hidden], first_bias[:hidden])
+        self.adv_1 = _NoisyWeights(adv_1, first_weight[hidden:], first_bias[hidden:])
+        self.value_2 = _NoisyWeights(
+            value_2, torch.empty_like(value_2.weight_mu), torch.empty_like(value_2.bias_mu)
+        )
+        self.adv_2 = _NoisyWeights(adv_2, torch.empty_like(adv_2.weight_mu), torch.empty_like(adv_2.bias_mu))
+        self.first_weight = first_weight
+        """``(2·hidden, features)``: both streams' first weights."""
+        self.first_bias = first_bias
+        """``(2·hidden,)``: both streams' first biases."""
+
+    def compose(self) -> None:
+        """Every layer's weights of its current noise."""
+        with torch.no_grad():
+            for layer in (self.value_1, self.adv_1, self.value_2, self.adv_2):
+                layer.compose()
+
+
 class DistributionalPass:
-    """Hand-written forward (and backward) of ``net`` on batches of ``rows`` rows, in its current noise.
+    """Hand-written forward (and backward) of ``weights``' network on batches of ``rows`` rows.
 
     Use: write the inputs into :attr:`inputs`, :meth:`forward` for the log-probabilities, then :meth:`backward`
-    with ∂L/∂logits of the first ``n`` rows (after a noisy forward). ``forward(noisy=False)`` is the network in
-    evaluation mode (mean weights), for greedy actions. The pass reads the parameters in place, so optimiser
-    steps and ``load_state_dict`` are seen at once. Buffers are reused: a returned tensor is valid until the
-    next call.
+    with ∂L/∂logits of the first ``n`` rows (after a noisy forward). A noisy forward reads the weights last
+    composed by ``weights.compose()``; ``forward(noisy=False)`` is the network in evaluation mode (mean weights,
+    read in place), for greedy actions. Optimiser steps and ``load_state_dict`` are seen at once. Buffers are
+    reused: a returned tensor is valid until the next call.
     """
 
-    def __init__(self, net: DuelingDistributionalQ, rows: int) -> None:
+    def __init__(self, weights: NoisyWeights, net: DuelingDistributionalQ, rows: int) -> None:
         if not supports_passes(net):
             raise InputError(
                 f"hand-written passes need a flatten or mlp encoder, not {type(net.encoder).__name__}"
@@ -79,39 +136,33 @@ class DistributionalPass:
             raise InputError(f"rows must be >= 1, got {rows}")
         self.net = net
         self.rows = rows
+        self.weights = weights
         enc = net.encoder
         self._encoder = [m for m in enc.modules() if isinstance(m, nn.Linear)]
-        value_1, value_2 = (m for m in net.value if isinstance(m, NoisyLinear))
-        adv_1, adv_2 = (m for m in net.advantage if isinstance(m, NoisyLinear))
-        dtype, device = value_1.weight_mu.dtype, value_1.weight_mu.device
         in_dim = self._encoder[0].in_features if self._encoder else enc.out_dim
-        hidden = value_1.out_features
+        hidden = weights.value_1.layer.out_features
+        like = weights.first_weight
 
         def empty(*shape: int) -> Tensor:
-            return torch.empty(*shape, dtype=dtype, device=device)
+            return like.new_empty(*shape)
 
         self.inputs = empty(rows, in_dim)
         """Input rows ``(rows, in_dim)``: the flattened observations."""
         self._features = [self.inputs, *(empty(rows, m.out_features) for m in self._encoder)]
-        # Both streams read the features: their first layers run as one product of stacked weights.
-        self._first_weight, self._first_bias = empty(2 * hidden, enc.out_dim), empty(2 * hidden)
-        self._value_1 = _NoisyWeights(value_1, self._first_weight[:hidden], self._first_bias[:hidden])
-        self._adv_1 = _NoisyWeights(adv_1, self._first_weight[hidden:], self._first_bias[hidden:])
-        self._value_2 = _NoisyWeights(value_2, empty(*value_2.weight_mu.shape), empty(value_2.out_features))
-        self._adv_2 = _NoisyWeights(adv_2, empty(*adv_2.weight_mu.shape), empty(adv_2.out_features))
         self._hidden = empty(rows, 2 * hidden)
-        self._value, self._adv = empty(rows, net.n_atoms), empty(rows, adv_2.out_features)
+        self._value, self._adv = empty(rows, net.n_atoms), empty(rows, net.n_actions * net.n_atoms)
         self._logits = empty(rows, net.n_actions, net.n_atoms)
-        self._d_value_hidden, self._d_adv_hidden = empty(rows, hidden), empty(rows, hidden)
+        self._d_hidden = empty(rows, 2 * hidden)
         self._d_adv = empty(rows, net.n_actions, net.n_atoms)
 
     def product_flops(self, rows: int, backward: bool = False) -> int:
         """Floating-point operations in the matrix products of one :meth:`forward` (or, with ``backward``, one
         :meth:`backward`) on ``rows`` rows, 2·m·k·n per ``(m × k)(k × n)`` product; elementwise work is left out.
         A floor on the step's cost: no implementation of this network's update can do fewer."""
-        hidden = self._value_1.weight.shape[0]
-        heads = self._value_2.weight.shape[0] + self._adv_2.weight.shape[0]
-        first = 2 * hidden * self._first_weight.shape[1]
+        w = self.weights
+        hidden = w.value_1.weight.shape[0]
+        heads = w.value_2.weight.shape[0] + w.adv_2.weight.shape[0]
+        first = 2 * hidden * w.first_weight.shape[1]
         encoder = [m.in_features * m.out_features for m in self._encoder]
         if not backward:
             return 2 * rows * (sum(encoder) + first + hidden * heads)
@@ -126,35 +177,45 @@ class DistributionalPass:
         return 2 * rows * macs
 
     def forward(self, noisy: bool = True) -> Tensor:
-        """``log p(z | s, a)`` ``(rows, n_actions, n_atoms)`` of :attr:`inputs` under the layers' current noise
-        (``noisy``) or their mean weights."""
-        hidden = self._value_1.weight.shape[0]
+        """``log p(z | s, a)`` ``(rows, n_actions, n_atoms)`` of :attr:`inputs` under the weights last composed
+        (``noisy``) or the mean weights."""
+        w = self.weights
+        hidden = w.value_1.weight.shape[0]
+        h = self._hidden
         with torch.no_grad():
-            for layer in (self._value_1, self._adv_1, self._value_2, self._adv_2):
-                layer.compose(noisy)
             for i, m in enumerate(self._encoder):
                 torch.mm(self._features[i], m.weight.T, out=self._features[i + 1]).add_(m.bias).clamp_min_(
                     0.0
                 )
-            h = torch.mm(self._features[-1], self._first_weight.T, out=self._hidden)
-            h.add_(self._first_bias).clamp_min_(0.0)
-            v = torch.mm(h[:, :hidden], self._value_2.weight.T, out=self._value).add_(self._value_2.bias)
-            a = torch.mm(h[:, hidden:], self._adv_2.weight.T, out=self._adv).add_(self._adv_2.bias)
+            features = self._features[-1]
+            if noisy:
+                torch.mm(features, w.first_weight.T, out=h).add_(w.first_bias)
+                value_weight, value_bias = w.value_2.weight, w.value_2.bias
+                adv_weight, adv_bias = w.adv_2.weight, w.adv_2.bias
+            else:
+                for layer, half in ((w.value_1.layer, h[:, :hidden]), (w.adv_1.layer, h[:, hidden:])):
+                    torch.mm(features, layer.weight_mu.T, out=half).add_(layer.bias_mu)
+                value_weight, value_bias = w.value_2.layer.weight_mu, w.value_2.layer.bias_mu
+                adv_weight, adv_bias = w.adv_2.layer.weight_mu, w.adv_2.layer.bias_mu
+            h.clamp_min_(0.0)
+            v = torch.mm(h[:, :hidden], value_weight.T, out=self._value).add_(value_bias)
+            a = torch.mm(h[:, hidden:], adv_weight.T, out=self._adv).add_(adv_bias)
             a3 = a.view(self.rows, self.net.n_actions, self.net.n_atoms)
             logits = torch.sub(a3, a3.mean(dim=1, keepdim=True), out=self._logits).add_(v.unsqueeze(1))
             return torch.log_softmax(logits, dim=2)
 
     def backward(self, d_logits: Tensor) -> None:
         """Write ∂L/∂θ into every parameter's ``.grad`` given ``d_logits`` = ∂L/∂logits ``(n, A, K)`` of the first
-        ``n`` rows of the last :meth:`forward` (the logits before the log-softmax)."""
+        ``n`` rows of the last (noisy) :meth:`forward` (the logits before the log-softmax)."""
         n = d_logits.shape[0]
         if n > self.rows or d_logits.shape[1:] != self._logits.shape[1:]:
             raise InputError(
                 f"d_logits must be (n <= {self.rows}, {self.net.n_actions}, {self.net.n_atoms}), "
                 f"got {tuple(d_logits.shape)}"
             )
-        hidden = self._value_1.weight.shape[0]
-        features, h = self._features[-1][:n], self._hidden[:n]
+        w = self.weights
+        hidden = w.value_1.weight.shape[0]
+        features, h, d_h = self._features[-1][:n], self._hidden[:n], self._d_hidden[:n]
         with torch.no_grad():
             # logits = v + a − mean_a(a): v collects every action's gradient, a its own less their mean.
             d_value = d_logits.sum(dim=1)
@@ -162,17 +223,16 @@ class DistributionalPass:
                 d_logits, d_value.unsqueeze(1), alpha=1.0 / self.net.n_actions, out=self._d_adv[:n]
             )
             d_adv = d_adv.view(n, -1)
-            self._value_2.backward(d_value, h[:, :hidden])
-            self._adv_2.backward(d_adv, h[:, hidden:])
-            d_vh = torch.mm(d_value, self._value_2.weight, out=self._d_value_hidden[:n])
-            d_ah = torch.mm(d_adv, self._adv_2.weight, out=self._d_adv_hidden[:n])
-            relu_backward_(d_vh, h[:, :hidden])
-            relu_backward_(d_ah, h[:, hidden:])
-            self._value_1.backward(d_vh, features)
-            self._adv_1.backward(d_ah, features)
+            w.value_2.backward(d_value, h[:, :hidden])
+            w.adv_2.backward(d_adv, h[:, hidden:])
+            torch.mm(d_value, w.value_2.weight, out=d_h[:, :hidden])
+            torch.mm(d_adv, w.adv_2.weight, out=d_h[:, hidden:])
+            relu_backward_(d_h, h)
+            w.value_1.backward(d_h[:, :hidden], features)
+            w.adv_1.backward(d_h[:, hidden:], features)
             if not self._encoder:
                 return
-            d = torch.mm(d_vh, self._value_1.weight).addmm_(d_ah, self._adv_1.weight)
+            d = torch.mm(d_h, w.first_weight)
             for i in range(len(self._encoder) - 1, -1, -1):
                 m = self._encoder[i]
                 relu_backward_(d, self._features[i + 1][:n])
@@ -182,4 +242,85 @@ class DistributionalPass:
                     d = torch.mm(d, m.weight)
 
 
-__all__ = ["DistributionalPass", "supports_passes"]
+class RainbowPasses:
+    """The passes of an online and a target network, the flat online parameters and their fused Adam:
+    :class:`~hrl.rainbow.agent.Rainbow` builds this for ``implementation = "passes"`` and hands it its
+    gradient steps, its noise draws and its greedy actions.
+
+    ``online``'s parameters become views of one flat tensor (state_dict keys unchanged), and the noise buffers
+    of both networks views of one :class:`FlatNoise`.
+    """
+
+    def __init__(
+        self,
+        online: DuelingDistributionalQ,
+        target: DuelingDistributionalQ,
+        batch_size: int,
+        support: Tensor,
+        lr: float,
+        adam_eps: float,
+    ) -> None:
+        self.online, self.target, self.support = online, target, support
+        self.noise = FlatNoise(noisy_layers(online) + noisy_layers(target))
+        """Noise of the online network's layers, then of the target's (the order the reference draws them)."""
+        self.optimizer = make_adam([flatten_parameters(online)], lr, adam_eps)
+        """Adam over the online network's one flat parameter tensor."""
+        self._online_weights, self._target_weights = NoisyWeights(online), NoisyWeights(target)
+        # The online pass runs s and s' together (2B rows); the target's runs s' alone.
+        self._online = DistributionalPass(self._online_weights, online, 2 * batch_size)
+        self._target = DistributionalPass(self._target_weights, target, batch_size)
+        self._greedy: dict[int, DistributionalPass] = {}
+        """Mean-weight passes by batch size, for :meth:`greedy` (the IVF's policy)."""
+        self._rows = torch.arange(batch_size, device=support.device)
+        self._d_logits = support.new_zeros(batch_size, online.n_actions, online.n_atoms)
+        """∂L/∂logits of the step; only the taken actions' rows are written, the rest stay 0."""
+
+    def step_flops(self) -> int:
+        """Floating-point operations in the matrix products of one :meth:`step` (online forward on ``s`` and
+        ``s'``, target forward on ``s'``, online backward on ``s``)."""
+        b = self._target.rows
+        return (
+            self._online.product_flops(2 * b)
+            + self._target.product_flops(b)
+            + self._online.product_flops(b, backward=True)
+        )
+
+    def greedy(self, states: Tensor) -> Tensor:
+        """Noise-free greedy actions ``(B,)`` of the online network on ``states``."""
+        n = len(states)
+        p = self._greedy.get(n)
+        if p is None:
+            p = self._greedy[n] = DistributionalPass(self._online_weights, self.online, n)
+        p.inputs.copy_(states.reshape(n, -1))
+        return (p.forward(noisy=False).exp_() * self.support).sum(dim=2).argmax(dim=1)
+
+    def step(self, batch: Batch, discounts: Tensor, weights: Tensor, generator: torch.Generator) -> Tensor:
+        """New noise from ``generator``, then one gradient step and Adam step on ``batch`` with importance
+        ``weights``; returns the per-transition losses ``(B,)``."""
+        online, target_net = self._online, self._target
+        b, rows = target_net.rows, self._rows
+        self.noise.draw(generator)
+        self._online_weights.compose()
+        self._target_weights.compose()
+        torch.cat(
+            [batch.observations.reshape(b, -1), batch.next_observations.reshape(b, -1)],
+            out=online.inputs,
+        )
+        log_all = online.forward()
+        best = (log_all[b:].exp() * self.support).sum(dim=2).argmax(dim=1)
+        target_net.inputs.copy_(batch.next_observations.reshape(b, -1))
+        next_probs = target_net.forward().exp_()
+        target = project_distribution(next_probs[rows, best], batch.rewards, discounts, self.support)
+        actions = batch.actions.long()
+        log_p = log_all[:b][rows, actions]
+        losses = -(target * log_p).sum(dim=1)
+        # ∂/∂logits of −Σ_z t_z log softmax(logits)_z is p Σ_z t_z − t, on the taken action's logits only.
+        d_logits, scale = self._d_logits, (weights / b).unsqueeze(1)
+        d_logits[rows, actions] = scale * (log_p.exp() * target.sum(dim=1, keepdim=True) - target)
+        online.backward(d_logits)
+        d_logits[rows, actions] = 0.0
+        adam_step(self.optimizer)
+        return losses
+
+
+__all__ = ["DistributionalPass", "FlatNoise", "NoisyWeights", "RainbowPasses", "supports_passes"]
