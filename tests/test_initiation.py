@@ -33,6 +33,7 @@ from grasp_affordance.initiation import (
     InitiationValueFunction,
     IVFConfig,
     LearnerConfig,
+    SharedIVF,
     UniformInitiation,
     WeightedClassifier,
     WeightedConfig,
@@ -497,6 +498,30 @@ def test_weighted_classifier_can_share_an_ivf_it_does_not_own() -> None:
     assert state["ivf"] is None
     with pytest.raises(InputError, match="owns the IVF"):
         WeightedClassifier((6,), ivf, SMALL_CLASSIFIER).load_state_dict(state)
+
+
+def test_factory_builds_option_learners_on_a_shared_ivf() -> None:
+    p = [0.0, 1.0, 1.0, 1.0, 1.0]
+    ivf = InitiationValueFunction((6,), DISCRETE, TabularPolicy(np.array(p)), SMALL_IVF)
+    cfg = LearnerConfig(classifier=SMALL_CLASSIFIER, gestation_period=0)
+    view = make_learner("ivf", "competence", (6,), cfg=cfg, shared_ivf=ivf)
+    assert isinstance(view, SharedIVF) and isinstance(ivf.bonus, CompetenceProgressBonus)
+    states = np.eye(6, dtype=np.float32)
+    np.testing.assert_array_equal(view.scores(states), ivf.scores(states))
+    for t in _trajectories(p, 4, seed=0):
+        view.observe(t)
+    assert len(ivf.replay) == 0 and view.update() == {} and view.state_dict() == {}
+
+    def halves(x: Any) -> Any:
+        return np.full(len(x), 0.5)
+
+    weighted = make_learner("weighted", "none", (6,), cfg=cfg, shared_ivf=ivf, values=halves)
+    assert isinstance(weighted, WeightedClassifier) and not weighted.owns_ivf and weighted.ivf is ivf
+    np.testing.assert_array_equal(weighted.example_weights(states, np.ones(6, dtype=bool)), 0.5)
+    with pytest.raises(InputError, match="no per-option count bonus"):
+        make_learner("ivf", "count", (6,), cfg=cfg, shared_ivf=ivf)
+    with pytest.raises(InputError, match="or shared_ivf"):
+        make_learner("weighted", "none", (6,), cfg=cfg)
 
 
 # ---------------------------------------------------------------- images with stacked goals (as the hrl experiments use them)

@@ -28,6 +28,7 @@ from grasp_affordance.initiation.ivf import (
 )
 from grasp_affordance.initiation.sampling import SAMPLER_NAMES, SamplerName, sample_start
 from grasp_affordance.initiation.scored import ThresholdedLearner
+from grasp_affordance.initiation.shared_ivf import SharedIVF
 from grasp_affordance.initiation.uniform import UniformInitiation
 from grasp_affordance.initiation.weighted import WeightedClassifier, WeightedConfig, eq1_weights
 
@@ -52,6 +53,7 @@ __all__ = [
     "OptimismName",
     "Policy",
     "SamplerName",
+    "SharedIVF",
     "StateView",
     "ThresholdedLearner",
     "UniformInitiation",

@@ -2,7 +2,9 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 import torch
@@ -10,10 +12,11 @@ from numpy.typing import DTypeLike, NDArray
 
 from grasp_affordance.errors import InputError
 from grasp_affordance.initiation.base import InitiationLearner
-from grasp_affordance.initiation.bonus import Bonus, CompetenceProgressBonus, CountBonus
+from grasp_affordance.initiation.bonus import CompetenceProgressBonus, CountBonus
 from grasp_affordance.initiation.classifier import BinaryClassifier, ClassifierConfig, StateView
 from grasp_affordance.initiation.gestation import Gestation
 from grasp_affordance.initiation.ivf import ActionSpec, InitiationValueFunction, IVFConfig, Policy
+from grasp_affordance.initiation.shared_ivf import SharedIVF
 from grasp_affordance.initiation.uniform import UniformInitiation
 from grasp_affordance.initiation.weighted import WeightedClassifier, WeightedConfig
 from grasp_affordance.vocabulary import (
@@ -68,52 +71,54 @@ def make_learner(
     classifier_view: StateView | None = None,
     obs_dtype: DTypeLike = np.float32,
     device: torch.device | str = "cpu",
+    shared_ivf: InitiationValueFunction | None = None,
+    values: Callable[[NDArray[Any]], NDArray[np.float64]] | None = None,
 ) -> InitiationLearner:
-    """The learner ``name`` with optimism ``optimism``, wrapped in a gestation period unless it is ``random``.
+    """The learner ``name`` with optimism ``optimism``, wrapped in a gestation period unless it is ``random``
+    or ``cfg.gestation_period`` is 0.
 
-    ``policy`` and ``action`` are required by ``ivf`` and ``weighted``. ``count_keys`` maps start indices to count
-    keys (e.g. grasp indices) for the count bonus. ``classifier_view`` selects what the classifier sees.
-    With ``weighted``, the count bonus is added to the decision score; competence progress enters through the
-    Eq. 1 weights only, as in the authors' code.
+    ``ivf`` and ``weighted`` need an IVF: their own, built here from ``policy`` and ``action`` (seeded
+    ``seed + 1``), or ``shared_ivf``, one IVF that several options read and its owner feeds, trains and saves
+    (hrl's options; ``ivf`` then returns a :class:`SharedIVF` view). ``values`` replaces the IVF's ``value`` as
+    the source of the weighted classifier's ``V`` (e.g. a goal-conditioned IVF read at one goal).
+    ``count_keys`` maps start indices to count keys (e.g. grasp indices) for the count bonus.
+    ``classifier_view`` selects what the classifier sees. With ``weighted``, the count bonus is added to the
+    decision score; competence progress enters through the Eq. 1 weights only, as in the authors' code.
     """
     check_learner(name, optimism)
     cfg = cfg or LearnerConfig()
     if name == "random":
         return UniformInitiation()
+    if shared_ivf is not None and name == "ivf" and optimism == "count":
+        raise InputError("a shared IVF takes no per-option count bonus: use optimism 'none' or 'competence'")
 
     scale = cfg.bonus_scale
     if scale is None:
         scale = COUNT_BONUS_SCALES[name] if optimism == "count" else 1.0
     count = CountBonus(scale, cfg.count_offset, count_keys) if optimism == "count" else None
 
-    ivf = None
-    if name in ("ivf", "weighted"):
+    ivf = shared_ivf
+    if ivf is None and name in ("ivf", "weighted"):
         if policy is None or action is None:
-            raise InputError(f"the {name!r} learner evaluates a policy: pass policy and action")
+            raise InputError(
+                f"the {name!r} learner evaluates a policy: pass policy and action, or shared_ivf"
+            )
         ivf = InitiationValueFunction(
             obs_shape, action, policy, cfg.ivf, seed + 1, obs_dtype=obs_dtype, device=device
         )
+    competence = CompetenceProgressBonus(ivf, scale) if ivf is not None and optimism == "competence" else None
 
     learner: InitiationLearner
     if name == "binary":
         learner = BinaryClassifier(
-            obs_shape,
-            cfg.classifier,
-            seed,
-            bonus=count,
-            view=classifier_view,
-            device=device,
+            obs_shape, cfg.classifier, seed, bonus=count, view=classifier_view, device=device
         )
     elif name == "ivf":
         assert ivf is not None
-        bonus: Bonus | None = count
-        if optimism == "competence":
-            bonus = CompetenceProgressBonus(ivf, scale)
-        ivf.bonus = bonus
-        learner = ivf
+        ivf.bonus = competence or count
+        learner = ivf if shared_ivf is None else SharedIVF(ivf)
     else:
         assert ivf is not None
-        weight_bonus = CompetenceProgressBonus(ivf, scale) if optimism == "competence" else None
         learner = WeightedClassifier(
             obs_shape,
             ivf,
@@ -121,9 +126,11 @@ def make_learner(
             cfg.weighted,
             seed,
             bonus=count,
-            weight_bonus=weight_bonus,
+            weight_bonus=competence,
             view=classifier_view,
             device=device,
+            owns_ivf=shared_ivf is None,
+            values=values,
         )
     if cfg.gestation_period > 0:
         return Gestation(learner, cfg.gestation_period)

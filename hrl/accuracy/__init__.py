@@ -16,7 +16,6 @@ from hrl.accuracy.initiation import (
     Method,
     Optimism,
     OptionInitiationSets,
-    OptionIVF,
 )
 from hrl.accuracy.memory import GIB, MemoryPlan, budgeted, plan_memory
 from hrl.accuracy.relabel import hindsight_trajectory, option_trajectory, stack_goal
@@ -46,7 +45,6 @@ __all__ = [
     "MemoryPlan",
     "Method",
     "Optimism",
-    "OptionIVF",
     "OptionInitiationSets",
     "OptionPolicy",
     "SweepBar",

@@ -21,15 +21,13 @@ from numpy.typing import DTypeLike, NDArray
 from grasp_affordance.errors import InputError
 from grasp_affordance.initiation import (
     ActionSpec,
-    BinaryClassifier,
-    CompetenceProgressBonus,
     Gestation,
     InitiationLearner,
     InitiationValueFunction,
     LearnerConfig,
     Policy,
     StateView,
-    WeightedClassifier,
+    make_learner,
 )
 from grasp_affordance.learning.trajectory import Trajectory
 
@@ -37,35 +35,6 @@ Method = Literal["binary", "ivf", "weighted"]
 METHODS: tuple[Method, ...] = ("binary", "ivf", "weighted")
 Optimism = Literal["none", "competence"]
 OPTIMISMS: tuple[Optimism, ...] = ("none", "competence")
-
-
-class OptionIVF:
-    """An option's initiation set read from the shared IVF; the IVF's training belongs to the runner."""
-
-    def __init__(self, ivf: InitiationValueFunction) -> None:
-        self.ivf = ivf
-
-    def observe(self, trajectory: Trajectory) -> None:
-        """Nothing: the runner gives every trajectory to the shared IVF once."""
-
-    def update(self) -> dict[str, float]:
-        """Nothing: the runner updates the shared IVF once per sweep."""
-        return {}
-
-    def probability(self, states: NDArray[Any]) -> NDArray[np.float64]:
-        return self.ivf.probability(states)
-
-    def scores(self, states: NDArray[Any], starts: NDArray[np.int64] | None = None) -> NDArray[np.float64]:
-        return self.ivf.scores(states, starts)
-
-    def decide(self, states: NDArray[Any], starts: NDArray[np.int64] | None = None) -> NDArray[np.bool_]:
-        return self.ivf.decide(states, starts)
-
-    def state_dict(self) -> dict[str, Any]:
-        return {}
-
-    def load_state_dict(self, state: dict[str, Any]) -> None:
-        """Nothing to restore: the shared IVF is saved once by :class:`OptionInitiationSets`."""
 
 
 class OptionInitiationSets:
@@ -109,35 +78,18 @@ class OptionInitiationSets:
                 seed + 1000,
                 obs_dtype=input_dtype,
             )
-        scale = 1.0 if cfg.bonus_scale is None else cfg.bonus_scale
-        bonus = (
-            CompetenceProgressBonus(self.ivf, scale)
-            if self.ivf is not None and optimism == "competence"
-            else None
-        )
-        learners: list[InitiationLearner] = []
-        for o in range(n_options):
-            inner: InitiationLearner
-            if method == "binary":
-                inner = BinaryClassifier(self.input_shape, cfg.classifier, seed + o, view=classifier_view)
-            elif method == "ivf":
-                assert self.ivf is not None
-                self.ivf.bonus = bonus
-                inner = OptionIVF(self.ivf)
-            else:
-                assert self.ivf is not None
-                inner = WeightedClassifier(
-                    self.input_shape,
-                    self.ivf,
-                    cfg.classifier,
-                    cfg.weighted,
-                    seed + o,
-                    weight_bonus=bonus,
-                    view=classifier_view,
-                    owns_ivf=False,
-                )
-            learners.append(Gestation(inner, cfg.gestation_period) if cfg.gestation_period > 0 else inner)
-        self.learners = learners
+        self.learners: list[InitiationLearner] = [
+            make_learner(
+                method,
+                optimism,
+                self.input_shape,
+                seed=seed + o,
+                cfg=cfg,
+                classifier_view=classifier_view,
+                shared_ivf=self.ivf,
+            )
+            for o in range(n_options)
+        ]
         """One learner per option."""
 
     def decide(self, option: int, states: NDArray[Any]) -> NDArray[np.bool_]:
@@ -198,6 +150,5 @@ __all__ = [
     "OPTIMISMS",
     "Method",
     "Optimism",
-    "OptionIVF",
     "OptionInitiationSets",
 ]

@@ -18,8 +18,10 @@ from grasp_affordance.initiation import (
     ActionSpec,
     BinaryClassifier,
     InitiationValueFunction,
+    LearnerConfig,
     WeightedClassifier,
     WeightedConfig,
+    make_learner,
 )
 from grasp_affordance.learning import TD3, Trajectory, as_tensor
 from hrl.dsc.config import DSCConfig
@@ -64,6 +66,13 @@ class SkillChain:
         self.rng = np.random.default_rng(seed)
         self.td3 = TD3(state_dim + 2, action_dim, cfg.td3, seed=seed)
         self.replay = self.td3.make_replay()
+        self.learner_cfg = LearnerConfig(
+            classifier=cfg.classifier,
+            ivf=cfg.ivf,
+            weighted=WeightedConfig(improvement_prior=cfg.improvement_prior),
+            gestation_period=0,
+        )
+        """What the learner factory builds each option's classifier from."""
         self.ivf: InitiationValueFunction | None = None
         if cfg.initiation in ("ivf", "weighted"):
             self.ivf = InitiationValueFunction(
@@ -92,27 +101,31 @@ class SkillChain:
         return option
 
     def _classifier(self, index: int) -> BinaryClassifier | None:
+        """The option's classifier from the one learner factory; none for ``ivf``, whose set the chain reads off
+        the shared IVF at the option's subgoals (``max_g V(s, g)``, see :meth:`probability`). Gestation is the
+        option's own (:class:`Option`), so the factory adds none."""
         seed = int(self.rng.integers(2**31))
-        if self.cfg.initiation == "binary":
-            return BinaryClassifier((self.state_dim,), self.cfg.classifier, seed)
-        if self.cfg.initiation == "weighted":
-            assert self.ivf is not None
+        if self.cfg.initiation == "ivf":
+            return None
+        values = None
+        if self.ivf is not None:
             ivf = self.ivf
 
             def values(states: NDArray[Any]) -> NDArray[np.float64]:
                 goal = self.options[index].weight_goal
                 return ivf.value(with_goal(states, self.goal_xy if goal is None else goal))
 
-            return WeightedClassifier(
-                (self.state_dim,),
-                ivf,
-                self.cfg.classifier,
-                WeightedConfig(improvement_prior=self.cfg.improvement_prior),
-                seed,
-                owns_ivf=False,
-                values=values,
-            )
-        return None
+        learner = make_learner(
+            self.cfg.initiation,
+            "none",
+            (self.state_dim,),
+            seed=seed,
+            cfg=self.learner_cfg,
+            shared_ivf=self.ivf,
+            values=values,
+        )
+        assert isinstance(learner, BinaryClassifier)
+        return learner
 
     def changed(self) -> None:
         """Forget cached subgoal sets (after anything that moves an option's region)."""
