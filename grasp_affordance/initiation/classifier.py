@@ -24,7 +24,9 @@ from grasp_affordance.errors import InputError
 from grasp_affordance.initiation.bonus import Bonus
 from grasp_affordance.initiation.ivf import EVAL_CHUNK
 from grasp_affordance.initiation.scored import ThresholdedLearner
-from grasp_affordance.learning.adam import make_adam
+from grasp_affordance.learning.adam import adam_step, load_adam_state, make_adam
+from grasp_affordance.learning.fast.dense import DenseLayer, DensePass, dense_layers
+from grasp_affordance.learning.flat_params import flatten_parameters
 from grasp_affordance.learning.networks import (
     Encoder,
     EncoderConfig,
@@ -117,8 +119,13 @@ class BinaryClassifier(ThresholdedLearner):
         bonus: Bonus | None = None,
         view: StateView | None = None,
         device: torch.device | str = "cpu",
+        implementation: Literal["passes", "autograd"] = "passes",
     ) -> None:
+        """``implementation``: ``passes`` takes the refits' gradient steps through hand-written passes
+        (:mod:`grasp_affordance.learning.fast.dense`) where they apply (vector inputs), ``autograd`` as usually
+        written (the reference); both compute the same refit to float rounding."""
         self.cfg = cfg or ClassifierConfig()
+        self.implementation = implementation
         self.obs_shape = tuple(obs_shape)
         self.bonus = bonus
         """Optimism added to the probability in ``scores`` and ``decide``."""
@@ -130,6 +137,10 @@ class BinaryClassifier(ThresholdedLearner):
         self.negatives: deque[NDArray[Any]] = deque(maxlen=self.cfg.max_negative_trajectories)
         self.net: _ClassifierNet | None = None
         self._optimizer: torch.optim.Adam | None = None
+        self._layers: list[DenseLayer] | None = None
+        """The current network's dense layers where the passes run it (``passes``, vector inputs)."""
+        self._passes: dict[int, DensePass] = {}
+        """Passes of the current network by batch size."""
 
     @property
     def threshold(self) -> float:
@@ -176,7 +187,40 @@ class BinaryClassifier(ThresholdedLearner):
         with seeded_torch(int(self._rng.integers(2**62))):
             encoder = make_encoder(self.cfg.encoder, self._input_shape)
             self.net = _ClassifierNet(encoder, self.cfg.hidden).to(self.device)
-        self._optimizer = make_adam(list(self.net.parameters()), self.cfg.lr)
+        self._passes = {}
+        self._layers = None
+        if self.implementation == "passes":
+            self._layers = dense_layers(self.net.encoder, self.net.head)
+        if self._layers is not None:
+            # One flat tensor: Adam is one kernel.
+            self._optimizer = make_adam([flatten_parameters(self.net)], self.cfg.lr)
+        else:
+            self._optimizer = make_adam(list(self.net.parameters()), self.cfg.lr)
+
+    def _step(self, x: Tensor, y: Tensor, w: Tensor, pos_weight: Tensor) -> Tensor:
+        """One gradient step on examples ``x`` with labels ``y``, weights ``w`` and the minority upweighting
+        ``pos_weight``; returns the loss."""
+        assert self.net is not None and self._optimizer is not None
+        if self._layers is None:
+            loss = F.binary_cross_entropy_with_logits(self.net(x), y, weight=w, pos_weight=pos_weight)
+            self._optimizer.zero_grad(set_to_none=True)
+            loss.backward()
+            self._optimizer.step()
+            return loss.detach()
+        n = len(y)
+        p = self._passes.get(n)
+        if p is None:
+            p = self._passes[n] = DensePass(self._layers, n)
+        with torch.no_grad():
+            p.inputs.copy_(x.reshape(n, -1))
+            logits = p.forward()[:, 0]
+            loss = F.binary_cross_entropy_with_logits(logits, y, weight=w, pos_weight=pos_weight)
+            # ∂/∂x of −w (p y log σ(x) + (1 − y) log(1 − σ(x))), averaged: w (σ(x)(p y + 1 − y) − p y) / n.
+            positive = pos_weight * y
+            d_logits = torch.sigmoid(logits).mul_(positive + 1.0 - y).sub_(positive).mul_(w).div_(n)
+            p.backward(d_logits.unsqueeze(1))
+            adam_step(self._optimizer)
+        return loss
 
     def update(self) -> dict[str, float]:
         """Refit on the kept examples (needs ``batch_size`` examples of both classes)."""
@@ -209,12 +253,7 @@ class BinaryClassifier(ThresholdedLearner):
             n_pos = yb.sum()
             # Per-batch minority upweighting.
             pos_weight = (len(idx) - n_pos) / n_pos
-            logits = self.net(x[idx])
-            loss = F.binary_cross_entropy_with_logits(logits, yb, weight=w[idx], pos_weight=pos_weight)
-            self._optimizer.zero_grad(set_to_none=True)
-            loss.backward()
-            self._optimizer.step()
-            total += loss.detach()
+            total += self._step(x[idx], yb, w[idx], pos_weight)
         return {
             "classifier_trained": 1.0,
             "classifier_loss": float(total) / len(mixed),
@@ -270,7 +309,8 @@ class BinaryClassifier(ThresholdedLearner):
             self._new_network()
             assert self.net is not None and self._optimizer is not None
             self.net.load_state_dict(state["net"])
-            self._optimizer.load_state_dict(state["optimizer"])
+            # Either implementation's layout (one tensor per parameter, or one flat tensor) loads into either.
+            load_adam_state(self._optimizer, state["optimizer"])
             # Building the network drew a seed; the saved stream must continue from where it was.
             self._rng.bit_generator.state = state["rng"]
         if self.bonus is not None:

@@ -26,7 +26,9 @@ from torch import Tensor
 from grasp_affordance.errors import InputError
 from grasp_affordance.initiation.bonus import Bonus
 from grasp_affordance.initiation.scored import ThresholdedLearner
-from grasp_affordance.learning.adam import adam_step, make_adam
+from grasp_affordance.learning.adam import adam_step, load_adam_state, make_adam
+from grasp_affordance.learning.fast.dense import DensePass, dense_layers
+from grasp_affordance.learning.flat_params import flatten_parameters
 from grasp_affordance.learning.networks import (
     CriticEnsemble,
     EncoderConfig,
@@ -35,6 +37,7 @@ from grasp_affordance.learning.networks import (
     seeded_torch,
 )
 from grasp_affordance.learning.prioritized import PrioritizedConfig, PrioritizedReplayBuffer
+from grasp_affordance.learning.replay import Batch
 from grasp_affordance.learning.trajectory import Trajectory
 
 EVAL_CHUNK = 4096
@@ -147,7 +150,11 @@ class InitiationValueFunction(ThresholdedLearner):
         bonus: Bonus | None = None,
         obs_dtype: DTypeLike = np.float32,
         device: torch.device | str = "cpu",
+        implementation: Literal["passes", "autograd"] = "passes",
     ) -> None:
+        """``implementation``: ``passes`` takes the gradient steps through hand-written passes
+        (:mod:`grasp_affordance.learning.fast.dense`) where they apply (discrete actions, one critic, vector
+        inputs), ``autograd`` as usually written (the reference); both compute the same step to float rounding."""
         self.cfg = cfg or IVFConfig()
         self.obs_shape = tuple(obs_shape)
         self.action = action
@@ -173,9 +180,22 @@ class InitiationValueFunction(ThresholdedLearner):
             ).to(self.device)
         self.q_target.load_state_dict(self.q.state_dict())
         self.q_target.requires_grad_(False)
-        self._online: list[Tensor] = list(self.q.parameters())
-        self._targets: list[Tensor] = list(self.q_target.parameters())
+        layers = dense_layers(self.q.encoder, self.q.heads) if action.discrete else None
+        self._passes: tuple[DensePass, DensePass] | None = None
+        if implementation == "passes" and layers is not None:
+            target_layers = dense_layers(self.q_target.encoder, self.q_target.heads)
+            assert target_layers is not None
+            # One flat tensor per network: Adam and the Polyak update are one kernel each.
+            self._online: list[Tensor] = [flatten_parameters(self.q)]
+            self._targets: list[Tensor] = [flatten_parameters(self.q_target, with_grad=False)]
+            self._passes = (
+                DensePass(layers, self.cfg.batch_size),
+                DensePass(target_layers, self.cfg.batch_size),
+            )
+        else:
+            self._online, self._targets = list(self.q.parameters()), list(self.q_target.parameters())
         self.optimizer = make_adam(self._online, self.cfg.lr)
+        self._rows = torch.arange(self.cfg.batch_size, device=self.device)
         self.replay = PrioritizedReplayBuffer(
             self.cfg.buffer_size,
             self.obs_shape,
@@ -233,8 +253,16 @@ class InitiationValueFunction(ThresholdedLearner):
         return torch.sigmoid(net(obs, self.policy(obs)))[:, :, 0].amin(dim=0)
 
     def _step(self) -> Tensor:
+        batch = self.replay.sample(self.cfg.batch_size, self._rng, self.device)
+        step = self._step_autograd if self._passes is None else self._step_passes
+        loss, td = step(batch)
+        self.replay.update_priorities(batch.indices, td.cpu().numpy())
+        self.n_updates += 1
+        return loss
+
+    def _step_autograd(self, batch: Batch) -> tuple[Tensor, Tensor]:
+        """The gradient step as usually written (the reference): the loss and the TD errors ``(B,)``."""
         cfg = self.cfg
-        batch = self.replay.sample(cfg.batch_size, self._rng, self.device)
         with torch.no_grad():
             next_v = self._values(self.q_target, batch.next_observations)
             target = batch.rewards + cfg.gamma * (1.0 - batch.terminals) * next_v
@@ -253,10 +281,41 @@ class InitiationValueFunction(ThresholdedLearner):
         adam_step(self.optimizer)
         with torch.no_grad():
             torch._foreach_lerp_(self._targets, self._online, cfg.tau)
-            td = (target - q.detach().amin(dim=0)).abs().cpu().numpy()
-        self.replay.update_priorities(batch.indices, td)
-        self.n_updates += 1
-        return loss.detach()
+            td = (target - q.detach().amin(dim=0)).abs()
+        return loss.detach(), td
+
+    def _step_passes(self, batch: Batch) -> tuple[Tensor, Tensor]:
+        """The same step through the hand-written passes (discrete actions, one critic)."""
+        assert self._passes is not None
+        cfg, (online, target_net) = self.cfg, self._passes
+        b, rows = cfg.batch_size, self._rows
+        with torch.no_grad():
+            target_net.inputs.copy_(batch.next_observations.reshape(b, -1))
+            next_q = torch.sigmoid(target_net.forward())
+            if cfg.discrete_readout == "max":
+                next_v = next_q.amax(dim=1)
+            else:
+                next_v = next_q[rows, self.policy(batch.next_observations).long()]
+            target = batch.rewards + cfg.gamma * (1.0 - batch.terminals) * next_v
+            online.inputs.copy_(batch.observations.reshape(b, -1))
+            logits = online.forward()
+            actions = batch.actions.long()
+            q = torch.sigmoid(logits[rows, actions])
+            error = q - target
+            weights = (
+                batch.weights
+                if cfg.importance_weights and batch.weights is not None
+                else torch.ones_like(error)
+            )
+            errors = error.square() * weights
+            scale = weights * (2.0 / b)
+            # ∂/∂logit of mean (σ(logit) − y)² · w is 2 (q − y) w σ' / B, σ' = q (1 − q), on the taken action.
+            d_logits = torch.zeros_like(logits)
+            d_logits[rows, actions] = error * scale * q * (1.0 - q)
+            online.backward(d_logits)
+            adam_step(self.optimizer)
+            torch._foreach_lerp_(self._targets, self._online, cfg.tau)
+        return errors.mean(), error.abs()
 
     def _evaluate(self, net: CriticEnsemble, states: NDArray[Any]) -> NDArray[np.float64]:
         states = np.asarray(states)
@@ -305,7 +364,8 @@ class InitiationValueFunction(ThresholdedLearner):
             self.q_target.load_state_dict(state["q_target"])
         except RuntimeError as exc:
             raise InputError(f"IVF state does not fit this network: {str(exc).splitlines()[0]}") from exc
-        self.optimizer.load_state_dict(state["optimizer"])
+        # Either implementation's layout (one tensor per parameter, or one flat tensor) loads into either.
+        load_adam_state(self.optimizer, state["optimizer"])
         self.replay.load_state_dict(state["replay"])
         self._rng.bit_generator.state = state["rng"]
         self.pending = int(state["pending"])
