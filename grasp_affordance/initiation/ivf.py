@@ -13,7 +13,6 @@ succeeding within the horizon; the authors' code instead bootstrapped through ti
 
 from __future__ import annotations
 
-import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Any, Literal
@@ -38,6 +37,7 @@ from grasp_affordance.learning.networks import (
 )
 from grasp_affordance.learning.prioritized import PrioritizedConfig, PrioritizedReplayBuffer
 from grasp_affordance.learning.replay import Batch
+from grasp_affordance.learning.schedule import UpdateSchedule
 from grasp_affordance.learning.trajectory import Trajectory
 
 EVAL_CHUNK = 4096
@@ -131,6 +131,18 @@ class IVFConfig:
             )
         if self.discrete_readout not in ("policy", "max"):
             raise InputError(f"discrete_readout must be 'policy' or 'max', got {self.discrete_readout!r}")
+
+    @property
+    def schedule(self) -> UpdateSchedule:
+        """``updates_per_transition`` with its floor and cap; part steps round up. The IVF waits for *more*
+        than ``learning_starts`` transitions, hence the ``+ 1``."""
+        return UpdateSchedule.per_transition(
+            self.updates_per_transition,
+            self.learning_starts + 1,
+            min_steps=self.min_updates,
+            max_steps=self.max_updates,
+            round_up=True,
+        )
 
 
 class InitiationValueFunction(ThresholdedLearner):
@@ -226,10 +238,7 @@ class InitiationValueFunction(ThresholdedLearner):
 
     def n_updates_due(self) -> int:
         """Gradient steps the next ``update()`` will take."""
-        if len(self.replay) <= self.cfg.learning_starts:
-            return 0
-        n = math.ceil(self.pending * self.cfg.updates_per_transition)
-        return int(min(self.cfg.max_updates, max(self.cfg.min_updates, n)))
+        return self.cfg.schedule.due(self.pending, len(self.replay))
 
     def update(self) -> dict[str, float]:
         """Take the gradient steps due (see :meth:`n_updates_due`); returns the mean TD loss."""

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import copy
 from dataclasses import dataclass, field
+from fractions import Fraction
 from typing import Any, Literal
 
 import numpy as np
@@ -20,6 +21,7 @@ from grasp_affordance.learning.adam import load_adam_state, make_adam
 from grasp_affordance.learning.networks import EncoderConfig, as_tensor, make_encoder, seeded_torch
 from grasp_affordance.learning.prioritized import PrioritizedConfig, PrioritizedReplayBuffer
 from grasp_affordance.learning.replay import Batch
+from grasp_affordance.learning.schedule import UpdateSchedule
 from grasp_affordance.learning.trajectory import Trajectory
 from hrl.rainbow.network import DuelingDistributionalQ
 from hrl.rainbow.noisy import noisy_layers, reset_all_noise
@@ -106,6 +108,13 @@ class RainbowConfig:
             raise InputError(f"RainbowConfig.frame_capacity must be >= 1 or None, got {self.frame_capacity}")
         if self.learning_starts < 0 or (self.max_updates is not None and self.max_updates < 0):
             raise InputError("RainbowConfig.learning_starts and max_updates must be >= 0")
+
+    @property
+    def schedule(self) -> UpdateSchedule:
+        """One step per ``update_every`` transitions, capped at ``max_updates``; part steps are dropped."""
+        return UpdateSchedule(
+            Fraction(1, self.update_every), self.learning_starts, max_steps=self.max_updates
+        )
 
 
 def default_encoder(input_shape: tuple[int, ...]) -> EncoderConfig:
@@ -224,10 +233,7 @@ class Rainbow:
 
     def n_updates_due(self) -> int:
         """Gradient steps the next ``update()`` takes."""
-        if len(self.replay) < self.cfg.learning_starts:
-            return 0
-        n = self.pending // self.cfg.update_every
-        return n if self.cfg.max_updates is None else min(n, self.cfg.max_updates)
+        return self.cfg.schedule.due(self.pending, len(self.replay))
 
     def update(self) -> dict[str, float]:
         """Take the gradient steps due (transitions seen before learning starts earn none); returns the mean loss."""
