@@ -5,6 +5,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Any
 
+import numba
 import numpy as np
 import torch
 from numpy.typing import DTypeLike, NDArray
@@ -15,12 +16,75 @@ from grasp_affordance.learning.replay import Batch, ReplayBuffer
 from grasp_affordance.learning.trajectory import Trajectory
 
 
+@numba.njit(cache=True)  # type: ignore[misc]
+def _set_leaves(
+    nodes: NDArray[np.float64],
+    capacity: int,
+    n_leaves: int,
+    depth: int,
+    leaves: NDArray[np.int64],
+    values: NDArray[np.float64],
+) -> int:  # pragma: no cover (compiled; tested through SumTree)
+    """Set ``nodes``' leaves ``leaves`` to ``values`` in order, each re-summing its path to the root. Returns 0,
+    or (nothing written then) 1 for a negative or non-finite value, 2 for a leaf outside ``[0, capacity)``."""
+    for i in range(len(values)):
+        if not 0.0 <= values[i] < np.inf:
+            return 1
+        if not 0 <= leaves[i] < capacity:
+            return 2
+    for i in range(len(values)):
+        node = leaves[i] + n_leaves
+        nodes[node] = values[i]
+        # Each path re-sums from the children as they are now, so an inner node's last re-sum (that of the last
+        # path through it) reads its children's final values: the same sums, in the same rounding, as re-summing
+        # every touched level once after all leaves are set.
+        for _ in range(depth):
+            node >>= 1
+            nodes[node] = nodes[2 * node] + nodes[2 * node + 1]
+    return 0
+
+
+@numba.njit(cache=True)  # type: ignore[misc]
+def _descend(
+    nodes: NDArray[np.float64],
+    n_leaves: int,
+    depth: int,
+    mass: NDArray[np.float64],
+    leaves: NDArray[np.int64],
+) -> None:  # pragma: no cover (compiled; tested through SumTree)
+    """``leaves[i]``: the first leaf whose cumulative sum exceeds ``mass[i]`` (see :meth:`SumTree.find`)."""
+    for i in range(len(mass)):
+        node, remaining = 1, mass[i]
+        for _ in range(depth):
+            left = nodes[2 * node]
+            if remaining >= left and nodes[2 * node + 1] > 0:
+                remaining -= left
+                node = 2 * node + 1
+            else:
+                node = 2 * node
+        leaves[i] = node - n_leaves
+
+
+@numba.njit(cache=True)  # type: ignore[misc]
+def _stratified_masses(
+    uniforms: NDArray[np.float64], total: float, below_total: float
+) -> NDArray[np.float64]:  # pragma: no cover (compiled; tested through PrioritizedReplayBuffer)
+    """``(k + u_k) · total / n`` for each of the ``n`` uniforms, capped at ``below_total``."""
+    n = len(uniforms)
+    stratum = total / n
+    mass = np.empty(n)
+    for k in range(n):
+        mass[k] = min((k + uniforms[k]) * stratum, below_total)
+    return mass
+
+
 class SumTree:
     """Binary tree whose leaves hold non-negative priorities and whose inner nodes hold the sums below them.
 
     Stored as one float64 array: node 1 is the root, node ``i`` has children ``2i`` and ``2i + 1``, leaf ``k`` is
-    node ``k + n_leaves`` (``n_leaves`` is ``capacity`` rounded up to a power of two). Updates and sampling
-    process whole batches level by level.
+    node ``k + n_leaves`` (``n_leaves`` is ``capacity`` rounded up to a power of two). Updates and searches are
+    compiled loops (numba): a batch of 32 walks its paths in a few µs, where whole-batch numpy passes level by
+    level took two array operations per level, tens of µs per call on a 17-level tree.
     """
 
     def __init__(self, capacity: int) -> None:
@@ -41,16 +105,19 @@ class SumTree:
         return self.nodes[indices + self.n_leaves]
 
     def update(self, indices: NDArray[np.int64], priorities: NDArray[np.float64]) -> None:
-        """Set leaves ``indices`` to ``priorities`` (for repeated indices the last one wins), then re-sum."""
-        if np.any(priorities < 0) or not np.all(np.isfinite(priorities)):
+        """Set leaves ``indices`` (each in ``[0, capacity)``) to ``priorities`` (for repeated indices the last one
+        wins), then re-sum."""
+        leaves = np.ascontiguousarray(indices, dtype=np.int64)
+        values = np.ascontiguousarray(priorities, dtype=np.float64)
+        if leaves.ndim != 1 or leaves.shape != values.shape:
+            raise InputError(f"indices {leaves.shape} and priorities {values.shape} must be matching vectors")
+        problem = _set_leaves(self.nodes, self.capacity, self.n_leaves, self.depth, leaves, values)
+        if problem == 1:
             raise InputError("priorities must be finite and >= 0")
-        nodes = np.asarray(indices, dtype=np.int64) + self.n_leaves
-        self.nodes[nodes] = priorities
-        # A parent listed twice is summed twice from the same children: the same value, so no np.unique
-        # (which cost more than the sums) is needed.
-        for _ in range(self.depth):
-            nodes >>= 1
-            self.nodes[nodes] = self.nodes[2 * nodes] + self.nodes[2 * nodes + 1]
+        if problem == 2:
+            raise InputError(
+                f"sum-tree leaves must be in [0, {self.capacity}), got {leaves.min()}..{leaves.max()}"
+            )
 
     def find(self, mass: NDArray[np.float64]) -> NDArray[np.int64]:
         """Leaf index ``k`` for each ``mass`` in ``[0, total)``: the first leaf whose cumulative sum exceeds it.
@@ -58,14 +125,10 @@ class SumTree:
         Never returns a zero-priority leaf while the total is positive: rounding in the inner sums could
         otherwise carry a mass near a boundary into an empty subtree.
         """
-        nodes = np.ones(len(mass), dtype=np.int64)
-        remaining = np.array(mass, dtype=np.float64)
-        for _ in range(self.depth):
-            left = self.nodes[2 * nodes]
-            go_right = (remaining >= left) & (self.nodes[2 * nodes + 1] > 0)
-            remaining -= left * go_right
-            nodes = 2 * nodes + go_right
-        return nodes - self.n_leaves
+        masses = np.ascontiguousarray(mass, dtype=np.float64).reshape(-1)
+        leaves = np.empty(len(masses), dtype=np.int64)
+        _descend(self.nodes, self.n_leaves, self.depth, masses, leaves)
+        return leaves
 
     def state_dict(self) -> dict[str, Any]:
         """The full node array (inner sums included, so a restored tree rounds exactly as the original)."""
@@ -174,8 +237,8 @@ class PrioritizedReplayBuffer:
         total = self.tree.total
         if size == 0 or not total > 0:
             raise InputError("cannot sample from an empty prioritized replay buffer")
-        mass = (np.arange(batch_size) + rng.random(batch_size)) * (total / batch_size)
-        indices = self.tree.find(np.minimum(mass, np.nextafter(total, 0.0)))
+        mass = _stratified_masses(rng.random(batch_size), total, np.nextafter(total, 0.0))
+        indices = self.tree.find(mass)
         probs = self.tree.get(indices) / total
         weights = (size * probs) ** (-self.beta)
         weights /= weights.max()
