@@ -4,9 +4,10 @@ beside its floor.
 First the floor's rate: this machine's best rate for one large float32 matrix product, measured on one thread
 and on every core (:func:`matmul_rate`). Then per domain and observation mode: env steps, option rollouts under
 a uniformly random policy (batched as the runner does); and the learners' gradient steps on replay filled with
-random transitions of the domain's input shape: the shared Rainbow policy (for vector inputs its hand-written
-passes, with autograd beside them), the IVF (batch 32) and the classifier's refits (the paper's 10 + 10 kept
-trajectories, rebuilt and trained one epoch at batch 32 each time; steps/s over whole refits). Then the DSC's
+random transitions of the domain's input shape: the shared Rainbow policy, the IVF (batch 32) and the
+classifier's refits (the paper's 10 + 10 kept trajectories, rebuilt and trained one epoch at batch 32 each time;
+steps/s over whole refits), each through its hand-written passes where they apply (vector inputs) with its
+autograd step, the reference, measured beside them in the same run. Then the DSC's
 goal-conditioned TD3 on the ant's sizes (batch 256). Each figure is measured for about ``seconds`` of wall
 time on one torch thread, after one untimed warm-up call. Wall time: on a shared machine the figures fall
 with the load.
@@ -205,32 +206,42 @@ CLASSIFIER_EXAMPLES = (10, 48)
 trajectories, 960 examples, 30 batches of 32 (every one holding both classes, so none is skipped)."""
 
 
-def _update_rates(domain: OptionDomain, seconds: float) -> dict[str, UpdateRate]:
-    """Gradient steps/s and FLOPs per step, on replay of the domain's input shape, of Rainbow (``rainbow``, its
-    default implementation; ``rainbow_autograd`` too where the passes apply), of the IVF (``ivf``, batch 32,
-    evaluating Rainbow's greedy policy) and of the classifier's refits (``classifier``: steps/s over whole
-    refits, the network rebuilt each time as the paper's runs do)."""
-    shape = (domain.state_shape[0] + domain.goal_shape[0], *domain.state_shape[1:])
-    rates: dict[str, UpdateRate] = {}
+Implementation = Literal["passes", "autograd"]
+"""A learner's gradient steps through its hand-written passes or through autograd (the reference)."""
 
-    def rainbow_rate(implementation: Literal["passes", "autograd"]) -> tuple[Rainbow, UpdateRate]:
-        agent = Rainbow(
-            shape,
-            domain.n_actions,
-            RainbowConfig(learning_starts=0, buffer_size=4096, implementation=implementation),
-            input_dtype=domain.state_dtype,
-        )
-        _fill(agent.replay.add_batch, shape, domain.state_dtype, domain.n_actions)
 
-        def rainbow_steps() -> int:
-            agent._step()
-            return 1
+def _steps(step: Callable[[], object]) -> Callable[[], int]:
+    """``step`` as :func:`work_rate`'s unit of work: one gradient step per call."""
 
-        return agent, UpdateRate(work_rate(rainbow_steps, seconds), rainbow_step_flops(agent))
+    def one() -> int:
+        step()
+        return 1
 
-    agent, rates["rainbow"] = rainbow_rate("passes")
-    if agent._passes is not None:
-        rates["rainbow_autograd"] = rainbow_rate("autograd")[1]
+    return one
+
+
+def _rainbow_rate(
+    domain: OptionDomain, shape: tuple[int, ...], seconds: float, implementation: Implementation
+) -> tuple[Rainbow, UpdateRate]:
+    """Rainbow's gradient steps on replay of ``shape``, and the agent (whose greedy policy the IVF evaluates)."""
+    agent = Rainbow(
+        shape,
+        domain.n_actions,
+        RainbowConfig(learning_starts=0, buffer_size=4096, implementation=implementation),
+        input_dtype=domain.state_dtype,
+    )
+    _fill(agent.replay.add_batch, shape, domain.state_dtype, domain.n_actions)
+    return agent, UpdateRate(work_rate(_steps(agent._step), seconds), rainbow_step_flops(agent))
+
+
+def _ivf_rate(
+    domain: OptionDomain,
+    shape: tuple[int, ...],
+    agent: Rainbow,
+    seconds: float,
+    implementation: Implementation,
+) -> tuple[bool, UpdateRate]:
+    """The IVF's gradient steps (batch 32) evaluating ``agent``'s greedy policy, and whether its passes apply."""
     initiation = encoders_for(paper_initiation(), len(shape) == 3)
     ivf = InitiationValueFunction(
         shape,
@@ -238,16 +249,21 @@ def _update_rates(domain: OptionDomain, seconds: float) -> dict[str, UpdateRate]
         agent.greedy,
         initiation.ivf,
         obs_dtype=domain.state_dtype,
+        implementation=implementation,
     )
     _fill(ivf.replay.add_batch, shape, domain.state_dtype, domain.n_actions)
+    rate = UpdateRate(work_rate(_steps(ivf._step), seconds), ivf_step_flops(ivf, agent.online))
+    return ivf._passes is not None, rate
 
-    def ivf_steps() -> int:
-        ivf._step()
-        return 1
 
-    rates["ivf"] = UpdateRate(work_rate(ivf_steps, seconds), ivf_step_flops(ivf, agent.online))
+def _classifier_rate(
+    domain: OptionDomain, shape: tuple[int, ...], seconds: float, implementation: Implementation
+) -> tuple[bool, UpdateRate]:
+    """Steps/s over whole classifier refits (:data:`CLASSIFIER_EXAMPLES`, the network rebuilt each time as the
+    paper's runs do), and whether its passes apply."""
+    cfg = encoders_for(paper_initiation(), len(shape) == 3).classifier
     view = classifier_view(domain.state_shape)
-    classifier = BinaryClassifier(shape, initiation.classifier, view=view)
+    classifier = BinaryClassifier(shape, cfg, view=view, implementation=implementation)
     rng = np.random.default_rng(0)
     per_class, length = CLASSIFIER_EXAMPLES
     scale = 255 if domain.state_dtype == np.uint8 else 1
@@ -255,14 +271,33 @@ def _update_rates(domain: OptionDomain, seconds: float) -> dict[str, UpdateRate]
         examples.extend(
             (rng.random((length, *shape)) * scale).astype(domain.state_dtype) for _ in range(per_class)
         )
-    batches = -(-2 * per_class * length // initiation.classifier.batch_size) * initiation.classifier.epochs
+    batches = -(-2 * per_class * length // cfg.batch_size) * cfg.epochs
 
     def classifier_steps() -> int:
         return batches - int(classifier.update()["classifier_skipped_batches"])
 
     steps = work_rate(classifier_steps, seconds)
     seen = torch.from_numpy(view(np.zeros((1, *shape), dtype=np.float32)))
-    rates["classifier"] = UpdateRate(steps, classifier_step_flops(classifier, seen))
+    return classifier._layers is not None, UpdateRate(steps, classifier_step_flops(classifier, seen))
+
+
+def _update_rates(domain: OptionDomain, seconds: float) -> dict[str, UpdateRate]:
+    """Gradient steps/s and FLOPs per step, on replay of the domain's input shape, of Rainbow (``rainbow``), of
+    the IVF (``ivf``, batch 32, evaluating Rainbow's greedy policy) and of the classifier's refits
+    (``classifier``), each in its default implementation; where a learner's hand-written passes apply, its
+    autograd reference beside it in the same run (``rainbow_autograd``, ``ivf_autograd``,
+    ``classifier_autograd``)."""
+    shape = (domain.state_shape[0] + domain.goal_shape[0], *domain.state_shape[1:])
+    rates: dict[str, UpdateRate] = {}
+    agent, rates["rainbow"] = _rainbow_rate(domain, shape, seconds, "passes")
+    if agent._passes is not None:
+        rates["rainbow_autograd"] = _rainbow_rate(domain, shape, seconds, "autograd")[1]
+    passes, rates["ivf"] = _ivf_rate(domain, shape, agent, seconds, "passes")
+    if passes:
+        rates["ivf_autograd"] = _ivf_rate(domain, shape, agent, seconds, "autograd")[1]
+    passes, rates["classifier"] = _classifier_rate(domain, shape, seconds, "passes")
+    if passes:
+        rates["classifier_autograd"] = _classifier_rate(domain, shape, seconds, "autograd")[1]
     return rates
 
 
@@ -535,17 +570,19 @@ def run_benchmarks(
             **{kind: rate.as_dict(peak) for kind, rate in rates.items()},
         }
         yield f"{name:20s} env {steps:9.0f} steps/s (random policy, batch {batch})   cpu share {share:.2f}"
-        autograd = rates.pop("rainbow_autograd", None)
         notes = {
-            "rainbow": ""
-            if autograd is None
-            else f" (passes; autograd {autograd.updates_per_s:.1f} updates/s, "
-            f"{rates['rainbow'].updates_per_s / autograd.updates_per_s:.2f}x)",
+            "rainbow": "",
             "ivf": " (batch 32)",
             "classifier": f" (whole refits of {2 * CLASSIFIER_EXAMPLES[0] * CLASSIFIER_EXAMPLES[1]} examples, batch 32)",
         }
-        for kind, rate in rates.items():
-            yield f"  {kind:18s} {rate.text(peak)}{notes[kind]}"
+        for kind, note in notes.items():
+            rate, autograd = rates[kind], rates.get(f"{kind}_autograd")
+            yield f"  {kind:18s} {rate.text(peak)}{note}"
+            if autograd is not None:
+                yield (
+                    f"  {kind + ' autograd':18s} {autograd.text(peak)}: the passes above are "
+                    f"{rate.updates_per_s / autograd.updates_per_s:.2f}x its rate"
+                )
     for key, (name, kind) in NAMED_ENTRIES.items():
         record[key] = {**record["domains"][name][kind], "input": name}
     td3 = _td3_rate(seconds)

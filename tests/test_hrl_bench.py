@@ -174,7 +174,12 @@ def test_bench_json_is_the_last_line_with_every_update_kind(capsys: pytest.Captu
         ratio = record["matmul_peak_flops"] / (entry["updates_per_s"] * entry["flops_per_update"])
         assert entry["floor_ratio"] == pytest.approx(ratio), key
     assert record["rainbow_pixels"]["flops_per_update"] > 10 * record["rainbow_symbolic"]["flops_per_update"]
-    assert sum("x floor" in line for line in lines) == 7  # 3 learners x 2 FourRooms modes, and TD3
+    # 3 learners x 2 FourRooms modes, their 3 autograd references on symbolic inputs, and TD3.
+    assert sum("x floor" in line for line in lines) == 10
+    symbolic = record["domains"]["fourrooms symbolic"]
+    for kind in ("rainbow", "ivf", "classifier"):
+        assert symbolic[f"{kind}_autograd"]["flops_per_update"] == symbolic[kind]["flops_per_update"], kind
+        assert f"{kind}_autograd" not in record["domains"]["fourrooms pixels"], kind
 
 
 def test_bench_refuses_bad_budgets(capsys: pytest.CaptureFixture[str]) -> None:
