@@ -230,12 +230,13 @@ def test_images_keep_autograd_and_bad_implementations_are_refused() -> None:
         RainbowConfig(implementation="jit")  # type: ignore[arg-type]
 
 
-def test_hrl_bench_times_rainbow_both_ways_and_whole_sweeps() -> None:
+def test_hrl_bench_times_the_learners_both_ways_and_whole_sweeps() -> None:
     from hrl.bench import _sweep_rows, _update_rates
     from hrl.fourrooms.domain import FourRoomsConfig, FourRoomsDomain
 
     rates = _update_rates(FourRoomsDomain(FourRoomsConfig(obs="symbolic")), 0.05)
-    assert set(rates) == {"rainbow", "rainbow_autograd", "ivf", "classifier"}
+    kinds = ("rainbow", "ivf", "classifier")
+    assert set(rates) == {*kinds, *(f"{kind}_autograd" for kind in kinds)}
     assert all(r.updates_per_s > 0 and r.flops_per_update > 0 for r in rates.values())
     record: list[dict[str, float]] = []
     rows = list(_sweep_rows(2, (8,), 1e10, start_stride=60, record=record))

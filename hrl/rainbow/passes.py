@@ -4,13 +4,14 @@ A Rainbow gradient step on the symbolic FourRooms network is a few dozen small p
 of its time went to building the graph, allocating every activation and gradient afresh, the noisy layers'
 per-call weight composition and per-tensor optimiser work, not to the products. :class:`RainbowPasses` draws the
 noise of every layer of both networks into one flat tensor and scales it in one pass, composes each network's
-noisy weights once per step (:class:`NoisyWeights`), runs each batch size through a :class:`DistributionalPass`
-(activations allocated once, the two streams' first layers as one product, every gradient written into its
-``.grad``), and keeps the online network's parameters and gradients as views of one flat tensor, so that Adam is
+noisy weights once per step (:class:`NoisyWeights`, compiled loops of :mod:`hrl.rainbow.noisy_kernels`), runs
+each batch size through a :class:`DistributionalPass` (activations allocated once, the two streams' first
+layers as one product, every gradient written into its ``.grad``), and keeps the online network's parameters and gradients as views of one flat tensor, so that Adam is
 one fused kernel. The autograd step (``RainbowConfig.implementation = "autograd"``) is the reference it is
 tested against.
 
-Only the encoders of vector inputs (``flatten`` and ``mlp``) are written out; image inputs keep autograd.
+Only the encoders of vector inputs (``flatten`` and ``mlp``) are written out, on the CPU; image inputs and
+networks on an accelerator keep autograd.
 """
 
 from __future__ import annotations
@@ -26,12 +27,16 @@ from grasp_affordance.learning.networks import FlattenEncoder, MLPEncoder
 from grasp_affordance.learning.replay import Batch
 from hrl.rainbow.network import DuelingDistributionalQ
 from hrl.rainbow.noisy import NoisyLinear, noisy_layers
+from hrl.rainbow.noisy_kernels import compose_noisy, scale_by_noise
 from hrl.rainbow.projection import project_distribution
 
 
 def supports_passes(net: DuelingDistributionalQ) -> bool:
-    """Whether ``net``'s encoder is one :class:`DistributionalPass` can run (vector inputs)."""
-    return isinstance(net.encoder, FlattenEncoder | MLPEncoder)
+    """Whether ``net`` is one :class:`DistributionalPass` can run: a vector-input encoder, on the CPU (the
+    noisy weights are composed by compiled CPU loops; on an accelerator autograd's overheads matter less)."""
+    return (
+        isinstance(net.encoder, FlattenEncoder | MLPEncoder) and next(net.parameters()).device.type == "cpu"
+    )
 
 
 class FlatNoise:
@@ -60,7 +65,8 @@ class FlatNoise:
 
 
 class _NoisyWeights:
-    """One noisy layer's effective weight ``μ_W + σ_W ⊙ (ε_out ε_inᵀ)`` and bias, composed into given buffers."""
+    """One noisy layer's effective weight ``μ_W + σ_W ⊙ (ε_out ε_inᵀ)`` and bias, composed into given buffers
+    (CPU tensors: the weight and ``σ_W``'s gradient are compiled loops over numpy views of their memory)."""
 
     def __init__(self, layer: NoisyLinear, weight: Tensor, bias: Tensor) -> None:
         self.layer = layer
@@ -68,23 +74,27 @@ class _NoisyWeights:
         """``(out, in)``: the weight of the current noise."""
         self.bias = bias
         """``(out,)``: the bias of the current noise."""
-        self.noise = torch.empty_like(weight)
-        """``ε_out ε_inᵀ``, kept for the gradient of ``σ_W``."""
+        # Views made once: the parameters and noise are updated in place (optimiser steps, load_state_dict,
+        # FlatNoise draws), never replaced, and attribute lookups on the module cost more than the small ops.
+        self._bias_mu, self._bias_sigma, self._eps_out = layer.bias_mu, layer.bias_sigma, layer.eps_out
+        self._arrays = tuple(
+            t.detach().numpy()
+            for t in (layer.weight_mu, layer.weight_sigma, layer.eps_out, layer.eps_in, weight)
+        )
 
     def compose(self) -> None:
         """The weights of the current noise."""
-        m = self.layer
-        torch.outer(m.eps_out, m.eps_in, out=self.noise)
-        torch.addcmul(m.weight_mu, m.weight_sigma, self.noise, out=self.weight)
-        torch.addcmul(m.bias_mu, m.bias_sigma, m.eps_out, out=self.bias)
+        compose_noisy(*self._arrays)
+        torch.addcmul(self._bias_mu, self._bias_sigma, self._eps_out, out=self.bias)
 
     def backward(self, d_out: Tensor, inputs: Tensor) -> None:
         """Gradients of ``μ`` and ``σ`` (weight and bias) given ``d_out`` = ∂L/∂outputs ``(B, out)`` of ``inputs``."""
         m = self.layer
         d_mu = torch.mm(d_out.T, inputs, out=grad_buffer(m.weight_mu))
-        torch.mul(d_mu, self.noise, out=grad_buffer(m.weight_sigma))
+        _, _, eps_out, eps_in, _ = self._arrays
+        scale_by_noise(d_mu.numpy(), eps_out, eps_in, grad_buffer(m.weight_sigma).numpy())
         d_bias = torch.sum(d_out, dim=0, out=grad_buffer(m.bias_mu))
-        torch.mul(d_bias, m.eps_out, out=grad_buffer(m.bias_sigma))
+        torch.mul(d_bias, self._eps_out, out=grad_buffer(m.bias_sigma))
 
 
 class NoisyWeights:
