@@ -31,8 +31,6 @@ CountKey = Literal["start", "grasp"]
 """What a count bonus counts: executions per start configuration, or per grasp."""
 DeviceName = Literal["cpu", "cuda"]
 """Where the networks live."""
-UpdatesMode = Literal["inline", "worker"]
-"""Where a run's TD3 updates happen: in the loop, or in a worker process beside it."""
 ProtocolName = Literal["project", "paper"]
 """Which set of settings a run starts from: the project's defaults, or the paper's (and the authors' code's)."""
 EvalPolicyName = Literal["greedy", "behaviour"]
@@ -48,7 +46,6 @@ LEARNER_NAMES: tuple[LearnerName, ...] = typing.get_args(LearnerName)
 OPTIMISM_NAMES: tuple[OptimismName, ...] = typing.get_args(OptimismName)
 COUNT_KEYS: tuple[CountKey, ...] = typing.get_args(CountKey)
 DEVICES: tuple[DeviceName, ...] = typing.get_args(DeviceName)
-UPDATE_MODES: tuple[UpdatesMode, ...] = typing.get_args(UpdatesMode)
 PROTOCOL_NAMES: tuple[ProtocolName, ...] = typing.get_args(ProtocolName)
 EVAL_POLICY_NAMES: tuple[EvalPolicyName, ...] = typing.get_args(EvalPolicyName)
 TIP_FORCE_MODES: tuple[TipForces, ...] = typing.get_args(TipForces)
@@ -99,7 +96,6 @@ __all__ = [
     "RUN_TASK_NAMES",
     "TASK_NAMES",
     "TIP_FORCE_MODES",
-    "UPDATE_MODES",
     "CountKey",
     "DeviceName",
     "EvalPolicyName",
@@ -110,7 +106,6 @@ __all__ = [
     "RunTaskName",
     "TaskName",
     "TipForces",
-    "UpdatesMode",
     "check_learner",
     "check_one_of",
     "default_optimism",

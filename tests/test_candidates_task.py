@@ -292,7 +292,7 @@ def test_train_refuses_mismatched_sets_and_settings_in_one_line(
     drawer_set = str(home_set(drawer(tmp_path)).save(tmp_path / "drawer.npz"))
     block_set = str(home_set(block(tmp_path)).save(tmp_path / "block.npz"))
     # Inline updates: no worker process whose own exit could write to stderr after the error line.
-    run = ["--out", str(tmp_path / "r"), "--updates", "inline", *TINY]
+    run = ["--out", str(tmp_path / "r"), *TINY]
     _one_line_exit_2(
         capsys, ["train", "--task", "door", "--candidates", lever, *run], "is not of task 'door''s object"
     )
@@ -353,7 +353,7 @@ def test_a_set_whose_source_is_gone_is_one_line_exit_2_everywhere(
     obj = block(tmp_path)
     path = str(home_set(obj).save(tmp_path / "block.npz"))
     obj.mesh_file.unlink()
-    run = ["--out", str(tmp_path / "r"), "--updates", "inline", *TINY]
+    run = ["--out", str(tmp_path / "r"), *TINY]
     _one_line_exit_2(capsys, ["train", "--candidates", path, *run], "is missing; restore it")
     _one_line_exit_2(capsys, ["view", path, "--out", str(tmp_path / "v.rrd")], "is missing; restore it")
     assert not (tmp_path / "r").exists() and not (tmp_path / "v.rrd").exists()

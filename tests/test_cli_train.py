@@ -90,7 +90,7 @@ def test_train_reads_its_candidate_file_once(tmp_path: Path, monkeypatch: pytest
 
     monkeypatch.setattr(CandidateSet, "load", counted)
     # The set names its task and the rerun view draws its grasps, beside the runner's own use of it.
-    argv = ["train", "--candidates", str(candidates), "--out", str(tmp_path / "run"), "--updates", "inline"]
+    argv = ["train", "--candidates", str(candidates), "--out", str(tmp_path / "run")]
     assert main([*argv, *TINY, "--rerun", str(tmp_path / "view.rrd")]) == 0
     assert read == [str(candidates.resolve())]
 
@@ -300,7 +300,7 @@ def test_critic_options_reach_td3(tmp_path: Path, capsys: pytest.CaptureFixture[
     out = tmp_path / "run"
     args = ["train", "--candidates", str(candidates), "--out", str(out), *TINY, "--episodes", "1"]
     critic = ["--critic-layer-norm", "on", "--critic-lr", "1e-4", "--clip-targets", "on"]
-    assert main([*args, *critic, "--updates", "inline"]) == 0
+    assert main([*args, *critic]) == 0
     stored = MANIPULATION.stored(out)
     assert stored.td3.critic_layer_norm and stored.td3.critic_lr == 1e-4
     # The door opens 0.3 rad from rest 0 for success, which then pays 1: no return exceeds 1.3.

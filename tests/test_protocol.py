@@ -132,7 +132,7 @@ def test_train_cli_paper_protocol_notes_departures(
     candidates = write_tiny_candidates(tmp_path / "door.npz")
     argv = ["train", "--protocol", "paper", "--candidates", str(candidates), "--out", str(tmp_path / "r")]
     tiny = ["--episodes", "1", "--eval-every", "1", "--eval-starts", "1", "--max-episode-steps", "12"]
-    assert main([*argv, *tiny, "--clip-targets", "on", "--updates", "inline", "--no-progress"]) == 0
+    assert main([*argv, *tiny, "--clip-targets", "on", "--no-progress"]) == 0
     err = capsys.readouterr().err
     assert "departs from the paper protocol: clip_targets=True" in err
     stored = RunDir.open(tmp_path / "r").config()

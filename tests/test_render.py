@@ -94,7 +94,7 @@ def test_view_records_rollout_frames_and_writes_a_picture(
 
     path = home_set(drawer(tmp_path)).save(tmp_path / "drawer.npz")
     run = tmp_path / "run"
-    assert main(["train", "--candidates", str(path), "--out", str(run), "--updates", "inline", *TINY]) == 0
+    assert main(["train", "--candidates", str(path), "--out", str(run), *TINY]) == 0
     out, picture, video = tmp_path / "drawer.rrd", tmp_path / "drawer.png", tmp_path / "drawer.mp4"
     argv = ["view", str(path), "--out", str(out), "--rollouts", "0", "1", "--rollout-steps", "3"]
     assert main([*argv, "--run", str(run), "--picture", str(picture), "--video", str(video)]) == 0

@@ -20,22 +20,15 @@ from grasp_affordance.cli.main import main
 from grasp_affordance.errors import InputError
 from grasp_affordance.runs import RunDir, latest_checkpoint
 
-SLOTS = Path("/dev/shm")
-"""Where the TD3 worker puts its parameter file (``grasp-affordance-td3-*.slots``)."""
-
 
 @pytest.fixture(scope="module")
 def candidates(tmp_path_factory: pytest.TempPathFactory) -> Path:
     return write_tiny_candidates(tmp_path_factory.mktemp("stops") / "door.npz")
 
 
-def _slot_files() -> set[Path]:
-    return set(SLOTS.glob("grasp-affordance-td3-*")) if SLOTS.is_dir() else set()
-
-
 def _one_line_error(capfd: pytest.CaptureFixture[str], argv: list[str], expected: str) -> None:
     assert main(argv) == 2
-    # capfd, not capsys: the TD3 worker is another process, writing to the same stderr.
+    # capfd, not capsys: what a library writes to the file descriptor directly is stderr too.
     err = capfd.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and expected in err, err
 
@@ -45,11 +38,11 @@ def test_a_setting_refused_at_start_leaves_nothing_and_the_corrected_command_run
 ) -> None:
     out = tmp_path / "runs" / "x"
     argv = ["train", "--candidates", str(candidates), "--out", str(out), *TINY, "--episodes", "1"]
-    # 5 env steps are fewer than the 10 pregrasp steps; the TD3 worker (the default) is already running.
+    # 5 env steps are fewer than the 10 pregrasp steps.
     _one_line_error(capfd, [*argv, "--max-episode-steps", "5"], "max_episode_steps 5 does not fit the task")
     assert not (tmp_path / "runs").exists()
     # Refused before the paper protocol makes the seed's own candidate set beside the run (minutes of work).
-    paper = ["train", "--protocol", "paper", "--out", str(out), "--updates", "inline"]
+    paper = ["train", "--protocol", "paper", "--out", str(out)]
     _one_line_error(capfd, [*paper, "--max-episode-steps", "5"], "max_episode_steps 5 does not fit the task")
     assert not (tmp_path / "runs").exists()
     assert main(argv) == 0
@@ -64,9 +57,8 @@ def test_a_start_that_fails_once_the_run_directory_exists_removes_what_it_made(
     def broken_env(*args: object, **kwargs: object) -> None:
         raise InputError("the env cannot be built")
 
-    # After the run directory and the configured worker exist: the worker builds its agent and finds the loop gone.
+    # After the run directory and the agent exist.
     monkeypatch.setattr(runner, "make_env", broken_env)
-    slots_before = _slot_files()
     new, empty = tmp_path / "new" / "run", tmp_path / "empty"
     empty.mkdir()
     for out in (new, empty):
@@ -74,7 +66,6 @@ def test_a_start_that_fails_once_the_run_directory_exists_removes_what_it_made(
         _one_line_error(capfd, argv, "the env cannot be built")
     assert not (tmp_path / "new").exists()  # the run directory and the folder made for it
     assert empty.is_dir() and not list(empty.iterdir())  # the user's own folder stays, emptied of the run
-    assert not _slot_files() - slots_before
 
 
 def test_a_folder_of_other_files_is_not_a_run_to_start(
@@ -83,9 +74,9 @@ def test_a_folder_of_other_files_is_not_a_run_to_start(
     mine = tmp_path / "mine"
     mine.mkdir()
     (mine / "notes.txt").write_text("my notes")
-    argv = ["train", "--candidates", str(candidates), "--out", str(mine), *TINY, "--updates", "inline"]
+    argv = ["train", "--candidates", str(candidates), "--out", str(mine), *TINY]
     _one_line_error(capfd, argv, "is not empty and holds no run (notes.txt)")
-    paper = ["train", "--protocol", "paper", "--out", str(mine), "--updates", "inline"]
+    paper = ["train", "--protocol", "paper", "--out", str(mine)]
     _one_line_error(capfd, paper, "is not empty and holds no run (notes.txt)")
     assert [p.name for p in tmp_path.iterdir()] == ["mine"]  # no candidate set made beside it
     assert [p.name for p in mine.iterdir()] == ["notes.txt"]
@@ -104,52 +95,6 @@ def test_a_folder_of_other_files_is_not_a_run_to_start(
     (mine / "notes.txt").unlink()
     with pytest.raises(InputError, match=r"holds no run \(checkpoints\)"):
         RunDir.create(mine, "manipulation", {})
-
-
-def _running(pid: int) -> bool:
-    try:
-        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
-    except (FileNotFoundError, ProcessLookupError):
-        return False
-    return state != "Z"  # an orphan's zombie waits for a reaper that a container may not have
-
-
-def _ignores(pid: int, signals: tuple[signal.Signals, ...]) -> bool:
-    """Whether process ``pid`` ignores every one of ``signals`` (the ``SigIgn`` mask of /proc/PID/status)."""
-    try:
-        lines = Path(f"/proc/{pid}/status").read_text().splitlines()
-    except (FileNotFoundError, ProcessLookupError):
-        return False
-    mask = int(next(line.split()[1] for line in lines if line.startswith("SigIgn:")), 16)
-    return all(mask >> (int(s) - 1) & 1 for s in signals)
-
-
-def test_the_worker_ignores_stop_signals_and_ends_with_its_loop() -> None:
-    code = (
-        "import sys, time\nfrom grasp_affordance.worker_process import WorkerProcess\n"
-        "print(WorkerProcess().process.pid, flush=True)\ntime.sleep(300)\n"
-    )
-    loop = subprocess.Popen([sys.executable, "-c", code], stdout=subprocess.PIPE, text=True)
-    try:
-        assert loop.stdout is not None
-        worker = int(loop.stdout.readline())
-        # Past the worker interpreter's first line, which ignores the signals: wait for the kernel to say so
-        # (a fixed sleep was too short on a busy machine).
-        deadline = time.monotonic() + 60
-        while not _ignores(worker, (signal.SIGINT, signal.SIGTERM)):
-            assert time.monotonic() < deadline, "the worker never came to ignore SIGINT and SIGTERM"
-            time.sleep(0.05)
-        for stop in (signal.SIGINT, signal.SIGTERM):
-            os.kill(worker, stop)
-        time.sleep(0.5)
-        assert _running(worker)
-    finally:
-        loop.kill()  # the loop dies without a word: its end of the socket closes
-        loop.wait()
-    deadline = time.monotonic() + 60
-    while _running(worker):
-        assert time.monotonic() < deadline, "the worker outlived its loop"
-        time.sleep(0.1)
 
 
 # -- stopping with a signal -------------------------------------------------------------------------------------
@@ -209,14 +154,13 @@ def _group_gone(pgid: int) -> bool:
     return False
 
 
-@pytest.mark.parametrize("updates", ["inline", "worker"])
 @pytest.mark.parametrize("stop", [signal.SIGINT, signal.SIGTERM], ids=["SIGINT", "SIGTERM"])
 @pytest.mark.parametrize("when", list(WHEN))
 def test_a_signal_to_the_process_group_stops_the_run_cleanly(
-    candidates: Path, tmp_path: Path, updates: str, stop: signal.Signals, when: str
+    candidates: Path, tmp_path: Path, stop: signal.Signals, when: str
 ) -> None:
     out = tmp_path / "run"
-    argv = ["train", "--candidates", str(candidates), "--out", str(out), "--updates", updates, *STOP_RUN]
+    argv = ["train", "--candidates", str(candidates), "--out", str(out), *STOP_RUN]
     # A session of its own, as setsid, timeout, Slurm and systemd start it: the signal goes to its whole group.
     process = subprocess.Popen(
         [sys.executable, "-c", CLI, *argv],
@@ -235,7 +179,7 @@ def test_a_signal_to_the_process_group_stops_the_run_cleanly(
             process.wait()
     assert "Traceback" not in err and "error:" not in err, err
     deadline = time.monotonic() + 10
-    while not _group_gone(process.pid):  # the worker too: nothing of the run keeps running
+    while not _group_gone(process.pid):  # nothing of the run keeps running
         assert time.monotonic() < deadline, "a process of the run outlived it"
         time.sleep(0.05)
     if not out.exists():

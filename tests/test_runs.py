@@ -272,22 +272,6 @@ def test_resume_is_exact(tiny: Tiny, tmp_path: Path) -> None:
     assert table(resumed.run.evals.path) == table(ref.run.evals.path)
 
 
-def test_worker_updates_resume_exactly_even_from_an_interrupt(tiny: Tiny, tmp_path: Path) -> None:
-    from grasp_affordance.runs import train
-
-    candidates, _ = tiny
-    config = tiny_config(candidates, updates="worker", checkpoint_every=100)
-    reference = train(config, tmp_path / "reference")
-    # Interrupted after episode 3 (a checkpoint that no uninterrupted run writes), then resumed.
-    with pytest.raises(KeyboardInterrupt):
-        train(config, tmp_path / "r", hooks=_InterruptAt(3))
-    resumed = train(config, tmp_path / "r", resume=True)
-    assert table(resumed.run.metrics.path) == table(reference.run.metrics.path)
-    assert table(resumed.run.evals.path) == table(reference.run.evals.path)
-    # The updates took place: the critic loss is recorded once learning started.
-    assert any(r["td3_critic_loss"] not in ("", "nan") for r in reference.run.metrics.read_rows())
-
-
 class _InterruptAt(TrainHooks):
     """Presses Ctrl-C right after episode ``episode``."""
 
@@ -341,11 +325,12 @@ def test_a_run_started_before_a_setting_existed_resumes_with_its_default(tiny: T
     old = tmp_path / "old"
     shutil.copytree(ref.run.path, old)
     record = json.loads((old / "config.json").read_text())
-    del record["config"]["updates"], record["config"]["replay_max_abs"]
+    del record["config"]["replay_max_abs"]
+    # A run of the retired worker process (its TD3 updates in a second process) continues inline.
+    record["config"]["updates"] = "worker"
     (old / "config.json").write_text(json.dumps(record))
     assert train(tiny_config(candidates, episodes=5), old, resume=True).summary["episodes"] == 5
-    with pytest.raises(InputError, match="'updates'"):
-        train(tiny_config(candidates, episodes=6, updates="worker"), old, resume=True)
+    assert "updates" not in json.loads((old / "config.json").read_text())["config"]
 
 
 def test_a_run_is_held_by_one_process_and_never_shrinks(tiny: Tiny, tmp_path: Path) -> None:

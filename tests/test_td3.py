@@ -143,34 +143,29 @@ def test_td3_learns_to_reach_a_point() -> None:
         assert abs(final - 0.5) < 0.05
 
 
-@pytest.mark.parametrize("mode", ["inline", "worker"])
-def test_td3_learns_to_reach_a_point_with_updates_inline_or_in_a_worker(mode: str) -> None:
-    # The runner's step protocol: before_step, act, step, add; sync at every episode end.
-    from grasp_affordance.runs.updates import make_updates
+def test_td3_learns_to_reach_a_point_through_the_runners_updates() -> None:
+    # The runner's step protocol: act, step, add; sync at every episode end.
+    from grasp_affordance.runs.updates import Updates
 
     cfg = TD3Config(hidden=(64, 64), batch_size=64, learning_starts=200, exploration_sigma=0.3, gamma=0.9)
     rng = np.random.default_rng(0)
     agent = TD3(1, 1, cfg, seed=0)
-    updates = make_updates(mode, agent, np.random.default_rng(1), seed=0, threads=1)  # type: ignore[arg-type]
-    try:
-        for _ in range(120):
-            x = np.array([rng.uniform(-1, 1)], dtype=np.float32)
-            for _ in range(10):
-                updates.before_step()
-                if updates.size < cfg.learning_starts:
-                    a = rng.uniform(-1, 1, 1).astype(np.float32)
-                else:
-                    a = agent.act(x, True, rng)
-                x_next = np.clip(x + 0.25 * a, -1.0, 1.0).astype(np.float32)
-                updates.add(x, a, -abs(float(x_next[0]) - 0.5), x_next, False)
-                x = x_next
-            losses = updates.sync()
-        assert updates.size == 1200 and len(losses["critic_loss"]) == 10
-        for x0 in (-0.9, 0.0, 0.9):
-            final = _reach_episode(agent, rng, False, x0)[3][-1, 0]
-            assert abs(final - 0.5) < 0.05
-    finally:
-        updates.close()
+    updates = Updates(agent, np.random.default_rng(1))
+    for _ in range(120):
+        x = np.array([rng.uniform(-1, 1)], dtype=np.float32)
+        for _ in range(10):
+            if updates.size < cfg.learning_starts:
+                a = rng.uniform(-1, 1, 1).astype(np.float32)
+            else:
+                a = agent.act(x, True, rng)
+            x_next = np.clip(x + 0.25 * a, -1.0, 1.0).astype(np.float32)
+            updates.add(x, a, -abs(float(x_next[0]) - 0.5), x_next, False)
+            x = x_next
+        losses = updates.sync()
+    assert updates.size == 1200 and len(losses["critic_loss"]) == 10
+    for x0 in (-0.9, 0.0, 0.9):
+        final = _reach_episode(agent, rng, False, x0)[3][-1, 0]
+        assert abs(final - 0.5) < 0.05
 
 
 def _filled_replay(rng: np.random.Generator) -> ReplayBuffer:
@@ -268,26 +263,12 @@ def test_the_plain_update_steps_torch_adam_on_ordinary_parameters() -> None:
     assert isinstance(agent.critic_optimizer, torch.optim.Adam)
     assert agent.critic_optimizer.param_groups[0]["params"] == list(agent.critic.parameters())
     assert agent.actor_optimizer.param_groups[0]["params"] == list(agent.actor.parameters())
-    before = agent.actor_parameters.clone()
+    before = [p.detach().clone() for p in agent.actor.parameters()]
     rng = np.random.default_rng(0)
     replay = _filled_replay(rng)
     agent.update(replay.sample(8, rng))
     agent.update(replay.sample(8, rng))
-    # Adam's in-place steps land in the flat tensor a worker publishes.
-    assert not torch.equal(agent.actor_parameters, before)
-    flat = torch.cat([p.detach().reshape(-1) for p in agent.actor.parameters()])
-    assert torch.equal(agent.actor_parameters.detach(), flat)
-
-
-@pytest.mark.parametrize("implementation", ["passes", "autograd"])
-def test_writing_the_actor_parameters_changes_the_policy(implementation: str) -> None:
-    agent = TD3(3, 2, TD3Config(hidden=(16,), implementation=implementation), seed=0)  # type: ignore[arg-type]
-    other = TD3(3, 2, TD3Config(hidden=(16,), implementation=implementation), seed=1)  # type: ignore[arg-type]
-    obs = np.array([0.1, -0.2, 0.3], dtype=np.float32)
-    rng = np.random.default_rng(0)
-    assert not np.array_equal(agent.act(obs, False, rng), other.act(obs, False, rng))
-    agent.actor_parameters.data.copy_(other.actor_parameters.detach())
-    np.testing.assert_array_equal(agent.act(obs, False, rng), other.act(obs, False, rng))
+    assert not all(torch.equal(p, q) for p, q in zip(agent.actor.parameters(), before, strict=True))
 
 
 def _continue(agent: TD3, batches: list[Batch]) -> list[dict[str, float]]:

@@ -42,7 +42,7 @@ def test_train_learner_random_alone_is_accepted_and_a_contradictory_pair_is_not(
     with pytest.raises(_Trained):
         main(["train", "--learner", "random"])
     assert (configs[0].learner, configs[0].optimism) == ("random", "none")
-    assert main(["train", "--learner", "random", "--optimism", "count", "--updates", "inline"]) == 2
+    assert main(["train", "--learner", "random", "--optimism", "count"]) == 2
     err = capsys.readouterr().err.strip()
     assert len(err.splitlines()) == 1 and "the random learner takes no optimism" in err, err
     assert not (tmp_path / "runs").exists()

@@ -17,7 +17,7 @@ from grasp_affordance.runs import RANKING_FILE, RunDir
 ROOT = Path(__file__).resolve().parents[1]
 BUDGETS = {
     "candidates": ["--grasps", "3", "--ik-per-grasp", "2"],
-    "train": [*TINY, "--updates", "inline"],
+    "train": [*TINY],
 }
 """Appended to each command of the tutorial so that it runs in seconds."""
 

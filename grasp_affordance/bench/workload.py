@@ -1,4 +1,4 @@
-"""Whole training processes, start-up to exit, of each way to run the TD3 updates, alternated in one run.
+"""Whole training processes, start-up to exit, at one torch thread and at the default one per core, alternated.
 
 The workload is one ``grasp-affordance train`` process: LEVER, the ``random`` learner, ``episodes`` episodes,
 evaluation cut to one start. An untimed one-episode run first fills the start cache and the compiled model,
@@ -35,12 +35,10 @@ from grasp_affordance.errors import InputError
 from grasp_affordance.grasps.candidates import CandidateSet
 from grasp_affordance.learning import TD3, TD3Config
 
-MODES: dict[str, tuple[str, ...]] = {
-    "worker": ("--updates", "worker"),
-    "inline, 1 thread": ("--updates", "inline", "--threads", "1"),
-    "inline, 2 threads": ("--updates", "inline", "--threads", "2"),
-}
-"""Label -> the ``train`` options of each mode compared."""
+MODES: dict[str, tuple[str, ...]] = {"1 thread": ("--threads", "1"), "default": ()}
+"""Label -> the ``train`` options of each mode compared: one torch thread (a sweep's runs), and the default (one
+per core). The worker process that ran the updates beside the loop measured no faster than the default
+(``docs/bench.md``) and was removed."""
 OBS_DIM, ACT_DIM = 51, 13
 """The robot tasks' observation and action sizes (the networks whose products the floor counts)."""
 
@@ -169,30 +167,22 @@ def run_workload_benchmark(
     for name, value in (("episodes", episodes), ("rounds", rounds)):
         if value < 1:
             raise InputError(f"{name} must be >= 1, got {value}")
-    workload = [
-        *("--task", task, "--learner", "random", "--optimism", "none", "--seed", str(seed)),
-        *("--episodes", str(episodes), "--eval-every", str(episodes), "--eval-starts", "1"),
-    ]
+
+    def workload(n: int) -> list[str]:
+        return [
+            *("--task", task, "--learner", "random", "--optimism", "none", "--seed", str(seed)),
+            *("--episodes", str(n), "--eval-every", str(n), "--eval-starts", "1"),
+        ]
+
     modes = list(MODES)
     runs: list[ProcessRun] = []
     with tempfile.TemporaryDirectory(prefix="ga-workload-") as tmp:
         root, cache = Path(tmp), Path(tmp) / "cache"
-        warm = [
-            *workload[:-6],
-            "--episodes",
-            "1",
-            "--eval-every",
-            "1",
-            "--eval-starts",
-            "1",
-            "--updates",
-            "inline",
-        ]
-        _train("warm-up", -1, warm, root / "warm", cache)
+        _train("warm-up", -1, workload(1), root / "warm", cache)
         for round_ in range(rounds):
             for mode in modes[round_ % len(modes) :] + modes[: round_ % len(modes)]:
                 out = root / f"r{round_}_{modes.index(mode)}"
-                runs.append(_train(mode, round_, [*workload, *MODES[mode]], out, cache))
+                runs.append(_train(mode, round_, [*workload(episodes), *MODES[mode]], out, cache))
     cfg = TD3Config()
     peak, _ = matmul_rate(1.0)
     physics = physics_ms(task, CandidateSet.load(default_candidates_path(task)), seed)

@@ -11,11 +11,10 @@ import argparse
 import importlib
 import sys
 from collections.abc import Sequence
-from typing import Protocol, cast
 
 from grasp_affordance import __version__
+from grasp_affordance.cli.options import Command, add_commands, run_main
 from grasp_affordance.cli.parser import OneLineParser
-from grasp_affordance.errors import GraspAffordanceError
 
 # name -> (module, one-line help)
 COMMANDS: dict[str, tuple[str, str]] = {
@@ -30,61 +29,30 @@ COMMANDS: dict[str, tuple[str, str]] = {
 }
 
 
-class _Command(Protocol):
-    def add_arguments(self, parser: argparse.ArgumentParser) -> None: ...
-
-    def run(self, args: argparse.Namespace) -> int: ...
-
-
-def _commands() -> dict[str, tuple[_Command, str]]:
-    return {
-        name: (cast(_Command, importlib.import_module(module_name)), help_text)
-        for name, (module_name, help_text) in COMMANDS.items()
-    }
+def _commands() -> dict[str, Command]:
+    commands = {}
+    for name, (module_name, help_text) in COMMANDS.items():
+        module = importlib.import_module(module_name)
+        commands[name] = Command(help_text, module.add_arguments, module.run)
+    return commands
 
 
-def build_parser() -> tuple[argparse.ArgumentParser, dict[str, _Command]]:
-    """The full parser and the command objects by name."""
+def build_parser() -> tuple[argparse.ArgumentParser, dict[str, Command]]:
+    """The full parser and the commands by name."""
     parser = OneLineParser(
         prog="grasp-affordance",
         description="Learn which grasps let a manipulation skill succeed.",
     )
     parser.add_argument("--version", action="version", version=f"grasp-affordance {__version__}")
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
-    commands: dict[str, _Command] = {}
-    for name, (command, help_text) in _commands().items():
-        p = sub.add_parser(name, help=help_text, description=help_text)
-        command.add_arguments(p)
-        commands[name] = command
+    commands = _commands()
+    add_commands(parser, commands)
     return parser, commands
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point of the console script; returns the process exit code."""
     parser, commands = build_parser()
-    try:
-        args = parser.parse_args(argv)
-    except SystemExit as stop:  # --help, --version, or a usage error already printed as one line
-        return stop.code if isinstance(stop.code, int) else 2
-    if args.command is None:
-        parser.print_help()
-        return 2
-    try:
-        return commands[args.command].run(args)
-    except GraspAffordanceError as exc:
-        print(f"grasp-affordance {args.command}: error: {exc}", file=sys.stderr)
-        return 2
-    except OSError as exc:
-        # A file system refusal found only while writing (a full disk, a folder made read-only meanwhile).
-        where = f" {exc.filename!r}" if exc.filename else ""
-        print(
-            f"grasp-affordance {args.command}: error: cannot access{where}: {exc.strerror or exc}",
-            file=sys.stderr,
-        )
-        return 2
-    except KeyboardInterrupt:
-        print(f"grasp-affordance {args.command}: interrupted", file=sys.stderr)
-        return 130
+    return run_main("grasp-affordance", parser, commands, argv)
 
 
 if __name__ == "__main__":

@@ -10,68 +10,95 @@ from __future__ import annotations
 import argparse
 import sys
 from collections.abc import Sequence
-from typing import TYPE_CHECKING, Any
+from pathlib import Path
+from typing import TYPE_CHECKING, NamedTuple
 
-from grasp_affordance.cli.parser import count_or_all, on_off
+from grasp_affordance.cli.options import Option, add_options, apply, given
+from grasp_affordance.cli.train import OPTIONS
+from grasp_affordance.cli.train import _defaults as _train_defaults
 from grasp_affordance.errors import InputError
-from grasp_affordance.vocabulary import (
-    EVAL_POLICY_NAMES,
-    LEARNER_NAMES,
-    OPTIMISM_NAMES,
-    PROTOCOL_NAMES,
-    TASK_NAMES,
-    TIP_FORCE_MODES,
-)
+from grasp_affordance.vocabulary import LEARNER_NAMES, OPTIMISM_NAMES, TASK_NAMES
 
 if TYPE_CHECKING:
-    from grasp_affordance.runs import SweepJob, SweepOutcome, Value
+    from grasp_affordance.runs import SweepConfig, SweepJob, SweepOutcome, Value
+
+
+SETTINGS: dict[str, Option] = {
+    name: OPTIONS[name]
+    for name in (
+        "protocol",
+        "eval_policy",
+        "tip_forces",
+        "episodes",
+        "eval_every",
+        "eval_starts",
+        "clip_targets",
+        "max_episode_steps",
+    )
+}
+"""The run settings a sweep sets on every run of its grid, as ``train`` does on one."""
+
+
+class Grid(NamedTuple):
+    """A sweep's grid: every ``task × learner × optimism × seed`` that is a valid run; the defaults."""
+
+    task: tuple[str, ...] = ("door",)
+    """The tasks."""
+    learner: tuple[str, ...] = LEARNER_NAMES
+    """The initiation learners."""
+    optimism: tuple[str, ...] = ("none", "count")
+    """The optimism bonuses."""
+    seed: tuple[int, ...] = (0, 1, 2, 3)
+    """The seeds."""
+
+
+GRID: dict[str, Option] = {
+    "tasks": Option("task", str, "the tasks, not with --candidates", TASK_NAMES, many=True),
+    "learners": Option("learner", str, "the initiation learners", LEARNER_NAMES, many=True),
+    "optimism": Option(
+        "optimism",
+        str,
+        "the optimism bonuses; default: each learner's own (none for random and binary, count for ivf and "
+        "weighted: Figure 3's grid)",
+        (*OPTIMISM_NAMES, "default"),
+        many=True,
+    ),
+    "seeds": Option("seed", int, "the seeds", many=True),
+}
+RUNNING: dict[str, Option] = {
+    "workers": Option("workers", int, "runs at once on the local process pool"),
+    "ray": Option(
+        "ray_address", str, "run on Ray instead", default="the process pool", metavar="auto|ADDRESS|local"
+    ),
+    "retries": Option("retries", int, "extra attempts per failed run"),
+}
+"""Where and how a sweep runs (``SweepConfig``); ``python -m hrl``'s sweeps take the same."""
+
+
+def _sweep_defaults() -> SweepConfig:
+    from grasp_affordance.runs import SweepConfig
+
+    return SweepConfig()
+
+
+def add_running(parser: argparse.ArgumentParser) -> None:
+    """``--out``, the folder of a sweep's run directories, and the options of :data:`RUNNING`."""
+    parser.add_argument("--out", type=Path, required=True, help="folder of the sweep's runs")
+    add_options(parser, RUNNING, _sweep_defaults)
+
+
+def sweep_config(args: argparse.Namespace, runs: int) -> SweepConfig:
+    """The ``SweepConfig`` of the :data:`RUNNING` options in ``args``, announced for a sweep of ``runs``."""
+    cfg = apply(_sweep_defaults(), given(args, RUNNING), RUNNING)
+    where = f"Ray ({cfg.ray_address})" if cfg.ray_address else f"{min(cfg.workers, runs)} local worker(s)"
+    print(f"{runs} runs into {args.out} on {where}")
+    return cfg
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``sweep``."""
-    parser.add_argument(
-        "--tasks", nargs="+", default=None, choices=TASK_NAMES, help="(default: door; not with --candidates)"
-    )
-    parser.add_argument(
-        "--learners", nargs="+", default=list(LEARNER_NAMES), choices=LEARNER_NAMES, help="(default: all)"
-    )
-    parser.add_argument(
-        "--optimism",
-        nargs="+",
-        default=["none", "count"],
-        choices=(*OPTIMISM_NAMES, "default"),
-        help="(default: none count); default: each learner's own (none for random and binary, count for ivf and "
-        "weighted: Figure 3's grid)",
-    )
-    parser.add_argument(
-        "--protocol",
-        choices=PROTOCOL_NAMES,
-        default="project",
-        help="the settings the runs start from (default project); paper: the paper's and the authors' code's, "
-        "with one candidate set per task and seed made into OUT/candidates (see train --help)",
-    )
-    parser.add_argument(
-        "--eval-policy", choices=EVAL_POLICY_NAMES, default=None, help="(default: the protocol's)"
-    )
-    parser.add_argument(
-        "--tip-forces", choices=TIP_FORCE_MODES, default=None, help="(default: the protocol's)"
-    )
-    parser.add_argument("--seeds", nargs="+", type=int, default=[0, 1, 2, 3])
-    parser.add_argument("--episodes", type=int, default=5000)
-    parser.add_argument("--eval-every", type=int, default=None, help="default: the TrainConfig default")
-    parser.add_argument(
-        "--eval-starts",
-        type=count_or_all,
-        default=None,
-        help="evaluation subset size (default 50), or 'all' for the paper's evaluation over every start",
-    )
-    parser.add_argument(
-        "--clip-targets",
-        type=on_off,
-        default=None,
-        help="off: the paper's unclipped TD3 targets (default: clipped to the returns the progress reward can give)",
-    )
-    parser.add_argument("--max-episode-steps", type=int, default=None, help="horizon override (smoke runs)")
+    add_options(parser, GRID, Grid)
+    add_options(parser, SETTINGS, _train_defaults)
     parser.add_argument("--candidates-dir", default=None, help="folder with <task>.npz (default: shipped)")
     parser.add_argument(
         "--candidates",
@@ -79,21 +106,16 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         metavar="FILE",
         help="sweep one candidate set instead of --tasks: its built-in task, or the task of its own object",
     )
-    parser.add_argument("--out", required=True, help="folder of the sweep's runs")
-    parser.add_argument("--workers", type=int, default=1, help="runs at once on the local process pool")
-    parser.add_argument("--ray", default=None, metavar="auto|ADDRESS|local", help="run on Ray instead")
-    parser.add_argument("--retries", type=int, default=1, help="extra attempts per failed run")
+    add_running(parser)
 
 
 def run(args: argparse.Namespace) -> int:
     from tqdm.auto import tqdm
 
-    from grasp_affordance.runs import SweepConfig, format_table, run_sweep, train_job
+    from grasp_affordance.runs import format_table, run_sweep, train_job
 
     jobs = _jobs(args)
-    cfg = SweepConfig(workers=args.workers, ray_address=args.ray, retries=args.retries)
-    where = f"Ray ({args.ray})" if args.ray else f"{min(args.workers, len(jobs))} local worker(s)"
-    print(f"{len(jobs)} runs into {args.out} on {where}")
+    cfg = sweep_config(args, len(jobs))
     # disable=None: no bar when stderr is not a terminal (a cluster log), only the per-run lines.
     with tqdm(total=len(jobs), unit="run", desc="sweep", disable=None, file=sys.stderr) as bar:
 
@@ -115,21 +137,11 @@ def run(args: argparse.Namespace) -> int:
 def _jobs(args: argparse.Namespace) -> list[SweepJob]:
     """One job per valid run of the grid the arguments describe."""
     import dataclasses
-    from pathlib import Path
 
     from grasp_affordance.runs import SweepJob, protocol_config, train_grid, with_paper_candidates
 
-    overrides = {
-        "episodes": args.episodes,
-        "eval_every": args.eval_every,
-        "eval_starts": args.eval_starts,
-        "max_episode_steps": args.max_episode_steps,
-        "clip_targets": args.clip_targets,
-        "eval_policy": args.eval_policy,
-        "tip_forces": args.tip_forces,
-    }
-    given: dict[str, Any] = {k: None if v == "all" else v for k, v in overrides.items() if v is not None}
-    tasks = args.tasks or ["door"]
+    grid = {name: getattr(args, name) or list(getattr(Grid(), option.field)) for name, option in GRID.items()}
+    settings = given(args, SETTINGS)
     if args.candidates is not None:
         if args.tasks is not None or args.candidates_dir is not None:
             raise InputError(
@@ -138,10 +150,11 @@ def _jobs(args: argparse.Namespace) -> list[SweepJob]:
         from grasp_affordance.envs import task_of_candidates
         from grasp_affordance.grasps.candidates import CandidateSet
 
-        tasks = [task_of_candidates(CandidateSet.load(args.candidates).metadata)]
-        given["candidates"] = args.candidates
-    base = dataclasses.replace(protocol_config(args.protocol), **given)
-    configs = train_grid(base, tasks, args.learners, args.optimism, args.seeds)
+        grid["tasks"] = [task_of_candidates(CandidateSet.load(args.candidates).metadata)]
+        settings["candidates"] = args.candidates
+    # One run per core: each updates on one torch thread.
+    base = apply(protocol_config(settings.pop("protocol", "project")), {**settings, "threads": 1}, OPTIONS)
+    configs = train_grid(base, grid["tasks"], grid["learners"], grid["optimism"], grid["seeds"])
     if args.candidates_dir:
         configs = [
             dataclasses.replace(c, candidates=str(Path(args.candidates_dir) / f"{c.task}.npz"))

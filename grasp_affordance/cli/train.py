@@ -13,12 +13,12 @@ a rollout with the arm, fingers and object joint as they moved (``grasp_affordan
 from __future__ import annotations
 
 import argparse
-import json
 import sys
-from collections.abc import Callable
 from pathlib import Path
-from typing import TYPE_CHECKING, Any, NamedTuple
+from typing import TYPE_CHECKING, Any
 
+from grasp_affordance.cli.options import Option, add_options, apply
+from grasp_affordance.cli.options import given as options_given
 from grasp_affordance.cli.parser import count_or_all, on_off
 from grasp_affordance.errors import InputError
 from grasp_affordance.vocabulary import (
@@ -31,10 +31,8 @@ from grasp_affordance.vocabulary import (
     REWARD_NAMES,
     RUN_TASK_NAMES,
     TIP_FORCE_MODES,
-    UPDATE_MODES,
     default_optimism,
 )
-from grasp_affordance.worker_process import WorkerProcess
 
 if TYPE_CHECKING:
     from grasp_affordance.runs import TrainConfig
@@ -50,21 +48,6 @@ DEFAULT_RUN: dict[str, Any] = {
     "checkpoint_every": 20,
 }
 """The embedded default run (the arguments it stands for)."""
-
-
-class Option(NamedTuple):
-    """A ``train`` option and the ``TrainConfig`` setting it sets."""
-
-    field: str
-    """The setting: a ``TrainConfig`` field, or ``td3.<field>``."""
-    kind: Callable[[str], Any]
-    """Parses the option's text."""
-    help: str
-    """What it does (its choices and default are added to ``--help``)."""
-    choices: tuple[str, ...] | None = None
-    """The values it accepts, when it is a name."""
-    default: str | None = None
-    """The default to show in ``--help`` when it is not ``TrainConfig``'s."""
 
 
 OPTIONS: dict[str, Option] = {
@@ -134,16 +117,10 @@ OPTIONS: dict[str, Option] = {
     "count_key": Option("count_key", str, "what the count bonus counts", COUNT_KEYS),
     "checkpoint_every": Option("checkpoint_every", int, "checkpoint every this many episodes"),
     "device": Option("device", str, "where the networks live", DEVICES),
-    "threads": Option("torch_threads", int, "torch threads of the TD3 updates"),
-    "max_episode_steps": Option("max_episode_steps", int, "horizon override in env steps (smoke runs)"),
-    "updates": Option(
-        "updates",
-        str,
-        "where TD3 updates run: worker (a process beside the env: both cores for one run) or inline (one "
-        "core, as a sweep runs them)",
-        UPDATE_MODES,
-        default="worker for a new run",
+    "threads": Option(
+        "torch_threads", int, "torch threads of the TD3 updates", default="one per core this process may use"
     ),
+    "max_episode_steps": Option("max_episode_steps", int, "horizon override in env steps (smoke runs)"),
     "learning_starts": Option("td3.learning_starts", int, "env steps of random actions before TD3 updates"),
     "batch_size": Option("td3.batch_size", int, "TD3 batch size"),
     "buffer_size": Option("td3.buffer_size", int, "TD3 replay capacity"),
@@ -164,36 +141,15 @@ OPTIONS: dict[str, Option] = {
 }
 
 
-class _DefaultsHelp(argparse.HelpFormatter):
-    """Appends each setting's default to its help; ``TrainConfig`` is imported only when help is shown."""
+def _defaults() -> TrainConfig:
+    from grasp_affordance.runs import TrainConfig
 
-    def _get_help_string(self, action: argparse.Action) -> str:
-        text = action.help or ""
-        option = OPTIONS.get(action.dest)
-        if option is None:
-            return text
-        if option.default is not None:
-            return f"{text} (default: {option.default})"
-        from grasp_affordance.runs import TrainConfig, config_to_dict
-
-        value: Any = config_to_dict(TrainConfig())
-        for part in option.field.split("."):
-            value = value[part]
-        return f"{text} (default: {'all' if value is None and action.dest == 'eval_starts' else value})"
+    return TrainConfig()
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``train``; every one defaults to the run's stored value with --resume."""
-    parser.formatter_class = _DefaultsHelp
-    for name, option in OPTIONS.items():
-        parser.add_argument(
-            f"--{name.replace('_', '-')}",
-            dest=name,
-            type=option.kind,
-            choices=option.choices,
-            default=None,
-            help=option.help,
-        )
+    add_options(parser, OPTIONS, _defaults)
     parser.add_argument(
         "--out", default=None, help="run directory (default runs/<task>_<learner>_<optimism>_s<seed>)"
     )
@@ -229,24 +185,17 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
 def build_config(given: dict[str, Any], base: TrainConfig | None) -> TrainConfig:
     """``base`` (or, for a new run, the defaults of ``given``'s protocol) with the options in ``given`` (keyed
     like ``OPTIONS``) applied; a new run's optimism follows its learner unless given."""
-    from grasp_affordance.runs import TrainConfig, config_from_dict, config_to_dict, protocol_config
+    from grasp_affordance.runs import protocol_config
 
     if base is None:
         base = protocol_config(given.get("protocol", "project"))
         if "learner" in given and "optimism" not in given:
             given = {**given, "optimism": default_optimism(given["learner"])}
-    data = config_to_dict(base)
-    for option, value in given.items():
-        field = OPTIONS[option].field
-        if field.startswith("td3."):
-            data["td3"][field.removeprefix("td3.")] = value
-        else:
-            data[field] = None if value == "all" else value
-    return config_from_dict(TrainConfig, data)
+    return apply(base, given, OPTIONS)
 
 
 def run(args: argparse.Namespace) -> int:
-    given = {option: getattr(args, option) for option in OPTIONS if getattr(args, option) is not None}
+    given = options_given(args, OPTIONS)
     out, resume = args.out, args.resume
     if not given and not resume:
         given = dict(DEFAULT_RUN)
@@ -257,36 +206,10 @@ def run(args: argparse.Namespace) -> int:
         print(f"no training settings given: the default run ({settings}) into {out}")
     if resume and out is None:
         raise InputError("--resume needs --out RUN_DIR, the run to continue")
-    if not resume:
-        # One run alone on the machine: both cores (a sweep's runs update inline, one per core).
-        given.setdefault("updates", "worker")
-    # A TD3 worker starts before the heavy imports below, so that its own run beside them.
-    worker = WorkerProcess() if _updates_mode(given, out, resume) == "worker" else None
-    try:
-        return _train(args, given, out, resume, worker)
-    finally:
-        if worker is not None:
-            worker.close()
+    return _train(args, given, out, resume)
 
 
-def _updates_mode(given: dict[str, Any], out: str | None, resume: bool) -> str:
-    """The run's ``updates`` setting, read without importing the runner (a resumed run's from its config)."""
-    if "updates" in given or not resume or out is None:
-        return str(given.get("updates", "inline"))
-    try:
-        stored = json.loads((Path(out) / "config.json").read_text())["config"]
-    except (OSError, ValueError, KeyError, TypeError):
-        return "inline"  # the runner itself reports what is wrong with the run directory
-    return str(stored.get("updates", "inline")) if isinstance(stored, dict) else "inline"
-
-
-def _train(
-    args: argparse.Namespace,
-    given: dict[str, Any],
-    out: str | None,
-    resume: bool,
-    worker: WorkerProcess | None,
-) -> int:
+def _train(args: argparse.Namespace, given: dict[str, Any], out: str | None, resume: bool) -> int:
     from grasp_affordance.grasps.candidates import CandidateSet
     from grasp_affordance.runs import (
         CHECKPOINT_DIR,
@@ -338,7 +261,6 @@ def _train(
         resume=resume,
         hooks=hooks,
         progress=not args.no_progress,
-        worker=worker,
         candidates=candidates,
     )
     rows = [{"metric": k, "value": v} for k, v in result.summary.items()]

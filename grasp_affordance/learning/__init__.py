@@ -23,7 +23,6 @@ from grasp_affordance.learning.networks import (
 from grasp_affordance.learning.prioritized import PrioritizedConfig, PrioritizedReplayBuffer, SumTree
 from grasp_affordance.learning.replay import Batch, ReplayBuffer
 from grasp_affordance.learning.td3 import TD3, TD3Config
-from grasp_affordance.learning.td3_worker import store_transition, take_updates
 from grasp_affordance.learning.trajectory import Trajectory
 
 __all__ = [
@@ -54,6 +53,4 @@ __all__ = [
     "mlp",
     "seeded_torch",
     "set_torch_threads",
-    "store_transition",
-    "take_updates",
 ]

@@ -24,12 +24,10 @@ from typing import Any, Literal
 import numpy as np
 import torch
 from numpy.typing import NDArray
-from torch import Tensor
 
 from grasp_affordance.errors import InputError
 from grasp_affordance.learning.adam import load_adam_state
 from grasp_affordance.learning.fast.td3 import TD3Passes
-from grasp_affordance.learning.flat_params import flatten_parameters
 from grasp_affordance.learning.networks import Actor, CriticEnsemble, FlattenEncoder, seeded_torch
 from grasp_affordance.learning.replay import Batch, ReplayBuffer
 
@@ -158,21 +156,11 @@ class TD3:
         """Critic updates done so far (the actor is updated when this is a multiple of ``policy_delay``)."""
         self._passes = TD3Passes(self) if self.cfg.implementation == "passes" else None
         if self._passes is None:
-            # The actor's parameters are views of one flat tensor (to the optimiser they are ordinary
-            # parameters) so that a worker process can publish the policy as one array.
-            self._actor_flat = flatten_parameters(self.actor, with_grad=False)
             self.actor_optimizer = torch.optim.Adam(self.actor.parameters(), lr=self.cfg.actor_lr)
             self.critic_optimizer = torch.optim.Adam(self.critic.parameters(), lr=self.cfg.critic_lr)
         else:
-            self._actor_flat = self._passes.actor_flat
             self.actor_optimizer = self._passes.actor_optimizer
             self.critic_optimizer = self._passes.critic_optimizer
-
-    @property
-    def actor_parameters(self) -> Tensor:
-        """All of the actor's parameters as one flat tensor, which the actor's layers are views of: writing it
-        changes the policy (e.g. to act with parameters published by another process)."""
-        return self._actor_flat
 
     def make_replay(self) -> ReplayBuffer:
         """An empty replay buffer with this agent's shapes and ``cfg.buffer_size``."""

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
 import types
 import typing
 from collections.abc import Mapping, Sequence
@@ -32,7 +33,6 @@ from grasp_affordance.vocabulary import (
     REWARD_NAMES,
     RUN_TASK_NAMES,
     TIP_FORCE_MODES,
-    UPDATE_MODES,
     CountKey,
     DeviceName,
     EvalPolicyName,
@@ -42,7 +42,6 @@ from grasp_affordance.vocabulary import (
     RewardName,
     RunTaskName,
     TipForces,
-    UpdatesMode,
     check_learner,
     check_one_of,
     default_optimism,
@@ -116,13 +115,10 @@ class TrainConfig:
     """How many of the newest checkpoints to keep on disk (each holds the whole replay buffer)."""
     device: DeviceName = "cpu"
     """Torch device of the networks: ``cpu``, or ``cuda`` where a GPU is available."""
-    torch_threads: int = 1
-    """Torch intra-op threads of the TD3 updates: 1 lets a sweep put one run on each core; a run alone on a
-    2-core machine updates about 1.6× faster with 2."""
-    updates: UpdatesMode = "inline"
-    """Where the TD3 updates run: ``inline`` in the loop (one core: a sweep runs one run per core), or
-    ``worker``, a process beside the loop (two cores for one run; the behaviour policy is then one update
-    older, see ``grasp_affordance.runs.updates``). Both keep one update per env step."""
+    torch_threads: int = field(default_factory=lambda: len(os.sched_getaffinity(0)))
+    """Torch intra-op threads of the TD3 updates; by default one per core this process may run on (a run alone
+    uses the machine: 1.15× one thread on 2 cores, ``docs/bench.md``), and a sweep sets 1 so that it runs one run
+    per core. Beside other work on every core, 1: there two threads measured ten times slower than one."""
     max_episode_steps: int | None = None
     """Horizon override in env steps, pregrasp included (``None``: the task's 250). For tests and smoke runs."""
     replay_max_abs: float = 1000.0
@@ -158,9 +154,6 @@ class TrainConfig:
             )
         check_one_of("count_key", self.count_key, COUNT_KEYS)
         check_one_of("device", self.device, DEVICES)
-        check_one_of("updates", self.updates, UPDATE_MODES)
-        if self.updates == "worker" and self.device != "cpu":
-            raise InputError("worker updates run on the CPU: use device 'cpu' or updates 'inline'")
         if self.device == "cuda" and not torch.cuda.is_available():
             raise InputError("device 'cuda' asked for, but torch sees no GPU here; use device 'cpu'")
         for name in ("episodes", "eval_every", "checkpoint_every", "keep_checkpoints", "torch_threads"):
@@ -188,12 +181,14 @@ EARLIER_DEFAULTS: Mapping[str, Any] = {
     "protocol": "project",
     "eval_policy": "greedy",
     "tip_forces": "symlog",
+    "torch_threads": 1,
 }
 """Settings whose default changed or that came later, with the value a run directory that lacks them ran with
 (the manipulation runner's ``runs.engine.RunKind.earlier``): such a run was started before the setting existed,
 when the package did what that value does. ``clip_targets``
 came in off and became on (for the progress reward) later; ``protocol``, ``eval_policy`` and ``tip_forces``
-came in with the paper protocol, at the values every earlier run had."""
+came in with the paper protocol, at the values every earlier run had; ``torch_threads`` was 1 before it became
+one per core."""
 
 
 def train_grid(

@@ -51,11 +51,16 @@ RNG_KEY = "rng"
 """Checkpoint key of every random stream's state (``capture_rng``): the experiment's own generators and the
 process-wide ones."""
 
-RETIRED_SETTINGS: Mapping[str, Any] = {"goal_as_channels": False}
-"""Settings removed from the package (by their last key, in any nested config) with the value every stored run
-holds, under which the run ran as the package runs now: :func:`migrate` drops them. A retired key with another
+RETIRED_SETTINGS: Mapping[str, tuple[Any, ...]] = {
+    "goal_as_channels": (False,),
+    "updates": ("inline", "worker"),
+}
+"""Settings removed from the package (by their last key, in any nested config) with the values a stored run may
+hold under which it goes on as the package runs now: :func:`migrate` drops them. A retired key with another
 value stays, so loading it fails as any unknown setting does. ``goal_as_channels`` was the encoder's goal-image
-option, which left with the learners' goal conditioning; no run ever set it."""
+option, which left with the learners' goal conditioning; no run ever set it. ``updates`` chose where TD3's
+updates ran: ``inline`` is how every run updates now, and a ``worker`` run (its updates in a second process,
+the behaviour policy one update older) continues inline from its checkpoint's agent and replay."""
 
 
 class RunConfig(Protocol):
@@ -121,11 +126,11 @@ class Experiment(Protocol):
 
 def migrate(stored: Mapping[str, Any], earlier: Mapping[str, Any]) -> dict[str, Any]:
     """A stored configuration as the package reads it now: the settings of ``earlier`` it lacks added (nested
-    configs included), the :data:`RETIRED_SETTINGS` it holds at their retired value dropped."""
+    configs included), the :data:`RETIRED_SETTINGS` it holds at a retired value dropped."""
     merged = {
         key: value
         for key, value in stored.items()
-        if not (key in RETIRED_SETTINGS and value == RETIRED_SETTINGS[key])
+        if not (key in RETIRED_SETTINGS and value in RETIRED_SETTINGS[key])
     }
     for key, value in merged.items():
         if isinstance(value, Mapping):

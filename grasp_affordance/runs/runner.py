@@ -46,8 +46,7 @@ from grasp_affordance.runs.start_cache import (
     start_observations_key,
 )
 from grasp_affordance.runs.task_env import env_config, load_candidates, make_env, resolve_task
-from grasp_affordance.runs.updates import Updates, make_updates
-from grasp_affordance.worker_process import WorkerProcess
+from grasp_affordance.runs.updates import Updates
 
 if TYPE_CHECKING:
     from grasp_affordance.grasps.candidates import CandidateSet
@@ -74,54 +73,25 @@ class Trainer(Experiment):
         run: RunDir,
         hooks: TrainHooks | None = None,
         candidates: CandidateSet | None = None,
-        training: bool = True,
-        worker: WorkerProcess | None = None,
     ) -> None:
-        """``training=False`` (inspecting a run: eval, rank, view) runs no worker process whatever the mode;
-        ``worker``: a worker process started earlier for this run (the trainer closes it). ``hooks`` stay
-        their caller's to close."""
-        if worker is None and training and config.updates == "worker":
-            worker = WorkerProcess()
-        # Imported after the worker started, so that its start-up overlaps with this: robosuite is slow to
-        # load (and hrl imports this package without ever building a manipulation task).
+        """``hooks`` stay their caller's to close."""
+        # robosuite is slow to load, and hrl imports this package without ever building a manipulation task.
         from grasp_affordance.envs import ACTION_DIM, OBS_DIM
 
         self.config = config
         self.run = run
         self.hooks: TrainHooks = hooks if hooks is not None else HookList([])
-        # The loop itself runs one torch thread beside a worker, which gets the configured ones.
-        set_torch_threads(1 if worker else config.torch_threads)
+        set_torch_threads(config.torch_threads)
         starts, actions, replay, evals = np.random.SeedSequence(config.seed).spawn(4)
         self.rngs = {
             name: np.random.default_rng(s)
             for name, s in (("starts", starts), ("actions", actions), ("replay", replay))
         }
         td3 = config.td3
-        if worker:
-            worker.configure(
-                OBS_DIM,
-                ACTION_DIM,
-                td3,
-                config.seed,
-                config.device,
-                config.torch_threads,
-                self.rngs["replay"],
-            )
         self.agent = TD3(OBS_DIM, ACTION_DIM, td3, seed=config.seed, device=config.device)
-        self.updates: Updates = make_updates(
-            config.updates if worker else "inline",
-            self.agent,
-            self.rngs["replay"],
-            config.seed,
-            config.torch_threads,
-            worker,
-        )
-        """Where the TD3 updates run (``grasp_affordance.runs.updates``)."""
-        try:
-            self._build(config, candidates, evals)
-        except BaseException:
-            self.updates.close()
-            raise
+        self.updates = Updates(self.agent, self.rngs["replay"])
+        """The replay and the TD3 updates (``grasp_affordance.runs.updates``)."""
+        self._build(config, candidates, evals)
 
     def _build(
         self, config: TrainConfig, candidates: CandidateSet | None, evals: np.random.SeedSequence
@@ -271,7 +241,6 @@ class Trainer(Experiment):
         return self.agent.act(obs, explore=False, rng=self.rngs["actions"])
 
     def _explore(self, obs: NDArray[np.float32]) -> NDArray[np.float32]:
-        self.updates.before_step()
         if self.updates.size < self.config.td3.learning_starts:
             shape = self.env.action_space.shape or (1,)
             return self.rngs["actions"].uniform(-1.0, 1.0, size=shape).astype(np.float32)
@@ -297,7 +266,6 @@ class Trainer(Experiment):
                 self.updates.add(obs, action, reward, nxt, term)
             else:
                 rejected += 1
-                self.updates.skip()
 
         episode = run_episode(self.env, start, self._explore, learn)
         losses = {"critic_loss": [], "actor_loss": [], **self.updates.sync()}
@@ -353,9 +321,8 @@ class Trainer(Experiment):
 
     # -- the run -------------------------------------------------------------------------------------------
     def start(self, episode: int) -> None:
-        """Record this session's provenance (from the restored episode on) and wait for the update worker."""
+        """Record this session's provenance (from the restored episode on)."""
         self.record_provenance()
-        self.updates.wait_ready()
         self.startup_s = time.monotonic() - IMPORTED_AT
 
     def run_episode(self, n: int) -> dict[str, str]:
@@ -405,9 +372,8 @@ class Trainer(Experiment):
         return out
 
     def close(self) -> None:
-        """Close the env and the updates' worker."""
+        """Close the env."""
         self.env.close()
-        self.updates.close()
 
 
 def within(x: NDArray[Any], limit: float) -> bool:
@@ -425,15 +391,13 @@ def train(
     resume: bool = False,
     hooks: TrainHooks | None = None,
     progress: bool = False,
-    worker: WorkerProcess | None = None,
     candidates: CandidateSet | None = None,
 ) -> TrainResult:
     """Train a run into ``out`` (a new run directory, or the one to continue with ``resume``) through the run
     engine (``runs.engine.run_experiment``).
 
     The candidate set and every setting are checked before the run directory is written. ``hooks`` are closed
-    when this returns or raises, whatever happened. ``worker``: a TD3 worker process the caller started early
-    (``config.updates == "worker"``), to overlap its start-up with this one's. ``candidates``: the set of
+    when this returns or raises, whatever happened. ``candidates``: the set of
     ``config.candidates`` when the caller has read it already (read once per command), else it is read here.
     """
     try:
@@ -449,7 +413,7 @@ def train(
                 resolved,
                 out,
                 resume,
-                lambda run: Trainer(resolved, run, hooks, candidates, worker=worker),
+                lambda run: Trainer(resolved, run, hooks, candidates),
                 progress,
             )
     finally:
@@ -460,7 +424,7 @@ def train(
 def load_trainer(path: str | Path) -> Trainer:
     """A run's trainer restored from its newest checkpoint, for evaluating or ranking it now."""
     run = RunDir.open(path)
-    trainer = Trainer(MANIPULATION.stored(run), run, training=False)
+    trainer = Trainer(MANIPULATION.stored(run), run)
     try:
         if restore_latest(trainer, run) == 0:
             raise InputError(f"run {str(path)!r} has no checkpoint yet")
