@@ -93,8 +93,9 @@ class DSCConfig:
     ``V(s, g)`` above the threshold) or ``weighted`` (the classifier with Eq. 1 weights from the IVF)."""
     seed: int = 0
     """Seeds every network and random stream of the run."""
-    episodes: int = 2000
-    """Training episodes (the paper's 2000). A resumed run may raise it."""
+    episodes: int = 300
+    """Training episodes; a resumed run may raise it. 300 is the gate run's budget (issue 22): the paper's text
+    gives no episode count for Figure 5 (its axis is in the image only) and the authors' code defaults to 150."""
     episode_steps: int = 1000
     """Env steps per episode, shared by all option executions in it."""
     option_horizon: int = 200
