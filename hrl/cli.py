@@ -6,18 +6,18 @@ Bad input surfaces as one line on stderr and exit code 2. Heavy imports happen i
 from __future__ import annotations
 
 import argparse
-import sys
 from collections.abc import Mapping, Sequence
 from dataclasses import replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from grasp_affordance import __version__
-from grasp_affordance.cli.parser import OneLineParser, explicit_options
-from grasp_affordance.errors import GraspAffordanceError
+from grasp_affordance.cli.options import Command, Option, add_commands, add_options, apply, given, run_main
+from grasp_affordance.cli.parser import OneLineParser
+from grasp_affordance.cli.sweep import sweep_config
 from grasp_affordance.learning.networks import EncoderConfig
 from hrl.cli_args import add_output_args
-from hrl.dsc_commands import add_dsc_commands
+from hrl.dsc_commands import DSC_COMMANDS
 
 if TYPE_CHECKING:
     from hrl.accuracy.config import AccuracyConfig
@@ -26,6 +26,34 @@ SETTINGS_FREE = frozenset({"out", "resume", "episodes", "no_progress"})
 """``accuracy`` options that are not run settings: a resumed run may be given them."""
 DEFAULT_EPISODES = 1001
 """Sweeps of a new run when ``--episodes`` is left out (the authors ran 1001)."""
+SETTINGS: dict[str, Option] = {
+    "policy_updates": Option("rainbow.max_updates", int, "cap on Rainbow steps per sweep", default="none"),
+    "policy_lr": Option("rainbow.lr", float, "Rainbow learning rate (Table 4)"),
+    "ivf_gamma": Option("initiation.ivf.gamma", float, "IVF discount (the paper's timescale is 1)"),
+    "threshold": Option(
+        "initiation.ivf.threshold", float, "IVF initiation threshold T (the authors' Montezuma runs 0.4)"
+    ),
+    "gestation": Option("initiation.gestation_period", int, "gestation period (authors' code 10)"),
+    "ivf_readout": Option(
+        "initiation.ivf.discrete_readout",
+        str,
+        "V = Q(s, pi(s)) (paper, default) or max_a Q (authors' code)",
+        ("policy", "max"),
+    ),
+    "classifier_examples": Option(
+        "initiation.classifier.examples",
+        str,
+        "classifier examples: s_1..s_T of each trajectory (authors' code, default) or s_0 only",
+        ("next_states", "start"),
+    ),
+}
+"""The ``AccuracyConfig`` settings an ``accuracy`` run or sweep sets on the paper's configuration directly."""
+
+
+def _defaults() -> AccuracyConfig:
+    from hrl.accuracy.config import AccuracyConfig
+
+    return AccuracyConfig.paper("fourrooms", "ivf")
 
 
 def _accuracy_args(p: argparse.ArgumentParser, grid: bool = False) -> None:
@@ -76,45 +104,13 @@ def _accuracy_args(p: argparse.ArgumentParser, grid: bool = False) -> None:
         "--keep-goal-tile", action="store_true", help="FourRooms: keep MiniGrid's episode-ending Goal tile"
     )
     p.add_argument(
-        "--policy-updates", type=int, default=None, help="cap on Rainbow steps per sweep (default none)"
-    )
-    p.add_argument(
-        "--policy-lr", type=float, default=None, help="Rainbow learning rate (default 1e-4, Table 4)"
-    )
-    p.add_argument(
         "--policy-width",
         type=int,
         default=None,
         help="Rainbow's hidden width: its symbolic encoder and its two streams (default 256)",
     )
     p.add_argument("--ivf-updates", type=int, default=None, help="cap on IVF steps per sweep (default 1250)")
-    p.add_argument(
-        "--ivf-gamma",
-        type=float,
-        default=None,
-        help="IVF discount (default 0.99; the paper's timescale is 1)",
-    )
-    p.add_argument(
-        "--threshold",
-        type=float,
-        default=None,
-        help="IVF initiation threshold T (default 0.5; the authors' Montezuma runs 0.4)",
-    )
-    p.add_argument(
-        "--gestation", type=int, default=None, help="gestation period (default 5; authors' code 10)"
-    )
-    p.add_argument(
-        "--ivf-readout",
-        choices=("policy", "max"),
-        default=None,
-        help="V = Q(s, pi(s)) (paper, default) or max_a Q (authors' code)",
-    )
-    p.add_argument(
-        "--classifier-examples",
-        choices=("next_states", "start"),
-        default=None,
-        help="classifier examples: s_1..s_T of each trajectory (authors' code, default) or s_0 only",
-    )
+    add_options(p, SETTINGS, _defaults)
     p.add_argument(
         "--no-hindsight", action="store_true", help="no final-state relabelled copies (the authors used them)"
     )
@@ -157,11 +153,8 @@ def accuracy_config(a: argparse.Namespace) -> AccuracyConfig:
             cfg.montezuma, obs=a.obs or "pixels", max_starts=a.max_starts, end_on_life_loss=a.end_on_life_loss
         )
         cfg = replace(cfg, montezuma=mz if a.horizon is None else replace(mz, horizon=a.horizon))
+    cfg = apply(cfg, given(a, SETTINGS), SETTINGS)
     rb = cfg.rainbow
-    if a.policy_updates is not None:
-        rb = replace(rb, max_updates=a.policy_updates)
-    if a.policy_lr is not None:
-        rb = replace(rb, lr=a.policy_lr)
     if a.policy_width is not None:
         images = (cfg.fourrooms.obs if a.env == "fourrooms" else cfg.montezuma.obs) == "pixels"
         # Images keep their Nature CNN; a symbolic state's encoder is one hidden layer of the same width.
@@ -171,23 +164,7 @@ def accuracy_config(a: argparse.Namespace) -> AccuracyConfig:
     ivf = init.ivf
     if a.ivf_updates is not None:
         ivf = replace(ivf, max_updates=a.ivf_updates, min_updates=min(ivf.min_updates, a.ivf_updates))
-    if a.ivf_gamma is not None:
-        ivf = replace(ivf, gamma=a.ivf_gamma)
-    if a.threshold is not None:
-        ivf = replace(ivf, threshold=a.threshold)
-    if a.ivf_readout is not None:
-        ivf = replace(ivf, discrete_readout=a.ivf_readout)
-    init = replace(init, ivf=ivf)
-    if a.classifier_examples is not None:
-        init = replace(init, classifier=replace(init.classifier, examples=a.classifier_examples))
-    if a.gestation is not None:
-        init = replace(init, gestation_period=a.gestation)
-    return replace(cfg, rainbow=rb, initiation=init, hindsight=not a.no_hindsight)
-
-
-def _given(argv: Sequence[str]) -> set[str]:
-    """The ``accuracy`` options the command line spelled out."""
-    return explicit_options(_accuracy_args, argv[1:])
+    return replace(cfg, rainbow=rb, initiation=replace(init, ivf=ivf), hindsight=not a.no_hindsight)
 
 
 def resumed_config(a: argparse.Namespace, given: set[str]) -> AccuracyConfig:
@@ -229,20 +206,17 @@ def _run_accuracy(a: argparse.Namespace, given: set[str]) -> int:
 
 
 def _run_sweep(a: argparse.Namespace) -> int:
-    from grasp_affordance.runs import SweepConfig, SweepOutcome
+    from grasp_affordance.runs import SweepOutcome
     from hrl.sweep import accuracy_grid, outcome_table, run_accuracy_sweep
 
     first = argparse.Namespace(**{**vars(a), "method": a.method[0], "optimism": None, "seed": a.seed[0]})
     jobs = accuracy_grid(accuracy_config(first), a.method, a.optimism, a.seed, a.out)
-    where = f"Ray ({a.ray})" if a.ray else f"{min(a.workers, len(jobs))} local worker(s)"
-    print(f"{len(jobs)} runs into {a.out} on {where}")
+    cfg = sweep_config(a, len(jobs))
 
     def report(o: SweepOutcome) -> None:
         print(f"[{o.status}] {o.job.name}" + (f": {o.error}" if o.error else ""), flush=True)
 
-    outcomes = run_accuracy_sweep(
-        jobs, SweepConfig(workers=a.workers, ray_address=a.ray, retries=a.retries), report
-    )
+    outcomes = run_accuracy_sweep(jobs, cfg, report)
     print(outcome_table(outcomes))
     print(f"figures: grasp-affordance plot {a.out} --out {a.out}/plots")
     failed = [o.job.name for o in outcomes if o.status == "failed"]
@@ -291,38 +265,23 @@ def _run_bench(a: argparse.Namespace) -> int:
     return 0
 
 
-def build_parser() -> argparse.ArgumentParser:
-    """The parser of ``python -m hrl``."""
-    parser = OneLineParser(
-        prog="python -m hrl", description="Initiation-set accuracy experiments and deep skill chaining."
-    )
-    parser.add_argument("--version", action="version", version=f"hrl (grasp-affordance {__version__})")
-    sub = parser.add_subparsers(dest="command", metavar="COMMAND")
-    p = sub.add_parser("accuracy", help="Algorithm 1: accuracy and true size of learned initiation sets")
-    _accuracy_args(p)
-    p.set_defaults(func=_run_accuracy)
-    p = sub.add_parser("sweep", help="a grid of methods x optimism x seeds of Algorithm 1 (pool or Ray)")
-    _accuracy_args(p, grid=True)
-    p.set_defaults(func=_run_sweep)
-    p = sub.add_parser("fig11", help="Figure 11: initiation set and IVF over the FourRooms grid")
+def _fig11_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("run", type=Path)
     p.add_argument("--out", type=Path, default=None, help="PNG (default RUN/fig11.png)")
     p.add_argument("--option", type=int, default=3, help="option index (3: the (14, 14) room)")
     p.add_argument(
         "--episodes", type=int, nargs=2, default=None, help="two snapshot episodes (default first, last)"
     )
-    p.set_defaults(func=_run_fig11)
-    p = sub.add_parser("montezuma-starts", help="rebuild the Montezuma start-state file")
+
+
+def _starts_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--out", type=Path, required=True)
     p.add_argument("--x-step", type=int, default=2)
     p.add_argument("--max-starts", type=int, default=100)
     p.add_argument("--seed", type=int, default=0)
-    p.set_defaults(func=_run_starts)
-    add_dsc_commands(sub)
-    p = sub.add_parser(
-        "bench",
-        help="env steps/s and learner updates/s: FourRooms, Montezuma (symbolic and pixels) and the ant maze",
-    )
+
+
+def _bench_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("--seconds", type=float, default=3.0, help="time per measurement")
     p.add_argument("--no-montezuma", action="store_true")
     p.add_argument("--no-antmaze", action="store_true")
@@ -338,39 +297,42 @@ def build_parser() -> argparse.ArgumentParser:
         help="then the figures as one JSON object on the last line (matmul_peak_flops, rainbow_symbolic, "
         "rainbow_pixels, ivf, classifier, td3, ...: updates_per_s, flops_per_update, floor_ratio)",
     )
-    p.set_defaults(func=_run_bench)
+
+
+COMMANDS: dict[str, Command] = {
+    "accuracy": Command(
+        "Algorithm 1: accuracy and true size of learned initiation sets", _accuracy_args, _run_accuracy, True
+    ),
+    "sweep": Command(
+        "a grid of methods x optimism x seeds of Algorithm 1 (pool or Ray)",
+        lambda p: _accuracy_args(p, grid=True),
+        _run_sweep,
+    ),
+    "fig11": Command("Figure 11: initiation set and IVF over the FourRooms grid", _fig11_args, _run_fig11),
+    "montezuma-starts": Command("rebuild the Montezuma start-state file", _starts_args, _run_starts),
+    **DSC_COMMANDS,
+    "bench": Command(
+        "env steps/s and learner updates/s: FourRooms, Montezuma (symbolic and pixels) and the ant maze",
+        _bench_args,
+        _run_bench,
+    ),
+}
+"""The sub-commands of ``python -m hrl``."""
+
+
+def build_parser() -> argparse.ArgumentParser:
+    """The parser of ``python -m hrl``."""
+    parser = OneLineParser(
+        prog="python -m hrl", description="Initiation-set accuracy experiments and deep skill chaining."
+    )
+    parser.add_argument("--version", action="version", version=f"hrl (grasp-affordance {__version__})")
+    add_commands(parser, COMMANDS)
     return parser
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     """Entry point; returns the exit code."""
-    argv = list(sys.argv[1:] if argv is None else argv)
-    parser = build_parser()
-    try:
-        args = parser.parse_args(argv)
-    except SystemExit as stop:  # --help, --version, or a usage error already printed as one line
-        return stop.code if isinstance(stop.code, int) else 2
-    if args.command is None:
-        parser.print_help()
-        return 2
-    try:
-        if args.command == "accuracy":
-            code: int = _run_accuracy(args, _given(argv))
-        elif getattr(args, "wants_argv", False):
-            code = args.func(args, argv)
-        else:
-            code = args.func(args)
-        return code
-    except GraspAffordanceError as exc:
-        print(f"hrl {args.command}: error: {exc}", file=sys.stderr)
-        return 2
-    except OSError as exc:
-        where = f" {exc.filename!r}" if exc.filename else ""
-        print(f"hrl {args.command}: error: cannot write{where}: {exc.strerror or exc}", file=sys.stderr)
-        return 2
-    except KeyboardInterrupt:
-        print(f"hrl {args.command}: interrupted", file=sys.stderr)
-        return 130
+    return run_main("hrl", build_parser(), COMMANDS, argv)
 
 
 __all__ = ["accuracy_config", "build_parser", "main"]

@@ -5,15 +5,14 @@ from __future__ import annotations
 import argparse
 from pathlib import Path
 
+from grasp_affordance.cli.sweep import add_running
+
 
 def add_output_args(p: argparse.ArgumentParser, grid: bool, unit: str) -> None:
     """``--out`` and, for a sweep (``grid``), the pool or Ray options; for one run ``--resume`` and
     ``--no-progress`` (``unit``: what one progress line stands for, e.g. "episode")."""
     if grid:
-        p.add_argument("--out", type=Path, required=True, help="folder of the sweep's run directories")
-        p.add_argument("--workers", type=int, default=1, help="runs at once on the local process pool")
-        p.add_argument("--ray", default=None, metavar="auto|ADDRESS|local", help="run on Ray instead")
-        p.add_argument("--retries", type=int, default=1, help="extra attempts per failed run")
+        add_running(p)
         return
     p.add_argument("--out", type=Path, required=True, help="run directory")
     p.add_argument(

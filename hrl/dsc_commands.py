@@ -4,12 +4,13 @@
 from __future__ import annotations
 
 import argparse
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from dataclasses import replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-from grasp_affordance.cli.parser import explicit_options
+from grasp_affordance.cli.options import Command, Option, add_options, apply, given
+from grasp_affordance.cli.sweep import sweep_config
 from grasp_affordance.errors import InputError
 from hrl.cli_args import add_output_args
 
@@ -18,9 +19,52 @@ if TYPE_CHECKING:
 
 SETTINGS_FREE = frozenset({"out", "resume", "episodes", "no_progress"})
 """``dsc`` options that are not run settings: a resumed run may be given them."""
-DEFAULT_EPISODES = 2000
-"""Episodes of a new run when ``--episodes`` is left out (the paper's 2000)."""
 INITIATIONS = ("binary", "ivf", "weighted")
+SETTINGS: dict[str, Option] = {
+    "episodes": Option("episodes", int, "training episodes (the paper's; a resumed run keeps its own)"),
+    "episode_steps": Option("episode_steps", int, "env steps per episode", default="1000; pointmaze 100"),
+    "option_horizon": Option(
+        "option_horizon", int, "steps per option execution", default="200; pointmaze 10"
+    ),
+    "gestation": Option("gestation", int, "gestation period (the paper's)"),
+    "tolerance": Option("tolerance_m", float, "goal tolerance [m] (the paper's; the authors' code 0.6)"),
+    "goal_sampling": Option(
+        "goal_sampling",
+        str,
+        "subgoal among the parent's positives: most reachable (paper, default) or in proportion (authors)",
+        ("argmax", "proportional"),
+    ),
+    "refit": Option(
+        "refit",
+        str,
+        "classifier refits: every option's once per episode (authors' code, default) or the executed option's "
+        "after each execution (paper's Algorithm 2)",
+        ("episode", "execution"),
+    ),
+    "td3_updates": Option(
+        "td3_updates",
+        str,
+        "TD3 steps: one per stored transition, two per env step (authors' code, default), or one per env step "
+        "(Table 2)",
+        ("transition", "step"),
+    ),
+    "ant": Option(
+        "antmaze",
+        str,
+        "antmaze-medium's ant: D4RL's, ±30 N·m (the authors', default), or gymnasium's as it comes, ±150 N·m "
+        "(flips under random actions)",
+        ("d4rl", "gymnasium"),
+        default="d4rl",
+    ),
+    "checkpoint_every": Option("checkpoint_every", int, "episodes between checkpoints"),
+}
+"""The ``DSCConfig`` settings of ``dsc`` and ``dsc-sweep`` beside the task, learner and seed."""
+
+
+def _defaults() -> DSCConfig:
+    from hrl.dsc.config import DSCConfig
+
+    return DSCConfig()
 
 
 def _dsc_args(p: argparse.ArgumentParser, grid: bool = False) -> None:
@@ -35,84 +79,22 @@ def _dsc_args(p: argparse.ArgumentParser, grid: bool = False) -> None:
         **many,
     )
     p.add_argument(
-        "--episodes",
-        type=int,
-        default=None,
-        help=f"training episodes (default {DEFAULT_EPISODES}, the paper's; a resumed run keeps its own)",
-    )
-    p.add_argument(
         "--seeds" if grid else "--seed", dest="seed", type=int, default=[0, 1, 2, 3, 4] if grid else 0, **many
     )
-    p.add_argument(
-        "--episode-steps", type=int, default=None, help="env steps per episode (default 1000; pointmaze 100)"
-    )
-    p.add_argument(
-        "--option-horizon",
-        type=int,
-        default=None,
-        help="steps per option execution (default 200; pointmaze 10)",
-    )
-    p.add_argument("--gestation", type=int, default=None, help="gestation period (default 5, the paper's)")
-    p.add_argument(
-        "--tolerance",
-        type=float,
-        default=None,
-        help="goal tolerance [m] (default 0.5, the paper's; the authors' code 0.6)",
-    )
-    p.add_argument(
-        "--goal-sampling",
-        choices=("argmax", "proportional"),
-        default=None,
-        help="subgoal among the parent's positives: most reachable (paper, default) or in proportion (authors)",
-    )
-    p.add_argument(
-        "--refit",
-        choices=("episode", "execution"),
-        default=None,
-        help="classifier refits: every option's once per episode (authors' code, default) or the executed "
-        "option's after each execution (paper's Algorithm 2)",
-    )
-    p.add_argument(
-        "--td3-updates",
-        choices=("transition", "step"),
-        default=None,
-        help="TD3 steps: one per stored transition, two per env step (authors' code, default), or one per "
-        "env step (Table 2)",
-    )
-    p.add_argument(
-        "--ant",
-        choices=("d4rl", "gymnasium"),
-        default=None,
-        help="antmaze-medium's ant: D4RL's, ±30 N·m (the authors', default), or gymnasium's as it comes, "
-        "±150 N·m (flips under random actions)",
-    )
-    p.add_argument(
-        "--checkpoint-every", type=int, default=None, help="episodes between checkpoints (default 10)"
-    )
+    add_options(p, SETTINGS, _defaults)
     add_output_args(p, grid, "episode")
 
 
 def dsc_config(a: argparse.Namespace) -> DSCConfig:
     """The ``DSCConfig`` the command's arguments describe (``initiation`` and ``seed`` must be single)."""
-    from hrl.antmaze import AntMazeConfig
     from hrl.dsc.config import DSCConfig, env_defaults
 
-    settings: dict[str, Any] = {"env": a.env, "initiation": a.initiation, "seed": a.seed}
-    settings["episodes"] = DEFAULT_EPISODES if a.episodes is None else a.episodes
-    settings.update(env_defaults(a.env))
-    given = {
-        "episode_steps": a.episode_steps,
-        "option_horizon": a.option_horizon,
-        "gestation": a.gestation,
-        "tolerance_m": a.tolerance,
-        "goal_sampling": a.goal_sampling,
-        "refit": a.refit,
-        "td3_updates": a.td3_updates,
-        "antmaze": None if a.ant is None else AntMazeConfig(robot=a.ant),
-        "checkpoint_every": a.checkpoint_every,
-    }
-    settings.update({k: v for k, v in given.items() if v is not None})
-    return DSCConfig(**settings)
+    base = DSCConfig(env=a.env, initiation=a.initiation, seed=a.seed, **env_defaults(a.env))
+    settings = given(a, SETTINGS)
+    if "ant" in settings:
+        # The whole ant config anew: the robot sets its own time step and contacts unless they are given.
+        settings["ant"] = {"robot": settings["ant"]}
+    return apply(base, settings, SETTINGS)
 
 
 def resumed_dsc_config(a: argparse.Namespace, given: set[str]) -> DSCConfig:
@@ -124,13 +106,12 @@ def resumed_dsc_config(a: argparse.Namespace, given: set[str]) -> DSCConfig:
     return DSC.resumed(a.out, spelled, a.episodes)
 
 
-def run_dsc_command(a: argparse.Namespace, argv: Sequence[str]) -> int:
-    """``python -m hrl dsc``."""
+def run_dsc_command(a: argparse.Namespace, given: set[str]) -> int:
+    """``python -m hrl dsc``; ``given``: the options the command line spelled out."""
     from grasp_affordance.runs import format_table
     from hrl.dsc.episode import EpisodeResult
     from hrl.dsc.runner import run_dsc
 
-    given = explicit_options(_dsc_args, argv[1:])
     cfg = resumed_dsc_config(a, given) if a.resume else dsc_config(a)
 
     def log(episode: int, row: Mapping[str, float], result: EpisodeResult) -> None:
@@ -150,7 +131,7 @@ def run_dsc_command(a: argparse.Namespace, argv: Sequence[str]) -> int:
 
 def run_dsc_sweep_command(a: argparse.Namespace) -> int:
     """``python -m hrl dsc-sweep``."""
-    from grasp_affordance.runs import SweepConfig, SweepJob, SweepOutcome, format_table, run_sweep
+    from grasp_affordance.runs import SweepJob, SweepOutcome, format_table, run_sweep
     from hrl.dsc.runner import run_dsc_job
 
     base = dsc_config(argparse.Namespace(**{**vars(a), "initiation": a.initiation[0], "seed": a.seed[0]}))
@@ -160,15 +141,12 @@ def run_dsc_sweep_command(a: argparse.Namespace) -> int:
             cfg = replace(base, initiation=initiation, seed=seed)
             keys = {"env": cfg.env, "initiation": initiation, "seed": seed}
             jobs.append(SweepJob(cfg.name, cfg, Path(a.out) / cfg.name, keys))
-    where = f"Ray ({a.ray})" if a.ray else f"{min(a.workers, len(jobs))} local worker(s)"
-    print(f"{len(jobs)} runs into {a.out} on {where}")
+    running = sweep_config(a, len(jobs))
 
     def report(o: SweepOutcome) -> None:
         print(f"[{o.status}] {o.job.name}" + (f": {o.error}" if o.error else ""), flush=True)
 
-    outcomes = run_sweep(
-        run_dsc_job, jobs, SweepConfig(workers=a.workers, ray_address=a.ray, retries=a.retries), report
-    )
+    outcomes = run_sweep(run_dsc_job, jobs, running, report)
     rows = [
         {
             "run": o.job.name,
@@ -214,15 +192,7 @@ def run_dsc_view_command(a: argparse.Namespace) -> int:
     return 0
 
 
-def add_dsc_commands(sub: Any) -> None:
-    """Register ``dsc``, ``dsc-sweep`` and ``dsc-view`` on the ``python -m hrl`` sub-parsers."""
-    p = sub.add_parser("dsc", help="robust deep skill chaining on the Ant Medium Maze (Figure 5)")
-    _dsc_args(p)
-    p.set_defaults(func=run_dsc_command, wants_argv=True)
-    p = sub.add_parser("dsc-sweep", help="a grid of initiation learners x seeds of DSC (pool or Ray)")
-    _dsc_args(p, grid=True)
-    p.set_defaults(func=run_dsc_sweep_command)
-    p = sub.add_parser("dsc-view", help="a DSC run's chain as a rerun recording and a figure per option")
+def _dsc_view_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("run", type=Path, metavar="RUN", help="run directory of `python -m hrl dsc`")
     p.add_argument("--rrd", type=Path, default=None, help="rerun recording to write (default RUN/dsc.rrd)")
     p.add_argument("--png", type=Path, default=None, help="chain figure to write (default RUN/dsc_chain.png)")
@@ -235,7 +205,22 @@ def add_dsc_commands(sub: Any) -> None:
         default=None,
         help="record every K-th episode, plus the first and last (default: at most 200 episodes)",
     )
-    p.set_defaults(func=run_dsc_view_command)
 
 
-__all__ = ["add_dsc_commands", "dsc_config", "resumed_dsc_config"]
+DSC_COMMANDS: dict[str, Command] = {
+    "dsc": Command(
+        "robust deep skill chaining on the Ant Medium Maze (Figure 5)", _dsc_args, run_dsc_command, True
+    ),
+    "dsc-sweep": Command(
+        "a grid of initiation learners x seeds of DSC (pool or Ray)",
+        lambda p: _dsc_args(p, grid=True),
+        run_dsc_sweep_command,
+    ),
+    "dsc-view": Command(
+        "a DSC run's chain as a rerun recording and a figure per option", _dsc_view_args, run_dsc_view_command
+    ),
+}
+"""``dsc``, ``dsc-sweep`` and ``dsc-view``, sub-commands of ``python -m hrl``."""
+
+
+__all__ = ["DSC_COMMANDS", "dsc_config", "resumed_dsc_config"]

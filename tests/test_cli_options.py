@@ -1,0 +1,57 @@
+"""The options table every command line is built from: defaults shown from the config, given options applied to
+their (nested) fields, and the one-line errors of the command table."""
+
+from __future__ import annotations
+
+import argparse
+
+import pytest
+
+from grasp_affordance.cli.options import Command, Option, add_commands, add_options, apply, given, run_main
+from grasp_affordance.cli.parser import OneLineParser, count_or_all
+from grasp_affordance.errors import InputError
+from grasp_affordance.runs import TrainConfig
+
+OPTIONS = {
+    "episodes": Option("episodes", int, "episodes"),
+    "eval_starts": Option("eval_starts", count_or_all, "starts", default="fifty"),
+    "batch_size": Option("td3.batch_size", int, "batch"),
+}
+
+
+def test_help_shows_the_configs_defaults_and_given_options_set_their_fields() -> None:
+    parser = argparse.ArgumentParser()
+    add_options(parser, OPTIONS, TrainConfig)
+    shown = " ".join(parser.format_help().split())
+    assert "episodes (default: 5000)" in shown and "starts (default: fifty)" in shown
+    assert "batch (default: 256)" in shown
+    args = parser.parse_args(["--batch-size", "32", "--eval-starts", "all"])
+    values = given(args, OPTIONS)
+    assert values == {"eval_starts": "all", "batch_size": 32}
+    config = apply(TrainConfig(), values, OPTIONS)
+    assert (config.td3.batch_size, config.eval_starts, config.episodes) == (32, None, 5000)
+    with pytest.raises(InputError, match="episodes must be at least 1"):
+        apply(TrainConfig(), {"episodes": 0}, OPTIONS)
+
+
+def test_a_command_tables_errors_are_one_line(capsys: pytest.CaptureFixture[str]) -> None:
+    def fail(args: argparse.Namespace) -> int:
+        raise InputError("no such thing")
+
+    def spelled(args: argparse.Namespace, given: set[str]) -> int:
+        print(sorted(given))
+        return 0
+
+    commands = {
+        "fail": Command("fails", lambda p: None, fail),
+        "spell": Command(
+            "prints what was given", lambda p: add_options(p, OPTIONS, TrainConfig), spelled, True
+        ),
+    }
+    parser = OneLineParser(prog="tool")
+    add_commands(parser, commands)
+    assert run_main("tool", parser, commands, ["fail"]) == 2
+    assert capsys.readouterr().err == "tool fail: error: no such thing\n"
+    assert run_main("tool", parser, commands, ["spell", "--episodes", "5000"]) == 0
+    assert capsys.readouterr().out == "['episodes']\n"
+    assert run_main("tool", parser, commands, []) == 2
