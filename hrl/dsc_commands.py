@@ -21,7 +21,7 @@ SETTINGS_FREE = frozenset({"out", "resume", "episodes", "no_progress"})
 """``dsc`` options that are not run settings: a resumed run may be given them."""
 INITIATIONS = ("binary", "ivf", "weighted")
 SETTINGS: dict[str, Option] = {
-    "episodes": Option("episodes", int, "training episodes (the paper's; a resumed run keeps its own)"),
+    "episodes": Option("episodes", int, "training episodes (a resumed run keeps its own)"),
     "episode_steps": Option("episode_steps", int, "env steps per episode", default="1000; pointmaze 100"),
     "option_horizon": Option(
         "option_horizon", int, "steps per option execution", default="200; pointmaze 10"
