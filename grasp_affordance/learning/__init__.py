@@ -22,6 +22,7 @@ from grasp_affordance.learning.networks import (
 )
 from grasp_affordance.learning.prioritized import PrioritizedConfig, PrioritizedReplayBuffer, SumTree
 from grasp_affordance.learning.replay import Batch, ReplayBuffer
+from grasp_affordance.learning.schedule import UpdateSchedule
 from grasp_affordance.learning.td3 import TD3, TD3Config
 from grasp_affordance.learning.trajectory import Trajectory
 
@@ -45,6 +46,7 @@ __all__ = [
     "SumTree",
     "TD3Config",
     "Trajectory",
+    "UpdateSchedule",
     "adam_step",
     "as_tensor",
     "flatten_parameters",

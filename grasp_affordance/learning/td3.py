@@ -19,6 +19,7 @@ from __future__ import annotations
 import copy
 import math
 from dataclasses import dataclass
+from fractions import Fraction
 from typing import Any, Literal
 
 import numpy as np
@@ -30,6 +31,7 @@ from grasp_affordance.learning.adam import load_adam_state
 from grasp_affordance.learning.fast.td3 import TD3Passes
 from grasp_affordance.learning.networks import Actor, CriticEnsemble, FlattenEncoder, seeded_torch
 from grasp_affordance.learning.replay import Batch, ReplayBuffer
+from grasp_affordance.learning.schedule import UpdateSchedule
 
 
 @dataclass(frozen=True)
@@ -47,7 +49,8 @@ class TD3Config:
     batch_size: int = 256
     """Transitions per gradient step."""
     updates_per_step: int = 1
-    """Gradient steps per environment step (the runner reads this)."""
+    """Gradient steps per stored transition: per environment step in the manipulation runs; DSC stores each
+    step twice (pursued and hindsight goal), as the authors' code did (see :attr:`schedule`)."""
     gamma: float = 0.99
     """Discount factor."""
     policy_noise: float = 0.2
@@ -114,6 +117,11 @@ class TD3Config:
             raise InputError(
                 f"TD3Config.implementation must be 'passes' or 'autograd', got {self.implementation!r}"
             )
+
+    @property
+    def schedule(self) -> UpdateSchedule:
+        """``updates_per_step`` steps for each transition stored once the replay holds ``learning_starts``."""
+        return UpdateSchedule(Fraction(self.updates_per_step), self.learning_starts)
 
 
 class TD3:

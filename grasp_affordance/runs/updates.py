@@ -22,6 +22,8 @@ class Updates:
         self.agent = agent
         self.replay = agent.make_replay()
         self.rng = rng
+        self.schedule = agent.cfg.schedule
+        """When this run's gradient steps are due (one rule for every learner: ``learning.schedule``)."""
         self._losses: dict[str, list[float]] = {}
 
     @property
@@ -36,12 +38,10 @@ class Updates:
         self.replay.add_batch(
             obs[None], action[None], np.array([reward], np.float32), next_obs[None], np.array([terminal])
         )
-        cfg = self.agent.cfg
-        if len(self.replay) < cfg.learning_starts:
-            return
-        for _ in range(cfg.updates_per_step):
+        batch_size = self.agent.cfg.batch_size
+        for _ in range(self.schedule.due(1, len(self.replay))):
             for k, v in self.agent.update(
-                self.replay.sample(cfg.batch_size, self.rng, self.agent.device)
+                self.replay.sample(batch_size, self.rng, self.agent.device)
             ).items():
                 self._losses.setdefault(k, []).append(v)
 

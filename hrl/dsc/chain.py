@@ -66,6 +66,8 @@ class SkillChain:
         self.rng = np.random.default_rng(seed)
         self.td3 = TD3(state_dim + 2, action_dim, cfg.td3, seed=seed)
         self.replay = self.td3.make_replay()
+        self.schedule = cfg.td3.schedule
+        """When the policy's gradient steps are due (one rule for every learner: ``learning.schedule``)."""
         self.learner_cfg = LearnerConfig(
             classifier=cfg.classifier,
             ivf=cfg.ivf,
@@ -276,14 +278,12 @@ class SkillChain:
     # -- learning ---------------------------------------------------------------------------------------
 
     def store(self, trajectory: Trajectory, update: bool = True) -> int:
-        """Add goal-conditioned transitions to the policy's replay and, with ``update``, take one TD3 step per
-        transition once learning has started; returns the steps taken."""
+        """Add goal-conditioned transitions to the policy's replay and, with ``update``, take the TD3 steps they
+        earn (``updates_per_step`` per transition once learning has started); returns the steps taken."""
         self.replay.add_trajectory(trajectory)
-        steps = 0
-        if update and len(self.replay) >= self.cfg.td3.learning_starts:
-            for _ in range(len(trajectory)):
-                self.td3.update(self.replay.sample(self.cfg.td3.batch_size, self.rng))
-                steps += 1
+        steps = self.schedule.due(len(trajectory), len(self.replay)) if update else 0
+        for _ in range(steps):
+            self.td3.update(self.replay.sample(self.cfg.td3.batch_size, self.rng))
         return steps
 
     def learn_execution(self, option: Option, execution: Trajectory) -> dict[str, float]:
