@@ -1,8 +1,9 @@
-"""``train``'s first commands: a new run's optimism follows its learner unless given, and a given pair that is no
-learner stays a one-line error."""
+"""``train``'s first commands: a new run's optimism follows its learner unless given, a given pair that is no
+learner stays a one-line error, and its torch threads are the cores other work leaves idle."""
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 from typing import Any
 
@@ -11,6 +12,7 @@ import pytest
 from grasp_affordance.cli.main import main
 from grasp_affordance.cli.train import build_config
 from grasp_affordance.errors import InputError
+from grasp_affordance.runs import TrainConfig
 
 
 def test_a_new_runs_optimism_follows_its_learner_unless_given() -> None:
@@ -49,3 +51,13 @@ def test_train_learner_random_alone_is_accepted_and_a_contradictory_pair_is_not(
     assert main(["train", "--help"]) == 0
     shown = " ".join(capsys.readouterr().out.split())  # argparse wraps the help text
     assert "none for random and binary, count (the paper's) for ivf and weighted" in shown
+
+
+@pytest.mark.parametrize(("load", "expected"), [(0.0, 4), (0.4, 4), (1.6, 2), (3.9, 1), (12.0, 1)])
+def test_default_threads_are_the_cores_other_work_leaves_idle(
+    monkeypatch: pytest.MonkeyPatch, load: float, expected: int
+) -> None:
+    monkeypatch.setattr(os, "sched_getaffinity", lambda pid: {0, 1, 2, 3})
+    monkeypatch.setattr(os, "getloadavg", lambda: (load, 0.0, 0.0))
+    assert TrainConfig().torch_threads == expected
+    assert TrainConfig(torch_threads=3).torch_threads == 3

@@ -118,7 +118,10 @@ OPTIONS: dict[str, Option] = {
     "checkpoint_every": Option("checkpoint_every", int, "checkpoint every this many episodes"),
     "device": Option("device", str, "where the networks live", DEVICES),
     "threads": Option(
-        "torch_threads", int, "torch threads of the TD3 updates", default="one per core this process may use"
+        "torch_threads",
+        int,
+        "torch threads of the TD3 updates",
+        default="one per idle core this process may use",
     ),
     "max_episode_steps": Option("max_episode_steps", int, "horizon override in env steps (smoke runs)"),
     "learning_starts": Option("td3.learning_starts", int, "env steps of random actions before TD3 updates"),

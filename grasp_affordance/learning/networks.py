@@ -10,6 +10,7 @@ from __future__ import annotations
 import contextlib
 import itertools
 import math
+import os
 from collections.abc import Iterator, Sequence
 from dataclasses import dataclass
 from typing import Literal
@@ -33,6 +34,14 @@ def set_torch_threads(n_threads: int) -> None:
     if n_threads < 1:
         raise InputError(f"n_threads must be >= 1, got {n_threads}")
     torch.set_num_threads(n_threads)
+
+
+def free_cores() -> int:
+    """The cores this process may run on less those other work keeps busy (the 1-minute load average, rounded),
+    at least 1. Torch threads on busy cores wait on each other: beside two other runs on 2 cores, two threads
+    trained ten times slower than one (``docs/bench.md``), while on an idle machine they are the fastest."""
+    cores = len(os.sched_getaffinity(0))
+    return max(1, cores - round(os.getloadavg()[0]))
 
 
 @contextlib.contextmanager
@@ -280,6 +289,7 @@ __all__ = [
     "NatureCNNEncoder",
     "StackedMLP",
     "as_tensor",
+    "free_cores",
     "make_encoder",
     "mlp",
     "seeded_torch",

@@ -8,7 +8,6 @@ from __future__ import annotations
 
 import dataclasses
 import math
-import os
 import types
 import typing
 from collections.abc import Mapping, Sequence
@@ -20,7 +19,7 @@ import torch
 
 from grasp_affordance.errors import InputError
 from grasp_affordance.initiation import LearnerConfig
-from grasp_affordance.learning import TD3Config
+from grasp_affordance.learning import TD3Config, free_cores
 from grasp_affordance.vocabulary import (
     CANDIDATES_TASK,
     COUNT_KEYS,
@@ -115,10 +114,11 @@ class TrainConfig:
     """How many of the newest checkpoints to keep on disk (each holds the whole replay buffer)."""
     device: DeviceName = "cpu"
     """Torch device of the networks: ``cpu``, or ``cuda`` where a GPU is available."""
-    torch_threads: int = field(default_factory=lambda: len(os.sched_getaffinity(0)))
-    """Torch intra-op threads of the TD3 updates; by default one per core this process may run on (a run alone
-    uses the machine: 1.15× one thread on 2 cores, ``docs/bench.md``), and a sweep sets 1 so that it runs one run
-    per core. Beside other work on every core, 1: there two threads measured ten times slower than one."""
+    torch_threads: int = field(default_factory=free_cores)
+    """Torch intra-op threads of the TD3 updates; by default one per core this process may run on that other work
+    is not using when the run is configured (:func:`~grasp_affordance.learning.free_cores`; recorded, so a resume
+    keeps it). A run alone uses the machine (1.15× one thread on 2 cores, ``docs/bench.md``); beside other work
+    on every core it gets 1, where two threads measured ten times slower. A sweep sets 1: one run per core."""
     max_episode_steps: int | None = None
     """Horizon override in env steps, pregrasp included (``None``: the task's 250). For tests and smoke runs."""
     replay_max_abs: float = 1000.0
