@@ -136,8 +136,9 @@ def run_dsc_sweep_command(a: argparse.Namespace) -> int:
 
     base = dsc_config(argparse.Namespace(**{**vars(a), "initiation": a.initiation[0], "seed": a.seed[0]}))
     jobs = []
-    for initiation in dict.fromkeys(a.initiation):
-        for seed in dict.fromkeys(a.seed):
+    # Seeds outermost, as the manipulation sweep: a campaign stopped part-way has every learner at its first seeds.
+    for seed in dict.fromkeys(a.seed):
+        for initiation in dict.fromkeys(a.initiation):
             cfg = replace(base, initiation=initiation, seed=seed)
             keys = {"env": cfg.env, "initiation": initiation, "seed": seed}
             jobs.append(SweepJob(cfg.name, cfg, Path(a.out) / cfg.name, keys))

@@ -33,10 +33,11 @@ def accuracy_grid(
     if not methods or (optimisms is not None and not optimisms) or not seeds:
         raise InputError("an accuracy sweep needs at least one method, one optimism setting and one seed")
     jobs = []
-    for method in dict.fromkeys(methods):
-        chosen = [default_optimism(base.env, method)] if optimisms is None else optimisms
-        for optimism in dict.fromkeys(chosen):
-            for seed in dict.fromkeys(seeds):
+    # Seeds outermost, as the manipulation sweep: a campaign stopped part-way has every learner at its first seeds.
+    for seed in dict.fromkeys(seeds):
+        for method in dict.fromkeys(methods):
+            chosen = [default_optimism(base.env, method)] if optimisms is None else optimisms
+            for optimism in dict.fromkeys(chosen):
                 try:
                     cfg = dataclasses.replace(base, method=method, optimism=optimism, seed=seed)
                 except InputError:
