@@ -16,11 +16,13 @@ import sys
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from grasp_affordance.cli.options import Option, add_options, apply, given
 from grasp_affordance.errors import InputError
 
 if TYPE_CHECKING:
     from grasp_affordance.grasps.candidates import CandidateSet
     from grasp_affordance.grasps.cloud_object import PointCloudObject
+    from grasp_affordance.grasps.generate import CandidateConfig
     from grasp_affordance.models import SceneObject, Table
 
 DEFAULT_OUT_DIR = Path("runs") / "candidates"
@@ -28,6 +30,33 @@ DEFAULT_OUT_DIR = Path("runs") / "candidates"
 QUAT_NORM_TOL = 1e-3
 """How far from 1 the norm of a given orientation quaternion may be."""
 _SOURCES = ("object", "mesh", "mjcf", "point_cloud")
+
+OPTIONS: dict[str, Option] = {
+    "grasps": Option("n_grasps", int, "grasps to keep"),
+    "ik_per_grasp": Option("ik_per_grasp", int, "arm configurations per grasp"),
+    "pregrasp_offset": Option("pregrasp_offset_m", float, "also check the hand this far back [m]"),
+    "moving_share": Option(
+        "moving_share",
+        float,
+        "at least this fraction of the kept grasps on parts that move with the joint (0: as sampled)",
+        metavar="F",
+    ),
+    "moving_grasps": Option(
+        "moving_grasps",
+        int,
+        "exactly K of the kept grasps on moving parts, the rest on fixed ones (the authors' sets: door 39, "
+        "lever 9, slide 3 of 50; not with --moving-share)",
+        default="none",
+        metavar="K",
+    ),
+}
+"""The options of ``candidates`` that set its ``CandidateConfig``."""
+
+
+def _defaults() -> CandidateConfig:
+    from grasp_affordance.grasps.generate import CandidateConfig
+
+    return CandidateConfig()
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
@@ -53,31 +82,12 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     parser.add_argument(
         "--table-size", nargs="*", type=float, metavar="S", help="table full size SX SY SZ [m]"
     )
-    parser.add_argument("--scale", type=float, default=1.0, help="mesh units to metres (default 1)")
+    parser.add_argument(
+        "--scale", type=float, default=1.0, help="mesh units to metres (default: %(default)s)"
+    )
     parser.add_argument("--name", help="object name (default: the file name); letters, digits and _")
-    parser.add_argument("--grasps", type=int, default=50, help="grasps to keep (default 50)")
-    parser.add_argument(
-        "--ik-per-grasp", type=int, default=5, help="arm configurations per grasp (default 5)"
-    )
-    parser.add_argument(
-        "--pregrasp-offset", type=float, default=0.0, help="also check the hand this far back [m]"
-    )
-    parser.add_argument(
-        "--moving-share",
-        type=float,
-        default=0.0,
-        metavar="F",
-        help="at least this fraction of the kept grasps on parts that move with the joint (default 0: as sampled)",
-    )
-    parser.add_argument(
-        "--moving-grasps",
-        type=int,
-        default=None,
-        metavar="K",
-        help="exactly K of the kept grasps on moving parts, the rest on fixed ones (the authors' sets: door 39, "
-        "lever 9, slide 3 of 50; not with --moving-share)",
-    )
-    parser.add_argument("--seed", type=int, default=0, help="random seed (default 0)")
+    add_options(parser, OPTIONS, _defaults)
+    parser.add_argument("--seed", type=int, default=0, help="random seed (default: %(default)s)")
     parser.add_argument("--out", type=Path, help=f"output .npz (default {DEFAULT_OUT_DIR}/<name>.npz)")
 
 
@@ -185,8 +195,8 @@ def _point_cloud(
     )
 
 
-def command_line(args: argparse.Namespace, out: Path) -> list[str]:
-    """The full command, every option explicit, that makes the same set again."""
+def command_line(args: argparse.Namespace, cfg: CandidateConfig, out: Path) -> list[str]:
+    """The full command, every option explicit, that makes the same set again with ``cfg``."""
     kind = source_kind(args)
     argv = ["grasp-affordance", "candidates", "--" + kind.replace("_", "-"), str(getattr(args, kind))]
     for name in ("position", "orientation", "table_position", "table_size"):
@@ -196,13 +206,13 @@ def command_line(args: argparse.Namespace, out: Path) -> list[str]:
         argv += ["--name", object_name(args)]
     if kind == "mesh":
         argv += ["--scale", repr(float(args.scale))]
-    argv += ["--grasps", str(args.grasps), "--ik-per-grasp", str(args.ik_per_grasp)]
+    argv += ["--grasps", str(cfg.n_grasps), "--ik-per-grasp", str(cfg.ik_per_grasp)]
     argv += [
         "--pregrasp-offset",
-        repr(float(args.pregrasp_offset)),
+        repr(float(cfg.pregrasp_offset_m)),
         "--moving-share",
-        repr(float(args.moving_share)),
-        *(["--moving-grasps", str(args.moving_grasps)] if args.moving_grasps is not None else []),
+        repr(float(cfg.moving_share)),
+        *(["--moving-grasps", str(cfg.moving_grasps)] if cfg.moving_grasps is not None else []),
         "--seed",
         str(args.seed),
         "--out",
@@ -242,21 +252,15 @@ def run(args: argparse.Namespace) -> int:
     from tqdm import tqdm
 
     from grasp_affordance.atomic import check_writable
-    from grasp_affordance.grasps.generate import CandidateConfig, generate_candidates
+    from grasp_affordance.grasps.generate import generate_candidates
 
     out = args.out if args.out is not None else DEFAULT_OUT_DIR / f"{object_name(args).lower()}.npz"
     if out.suffix != ".npz":
         raise InputError(f"--out must end in .npz, got {str(out)!r}")
     check_writable(out)
-    cfg = CandidateConfig(
-        n_grasps=args.grasps,
-        ik_per_grasp=args.ik_per_grasp,
-        pregrasp_offset_m=args.pregrasp_offset,
-        moving_share=args.moving_share,
-        moving_grasps=args.moving_grasps,
-    )
+    cfg = apply(_defaults(), given(args, OPTIONS), OPTIONS)
     obj = build_object(args)
-    argv = command_line(args, out)
+    argv = command_line(args, cfg, out)
     kind = source_kind(args)
     source = Path(args.point_cloud) if kind == "point_cloud" else None
     # disable=None: no bar when stderr is not a terminal, so errors there stay one line.
