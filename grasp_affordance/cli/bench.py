@@ -14,6 +14,7 @@ import argparse
 import importlib
 from typing import Any
 
+from grasp_affordance.cli.options import Option, add_options, given
 from grasp_affordance.errors import InputError
 
 # target -> (module, function)
@@ -28,23 +29,22 @@ TARGETS: dict[str, tuple[str, str]] = {
 }
 
 
+OPTIONS: dict[str, Option] = {
+    "steps": Option("steps", int, "env, train: steps per measurement", default="2000"),
+    "task": Option("task", str, "env, train: door, lever or slide", default="env: lever, train: door"),
+    "candidates": Option("candidates", str, "env, train: candidate file", default="the shipped one"),
+    "threads": Option("threads", int, "td3: torch threads", default="one per core"),
+    "rounds": Option("rounds", int, "workload: rounds of every mode, alternated", default="3"),
+    "seed": Option("seed", int, "seed of the benchmark's random inputs", default="0"),
+}
+"""The options of ``bench``: keyword arguments of the targets' functions, whose own defaults (shown in
+``--help``) hold when an option is not given."""
+
+
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``bench``."""
     parser.add_argument("target", metavar="TARGET", help=", ".join(TARGETS))
-    parser.add_argument("--steps", type=int, default=None, help="env, train: steps per measurement (2000)")
-    parser.add_argument(
-        "--task", default=None, help="env, train: door, lever or slide (env: lever, train: door)"
-    )
-    parser.add_argument(
-        "--candidates", default=None, help="env, train: candidate file (default: the shipped one)"
-    )
-    parser.add_argument(
-        "--threads", type=int, default=None, help="td3: torch threads (default: one per core)"
-    )
-    parser.add_argument(
-        "--rounds", type=int, default=None, help="workload: rounds of every mode, alternated (default 3)"
-    )
-    parser.add_argument("--seed", type=int, default=0, help="seed of the benchmark's random inputs")
+    add_options(parser, OPTIONS, lambda: None)
 
 
 def _text(result: Any) -> str:
@@ -62,8 +62,8 @@ def _text(result: Any) -> str:
 def run(args: argparse.Namespace) -> int:
     if args.target not in TARGETS:
         raise InputError(f"unknown benchmark {args.target!r}; valid: {', '.join(TARGETS)}")
-    train_only = {"steps": args.steps, "task": args.task, "candidates": args.candidates}
-    if args.target not in ("env", "train") and any(v is not None for v in train_only.values()):
+    kwargs = given(args, OPTIONS)
+    if args.target not in ("env", "train") and kwargs.keys() & {"steps", "task", "candidates"}:
         raise InputError("--steps, --task and --candidates belong to 'bench env' and 'bench train'")
     module_name, function_name = TARGETS[args.target]
     try:
@@ -78,13 +78,7 @@ def run(args: argparse.Namespace) -> int:
         )
     if args.threads is not None and args.threads < 1:
         raise InputError(f"--threads must be >= 1, got {args.threads}")
-    kwargs: dict[str, Any] = {"seed": args.seed}
-    kwargs.update({k: v for k, v in train_only.items() if v is not None})
-    if args.rounds is not None:
-        if args.target != "workload":
-            raise InputError("--rounds belongs to 'bench workload'")
-        kwargs["rounds"] = args.rounds
-    if args.threads is not None:
-        kwargs["threads"] = args.threads
+    if args.rounds is not None and args.target != "workload":
+        raise InputError("--rounds belongs to 'bench workload'")
     print(_text(getattr(module, function_name)(**kwargs)))
     return 0
