@@ -19,6 +19,7 @@ from typing import TYPE_CHECKING
 import numpy as np
 from numpy.typing import NDArray
 
+from grasp_affordance.cli.options import Option, add_options
 from grasp_affordance.errors import GraspAffordanceError, InputError
 
 if TYPE_CHECKING:
@@ -45,6 +46,41 @@ PICTURE_FRAME_PX = (400, 300)
 """Width and height [px] of each start's image in a ``--picture``."""
 
 
+OPTIONS: dict[str, Option] = {
+    "run": Option(
+        "run", Path, "colour grasps by this run's learned initiation probability", default="by moving part"
+    ),
+    "rollouts": Option(
+        "rollouts",
+        int,
+        "also record camera frames of a rollout from each of these starts (timeline 'frame'): the run's greedy "
+        "policy with --run, else the arm holding its start with the gripper closed",
+        default="none",
+        many=True,
+        metavar="START",
+    ),
+    "rollout_steps": Option("rollout_steps", int, "most steps per rollout", default="the task's horizon"),
+    "video": Option(
+        "video",
+        Path,
+        "also write the rollouts as an MP4 video at the task's 20 frames/s (without --rollouts: from "
+        f"{PICTURE_STARTS} starts spread over the set)",
+        default="none",
+        metavar="FILE.mp4",
+    ),
+    "picture": Option(
+        "picture",
+        Path,
+        f"also write a picture: the task's camera at {PICTURE_STARTS} starts (the --rollouts ones, else spread "
+        "over the moving and fixed parts) once the gripper has closed",
+        default="none",
+        metavar="FILE.png",
+    ),
+}
+"""The valued options of ``view`` beside its input and where the recording goes (checked in ``run`` against
+the candidate set)."""
+
+
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``view``."""
     parser.add_argument("file", type=Path, help="candidate set (.npz)")
@@ -53,32 +89,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
         "--out", type=Path, help=f"recording to write (.rrd; default {DEFAULT_OUT_DIR}/<name>.rrd)"
     )
     sink.add_argument("--spawn", action="store_true", help="stream to a newly spawned rerun viewer instead")
-    parser.add_argument("--run", type=Path, help="colour grasps by this run's learned initiation probability")
-    parser.add_argument(
-        "--rollouts",
-        nargs="+",
-        type=int,
-        metavar="START",
-        help="also record camera frames of a rollout from each of these starts (timeline 'frame'): the run's "
-        "greedy policy with --run, else the arm holding its start with the gripper closed",
-    )
-    parser.add_argument(
-        "--rollout-steps", type=int, default=None, help="most steps per rollout (default: the task's horizon)"
-    )
-    parser.add_argument(
-        "--video",
-        type=Path,
-        metavar="FILE.mp4",
-        help="also write the rollouts as an MP4 video at the task's 20 frames/s (without --rollouts: from "
-        f"{PICTURE_STARTS} starts spread over the set)",
-    )
-    parser.add_argument(
-        "--picture",
-        type=Path,
-        metavar="FILE.png",
-        help=f"also write a picture: the task's camera at {PICTURE_STARTS} starts (the --rollouts ones, else spread "
-        "over the moving and fixed parts) once the gripper has closed",
-    )
+    add_options(parser, OPTIONS, lambda: None)
 
 
 def start_probabilities(run: Path, cs: CandidateSet) -> NDArray[np.float64]:
