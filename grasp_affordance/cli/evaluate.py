@@ -11,17 +11,25 @@ from __future__ import annotations
 
 import argparse
 
+from grasp_affordance.cli.options import Option, add_options
+
+OPTIONS: dict[str, Option] = {
+    "details": Option(
+        "details",
+        str,
+        "write one row per evaluated start and print the probabilities' calibration",
+        default="only the summary row",
+        metavar="FILE.csv",
+    ),
+}
+"""The valued options of ``eval`` (it has no config: what it evaluates is the run's)."""
+
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``eval``."""
     parser.add_argument("run", metavar="RUN", help="run directory")
     parser.add_argument("--all", action="store_true", help="evaluate every start, not only the run's subset")
-    parser.add_argument(
-        "--details",
-        metavar="FILE.csv",
-        default=None,
-        help="write one row per evaluated start and print the probabilities' calibration",
-    )
+    add_options(parser, OPTIONS, lambda: None)
 
 
 def run(args: argparse.Namespace) -> int:
