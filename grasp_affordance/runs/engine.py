@@ -45,6 +45,7 @@ from grasp_affordance.runs.checkpoint import (
 )
 from grasp_affordance.runs.config import config_from_dict, config_to_dict
 from grasp_affordance.runs.loop import run_episodes
+from grasp_affordance.runs.provenance import record_code_session
 from grasp_affordance.runs.rundir import RunDir, differences
 
 RNG_KEY = "rng"
@@ -276,6 +277,8 @@ def run_experiment(
                 run.metrics.truncate(done)
                 run.evals.truncate(done)
                 experiment.start(done)
+                # After ``start``, which may still refuse the run (a manipulation run on another environment).
+                record_code_session(run, done)
 
                 def episode(n: int) -> Mapping[str, str] | None:
                     nonlocal finished

@@ -1,9 +1,10 @@
 """What a run ran on besides its settings: the code version, and the record a run keeps of its inputs.
 
-``config.json`` holds the settings (``config``) and, beside them, a ``provenance`` block: the environment the
-run was built with (every ``EnvConfig`` field: horizon, reward, fingertip-force transform, controller backend,
-torque rate limiter, ...), the candidate file and its content hash, and the code version of each session that
-trained it, with the episode it started from. A resumed run must find the same environment.
+``config.json`` holds the settings (``config``) and, beside them, a ``provenance`` block. Every runner's holds
+``code``, the code version of each session that trained the run with the episode it started from (written by
+the run engine); a manipulation run's also holds the environment it was built with (every ``EnvConfig`` field:
+horizon, reward, fingertip-force transform, controller backend, torque rate limiter, ...) and the candidate file
+and its content hash. A resumed manipulation run must find the same environment.
 """
 
 from __future__ import annotations
@@ -13,6 +14,7 @@ from pathlib import Path
 from typing import Any
 
 import grasp_affordance
+from grasp_affordance.runs.rundir import RunDir
 
 PACKAGE_DIR = Path(grasp_affordance.__file__).resolve().parent
 """The installed package's folder (inside a git checkout for an editable install)."""
@@ -42,4 +44,11 @@ def code_version() -> dict[str, Any]:
     return out
 
 
-__all__ = ["PACKAGE_DIR", "code_version"]
+def record_code_session(run: RunDir, episode: int) -> None:
+    """Append this session's :func:`code_version`, training from ``episode`` on, to ``run``'s provenance."""
+    provenance = run.provenance()
+    sessions = [*provenance.get("code", []), {**code_version(), "from_episode": episode}]
+    run.write_provenance({**provenance, "code": sessions})
+
+
+__all__ = ["PACKAGE_DIR", "code_version", "record_code_session"]

@@ -39,7 +39,6 @@ from grasp_affordance.runs.engine import Experiment, RunKind, RunResult, restore
 from grasp_affordance.runs.evaluation import ActionFunction, Evaluation, evaluate, run_episode
 from grasp_affordance.runs.hooks import EpisodeEvent, EvaluationEvent, HookList, RolloutEvent, TrainHooks
 from grasp_affordance.runs.protocol import departures
-from grasp_affordance.runs.provenance import code_version
 from grasp_affordance.runs.rundir import RunDir, flatten
 from grasp_affordance.runs.start_cache import (
     cached_start_observations,
@@ -160,8 +159,8 @@ class Trainer(Experiment):
             )
 
     def record_provenance(self) -> None:
-        """Write the run's environment, candidate file and hash, and this session's code version into
-        ``config.json`` (``runs.provenance``); a run resumed on another environment is refused."""
+        """Write the run's environment, candidate file and hash into ``config.json`` (``runs.provenance``; the run
+        engine adds this session's code version); a run resumed on another environment is refused."""
         environment = config_to_dict(self.env.unwrapped.robosuite_env.config)  # type: ignore[attr-defined]
         stored = self.run.provenance()
         if "environment" in stored and stored["environment"] != environment:
@@ -174,10 +173,9 @@ class Trainer(Experiment):
                 f"run {str(self.run.path)!r} was trained on another environment (changed: {', '.join(changed)}); "
                 "continue it with the code it started with, or start a new run"
             )
-        sessions = list(stored.get("code", []))
-        sessions.append({**code_version(), "from_episode": self.episode})
         self.run.write_provenance(
             {
+                **stored,
                 "environment": environment,
                 "candidates": {
                     "path": self.config.candidates or "<shipped>",
@@ -185,7 +183,6 @@ class Trainer(Experiment):
                     "starts": len(self.candidates),
                     "on_moving_part": int(np.sum(self.candidates.on_moving_part)),
                 },
-                "code": sessions,
             }
         )
 
