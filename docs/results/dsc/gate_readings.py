@@ -4,7 +4,11 @@ Run from the repository root: ``.venv/bin/python docs/results/dsc/gate_readings.
 folder's ``antmaze_d4rl_binary_s0``). Prints the episodes done, the first episode whose goal option is out of
 gestation, the number of options over time, training success and the upside-down fraction per block of 50
 episodes, the upside-down fraction of all stored steps (each episode's fraction weighted by its steps: the
-replay holds every step), and the evaluations from the true start.
+replay holds every step), the evaluations from the true start, and each option's executions and successes.
+
+The executions come from ``executions.csv`` beside this script, one row per option execution (episode, option,
+success, steps), which the script writes from the run's per-episode snapshots (``RUN/episodes/``, 4.5 MB, not
+committed) when it is given a run that has them.
 """
 
 from __future__ import annotations
@@ -12,7 +16,10 @@ from __future__ import annotations
 import csv
 import math
 import sys
+from collections import Counter
 from pathlib import Path
+
+import numpy as np
 
 HERE = Path(__file__).resolve().parent
 
@@ -47,5 +54,39 @@ def main(run: Path) -> None:
     print("  " + ", ".join(f"{e}: {int(v)}" for e, v in evals))
 
 
+def write_executions(run: Path, out: Path) -> None:
+    """One row per option execution of every snapshotted episode (the snapshot after episode n holds its
+    executions: option index, success, bounds into its path)."""
+    rows = []
+    for path in sorted((run / "episodes").glob("ep_*.npz")):
+        with np.load(path) as snap:
+            steps = np.diff(snap["execution_bounds"])
+            for option, success, n in zip(snap["execution_option"], snap["execution_success"], steps, strict=True):
+                rows.append((int(path.stem.split("_")[1]), int(option), int(success), int(n)))
+    with out.open("w", newline="") as f:
+        writer = csv.writer(f)
+        writer.writerow(["episode", "option", "success", "steps"])
+        writer.writerows(rows)
+
+
+def executions(table: Path) -> None:
+    with table.open(newline="") as f:
+        rows = list(csv.DictReader(f))
+    runs, wins = Counter(r["option"] for r in rows), Counter(r["option"] for r in rows if r["success"] == "1")
+    print(f"option executions ({table.name}, {len({r['episode'] for r in rows})} episodes):")
+    for option in sorted(runs, key=int):
+        firsts = [int(r["episode"]) for r in rows if r["option"] == option]
+        print(
+            f"  option {option}: {runs[option]} executions from episode {firsts[0]}, {wins[option]} successes "
+            f"({wins[option] / runs[option]:.4f})"
+        )
+
+
 if __name__ == "__main__":
-    main(Path(sys.argv[1]) if len(sys.argv) > 1 else HERE / "antmaze_d4rl_binary_s0")
+    given = Path(sys.argv[1]) if len(sys.argv) > 1 else HERE / "antmaze_d4rl_binary_s0"
+    main(given)
+    table = HERE / "antmaze_d4rl_binary_s0" / "executions.csv"
+    if (given / "episodes").is_dir():
+        write_executions(given, table)
+    if table.is_file():
+        executions(table)
