@@ -277,8 +277,10 @@ def run_experiment(
                 run.metrics.truncate(done)
                 run.evals.truncate(done)
                 experiment.start(done)
-                # After ``start``, which may still refuse the run (a manipulation run on another environment).
-                record_code_session(run, done)
+                # After ``start``, which may still refuse the run (a manipulation run on another environment); a
+                # session that trains no episode (a finished run opened again) is no part of the run's record.
+                if done < config.episodes:
+                    record_code_session(run, done)
 
                 def episode(n: int) -> Mapping[str, str] | None:
                     nonlocal finished
