@@ -37,13 +37,13 @@ SETTINGS: dict[str, Option] = {
     "ivf_readout": Option(
         "initiation.ivf.discrete_readout",
         str,
-        "V = Q(s, pi(s)) (paper, default) or max_a Q (authors' code)",
+        "V = Q(s, pi(s)) (paper) or max_a Q (authors' code)",
         ("policy", "max"),
     ),
     "classifier_examples": Option(
         "initiation.classifier.examples",
         str,
-        "classifier examples: s_1..s_T of each trajectory (authors' code, default) or s_0 only",
+        "classifier examples: s_1..s_T of each trajectory (authors' code) or s_0 only",
         ("next_states", "start"),
     ),
 }

@@ -31,27 +31,27 @@ SETTINGS: dict[str, Option] = {
     "goal_sampling": Option(
         "goal_sampling",
         str,
-        "subgoal among the parent's positives: most reachable (paper, default) or in proportion (authors)",
+        "subgoal among the parent's positives: most reachable (paper) or in proportion (authors)",
         ("argmax", "proportional"),
     ),
     "refit": Option(
         "refit",
         str,
-        "classifier refits: every option's once per episode (authors' code, default) or the executed option's "
+        "classifier refits: every option's once per episode (authors' code) or the executed option's "
         "after each execution (paper's Algorithm 2)",
         ("episode", "execution"),
     ),
     "td3_updates": Option(
         "td3_updates",
         str,
-        "TD3 steps: one per stored transition, two per env step (authors' code, default), or one per env step "
+        "TD3 steps: one per stored transition, two per env step (authors' code), or one per env step "
         "(Table 2)",
         ("transition", "step"),
     ),
     "ant": Option(
         "antmaze",
         str,
-        "antmaze-medium's ant: D4RL's, ±30 N·m (the authors', default), or gymnasium's as it comes, ±150 N·m "
+        "antmaze-medium's ant: D4RL's, ±30 N·m (the authors'), or gymnasium's as it comes, ±150 N·m "
         "(flips under random actions)",
         ("d4rl", "gymnasium"),
         default="d4rl",
