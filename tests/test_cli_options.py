@@ -4,6 +4,7 @@ their (nested) fields, and the one-line errors of the command table."""
 from __future__ import annotations
 
 import argparse
+from dataclasses import dataclass, field
 
 import pytest
 
@@ -55,3 +56,36 @@ def test_a_command_tables_errors_are_one_line(capsys: pytest.CaptureFixture[str]
     assert run_main("tool", parser, commands, ["spell", "--episodes", "5000"]) == 0
     assert capsys.readouterr().out == "['episodes']\n"
     assert run_main("tool", parser, commands, []) == 2
+
+
+@dataclass(frozen=True)
+class Room:
+    horizon: int = 50
+
+
+@dataclass(frozen=True)
+class Setup:
+    hindsight: bool = True
+    small: Room = field(default_factory=Room)
+    large: Room = field(default_factory=lambda: Room(200))
+
+
+def test_switches_aliases_groups_and_labelled_defaults() -> None:
+    options = {
+        "no_hindsight": Option("hindsight", bool, "no relabelled copies", switch=False),
+        "horizon": Option("{label}.horizon", int, "steps", aliases=("--max-steps",)),
+        "out": Option("out", str, "file", group="sink", default="none"),
+        "spawn": Option("spawn", bool, "viewer", switch=True, group="sink"),
+    }
+    parser = OneLineParser(prog="tool")
+    add_options(parser, options, lambda: {"small": Setup(), "large": Setup()})
+    assert "steps (default: small: 50, large: 200)" in " ".join(parser.format_help().split())
+    args = parser.parse_args(["--no-hindsight", "--max-steps", "7", "--spawn"])
+    values = given(args, options)
+    assert values == {"no_hindsight": False, "horizon": 7, "spawn": True}
+    del values["spawn"]
+    assert apply(Setup(), values, options, label="large") == Setup(False, Room(), Room(7))
+    with pytest.raises(ValueError, match="with a label"):
+        apply(Setup(), values, options)
+    with pytest.raises(SystemExit):
+        parser.parse_args(["--out", "x", "--spawn"])

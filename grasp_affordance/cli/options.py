@@ -3,7 +3,10 @@
 An :class:`Option` names the config field it sets (dotted into nested configs); :func:`add_options` adds a
 table's options to a parser, each defaulting to ``None`` so that the command sees what was given, with its
 help ending in the default read from the config (imported only when help is shown, so that ``--help`` stays
-instant). :func:`given` collects what a command line spelled out and :func:`apply` sets it on a config.
+instant). An option may also be a switch (no value), take several values, have aliases, be required, or
+belong to a group of options that exclude each other. Where the config depends on a choice (FourRooms or
+Montezuma), the defaults are one config per label and a field may say ``{label}`` for the chosen one.
+:func:`given` collects what a command line spelled out and :func:`apply` sets it on a config.
 A :class:`Command` table makes the sub-commands (:func:`add_commands`), and :func:`run_main` parses and
 dispatches by it: bad input is one line on stderr and exit code 2.
 """
@@ -38,10 +41,24 @@ class Option(NamedTuple):
     """It takes one or more values (a sweep's grid)."""
     metavar: str | None = None
     """Its value's name in ``--help``, when not the option's."""
+    switch: bool | None = None
+    """The option takes no value and sets its field to this (``--no-hindsight`` sets ``hindsight`` False)."""
+    aliases: tuple[str, ...] = ()
+    """Other spellings of the option (``--learner`` beside ``--method``)."""
+    group: str | None = None
+    """Options of one group exclude each other."""
+    required: bool = False
+    """The command cannot run without it (in a group: without one of the group's)."""
+    bare: str | None = None
+    """The value when the option is given without one (``--rerun-connect`` alone: the local viewer)."""
 
 
 Options = Mapping[str, Option]
 """Option name (``--`` + the name with ``-`` for ``_``) -> option."""
+
+
+LABEL = "{label}"
+"""Stands, in an option's field, for the label of the config the command chose (``{label}.horizon``)."""
 
 
 def _config_value(config: Any, field: str) -> Any:
@@ -49,6 +66,10 @@ def _config_value(config: Any, field: str) -> Any:
     for part in field.split("."):
         value = getattr(value, part)
     return value
+
+
+def _text(value: Any) -> str:
+    return " ".join(map(str, value)) if isinstance(value, (tuple, list)) else str(value)
 
 
 class _DefaultsHelp(argparse.HelpFormatter):
@@ -63,28 +84,47 @@ def _shown(option: Option, defaults: Callable[[], Any]) -> Callable[[], str]:
     def text() -> str:
         if option.default is not None:
             return option.default
-        value = _config_value(defaults(), option.field)
-        return " ".join(map(str, value)) if isinstance(value, tuple) else str(value)
+        configs = defaults()
+        if not isinstance(configs, Mapping):
+            return _text(_config_value(configs, option.field))
+        values = {
+            label: _text(_config_value(config, option.field.replace(LABEL, label)))
+            for label, config in configs.items()
+        }
+        if len(set(values.values())) == 1:
+            return next(iter(values.values()))
+        return ", ".join(f"{label}: {value}" for label, value in values.items())
 
     return text
 
 
 def add_options(parser: argparse.ArgumentParser, options: Options, defaults: Callable[[], Any]) -> None:
     """``options`` on ``parser``, each defaulting to ``None``; ``--help`` shows each one's ``default`` or else
-    its field's value in ``defaults()``, the config a command starts from."""
+    its field's value in ``defaults()``: the config a command starts from, or a mapping of labels to configs
+    (one default shown per label where they differ)."""
     parser.formatter_class = _DefaultsHelp
+    groups: dict[str, argparse._MutuallyExclusiveGroup] = {}
     for name, option in options.items():
-        action = parser.add_argument(
-            f"--{name.replace('_', '-')}",
-            dest=name,
-            type=option.kind,
-            choices=option.choices,
-            nargs="+" if option.many else None,
-            default=None,
-            metavar=option.metavar,
-            help=option.help,
-        )
-        action.shown_default = _shown(option, defaults)  # type: ignore[attr-defined]
+        target: argparse.ArgumentParser | argparse._MutuallyExclusiveGroup = parser
+        if option.group is not None:
+            if option.group not in groups:
+                groups[option.group] = parser.add_mutually_exclusive_group(required=option.required)
+            target = groups[option.group]
+        flags = (f"--{name.replace('_', '-')}", *option.aliases)
+        kwargs: dict[str, Any] = {"dest": name, "default": None, "help": option.help}
+        if option.group is None and option.required:
+            kwargs["required"] = True
+        if option.switch is not None:
+            kwargs.update(action="store_const", const=option.switch)
+        else:
+            kwargs.update(type=option.kind, choices=option.choices, metavar=option.metavar)
+            if option.many:
+                kwargs["nargs"] = "+"
+            elif option.bare is not None:
+                kwargs.update(nargs="?", const=option.bare)
+        action = target.add_argument(*flags, **kwargs)
+        if option.switch is None and not option.required:
+            action.shown_default = _shown(option, defaults)  # type: ignore[attr-defined]
 
 
 def given(args: argparse.Namespace, options: Options) -> dict[str, Any]:
@@ -92,14 +132,19 @@ def given(args: argparse.Namespace, options: Options) -> dict[str, Any]:
     return {name: getattr(args, name) for name in options if getattr(args, name) is not None}
 
 
-def apply(config: C, values: Mapping[str, Any], options: Options) -> C:
-    """``config`` with each option of ``values`` (by name, as :func:`given` returns them) set on its field,
-    ``"all"`` standing for ``None``, and validated again."""
+def apply(config: C, values: Mapping[str, Any], options: Options, label: str | None = None) -> C:
+    """``config`` with each option of ``values`` (by name, as :func:`given` returns them) set on its field
+    (``{label}`` in a field read as ``label``), ``"all"`` standing for ``None``, and validated again."""
     from grasp_affordance.runs.config import config_from_dict, config_to_dict
 
     data = config_to_dict(config)
     for name, value in values.items():
-        *parents, last = options[name].field.split(".")
+        field = options[name].field
+        if LABEL in field:
+            if label is None:
+                raise ValueError(f"option {name!r} sets {field!r}: apply it with a label")
+            field = field.replace(LABEL, label)
+        *parents, last = field.split(".")
         target = data
         for part in parents:
             target = target[part]
@@ -165,6 +210,7 @@ def run_main(
 
 
 __all__ = [
+    "LABEL",
     "Command",
     "Commands",
     "Option",
