@@ -156,7 +156,7 @@ EMPTY_OBJ = "v 0 0 0\nv 1 0 0\nv 0 1 0\n"
         ),
         (["--object", "drawer"], "unknown object 'drawer'; known objects are door, lever, slide"),
         (["--object", "door", "--position", "0", "1"], "--position takes 3 finite numbers, got 2"),
-        (["--object", "door", "--position"], "--position takes 3 finite numbers, got 0"),
+        (["--object", "door", "--position"], "argument --position: expected at least one argument"),
         (
             ["--mesh", "{tmp}/block.stl", "--position", "0", "0", "1", "--orientation", "1", "0", "0"],
             "--orientation takes 4",

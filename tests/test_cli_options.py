@@ -89,3 +89,15 @@ def test_switches_aliases_groups_and_labelled_defaults() -> None:
         apply(Setup(), values, options)
     with pytest.raises(SystemExit):
         parser.parse_args(["--out", "x", "--spawn"])
+
+
+@pytest.mark.parametrize("cli", ["grasp_affordance.cli.main", "hrl.cli"])
+def test_every_commands_help_renders_with_its_defaults(cli: str) -> None:
+    import importlib
+
+    module = importlib.import_module(cli)
+    parser = module.build_parser()
+    for name in module.COMMANDS:
+        with pytest.raises(SystemExit) as stop:
+            parser.parse_args([name, "--help"])
+        assert stop.value.code == 0, name

@@ -177,10 +177,12 @@ def test_bad_inputs_are_one_line_errors(
     _one_line_error(capsys, ["eval", str(tmp_path)], "is not a run directory")
     _one_line_error(capsys, ["rank", str(out), "--top", "0"], "--top must be at least 1")
     _one_line_error(capsys, ["bench", "nothing"], "valid: env, workload, train, candidates, ik, grasps, td3")
-    _one_line_error(capsys, ["bench", "td3", "--steps", "5"], "belong to 'bench env' and 'bench train'")
-    _one_line_error(capsys, ["bench", "ik", "--threads", "2"], "belongs to 'bench td3'")
+    _one_line_error(
+        capsys, ["bench", "td3", "--steps", "5"], "--steps belongs to bench env, bench train, not"
+    )
+    _one_line_error(capsys, ["bench", "ik", "--threads", "2"], "--threads belongs to bench td3, not bench ik")
     _one_line_error(capsys, ["bench", "td3", "--threads", "0"], "--threads must be >= 1")
-    _one_line_error(capsys, ["bench", "td3", "--rounds", "2"], "belongs to 'bench workload'")
+    _one_line_error(capsys, ["bench", "td3", "--rounds", "2"], "--rounds belongs to bench workload, not")
     _one_line_error(capsys, ["bench", "workload", "--rounds", "0"], "rounds must be >= 1")
 
 

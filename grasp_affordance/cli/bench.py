@@ -1,17 +1,20 @@
 """``grasp-affordance bench TARGET``: speed benchmarks; each prints its figures and target checks.
 
-Targets: ``env`` (one env step, lean and robosuite controllers, against its raw physics; ``--steps``,
-``--task``, ``--candidates``), ``workload`` (whole training processes, start-up included, of each way to run
-the TD3 updates, alternated; ``--rounds``), ``train`` (env, TD3 update, training loop, SB3 TD3; ``--steps``,
-``--task``, ``--candidates``),
-``candidates`` (IK, grasp sampler and full candidate sets), ``ik`` (our IK against ikpy), ``grasps`` (the
-grasp sampler), ``td3`` (our TD3 update against SB3's; ``--threads``). Each target's module is imported only when it runs.
+Targets: ``env`` (one env step, lean and robosuite controllers, against its raw physics), ``workload`` (whole
+training processes, start-up included, inline with 1 and 2 threads, alternated), ``train`` (env, TD3 update,
+training loop, SB3 TD3), ``candidates`` (IK, grasp sampler and full candidate sets), ``ik`` (our IK against
+ikpy), ``grasps`` (the grasp sampler), ``td3`` (our TD3 update against SB3's). The options are the targets'
+keyword arguments; ``--help`` shows which target takes which. Each target's module is imported only when it
+runs (or when ``--help`` reads the defaults).
 """
 
 from __future__ import annotations
 
 import argparse
 import importlib
+import inspect
+from collections.abc import Callable, Mapping
+from types import SimpleNamespace
 from typing import Any
 
 from grasp_affordance.cli.options import Option, add_options, given
@@ -30,21 +33,52 @@ TARGETS: dict[str, tuple[str, str]] = {
 
 
 OPTIONS: dict[str, Option] = {
-    "steps": Option("steps", int, "env, train: steps per measurement", default="2000"),
-    "task": Option("task", str, "env, train: door, lever or slide", default="env: lever, train: door"),
-    "candidates": Option("candidates", str, "env, train: candidate file", default="the shipped one"),
-    "threads": Option("threads", int, "td3: torch threads", default="one per core"),
-    "rounds": Option("rounds", int, "workload: rounds of every mode, alternated", default="3"),
-    "seed": Option("seed", int, "seed of the benchmark's random inputs", default="0"),
+    "steps": Option("steps", int, "steps per measurement"),
+    "task": Option("task", str, "door, lever or slide"),
+    "candidates": Option("candidates", str, "candidate file", default="the shipped one"),
+    "threads": Option("threads", int, "torch threads", default="one per core"),
+    "rounds": Option("rounds", int, "rounds of every mode, alternated"),
+    "episodes": Option("episodes", int, "training episodes per process"),
+    "seed": Option("seed", int, "seed of the benchmark's random inputs"),
 }
-"""The options of ``bench``: keyword arguments of the targets' functions, whose own defaults (shown in
-``--help``) hold when an option is not given."""
+"""The options of ``bench``: keyword arguments of the targets' functions. Each target takes the ones its
+function has; their defaults (shown in ``--help`` per target) are the function's own."""
+
+
+def _function(target: str) -> Callable[..., Any]:
+    module_name, function_name = TARGETS[target]
+    try:
+        module = importlib.import_module(module_name)
+    except ModuleNotFoundError as exc:
+        if exc.name == module_name:
+            raise InputError(f"benchmark {target!r} is not part of this build") from None
+        raise
+    function: Callable[..., Any] = getattr(module, function_name)
+    return function
+
+
+def _parameters(target: str) -> Mapping[str, inspect.Parameter]:
+    return inspect.signature(_function(target)).parameters
+
+
+def _defaults() -> dict[str, SimpleNamespace]:
+    """Each target's keyword defaults, by target (read only when ``--help`` shows them)."""
+    return {
+        target: SimpleNamespace(
+            **{
+                n: p.default
+                for n, p in _parameters(target).items()
+                if n in OPTIONS and p.default is not p.empty
+            }
+        )
+        for target in TARGETS
+    }
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``bench``."""
     parser.add_argument("target", metavar="TARGET", help=", ".join(TARGETS))
-    add_options(parser, OPTIONS, lambda: None)
+    add_options(parser, OPTIONS, _defaults)
 
 
 def _text(result: Any) -> str:
@@ -63,22 +97,14 @@ def run(args: argparse.Namespace) -> int:
     if args.target not in TARGETS:
         raise InputError(f"unknown benchmark {args.target!r}; valid: {', '.join(TARGETS)}")
     kwargs = given(args, OPTIONS)
-    if args.target not in ("env", "train") and kwargs.keys() & {"steps", "task", "candidates"}:
-        raise InputError("--steps, --task and --candidates belong to 'bench env' and 'bench train'")
-    module_name, function_name = TARGETS[args.target]
-    try:
-        module = importlib.import_module(module_name)
-    except ModuleNotFoundError as exc:
-        if exc.name == module_name:
-            raise InputError(f"benchmark {args.target!r} is not part of this build") from None
-        raise
-    if args.target != "td3" and args.threads is not None:
+    parameters = _parameters(args.target)
+    for name in kwargs.keys() - parameters.keys():
+        owners = [t for t in TARGETS if name in _parameters(t)]
+        flag = "--" + name.replace("_", "-")
         raise InputError(
-            "--threads belongs to 'bench td3' ('bench train' uses the training runner's one thread)"
+            f"{flag} belongs to {', '.join(f'bench {t}' for t in owners)}, not bench {args.target}"
         )
     if args.threads is not None and args.threads < 1:
         raise InputError(f"--threads must be >= 1, got {args.threads}")
-    if args.rounds is not None and args.target != "workload":
-        raise InputError("--rounds belongs to 'bench workload'")
-    print(_text(getattr(module, function_name)(**kwargs)))
+    print(_text(_function(args.target)(**kwargs)))
     return 0

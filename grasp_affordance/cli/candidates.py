@@ -59,36 +59,76 @@ def _defaults() -> CandidateConfig:
     return CandidateConfig()
 
 
+DEFAULT_SCALE = 1.0
+"""Mesh units to metres without ``--scale``."""
+DEFAULT_SEED = 0
+"""Random seed without ``--seed``."""
+SOURCE: dict[str, Option] = {
+    "object": Option(
+        "object",
+        str,
+        "built-in task object: door, lever or slide",
+        group="source",
+        required=True,
+        metavar="NAME",
+    ),
+    "mesh": Option(
+        "mesh", str, "triangle mesh (.stl, .obj, .ply), a rigid object", group="source", metavar="FILE"
+    ),
+    "mjcf": Option(
+        "mjcf", str, "robosuite-style MJCF object (at most one joint)", group="source", metavar="FILE"
+    ),
+    "point_cloud": Option(
+        "point_cloud",
+        str,
+        "point cloud (.ply, .pcd); needs the pointcloud extra",
+        group="source",
+        metavar="FILE",
+    ),
+}
+"""Where the object comes from: exactly one of these."""
+PLACEMENT: dict[str, Option] = {
+    "position": Option(
+        "position", float, "object position X Y Z [m]", default="the object's", many=True, metavar="X"
+    ),
+    "orientation": Option(
+        "orientation",
+        float,
+        "object orientation W X Y Z (unit quaternion)",
+        default="the object's",
+        many=True,
+    ),
+    "table_position": Option(
+        "table_position", float, "table top centre X Y Z [m]", default="none", many=True, metavar="X"
+    ),
+    "table_size": Option(
+        "table_size", float, "table full size SX SY SZ [m]", default="the Table's", many=True, metavar="S"
+    ),
+    "scale": Option("scale", float, "mesh units to metres", default=str(DEFAULT_SCALE)),
+    "name": Option("name", str, "object name; letters, digits and _", default="the file name"),
+}
+"""How the object is placed and named (vectors are checked in ``run``: one-line errors)."""
+OUTPUT: dict[str, Option] = {
+    "seed": Option("seed", int, "random seed", default=str(DEFAULT_SEED)),
+    "out": Option("out", Path, "output .npz", default=f"{DEFAULT_OUT_DIR}/<name>.npz"),
+}
+"""The seed and where the set goes."""
+
+
 def add_arguments(parser: argparse.ArgumentParser) -> None:
-    """Options of ``candidates``; vector options take any count and are checked in ``run`` (one-line errors)."""
-    src = parser.add_mutually_exclusive_group(required=True)
-    src.add_argument("--object", metavar="NAME", help="built-in task object: door, lever or slide")
-    src.add_argument("--mesh", metavar="FILE", help="triangle mesh (.stl, .obj, .ply), a rigid object")
-    src.add_argument("--mjcf", metavar="FILE", help="robosuite-style MJCF object (at most one joint)")
-    src.add_argument(
-        "--point-cloud", metavar="FILE", help="point cloud (.ply, .pcd); needs the pointcloud extra"
-    )
-    parser.add_argument("--position", nargs="*", type=float, metavar="X", help="object position X Y Z [m]")
-    parser.add_argument(
-        "--orientation",
-        nargs="*",
-        type=float,
-        metavar="Q",
-        help="object orientation W X Y Z (unit quaternion)",
-    )
-    parser.add_argument(
-        "--table-position", nargs="*", type=float, metavar="X", help="table top centre X Y Z [m]"
-    )
-    parser.add_argument(
-        "--table-size", nargs="*", type=float, metavar="S", help="table full size SX SY SZ [m]"
-    )
-    parser.add_argument(
-        "--scale", type=float, default=1.0, help="mesh units to metres (default: %(default)s)"
-    )
-    parser.add_argument("--name", help="object name (default: the file name); letters, digits and _")
+    """Options of ``candidates``."""
+    add_options(parser, SOURCE, lambda: None)
+    add_options(parser, PLACEMENT, lambda: None)
     add_options(parser, OPTIONS, _defaults)
-    parser.add_argument("--seed", type=int, default=0, help="random seed (default: %(default)s)")
-    parser.add_argument("--out", type=Path, help=f"output .npz (default {DEFAULT_OUT_DIR}/<name>.npz)")
+    add_options(parser, OUTPUT, lambda: None)
+
+
+def _scale(args: argparse.Namespace) -> float:
+    return DEFAULT_SCALE if args.scale is None else float(args.scale)
+
+
+def _seed(args: argparse.Namespace) -> int:
+    return DEFAULT_SEED if args.seed is None else int(args.seed)
 
 
 def _vector(args: argparse.Namespace, name: str, n: int) -> tuple[float, ...] | None:
@@ -165,7 +205,7 @@ def build_object(args: argparse.Namespace) -> SceneObject | PointCloudObject:
     quat = quat or (1.0, 0.0, 0.0, 0.0)
     name = object_name(args)
     if kind == "mesh":
-        return MeshObject.from_file(args.mesh, position, quat, table, name=name, scale=args.scale)
+        return MeshObject.from_file(args.mesh, position, quat, table, name=name, scale=_scale(args))
     if kind == "mjcf":
         return MJCFObject.from_file(args.mjcf, position, quat, table, name=name)
     return _point_cloud(Path(args.point_cloud), position, quat, table, name)
@@ -205,7 +245,7 @@ def command_line(args: argparse.Namespace, cfg: CandidateConfig, out: Path) -> l
     if kind != "object":
         argv += ["--name", object_name(args)]
     if kind == "mesh":
-        argv += ["--scale", repr(float(args.scale))]
+        argv += ["--scale", repr(_scale(args))]
     argv += ["--grasps", str(cfg.n_grasps), "--ik-per-grasp", str(cfg.ik_per_grasp)]
     argv += [
         "--pregrasp-offset",
@@ -214,7 +254,7 @@ def command_line(args: argparse.Namespace, cfg: CandidateConfig, out: Path) -> l
         repr(float(cfg.moving_share)),
         *(["--moving-grasps", str(cfg.moving_grasps)] if cfg.moving_grasps is not None else []),
         "--seed",
-        str(args.seed),
+        str(_seed(args)),
         "--out",
         str(out),
     ]
@@ -272,7 +312,7 @@ def run(args: argparse.Namespace) -> int:
             bar.update(kept - bar.n)
             bar.set_postfix(tried=tried)
 
-        cs = generate_candidates(obj, cfg, args.seed, progress, command=shlex.join(argv), source=source)
+        cs = generate_candidates(obj, cfg, _seed(args), progress, command=shlex.join(argv), source=source)
     cs.save(out)
     print("\n".join(summary(cs, out)))
     return 0

@@ -10,49 +10,63 @@ well the probabilities are calibrated against the outcomes. Nothing is written t
 from __future__ import annotations
 
 import argparse
+from dataclasses import dataclass
+from pathlib import Path
 
-from grasp_affordance.cli.options import Option, add_options
+from grasp_affordance.cli.options import Option, add_options, apply, given
+from grasp_affordance.errors import InputError
+
+
+@dataclass(frozen=True)
+class EvalConfig:
+    """What ``eval`` evaluates and writes (the run itself is never written)."""
+
+    all: bool = False
+    """Evaluate every start of the candidate set, not only the run's evaluation starts."""
+    details: Path | None = None
+    """Also write one row per evaluated start to this ``.csv`` and print the calibration."""
+
+    def __post_init__(self) -> None:
+        if self.details is not None and Path(self.details).suffix != ".csv":
+            raise InputError(f"--details expects a .csv file name, got {str(self.details)!r}")
+
 
 OPTIONS: dict[str, Option] = {
+    "all": Option("all", bool, "evaluate every start, not only the run's subset", switch=True),
     "details": Option(
         "details",
-        str,
+        Path,
         "write one row per evaluated start and print the probabilities' calibration",
-        default="only the summary row",
         metavar="FILE.csv",
     ),
 }
-"""The valued options of ``eval`` (it has no config: what it evaluates is the run's)."""
+"""The options of ``eval`` over its ``EvalConfig``."""
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``eval``."""
     parser.add_argument("run", metavar="RUN", help="run directory")
-    parser.add_argument("--all", action="store_true", help="evaluate every start, not only the run's subset")
-    add_options(parser, OPTIONS, lambda: None)
+    add_options(parser, OPTIONS, EvalConfig)
 
 
 def run(args: argparse.Namespace) -> int:
     from dataclasses import asdict
-    from pathlib import Path
 
     import numpy as np
 
-    from grasp_affordance.errors import InputError
     from grasp_affordance.runs import MetricsTable, Value, format_table, load_trainer
     from grasp_affordance.runs.calibration import brier_score, reliability
 
-    if args.details is not None and Path(args.details).suffix != ".csv":
-        raise InputError(f"--details expects a .csv file name, got {args.details!r}")
+    cfg = apply(EvalConfig(), given(args, OPTIONS), OPTIONS)
     trainer = load_trainer(args.run)
     try:
-        starts = np.arange(len(trainer.candidates)) if args.all else None
+        starts = np.arange(len(trainer.candidates)) if cfg.all else None
         result = trainer.evaluate(starts)
         probabilities = trainer.learner.probability(trainer.start_observations)[result.starts]
     finally:
         trainer.close()
     print(format_table([{"run": args.run, **result.row(trainer.episode)}]))
-    if args.details is None:
+    if cfg.details is None:
         return 0
     c = trainer.candidates
     rows: list[dict[str, Value]] = [
@@ -68,7 +82,7 @@ def run(args: argparse.Namespace) -> int:
         }
         for s, p, d, y in zip(result.starts, probabilities, result.decisions, result.successes, strict=True)
     ]
-    MetricsTable(args.details, index="start").replace(rows)
+    MetricsTable(cfg.details, index="start").replace(rows)
     print(format_table([asdict(b) for b in reliability(probabilities, result.successes)]))
     moving = c.on_moving_part[result.starts]
     succeeded = result.successes
@@ -77,5 +91,5 @@ def run(args: argparse.Namespace) -> int:
         f"{int((succeeded & moving).sum())} of {int(succeeded.sum())}; moving-part starts that succeed: "
         f"{int((succeeded & moving).sum())} of {int(moving.sum())}"
     )
-    print(f"per-start rows: {args.details}")
+    print(f"per-start rows: {cfg.details}")
     return 0

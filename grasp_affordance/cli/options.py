@@ -69,6 +69,8 @@ def _config_value(config: Any, field: str) -> Any:
 
 
 def _text(value: Any) -> str:
+    if value is None or value == ():
+        return "none"
     return " ".join(map(str, value)) if isinstance(value, (tuple, list)) else str(value)
 
 
@@ -87,11 +89,13 @@ def _shown(option: Option, defaults: Callable[[], Any]) -> Callable[[], str]:
         configs = defaults()
         if not isinstance(configs, Mapping):
             return _text(_config_value(configs, option.field))
-        values = {
-            label: _text(_config_value(config, option.field.replace(LABEL, label)))
-            for label, config in configs.items()
-        }
-        if len(set(values.values())) == 1:
+        values: dict[str, str] = {}
+        for label, config in configs.items():
+            try:
+                values[label] = _text(_config_value(config, option.field.replace(LABEL, label)))
+            except AttributeError:  # a label that does not take the option (a benchmark without it)
+                continue
+        if len(values) == len(configs) and len(set(values.values())) == 1:
             return next(iter(values.values()))
         return ", ".join(f"{label}: {value}" for label, value in values.items())
 
@@ -101,7 +105,7 @@ def _shown(option: Option, defaults: Callable[[], Any]) -> Callable[[], str]:
 def add_options(parser: argparse.ArgumentParser, options: Options, defaults: Callable[[], Any]) -> None:
     """``options`` on ``parser``, each defaulting to ``None``; ``--help`` shows each one's ``default`` or else
     its field's value in ``defaults()``: the config a command starts from, or a mapping of labels to configs
-    (one default shown per label where they differ)."""
+    (one default shown per label that has the field, unless every label has the same)."""
     parser.formatter_class = _DefaultsHelp
     groups: dict[str, argparse._MutuallyExclusiveGroup] = {}
     for name, option in options.items():
@@ -123,7 +127,8 @@ def add_options(parser: argparse.ArgumentParser, options: Options, defaults: Cal
             elif option.bare is not None:
                 kwargs.update(nargs="?", const=option.bare)
         action = target.add_argument(*flags, **kwargs)
-        if option.switch is None and not option.required:
+        needed = option.required or (option.group is not None and groups[option.group].required)
+        if option.switch is None and not needed:
             action.shown_default = _shown(option, defaults)  # type: ignore[attr-defined]
 
 

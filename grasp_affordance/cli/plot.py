@@ -28,13 +28,15 @@ OPTIONS: dict[str, Option] = {
     "window": Option("window", int, "episodes in the success-rate moving average"),
 }
 """The options of ``plot`` over its ``PlotConfig``."""
+OUTPUT: dict[str, Option] = {"out": Option("out", str, "folder for the PNG files", required=True)}
+"""Where ``plot`` writes."""
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``plot``."""
     parser.add_argument("runs", metavar="RUNS", nargs="+", help="run directories or folders of runs (sweeps)")
-    parser.add_argument("--out", required=True, help="folder for the PNG files")
     add_options(parser, OPTIONS, PlotConfig)
+    add_options(parser, OUTPUT, lambda: None)
 
 
 def run(args: argparse.Namespace) -> int:

@@ -73,6 +73,19 @@ RUNNING: dict[str, Option] = {
     "retries": Option("retries", int, "extra attempts per failed run"),
 }
 """Where and how a sweep runs (``SweepConfig``); ``python -m hrl``'s sweeps take the same."""
+OUTPUT: dict[str, Option] = {"out": Option("out", Path, "folder of the sweep's runs", required=True)}
+"""Where a sweep's run directories go."""
+INPUTS: dict[str, Option] = {
+    "candidates_dir": Option("candidates_dir", str, "folder with <task>.npz", default="the shipped sets"),
+    "candidates": Option(
+        "candidates",
+        str,
+        "sweep one candidate set instead of --tasks: its built-in task, or the task of its own object",
+        default="none",
+        metavar="FILE",
+    ),
+}
+"""The candidate sets a sweep's runs start from."""
 
 
 def _sweep_defaults() -> SweepConfig:
@@ -83,7 +96,7 @@ def _sweep_defaults() -> SweepConfig:
 
 def add_running(parser: argparse.ArgumentParser) -> None:
     """``--out``, the folder of a sweep's run directories, and the options of :data:`RUNNING`."""
-    parser.add_argument("--out", type=Path, required=True, help="folder of the sweep's runs")
+    add_options(parser, OUTPUT, lambda: None)
     add_options(parser, RUNNING, _sweep_defaults)
 
 
@@ -99,13 +112,7 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``sweep``."""
     add_options(parser, GRID, Grid)
     add_options(parser, SETTINGS, _train_defaults)
-    parser.add_argument("--candidates-dir", default=None, help="folder with <task>.npz (default: shipped)")
-    parser.add_argument(
-        "--candidates",
-        default=None,
-        metavar="FILE",
-        help="sweep one candidate set instead of --tasks: its built-in task, or the task of its own object",
-    )
+    add_options(parser, INPUTS, lambda: None)
     add_running(parser)
 
 

@@ -150,39 +150,38 @@ def _defaults() -> TrainConfig:
     return TrainConfig()
 
 
+RUNNING: dict[str, Option] = {
+    "out": Option("out", str, "run directory", default="runs/<task>_<learner>_<optimism>_s<seed>"),
+    "resume": Option("resume", bool, "continue the run in --out from its last checkpoint", switch=True),
+    "rerun": Option(
+        "rerun", str, "also record a rerun view of the run to this file", default="none", metavar="FILE.rrd"
+    ),
+    "rerun_spawn": Option(
+        "rerun_spawn", bool, "show the run live in a newly spawned rerun viewer", switch=True, group="viewer"
+    ),
+    "rerun_connect": Option(
+        "rerun_connect",
+        str,
+        "show the run live in the rerun viewer at ADDR (rerun+http://HOST:PORT/proxy, HOST:PORT or PORT; "
+        "without ADDR the one plain `rerun` starts on this machine)",
+        default="none",
+        metavar="ADDR",
+        group="viewer",
+        bare="",
+    ),
+    "rerun_rollout_every": Option(
+        "rerun_rollout_every", int, "record every N-th rollout", default="10", metavar="N"
+    ),
+    "no_progress": Option("no_progress", bool, "no progress bar", switch=True),
+}
+"""The options of ``train`` that say where and how a run goes, not what it trains (a resumed run may be given
+them): the run directory and the rerun view's ``grasp_affordance.viz.RerunHook``."""
+
+
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``train``; every one defaults to the run's stored value with --resume."""
     add_options(parser, OPTIONS, _defaults)
-    parser.add_argument(
-        "--out", default=None, help="run directory (default runs/<task>_<learner>_<optimism>_s<seed>)"
-    )
-    parser.add_argument(
-        "--resume", action="store_true", help="continue the run in --out from its last checkpoint"
-    )
-    parser.add_argument(
-        "--rerun", metavar="FILE.rrd", default=None, help="also record a rerun view of the run to this file"
-    )
-    viewer = parser.add_mutually_exclusive_group()
-    viewer.add_argument(
-        "--rerun-spawn", action="store_true", help="show the run live in a newly spawned rerun viewer"
-    )
-    viewer.add_argument(
-        "--rerun-connect",
-        metavar="ADDR",
-        nargs="?",
-        const="",
-        default=None,
-        help="show the run live in the rerun viewer at ADDR (rerun+http://HOST:PORT/proxy, HOST:PORT or PORT; "
-        "without ADDR the one plain `rerun` starts on this machine)",
-    )
-    parser.add_argument(
-        "--rerun-rollout-every",
-        type=int,
-        default=10,
-        metavar="N",
-        help="record every N-th rollout (default 10)",
-    )
-    parser.add_argument("--no-progress", action="store_true", help="no progress bar")
+    add_options(parser, RUNNING, lambda: None)
 
 
 def build_config(given: dict[str, Any], base: TrainConfig | None) -> TrainConfig:
@@ -199,7 +198,7 @@ def build_config(given: dict[str, Any], base: TrainConfig | None) -> TrainConfig
 
 def run(args: argparse.Namespace) -> int:
     given = options_given(args, OPTIONS)
-    out, resume = args.out, args.resume
+    out, resume = args.out, bool(args.resume)
     if not given and not resume:
         given = dict(DEFAULT_RUN)
         if out is None:
@@ -251,12 +250,9 @@ def _train(args: argparse.Namespace, given: dict[str, Any], out: str | None, res
     if args.rerun or args.rerun_spawn or args.rerun_connect is not None:
         from grasp_affordance.viz import RerunHook
 
+        every = {} if args.rerun_rollout_every is None else {"rollout_every": args.rerun_rollout_every}
         hooks = RerunHook(
-            candidates,
-            out=args.rerun,
-            spawn=args.rerun_spawn,
-            connect=args.rerun_connect,
-            rollout_every=args.rerun_rollout_every,
+            candidates, out=args.rerun, spawn=bool(args.rerun_spawn), connect=args.rerun_connect, **every
         )
     result = train(
         config,

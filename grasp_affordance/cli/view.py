@@ -13,13 +13,14 @@ from __future__ import annotations
 
 import argparse
 import contextlib
+from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
 import numpy as np
 from numpy.typing import NDArray
 
-from grasp_affordance.cli.options import Option, add_options
+from grasp_affordance.cli.options import Option, add_options, apply, given
 from grasp_affordance.errors import GraspAffordanceError, InputError
 
 if TYPE_CHECKING:
@@ -46,16 +47,42 @@ PICTURE_FRAME_PX = (400, 300)
 """Width and height [px] of each start's image in a ``--picture``."""
 
 
+@dataclass(frozen=True)
+class ViewConfig:
+    """What ``view`` draws and where it goes (the candidate set is its input)."""
+
+    run: Path | None = None
+    """Colour grasps by this run's learned initiation probability (its newest checkpoint); else by moving part."""
+    rollouts: tuple[int, ...] = ()
+    """Starts to record a rollout from: the run's greedy policy with ``run``, else the arm holding its start."""
+    rollout_steps: int | None = None
+    """Most steps per rollout; ``None``: the task's horizon."""
+    video: Path | None = None
+    """Also write the rollouts as an MP4 (without ``rollouts``: from :data:`PICTURE_STARTS` spread starts)."""
+    picture: Path | None = None
+    """Also write a PNG of the task's camera at a few starts once the gripper has closed."""
+    out: Path | None = None
+    """The recording (.rrd); ``None``: ``runs/views/<set name>.rrd``."""
+    spawn: bool = False
+    """Stream to a newly spawned rerun viewer instead of writing a recording."""
+
+    def __post_init__(self) -> None:
+        if self.rollout_steps is not None and (self.rollout_steps < 1 or not (self.rollouts or self.video)):
+            raise InputError("--rollout-steps takes a count >= 1 and goes with --rollouts or --video")
+        for name, path, suffix in (("picture", self.picture, ".png"), ("video", self.video, ".mp4")):
+            if path is not None and Path(path).suffix != suffix:
+                raise InputError(f"--{name} must end in {suffix}, got {str(path)!r}")
+        if self.out is not None and (self.spawn or Path(self.out).suffix != ".rrd"):
+            raise InputError(f"--out must end in .rrd and goes without --spawn, got {str(self.out)!r}")
+
+
 OPTIONS: dict[str, Option] = {
-    "run": Option(
-        "run", Path, "colour grasps by this run's learned initiation probability", default="by moving part"
-    ),
+    "run": Option("run", Path, "colour grasps by this run's learned initiation probability"),
     "rollouts": Option(
         "rollouts",
         int,
         "also record camera frames of a rollout from each of these starts (timeline 'frame'): the run's greedy "
         "policy with --run, else the arm holding its start with the gripper closed",
-        default="none",
         many=True,
         metavar="START",
     ),
@@ -65,7 +92,6 @@ OPTIONS: dict[str, Option] = {
         Path,
         "also write the rollouts as an MP4 video at the task's 20 frames/s (without --rollouts: from "
         f"{PICTURE_STARTS} starts spread over the set)",
-        default="none",
         metavar="FILE.mp4",
     ),
     "picture": Option(
@@ -73,23 +99,22 @@ OPTIONS: dict[str, Option] = {
         Path,
         f"also write a picture: the task's camera at {PICTURE_STARTS} starts (the --rollouts ones, else spread "
         "over the moving and fixed parts) once the gripper has closed",
-        default="none",
         metavar="FILE.png",
     ),
+    "out": Option(
+        "out", Path, "recording to write (.rrd)", default=f"{DEFAULT_OUT_DIR}/<name>.rrd", group="sink"
+    ),
+    "spawn": Option(
+        "spawn", bool, "stream to a newly spawned rerun viewer instead", switch=True, group="sink"
+    ),
 }
-"""The valued options of ``view`` beside its input and where the recording goes (checked in ``run`` against
-the candidate set)."""
+"""The options of ``view`` over its ``ViewConfig`` (starts checked in ``run`` against the candidate set)."""
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``view``."""
     parser.add_argument("file", type=Path, help="candidate set (.npz)")
-    sink = parser.add_mutually_exclusive_group()
-    sink.add_argument(
-        "--out", type=Path, help=f"recording to write (.rrd; default {DEFAULT_OUT_DIR}/<name>.rrd)"
-    )
-    sink.add_argument("--spawn", action="store_true", help="stream to a newly spawned rerun viewer instead")
-    add_options(parser, OPTIONS, lambda: None)
+    add_options(parser, OPTIONS, ViewConfig)
 
 
 def start_probabilities(run: Path, cs: CandidateSet) -> NDArray[np.float64]:
@@ -239,17 +264,11 @@ def log_candidates(
         rec.log(f"{WORLD}/current_start/info", rr.TextDocument(label))
 
 
-def _check(args: argparse.Namespace, cs: CandidateSet) -> None:
-    """The rollout and picture options fit ``cs``: starts in range, a positive step count, a .png name."""
-    bad = [i for i in args.rollouts or [] if not 0 <= i < len(cs)]
+def _check(cfg: ViewConfig, cs: CandidateSet) -> None:
+    """The rollouts' starts lie in ``cs``."""
+    bad = [i for i in cfg.rollouts if not 0 <= i < len(cs)]
     if bad:
         raise InputError(f"--rollouts starts must lie in [0, {len(cs)}), got {bad}")
-    if args.rollout_steps is not None and (args.rollout_steps < 1 or not (args.rollouts or args.video)):
-        raise InputError("--rollout-steps takes a count >= 1 and goes with --rollouts or --video")
-    if args.picture is not None and args.picture.suffix != ".png":
-        raise InputError(f"--picture must end in .png, got {str(args.picture)!r}")
-    if args.video is not None and args.video.suffix != ".mp4":
-        raise InputError(f"--video must end in .mp4, got {str(args.video)!r}")
 
 
 def run(args: argparse.Namespace) -> int:
@@ -258,14 +277,15 @@ def run(args: argparse.Namespace) -> int:
     from grasp_affordance.grasps.candidates import CandidateSet
     from grasp_affordance.viz import close_recording, open_recording
 
+    cfg = apply(ViewConfig(), given(args, OPTIONS), OPTIONS)
     cs = CandidateSet.load(args.file)
-    _check(args, cs)
-    for path in (args.picture, args.video):
+    _check(cfg, cs)
+    for path in (cfg.picture, cfg.video):
         if path is not None:
             check_writable(path)
-    starts = list(args.rollouts or (picture_starts(cs) if args.video is not None else []))
+    starts = list(cfg.rollouts or (picture_starts(cs) if cfg.video is not None else []))
     with contextlib.ExitStack() as held:
-        trainer = run_trainer(args.run, cs) if args.run is not None else None
+        trainer = run_trainer(cfg.run, cs) if cfg.run is not None else None
         if trainer is not None:
             held.callback(trainer.close)
         probability = (
@@ -274,44 +294,42 @@ def run(args: argparse.Namespace) -> int:
             else None
         )
         env = None
-        if starts or args.picture is not None:
+        if starts or cfg.picture is not None:
             env = _task_env(cs, trainer)
             if trainer is None:
                 held.callback(env.close)
         video = None
-        if args.video is not None and env is not None:
+        if cfg.video is not None and env is not None:
             # Entered last, so it is finished first (released, then renamed into place) when all went well.
-            tmp_video = held.enter_context(atomic_path(args.video))
+            tmp_video = held.enter_context(atomic_path(cfg.video))
             video = VideoWriter(tmp_video, ROLLOUT_FRAME_PX, float(env.metadata["render_fps"]))
             held.callback(video.close)
-        if args.spawn:
+        if cfg.spawn:
             rec = open_recording("grasp_affordance_view", spawn=True)
-            outcomes = _record(rec, args, cs, probability, env, trainer, starts, video)
+            outcomes = _record(rec, cfg, cs, probability, env, trainer, starts, video)
             close_recording(rec)
             out_text = "a spawned viewer"
         else:
-            out = args.out if args.out is not None else DEFAULT_OUT_DIR / f"{args.file.stem}.rrd"
-            if out.suffix != ".rrd":
-                raise InputError(f"--out must end in .rrd, got {str(out)!r}")
+            out = cfg.out if cfg.out is not None else DEFAULT_OUT_DIR / f"{args.file.stem}.rrd"
             check_writable(out)
             with atomic_path(out) as tmp:
                 rec = open_recording("grasp_affordance_view", out=tmp)
-                outcomes = _record(rec, args, cs, probability, env, trainer, starts, video)
+                outcomes = _record(rec, cfg, cs, probability, env, trainer, starts, video)
                 close_recording(rec)
             out_text = str(out)
-        if args.picture is not None and env is not None:
-            starts = args.rollouts or picture_starts(cs)
+        if cfg.picture is not None and env is not None:
+            starts = list(cfg.rollouts) or picture_starts(cs)
             with _frames(env, PICTURE_FRAME_PX) as frames:
-                write_picture(args.picture, env, frames, starts)
-            print(f"picture of starts {', '.join(map(str, starts))} -> {args.picture}")
+                write_picture(cfg.picture, env, frames, starts)
+            print(f"picture of starts {', '.join(map(str, starts))} -> {cfg.picture}")
     colour = "learned initiation probability" if probability is not None else "moving (green) / fixed (red)"
     print(f"{len(cs)} starts, {cs.n_grasps} grasps, coloured by {colour} -> {out_text}")
     if outcomes:
         print(
             f"rollouts from starts {', '.join(map(str, starts))}: {sum(outcomes)} of {len(outcomes)} succeeded"
         )
-    if args.video is not None:
-        print(f"video of the rollouts -> {args.video}")
+    if cfg.video is not None:
+        print(f"video of the rollouts -> {cfg.video}")
     return 0
 
 
@@ -342,7 +360,7 @@ def _frames(env: ManipulationTaskEnv, size: tuple[int, int]) -> Iterator[FrameRe
 
 def _record(
     rec: rr.RecordingStream,
-    args: argparse.Namespace,
+    cfg: ViewConfig,
     cs: CandidateSet,
     probability: NDArray[np.float64] | None,
     env: ManipulationTaskEnv | None,
@@ -362,4 +380,4 @@ def _record(
     hold = pregrasp_action().astype(np.float32)
     policy: ActionFunction = trainer.greedy if trainer is not None else (lambda obs: hold)
     with _frames(env, ROLLOUT_FRAME_PX) as frames:
-        return log_rollouts(rec, env, frames, starts, policy, args.rollout_steps, video)
+        return log_rollouts(rec, env, frames, starts, policy, cfg.rollout_steps, video)
