@@ -125,6 +125,43 @@ class Experiment(Protocol):
         return None
 
 
+class Model(Protocol):
+    """The model a :class:`Wrapper` runs: its own random stream and state."""
+
+    rng: np.random.Generator
+    """Its random stream (rollouts, starts)."""
+
+    def state_dict(self) -> dict[str, Any]:
+        """Everything needed to continue it exactly."""
+        ...
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        """Restore what :meth:`state_dict` returned."""
+        ...
+
+
+class Wrapper(Experiment):
+    """An :class:`Experiment` around a model that holds the science (``model``: its state and its stream) while
+    the wrapper writes its rows and snapshots; the engine checkpoints the stream under :attr:`stream`."""
+
+    model: Model
+    """What the experiment runs."""
+    stream: str
+    """The checkpoint's name for the model's stream (kept: older checkpoints restore by it)."""
+
+    def generators(self) -> dict[str, np.random.Generator]:
+        """The model's stream."""
+        return {self.stream: self.model.rng}
+
+    def state_dict(self) -> dict[str, Any]:
+        """The model's state."""
+        return self.model.state_dict()
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        """Restore what :meth:`state_dict` returned."""
+        self.model.load_state_dict(state)
+
+
 def migrate(stored: Mapping[str, Any], earlier: Mapping[str, Any]) -> dict[str, Any]:
     """A stored configuration as the package reads it now: the settings of ``earlier`` it lacks added (nested
     configs included), the :data:`RETIRED_SETTINGS` it holds at a retired value dropped."""
@@ -313,9 +350,11 @@ __all__ = [
     "RETIRED_SETTINGS",
     "RNG_KEY",
     "Experiment",
+    "Model",
     "RunConfig",
     "RunKind",
     "RunResult",
+    "Wrapper",
     "held_run",
     "migrate",
     "restore_latest",

@@ -23,7 +23,7 @@ from tqdm import tqdm
 
 from grasp_affordance.atomic import atomic_path
 from grasp_affordance.learning.networks import set_torch_threads
-from grasp_affordance.runs.engine import Experiment, RunKind, run_experiment
+from grasp_affordance.runs.engine import RunKind, Wrapper, run_experiment
 from grasp_affordance.runs.metrics import max_rss_gib
 from grasp_affordance.runs.rundir import RunDir
 from hrl.accuracy.config import AccuracyConfig
@@ -108,8 +108,12 @@ def load_config(run: RunDir) -> AccuracyConfig:
     return ACCURACY.stored(run)
 
 
-class AccuracyRunner(Experiment):
+class AccuracyRunner(Wrapper):
     """An :class:`AccuracyExperiment` as the run engine runs it: its rows, snapshots and summary in ``run``."""
+
+    model: AccuracyExperiment
+    stream = "run"
+    """Checkpoint name of the rollouts' stream."""
 
     def __init__(
         self,
@@ -120,17 +124,17 @@ class AccuracyRunner(Experiment):
     ) -> None:
         self.cfg = cfg
         self.run = run
-        self.experiment = AccuracyExperiment(cfg)
+        self.model = AccuracyExperiment(cfg)
         self.log = log
         """Told each episode's row once it is on disk."""
-        self.sweep_bar = SweepBar(self.experiment) if progress else None
+        self.sweep_bar = SweepBar(self.model) if progress else None
         self._row: dict[str, float] = {}
 
     def run_episode(self, n: int) -> dict[str, str]:
         """One sweep and its updates: the metrics row and, when due, the snapshot after it."""
         row: dict[str, float] = {
             "episode": n,
-            **self.experiment.episode(self.sweep_bar),
+            **self.model.episode(self.sweep_bar),
             "max_rss_gib": max_rss_gib(),
         }
         self.run.metrics.append([row])
@@ -139,7 +143,7 @@ class AccuracyRunner(Experiment):
             path = snapshot_path(self.run, n)
             path.parent.mkdir(exist_ok=True)
             with atomic_path(path) as tmp, open(tmp, "wb") as f:
-                np.savez_compressed(f, allow_pickle=False, **self.experiment.snapshot())
+                np.savez_compressed(f, allow_pickle=False, **self.model.snapshot())
         self._row = row
         return {k: f"{row[k]:.2f}" for k in ("accuracy", "true_size", "predicted_size")}
 
@@ -147,18 +151,6 @@ class AccuracyRunner(Experiment):
         """Log the episode's row."""
         if self.log is not None:
             self.log(n, self._row)
-
-    def generators(self) -> dict[str, np.random.Generator]:
-        """The rollouts' stream."""
-        return {"run": self.experiment.rng}
-
-    def state_dict(self) -> dict[str, Any]:
-        """Policy and initiation learners (the experiment's own record, its stream too)."""
-        return self.experiment.state_dict()
-
-    def load_state_dict(self, state: dict[str, Any]) -> None:
-        """Restore what :meth:`state_dict` returned."""
-        self.experiment.load_state_dict(state)
 
     def summary(self) -> dict[str, Any]:
         """The final row, the means of the last :data:`SUMMARY_WINDOW` episodes and the memory plan."""
@@ -169,7 +161,7 @@ class AccuracyRunner(Experiment):
             for k in ("accuracy", "true_size", "predicted_size")
             if k in cols
         }
-        memory = self.experiment.memory.as_dict()
+        memory = self.model.memory.as_dict()
         return {
             "name": self.cfg.name,
             "episodes": int(last.get("episode", 0)),

@@ -25,7 +25,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from grasp_affordance.learning.networks import set_torch_threads
-from grasp_affordance.runs.engine import Experiment, RunKind, run_experiment
+from grasp_affordance.runs.engine import RunKind, Wrapper, run_experiment
 from grasp_affordance.runs.metrics import max_rss_gib
 from grasp_affordance.runs.rundir import RunDir
 from hrl.antmaze import AntMazeTask, GoalTask, PointMazeTask, upside_down
@@ -181,20 +181,24 @@ def _upside_down_fraction(result: EpisodeResult) -> float:
     return float(np.mean(upside_down(np.concatenate([e.states[1:] for e in result.executions]))))
 
 
-class DSCRunner(Experiment):
+class DSCRunner(Wrapper):
     """A :class:`DSCExperiment` as the run engine runs it: its rows, snapshots and summary in ``run``."""
+
+    model: DSCExperiment
+    stream = "starts"
+    """Checkpoint name of the training starts' stream."""
 
     def __init__(self, cfg: DSCConfig, run: RunDir, log: EpisodeLog | None = None) -> None:
         self.cfg = cfg
         self.run = run
-        self.experiment = DSCExperiment(cfg)
+        self.model = DSCExperiment(cfg)
         self.log = log
         """Told each episode's row and result once they are on disk."""
         self._last: tuple[dict[str, float], EpisodeResult] | None = None
 
     def run_episode(self, n: int) -> dict[str, str]:
         """Train episode ``n``: its metrics row and the snapshot after it."""
-        row, result, snapshot = self.experiment.episode(n)
+        row, result, snapshot = self.model.episode(n)
         self.run.metrics.append([row])
         Snapshot.from_arrays(n, snapshot).save(snapshot_file(self.run, n))
         self._last = row, result
@@ -204,18 +208,6 @@ class DSCRunner(Experiment):
         """Log the episode."""
         if self.log is not None and self._last is not None:
             self.log(n, *self._last)
-
-    def generators(self) -> dict[str, np.random.Generator]:
-        """The training starts' stream."""
-        return {"starts": self.experiment.rng}
-
-    def state_dict(self) -> dict[str, Any]:
-        """The experiment's state."""
-        return self.experiment.state_dict()
-
-    def load_state_dict(self, state: dict[str, Any]) -> None:
-        """Restore what :meth:`state_dict` returned."""
-        self.experiment.load_state_dict(state)
 
     def summary(self) -> dict[str, Any]:
         """Episodes, the mean of the last :data:`SUMMARY_EVALS` evaluations, training success, options, speed."""
@@ -237,7 +229,7 @@ class DSCRunner(Experiment):
 
     def close(self) -> None:
         """Close the task."""
-        self.experiment.task.close()
+        self.model.task.close()
 
 
 def run_dsc(
