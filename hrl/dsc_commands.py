@@ -7,25 +7,49 @@ import argparse
 from collections.abc import Mapping
 from dataclasses import replace
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, NamedTuple
 
 from grasp_affordance.cli.options import Command, Option, add_options, apply, given
 from grasp_affordance.cli.sweep import sweep_config
 from grasp_affordance.errors import InputError
-from hrl.cli_args import add_output_args
+from hrl.cli_args import add_output_args, no_config
 
 if TYPE_CHECKING:
-    from hrl.dsc.config import DSCConfig
+    from hrl.dsc.config import DSCConfig, InitiationName
 
 SETTINGS_FREE = frozenset({"out", "resume", "episodes", "no_progress"})
 """``dsc`` options that are not run settings: a resumed run may be given them."""
-INITIATIONS = ("binary", "ivf", "weighted")
+INITIATIONS: tuple[InitiationName, ...] = ("binary", "ivf", "weighted")
+ENV: dict[str, Option] = {"env": Option("env", str, "the task", ("antmaze-medium", "pointmaze"))}
+RUN: dict[str, Option] = {
+    "initiation": Option(
+        "initiation", str, "initiation learner of every option", INITIATIONS, aliases=("--learner",)
+    ),
+    "seed": Option("seed", int, "seed of every network and random stream"),
+}
+"""What one ``dsc`` run is of, beside its task."""
+GRID: dict[str, Option] = {
+    "initiations": Option(
+        "initiation", str, "initiation learners of the runs", INITIATIONS, many=True, aliases=("--learners",)
+    ),
+    "seeds": Option("seed", int, "the seeds", many=True),
+}
+"""A ``dsc-sweep``'s grid: every initiation learner x seed."""
+
+
+class Grid(NamedTuple):
+    """The grid of a ``dsc-sweep`` that leaves it out."""
+
+    initiation: tuple[InitiationName, ...] = INITIATIONS
+    """The initiation learners."""
+    seed: tuple[int, ...] = (0, 1, 2, 3, 4)
+    """The seeds."""
+
+
 SETTINGS: dict[str, Option] = {
     "episodes": Option("episodes", int, "training episodes (a resumed run keeps its own)"),
-    "episode_steps": Option("episode_steps", int, "env steps per episode", default="1000; pointmaze 100"),
-    "option_horizon": Option(
-        "option_horizon", int, "steps per option execution", default="200; pointmaze 10"
-    ),
+    "episode_steps": Option("episode_steps", int, "env steps per episode"),
+    "option_horizon": Option("option_horizon", int, "steps per option execution"),
     "gestation": Option("gestation", int, "gestation period (the paper's)"),
     "tolerance": Option("tolerance_m", float, "goal tolerance [m] (the paper's; the authors' code 0.6)"),
     "goal_sampling": Option(
@@ -61,40 +85,46 @@ SETTINGS: dict[str, Option] = {
 """The ``DSCConfig`` settings of ``dsc`` and ``dsc-sweep`` beside the task, learner and seed."""
 
 
-def _defaults() -> DSCConfig:
+def _default() -> DSCConfig:
+    """What ``--env`` shows its default from (the labelled defaults would show each task as its own)."""
     from hrl.dsc.config import DSCConfig
 
     return DSCConfig()
 
 
+def _defaults() -> dict[str, DSCConfig]:
+    """Each task's default run, which the other options show their defaults from."""
+    from hrl.dsc.config import DSC_ENVS, DSCConfig, env_defaults
+
+    return {env: DSCConfig(env=env, **env_defaults(env)) for env in DSC_ENVS}
+
+
 def _dsc_args(p: argparse.ArgumentParser, grid: bool = False) -> None:
-    many: dict[str, Any] = {"nargs": "+"} if grid else {}
-    p.add_argument("--env", choices=("antmaze-medium", "pointmaze"), default="antmaze-medium")
-    p.add_argument(
-        *(("--initiations", "--learners") if grid else ("--initiation", "--learner")),
-        dest="initiation",
-        choices=INITIATIONS,
-        default=list(INITIATIONS) if grid else "weighted",
-        help="initiation learner of every option",
-        **many,
-    )
-    p.add_argument(
-        "--seeds" if grid else "--seed", dest="seed", type=int, default=[0, 1, 2, 3, 4] if grid else 0, **many
-    )
+    # A sweep takes lists where a single run takes one initiation learner and seed.
+    add_options(p, ENV, _default)
+    if grid:
+        add_options(p, GRID, Grid)
+    else:
+        add_options(p, RUN, _defaults)
     add_options(p, SETTINGS, _defaults)
     add_output_args(p, grid, "episode")
 
 
 def dsc_config(a: argparse.Namespace) -> DSCConfig:
-    """The ``DSCConfig`` the command's arguments describe (``initiation`` and ``seed`` must be single)."""
+    """The ``DSCConfig`` the ``dsc`` command's arguments describe."""
+    return _config(a, given(a, RUN))
+
+
+def _config(a: argparse.Namespace, choices: Mapping[str, Any]) -> DSCConfig:
+    """The run on ``--env`` of ``choices`` (by :data:`RUN`'s names), with the given settings."""
     from hrl.dsc.config import DSCConfig, env_defaults
 
-    base = DSCConfig(env=a.env, initiation=a.initiation, seed=a.seed, **env_defaults(a.env))
-    settings = given(a, SETTINGS)
+    env = a.env or DSCConfig.env
+    settings = {**choices, **given(a, SETTINGS)}
     if "ant" in settings:
         # The whole ant config anew: the robot sets its own time step and contacts unless they are given.
         settings["ant"] = {"robot": settings["ant"]}
-    return apply(base, settings, SETTINGS)
+    return apply(DSCConfig(env=env, **env_defaults(env)), settings, {**RUN, **SETTINGS})
 
 
 def resumed_dsc_config(a: argparse.Namespace, given: set[str]) -> DSCConfig:
@@ -123,7 +153,7 @@ def run_dsc_command(a: argparse.Namespace, given: set[str]) -> int:
         )
 
     progress = not a.no_progress
-    summary = run_dsc(cfg, a.out, resume=a.resume, log=None if progress else log, progress=progress)
+    summary = run_dsc(cfg, a.out, resume=bool(a.resume), log=None if progress else log, progress=progress)
     print(format_table([{"run": summary.pop("name"), **summary}]))
     print(f"-> {a.out}  (figure: grasp-affordance plot {a.out} --out {a.out}/plots)")
     return 0
@@ -134,11 +164,13 @@ def run_dsc_sweep_command(a: argparse.Namespace) -> int:
     from grasp_affordance.runs import SweepJob, SweepOutcome, format_table, run_sweep
     from hrl.dsc.runner import run_dsc_job
 
-    base = dsc_config(argparse.Namespace(**{**vars(a), "initiation": a.initiation[0], "seed": a.seed[0]}))
+    initiations, seeds = a.initiations or Grid().initiation, a.seeds or Grid().seed
+    # The grid's first run stands for the settings every run shares; each job sets its own learner and seed.
+    base = _config(a, {"initiation": initiations[0], "seed": seeds[0]})
     jobs = []
     # Seeds outermost, as the manipulation sweep: a campaign stopped part-way has every learner at its first seeds.
-    for seed in dict.fromkeys(a.seed):
-        for initiation in dict.fromkeys(a.initiation):
+    for seed in dict.fromkeys(seeds):
+        for initiation in dict.fromkeys(initiations):
             cfg = replace(base, initiation=initiation, seed=seed)
             keys = {"env": cfg.env, "initiation": initiation, "seed": seed}
             jobs.append(SweepJob(cfg.name, cfg, Path(a.out) / cfg.name, keys))
@@ -193,19 +225,26 @@ def run_dsc_view_command(a: argparse.Namespace) -> int:
     return 0
 
 
+VIEW: dict[str, Option] = {
+    "rrd": Option("rrd", Path, "rerun recording to write", default="RUN/dsc.rrd unless only --png is given"),
+    "png": Option(
+        "png", Path, "chain figure to write", default="RUN/dsc_chain.png unless only --rrd is given"
+    ),
+    "episode": Option("episode", int, "episode the figure shows", default="the last snapshot"),
+    "every": Option(
+        "every",
+        int,
+        "record every K-th episode, plus the first and last",
+        default="at most 200 episodes",
+        metavar="K",
+    ),
+}
+"""``dsc-view``'s options (each default is the view's own choice, not a config's)."""
+
+
 def _dsc_view_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("run", type=Path, metavar="RUN", help="run directory of `python -m hrl dsc`")
-    p.add_argument("--rrd", type=Path, default=None, help="rerun recording to write (default RUN/dsc.rrd)")
-    p.add_argument("--png", type=Path, default=None, help="chain figure to write (default RUN/dsc_chain.png)")
-    p.add_argument(
-        "--episode", type=int, default=None, help="episode the figure shows (default the last snapshot)"
-    )
-    p.add_argument(
-        "--every",
-        type=int,
-        default=None,
-        help="record every K-th episode, plus the first and last (default: at most 200 episodes)",
-    )
+    add_options(p, VIEW, no_config)
 
 
 DSC_COMMANDS: dict[str, Command] = {

@@ -245,6 +245,18 @@ def test_cli_flags_select_the_authors_choices() -> None:
     assert accuracy_config(build_parser().parse_args(pixels)).rainbow.encoder is None  # the CNN stays
 
 
+def test_cli_refuses_the_other_domains_options_in_one_line(capsys: pytest.CaptureFixture[str]) -> None:
+    for argv, expected in (
+        (["--env", "montezuma", "--start-stride", "2"], "--start-stride is an option of --env fourrooms"),
+        (["--max-starts", "3"], "--max-starts is an option of --env montezuma"),
+    ):
+        assert main(["accuracy", "--out", "x", *argv]) == 2
+        err = capsys.readouterr().err
+        assert expected in err and err.count("\n") == 1
+    assert main(["fig11", "x", "--episodes", "1", "2", "3"]) == 2
+    assert capsys.readouterr().err == "hrl fig11: error: --episodes takes two snapshot episodes, got 3\n"
+
+
 def test_option_trajectory_is_cut_after_the_first_success_with_the_goal_stacked() -> None:
     from hrl.accuracy.relabel import option_trajectory
     from hrl.domain import OptionRollout
