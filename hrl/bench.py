@@ -23,7 +23,10 @@ Rainbow, online forward on ``s`` and ``s'``, target forward on ``s'``, online ba
 (:func:`rainbow_step_flops`); the IVF, target Q and the policy's greedy network forward on ``s'``, Q forward
 and backward on ``s`` (:func:`ivf_step_flops`); the classifier, forward and backward on its batch
 (:func:`classifier_step_flops`); TD3, :func:`grasp_affordance.bench.td3.td3_update_flops`. Small products run
-below the large-product rate, so a ratio of 1 cannot be reached; it is a floor, not an estimate.
+below the large-product rate, so a ratio of 1 cannot be reached; it is a floor, not an estimate. Beside it,
+each line gives the ratio of the step's products alone: one step's products replayed at their own shapes and
+layouts (:mod:`grasp_affordance.bench.products`), so the step's time splits into what its products cost here
+and what the rest of the step adds.
 
 Montezuma's pixel replay: bytes per row of real option executions (random policy, hindsight copies
 included) stored whole and with each frame once.
@@ -55,6 +58,7 @@ import torch
 from numpy.typing import NDArray
 from torch import Tensor, nn
 
+from grasp_affordance.bench.products import products_rate
 from grasp_affordance.bench.td3 import matmul_rate, td3_update_flops, work_rate
 from grasp_affordance.errors import InputError
 from grasp_affordance.initiation import ActionSpec, BinaryClassifier, InitiationValueFunction
@@ -184,21 +188,39 @@ class UpdateRate:
     """Steps per wall second, replay sampling and the learner's bookkeeping included."""
     flops_per_update: float
     """FLOPs of one step's matrix products and convolutions, counted from the networks' shapes."""
+    products_per_s: float
+    """Steps per second if a step ran only its products (:func:`~grasp_affordance.bench.products.products_rate`:
+    one step's products replayed at their shapes and layouts)."""
 
     def floor_ratio(self, peak: float) -> float:
         """Time per step over its floor, ``flops_per_update / peak``, at the product rate ``peak`` [FLOP/s]."""
         return peak / (self.updates_per_s * self.flops_per_update)
 
+    def products_ratio(self, peak: float) -> float:
+        """Time of a step's products alone over the floor: above 1 by what its small products lose."""
+        return peak / (self.products_per_s * self.flops_per_update)
+
     def as_dict(self, peak: float) -> dict[str, float]:
-        """The figures and the floor ratio at ``peak`` (for JSON)."""
-        return {**asdict(self), "floor_ratio": self.floor_ratio(peak)}
+        """The figures and both ratios at ``peak`` (for JSON)."""
+        return {
+            **asdict(self),
+            "floor_ratio": self.floor_ratio(peak),
+            "products_floor_ratio": self.products_ratio(peak),
+        }
 
     def text(self, peak: float) -> str:
-        """``updates/s, MFLOP per update, ratio to the floor`` on one line."""
+        """``updates/s, MFLOP per update, ratio to the floor, and the products' own`` on one line."""
         return (
             f"{self.updates_per_s:8.1f} updates/s {self.flops_per_update / 1e6:8.2f} MFLOP/update "
-            f"{self.floor_ratio(peak):6.1f}x floor"
+            f"{self.floor_ratio(peak):6.1f}x floor (products alone {self.products_ratio(peak):.1f}x)"
         )
+
+
+def _measured(work: Callable[[], int], seconds: float, flops: Callable[[], float]) -> UpdateRate:
+    """``work``'s steps/s, then its products' replayed alone; ``flops()`` is read after the first (a classifier
+    has its network only once it has refit)."""
+    steps = work_rate(work, seconds)
+    return UpdateRate(steps, flops(), products_rate(work, seconds))
 
 
 CLASSIFIER_EXAMPLES = (10, 48)
@@ -231,7 +253,7 @@ def _rainbow_rate(
         input_dtype=domain.state_dtype,
     )
     _fill(agent.replay.add_batch, shape, domain.state_dtype, domain.n_actions)
-    return agent, UpdateRate(work_rate(_steps(agent._step), seconds), rainbow_step_flops(agent))
+    return agent, _measured(_steps(agent._step), seconds, lambda: rainbow_step_flops(agent))
 
 
 def _ivf_rate(
@@ -252,7 +274,7 @@ def _ivf_rate(
         implementation=implementation,
     )
     _fill(ivf.replay.add_batch, shape, domain.state_dtype, domain.n_actions)
-    rate = UpdateRate(work_rate(_steps(ivf._step), seconds), ivf_step_flops(ivf, agent.online))
+    rate = _measured(_steps(ivf._step), seconds, lambda: ivf_step_flops(ivf, agent.online))
     return ivf._passes is not None, rate
 
 
@@ -276,9 +298,9 @@ def _classifier_rate(
     def classifier_steps() -> int:
         return batches - int(classifier.update()["classifier_skipped_batches"])
 
-    steps = work_rate(classifier_steps, seconds)
     seen = torch.from_numpy(view(np.zeros((1, *shape), dtype=np.float32)))
-    return classifier._layers is not None, UpdateRate(steps, classifier_step_flops(classifier, seen))
+    rate = _measured(classifier_steps, seconds, lambda: classifier_step_flops(classifier, seen))
+    return classifier._layers is not None, rate
 
 
 def _update_rates(domain: OptionDomain, seconds: float) -> dict[str, UpdateRate]:
@@ -321,7 +343,7 @@ def _td3_rate(seconds: float) -> UpdateRate:
         agent.update(replay.sample(cfg.batch_size, rng))
         return 1
 
-    return UpdateRate(work_rate(td3_steps, seconds), td3_update_flops(agent, cfg.batch_size))
+    return _measured(td3_steps, seconds, lambda: td3_update_flops(agent, cfg.batch_size))
 
 
 def _replay_row(domain: OptionDomain, n_rollouts: int) -> str:
