@@ -1,0 +1,90 @@
+"""Figure 5's DSC campaign on D4RL's ant read from its runs' files: every number docs/results/README.md gives
+about it.
+
+Run from the repository root: ``.venv/bin/python docs/results/dsc/fig5/readings.py [CAMPAIGN_RUNS]``. Reads each
+run folder here (``config.json``, ``metrics.csv``, and ``executions.csv`` when present) and binary seed 0 from
+the gate (``../antmaze_d4rl_binary_s0``, the same settings). Given the campaign's own run folder
+(``~/campaign/fig5/runs``), it first writes each run's ``executions.csv`` here from the runs' per-episode
+snapshots (not committed). Prints, per run, the episodes done; then every run over the episodes all of them
+have done, so that they compare on the same episodes: training success, the options in the chain, the episode
+the goal option left gestation, the evaluations from the true start that reached the goal, and each option's
+executions and successes.
+"""
+
+from __future__ import annotations
+
+import csv
+import math
+import sys
+from collections import Counter
+from pathlib import Path
+
+HERE = Path(__file__).resolve().parent
+GATE = HERE.parent / "antmaze_d4rl_binary_s0"
+sys.path.insert(0, str(HERE.parent))
+
+from gate_readings import number, write_executions  # noqa: E402
+
+
+def runs() -> dict[str, Path]:
+    found = {p.name: p for p in sorted(HERE.iterdir()) if (p / "metrics.csv").is_file()}
+    found.setdefault("antmaze-medium_binary_s0", GATE)
+    return dict(sorted(found.items()))
+
+
+def rows_of(run: Path) -> list[dict[str, str]]:
+    with (run / "metrics.csv").open(newline="") as f:
+        return list(csv.DictReader(f))
+
+
+def executions_of(run: Path, episodes: int) -> list[dict[str, str]]:
+    table = run / "executions.csv"
+    if not table.is_file():
+        return []
+    with table.open(newline="") as f:
+        return [r for r in csv.DictReader(f) if int(r["episode"]) <= episodes]
+
+
+def compare(name: str, run: Path, episodes: int) -> None:
+    rows = rows_of(run)[:episodes]
+    success = sum(number(r["success"]) for r in rows) / len(rows)
+    blocks = ", ".join(
+        f"{sum(number(r['success']) for r in rows[lo : lo + 50]) / len(rows[lo : lo + 50]):.2f}"
+        for lo in range(0, len(rows), 50)
+    )
+    mature = [int(r["episode"]) for r in rows if number(r["goal_gestating"]) == 0.0]
+    evals = [number(r["eval_success"]) for r in rows if not math.isnan(number(r["eval_success"]))]
+    print(
+        f"{name}: training success {success:.3f} (per 50: {blocks}); options {int(number(rows[-1]['options']))}; "
+        f"goal option out of gestation from episode {mature[0] if mature else 'never'}; evaluations "
+        f"{len(evals)}, reached the goal {int(sum(evals))}"
+    )
+    done = executions_of(run, episodes)
+    if not done:
+        print("  (no executions.csv)")
+        return
+    ran, won = Counter(r["option"] for r in done), Counter(r["option"] for r in done if r["success"] == "1")
+    for option in sorted(ran, key=int):
+        print(f"  option {option}: {ran[option]} executions, {won[option]} successes")
+
+
+def main(campaign: Path | None) -> None:
+    found = runs()
+    if campaign is not None:
+        for name, run in found.items():
+            source = campaign / name
+            if run != GATE and (source / "episodes").is_dir():
+                write_executions(source, run / "executions.csv")
+    done = {}
+    for name, run in found.items():
+        done[name] = len(rows_of(run))
+        state = "finished" if (run / "summary.json").is_file() else "partial"
+        print(f"{name}: {done[name]} episodes ({state})")
+    common = min(done.values())
+    print(f"\nover the first {common} episodes, which every run has done:")
+    for name, run in found.items():
+        compare(name, run, common)
+
+
+if __name__ == "__main__":
+    main(Path(sys.argv[1]).expanduser() if len(sys.argv) > 1 else None)
