@@ -11,10 +11,18 @@ from pathlib import Path
 from types import SimpleNamespace
 from typing import TYPE_CHECKING, Any, NamedTuple
 
-from grasp_affordance.cli.options import LABEL, Command, Option, add_options, apply, given
+from grasp_affordance.cli.options import (
+    LABEL,
+    Command,
+    Option,
+    add_options,
+    apply,
+    given,
+    signature_defaults,
+)
 from grasp_affordance.cli.sweep import sweep_config
 from grasp_affordance.errors import InputError
-from hrl.cli_args import add_output_args, arguments, signature_defaults
+from hrl.cli_args import add_output_args, arguments
 
 if TYPE_CHECKING:
     from hrl.accuracy.config import AccuracyConfig

@@ -12,10 +12,17 @@ from types import SimpleNamespace
 from typing import Any
 
 from grasp_affordance import __version__
-from grasp_affordance.cli.options import Command, Option, add_commands, add_options, run_main
+from grasp_affordance.cli.options import (
+    Command,
+    Option,
+    add_commands,
+    add_options,
+    run_main,
+    signature_defaults,
+)
 from grasp_affordance.cli.parser import OneLineParser
 from hrl.accuracy_commands import ACCURACY_COMMANDS, accuracy_config
-from hrl.cli_args import arguments, signature_defaults
+from hrl.cli_args import arguments
 from hrl.dsc_commands import DSC_COMMANDS
 
 STARTS: dict[str, Option] = {

@@ -1,14 +1,10 @@
 """Command-line options every hrl runner shares: where a run (or a sweep of runs) goes and how it is run; and
-the two halves of a command whose options are a function's keywords (their defaults read from its signature,
-the given ones passed to it)."""
+the given options of a command whose options are a function's keywords, as its keyword arguments."""
 
 from __future__ import annotations
 
 import argparse
-import inspect
-from collections.abc import Callable
 from pathlib import Path
-from types import SimpleNamespace
 from typing import Any
 
 from grasp_affordance.cli.options import Option, Options, add_options, given
@@ -43,13 +39,6 @@ def add_output_args(p: argparse.ArgumentParser, grid: bool, unit: str) -> None:
     add_options(p, options, no_config)
 
 
-def signature_defaults(function: Callable[..., Any]) -> SimpleNamespace:
-    """The keyword defaults of ``function``, as the config that ``--help`` reads an options table's over its
-    parameters from."""
-    parameters = inspect.signature(function).parameters.values()
-    return SimpleNamespace(**{p.name: p.default for p in parameters if p.default is not p.empty})
-
-
 def arguments(args: argparse.Namespace, options: Options) -> dict[str, Any]:
     """The keyword arguments the given options of ``options`` stand for (by field; several values as a
     tuple): what is left out keeps the function's default."""
@@ -57,4 +46,4 @@ def arguments(args: argparse.Namespace, options: Options) -> dict[str, Any]:
     return {options[name].field: tuple(v) if isinstance(v, list) else v for name, v in values}
 
 
-__all__ = ["OUTPUT", "add_output_args", "arguments", "no_config", "signature_defaults"]
+__all__ = ["OUTPUT", "add_output_args", "arguments", "no_config"]

@@ -17,7 +17,7 @@ from collections.abc import Callable, Mapping
 from types import SimpleNamespace
 from typing import Any
 
-from grasp_affordance.cli.options import Option, add_options, given
+from grasp_affordance.cli.options import Option, add_options, given, signature_defaults
 from grasp_affordance.errors import InputError
 
 # target -> (module, function)
@@ -63,16 +63,7 @@ def _parameters(target: str) -> Mapping[str, inspect.Parameter]:
 
 def _defaults() -> dict[str, SimpleNamespace]:
     """Each target's keyword defaults, by target (read only when ``--help`` shows them)."""
-    return {
-        target: SimpleNamespace(
-            **{
-                n: p.default
-                for n, p in _parameters(target).items()
-                if n in OPTIONS and p.default is not p.empty
-            }
-        )
-        for target in TARGETS
-    }
+    return {target: signature_defaults(_function(target)) for target in TARGETS}
 
 
 def add_arguments(parser: argparse.ArgumentParser) -> None:

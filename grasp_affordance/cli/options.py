@@ -14,8 +14,10 @@ dispatches by it: bad input is one line on stderr and exit code 2.
 from __future__ import annotations
 
 import argparse
+import inspect
 import sys
 from collections.abc import Callable, Mapping, Sequence
+from types import SimpleNamespace
 from typing import Any, NamedTuple, TypeVar
 
 from grasp_affordance.cli.parser import explicit_options
@@ -132,6 +134,13 @@ def add_options(parser: argparse.ArgumentParser, options: Options, defaults: Cal
             action.shown_default = _shown(option, defaults)  # type: ignore[attr-defined]
 
 
+def signature_defaults(function: Callable[..., Any]) -> SimpleNamespace:
+    """The keyword defaults of ``function``, read as a config: the defaults ``--help`` shows for a table whose
+    options are that function's keywords."""
+    parameters = inspect.signature(function).parameters.values()
+    return SimpleNamespace(**{p.name: p.default for p in parameters if p.default is not p.empty})
+
+
 def given(args: argparse.Namespace, options: Options) -> dict[str, Any]:
     """The options of ``options`` that ``args`` holds a value for, by name."""
     return {name: getattr(args, name) for name in options if getattr(args, name) is not None}
@@ -225,4 +234,5 @@ __all__ = [
     "apply",
     "given",
     "run_main",
+    "signature_defaults",
 ]
