@@ -14,6 +14,7 @@ committed) when it is given a run that has them.
 from __future__ import annotations
 
 import csv
+import itertools
 import math
 import sys
 from collections import Counter
@@ -35,7 +36,10 @@ def main(run: Path) -> None:
     print(f"{run.name}: {len(rows)} episodes ({'finished' if finished else 'partial'})")
     mature = [int(r["episode"]) for r in rows if number(r["goal_gestating"]) == 0.0]
     print(f"goal option out of gestation from episode: {mature[0] if mature else 'not yet'}")
-    print("options at episode: " + ", ".join(f"{r['episode']}: {int(number(r['options']))}" for r in rows[24::25]))
+    print(
+        "options at episode: "
+        + ", ".join(f"{r['episode']}: {int(number(r['options']))}" for r in rows[24::25])
+    )
     for lo in range(0, len(rows), 50):
         block = rows[lo : lo + 50]
         steps = sum(number(r["steps"]) for r in block)
@@ -48,7 +52,9 @@ def main(run: Path) -> None:
     steps = sum(number(r["steps"]) for r in rows)
     upside = sum(number(r["upside_down"]) * number(r["steps"]) for r in rows) / steps
     print(f"upside-down fraction of all {int(steps)} stored steps: {upside:.4f}")
-    evals = [(r["episode"], number(r["eval_success"])) for r in rows if not math.isnan(number(r["eval_success"]))]
+    evals = [
+        (r["episode"], number(r["eval_success"])) for r in rows if not math.isnan(number(r["eval_success"]))
+    ]
     reached = sum(v for _, v in evals)
     print(f"evaluations from the true start: {len(evals)}, reached the goal {int(reached)}")
     print("  " + ", ".join(f"{e}: {int(v)}" for e, v in evals))
@@ -56,30 +62,62 @@ def main(run: Path) -> None:
 
 def write_executions(run: Path, out: Path) -> None:
     """One row per option execution of every snapshotted episode (the snapshot after episode n holds its
-    executions: option index, success, bounds into its path)."""
+    executions: option index, success, bounds into its path, the subgoal pursued): where it started, the
+    subgoal it pursued, and the distance between them [m]."""
     rows = []
     for path in sorted((run / "episodes").glob("ep_*.npz")):
         with np.load(path) as snap:
-            steps = np.diff(snap["execution_bounds"])
-            for option, success, n in zip(snap["execution_option"], snap["execution_success"], steps, strict=True):
-                rows.append((int(path.stem.split("_")[1]), int(option), int(success), int(n)))
+            bounds, path_xy, goals = snap["execution_bounds"], snap["path_xy"], snap["execution_goal_xy"]
+            for i, (option, success) in enumerate(
+                zip(snap["execution_option"], snap["execution_success"], strict=True)
+            ):
+                start, goal = path_xy[bounds[i]], goals[i]
+                rows.append(
+                    (
+                        int(path.stem.split("_")[1]),
+                        int(option),
+                        int(success),
+                        int(bounds[i + 1] - bounds[i]),
+                        *(f"{v:.3f}" for v in (*start, *goal, float(np.hypot(*(goal - start))))),
+                    )
+                )
     with out.open("w", newline="") as f:
         writer = csv.writer(f)
-        writer.writerow(["episode", "option", "success", "steps"])
+        writer.writerow(
+            ["episode", "option", "success", "steps", "start_x", "start_y", "goal_x", "goal_y", "distance_m"]
+        )
         writer.writerows(rows)
+
+
+DISTANCE_BINS_M = (0.0, 2.0, 4.0, 8.0, 16.0, math.inf)
+"""Bins of an execution's start-to-subgoal distance [m] for its success rate."""
+
+
+def option_lines(rows: list[dict[str, str]]) -> list[str]:
+    """Each option's executions and successes in ``rows`` (``executions.csv``'s), and by how far from its
+    subgoal each execution started."""
+    runs, wins = Counter(r["option"] for r in rows), Counter(r["option"] for r in rows if r["success"] == "1")
+    lines = []
+    for option in sorted(runs, key=int):
+        mine = [r for r in rows if r["option"] == option]
+        lines.append(
+            f"  option {option}: {runs[option]} executions from episode {mine[0]['episode']}, {wins[option]} "
+            f"successes ({wins[option] / runs[option]:.4f})"
+        )
+        for lo, hi in itertools.pairwise(DISTANCE_BINS_M):
+            inside = [r for r in mine if lo <= float(r["distance_m"]) < hi]
+            won = sum(r["success"] == "1" for r in inside)
+            lines.append(
+                f"    started {lo:g}-{hi:g} m from its subgoal: {len(inside)} executions, {won} successes"
+            )
+    return lines
 
 
 def executions(table: Path) -> None:
     with table.open(newline="") as f:
         rows = list(csv.DictReader(f))
-    runs, wins = Counter(r["option"] for r in rows), Counter(r["option"] for r in rows if r["success"] == "1")
     print(f"option executions ({table.name}, {len({r['episode'] for r in rows})} episodes):")
-    for option in sorted(runs, key=int):
-        firsts = [int(r["episode"]) for r in rows if r["option"] == option]
-        print(
-            f"  option {option}: {runs[option]} executions from episode {firsts[0]}, {wins[option]} successes "
-            f"({wins[option] / runs[option]:.4f})"
-        )
+    print("\n".join(option_lines(rows)))
 
 
 if __name__ == "__main__":

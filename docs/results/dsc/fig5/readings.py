@@ -16,14 +16,13 @@ from __future__ import annotations
 import csv
 import math
 import sys
-from collections import Counter
 from pathlib import Path
 
 HERE = Path(__file__).resolve().parent
 GATE = HERE.parent / "antmaze_d4rl_binary_s0"
 sys.path.insert(0, str(HERE.parent))
 
-from gate_readings import number, write_executions  # noqa: E402
+from gate_readings import number, option_lines, write_executions  # noqa: E402
 
 
 def runs() -> dict[str, Path]:
@@ -63,9 +62,7 @@ def compare(name: str, run: Path, episodes: int) -> None:
     if not done:
         print("  (no executions.csv)")
         return
-    ran, won = Counter(r["option"] for r in done), Counter(r["option"] for r in done if r["success"] == "1")
-    for option in sorted(ran, key=int):
-        print(f"  option {option}: {ran[option]} executions, {won[option]} successes")
+    print("\n".join(option_lines(done)))
 
 
 def main(campaign: Path | None) -> None:
