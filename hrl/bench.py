@@ -14,15 +14,15 @@ with the load.
 
 Each learner's line gives its FLOPs per update and the ratio of its time per update to the floor, those
 FLOPs at the product rate. FLOPs count the matrix products and convolutions alone, from the networks' shapes
-(:func:`products`): 2·m·k·n per ``(m × k)(k × n)`` product, 2·(C_in / groups)·kh·kw per output element of a
+(:func:`hrl.flops.products`): 2·m·k·n per ``(m × k)(k × n)`` product, 2·(C_in / groups)·kh·kw per output element of a
 convolution. A forward pass counts its products once; a backward pass counts every layer's weight gradient
 (as large as the layer's forward) and the input gradient (as large again) of every layer whose input carries a
 gradient, which is every layer but the network's first, so a trained pass costs about 3× its forward.
 Elementwise work, the optimiser, target updates and replay sampling are left out. What one update counts:
 Rainbow, online forward on ``s`` and ``s'``, target forward on ``s'``, online backward on ``s``
-(:func:`rainbow_step_flops`); the IVF, target Q and the policy's greedy network forward on ``s'``, Q forward
-and backward on ``s`` (:func:`ivf_step_flops`); the classifier, forward and backward on its batch
-(:func:`classifier_step_flops`); TD3, :func:`grasp_affordance.bench.td3.td3_update_flops`. Small products run
+(:func:`hrl.flops.rainbow_step_flops`); the IVF, target Q and the policy's greedy network forward on ``s'``, Q forward
+and backward on ``s`` (:func:`hrl.flops.ivf_step_flops`); the classifier, forward and backward on its batch
+(:func:`hrl.flops.classifier_step_flops`); TD3, :func:`grasp_affordance.bench.td3.td3_update_flops`. Small products run
 below the large-product rate, so a ratio of 1 cannot be reached; it is a floor, not an estimate. Beside it,
 each line gives the ratio of the step's products alone: one step's products replayed at their own shapes and
 layouts (:mod:`grasp_affordance.bench.products`), so the step's time splits into what its products cost here
@@ -47,7 +47,6 @@ run's time goes.
 
 from __future__ import annotations
 
-import math
 import time
 from collections.abc import Callable, Iterator
 from dataclasses import asdict, dataclass, replace
@@ -56,18 +55,17 @@ from typing import Any, Literal
 import numpy as np
 import torch
 from numpy.typing import NDArray
-from torch import Tensor, nn
 
 from grasp_affordance.bench.products import products_rate
 from grasp_affordance.bench.td3 import matmul_rate, td3_update_flops, work_rate
 from grasp_affordance.errors import InputError
 from grasp_affordance.initiation import ActionSpec, BinaryClassifier, InitiationValueFunction
-from grasp_affordance.learning.networks import EncoderConfig, StackedMLP, set_torch_threads
+from grasp_affordance.learning.networks import EncoderConfig, set_torch_threads
 from hrl.accuracy.config import encoders_for, paper_initiation
 from hrl.accuracy.experiment import classifier_view
 from hrl.domain import OptionDomain
+from hrl.flops import classifier_step_flops, ivf_step_flops, rainbow_step_flops
 from hrl.rainbow.agent import Rainbow, RainbowConfig
-from hrl.rainbow.noisy import NoisyLinear
 
 
 def _env_rate(domain: OptionDomain, seconds: float, batch: int) -> float:
@@ -94,90 +92,6 @@ def _fill(
         obs[::-1].copy(),
         np.zeros(n, np.float32),
     )
-
-
-@dataclass(frozen=True)
-class Products:
-    """FLOPs of one network's matrix products and convolutions per input row."""
-
-    forward: int
-    """One forward pass."""
-    backward: int
-    """One backward pass: every layer's weight gradient, as large as its forward, and the input gradient, as
-    large again, of every layer whose input carries a gradient (all but the network's first products)."""
-
-
-def products(net: nn.Module, example: Tensor) -> Products:
-    """Count ``net``'s products from its layers' shapes, found by running it once on ``example`` (one row):
-    ``nn.Linear`` and ``NoisyLinear`` 2·in·out, ``nn.Conv2d`` 2·(C_in / groups)·kh·kw per output element,
-    ``StackedMLP`` 2·in·out per layer of each member evaluated. The run is under autograd, so a layer's input
-    is known to carry a gradient when it requires one; ``net``'s parameters must require gradients."""
-    forward = backward = 0
-
-    def count(module: nn.Module, args: tuple[Any, ...], kwargs: dict[str, Any], out: Tensor) -> None:
-        nonlocal forward, backward
-        x = args[0]
-        if isinstance(module, StackedMLP):
-            members = args[1] if len(args) > 1 else kwargs.get("members")
-            layers = [
-                2 * (module.n if members is None else members) * w.shape[1] * w.shape[2]
-                for w in module.weights
-            ]
-            # The inputs of the hidden layers always carry a gradient: they come out of the first layer.
-            flops, inputs = sum(layers), sum(layers[1:]) + (layers[0] if x.requires_grad else 0)
-        else:
-            if isinstance(module, nn.Conv2d):
-                flops = 2 * out.numel() * module.in_channels // module.groups * math.prod(module.kernel_size)
-            else:
-                assert isinstance(module, (nn.Linear, NoisyLinear))
-                flops = 2 * x.numel() * module.out_features
-            inputs = flops if x.requires_grad else 0
-        forward += flops
-        backward += flops + inputs
-
-    counted = [m for m in net.modules() if isinstance(m, (nn.Linear, NoisyLinear, nn.Conv2d, StackedMLP))]
-    hooks = [m.register_forward_hook(count, with_kwargs=True) for m in counted]
-    try:
-        with torch.enable_grad():
-            net(example)
-    finally:
-        for hook in hooks:
-            hook.remove()
-    return Products(forward, backward)
-
-
-def _example(shape: tuple[int, ...]) -> Tensor:
-    """One zero row of ``shape``: the counts need shapes only (image encoders take float pixels too)."""
-    return torch.zeros(1, *shape)
-
-
-def rainbow_step_flops(agent: Rainbow) -> int:
-    """FLOPs of one Rainbow gradient step's products (:func:`products`): the online network forward on ``s``
-    and ``s'`` (``2B`` rows), the target network forward on ``s'`` (``B``), the online backward on ``s``
-    (``B``). For vector inputs this is :meth:`Rainbow.step_flops` (the passes); the autograd step used for
-    images runs its backward over the ``s'`` rows as well (zero gradients there), which this floor leaves out."""
-    example = _example(agent.input_shape)
-    online, target = products(agent.online, example), products(agent.target, example)
-    b = agent.cfg.batch_size
-    return 2 * b * online.forward + b * target.forward + b * online.backward
-
-
-def ivf_step_flops(ivf: InitiationValueFunction, policy: nn.Module) -> int:
-    """FLOPs of one IVF gradient step's products (discrete actions, ``V(s') = Q'(s', π(s'))``): the target Q
-    forward on ``s'`` (``B`` rows), ``policy``'s forward on ``s'`` (the network whose greedy action the IVF
-    reads, ``B``), the Q forward and backward on ``s`` (``B``)."""
-    example = _example(ivf.obs_shape)
-    q = products(ivf.q, example)
-    rest = products(ivf.q_target, example).forward + products(policy, example).forward
-    return ivf.cfg.batch_size * (rest + q.forward + q.backward)
-
-
-def classifier_step_flops(classifier: BinaryClassifier, example: Tensor) -> int:
-    """FLOPs of one gradient step of a classifier refit: forward and backward on ``batch_size`` rows of what
-    the classifier sees (``example``, one row). Needs the network, so a first refit must have run."""
-    assert classifier.net is not None
-    net = products(classifier.net, example)
-    return classifier.cfg.batch_size * (net.forward + net.backward)
 
 
 @dataclass(frozen=True)
@@ -616,14 +530,4 @@ def run_benchmarks(
         yield from _antmaze_rows(seconds)
 
 
-__all__ = [
-    "NAMED_ENTRIES",
-    "Products",
-    "UpdateRate",
-    "classifier_step_flops",
-    "ivf_step_flops",
-    "matmul_rate",
-    "products",
-    "rainbow_step_flops",
-    "run_benchmarks",
-]
+__all__ = ["NAMED_ENTRIES", "UpdateRate", "run_benchmarks"]

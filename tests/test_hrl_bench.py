@@ -26,14 +26,9 @@ from grasp_affordance.initiation import (
 from grasp_affordance.learning.networks import CriticEnsemble, EncoderConfig, FlattenEncoder
 from grasp_affordance.learning.td3 import TD3, TD3Config
 from hrl.accuracy import AccuracyConfig, AccuracyExperiment, SweepBar, SweepProgress, run_accuracy
-from hrl.bench import (
-    _fill,
-    classifier_step_flops,
-    ivf_step_flops,
-    products,
-    rainbow_step_flops,
-)
+from hrl.bench import _fill
 from hrl.cli import main
+from hrl.flops import classifier_step_flops, ivf_step_flops, products, rainbow_step_flops
 from hrl.fourrooms import FourRoomsConfig
 from hrl.rainbow import Rainbow, RainbowConfig
 
