@@ -114,8 +114,9 @@ def add_options(parser: argparse.ArgumentParser, options: Options, defaults: Cal
         target: argparse.ArgumentParser | argparse._MutuallyExclusiveGroup = parser
         if option.group is not None:
             if option.group not in groups:
-                groups[option.group] = parser.add_mutually_exclusive_group(required=option.required)
+                groups[option.group] = parser.add_mutually_exclusive_group()
             target = groups[option.group]
+            target.required |= option.required
         flags = (f"--{name.replace('_', '-')}", *option.aliases)
         kwargs: dict[str, Any] = {"dest": name, "default": None, "help": option.help}
         if option.group is None and option.required:
