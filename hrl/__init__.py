@@ -5,11 +5,39 @@ Subpackages: ``hrl.fourrooms``, ``hrl.montezuma`` (domains), ``hrl.rainbow`` (th
 (the experiment, its run directories and Figure 11). ``python -m hrl`` is the command line.
 """
 
-from hrl.accuracy import AccuracyConfig, AccuracyExperiment, run_accuracy
-from hrl.domain import ActFn, OptionDomain, OptionRollout
-from hrl.fourrooms import FourRoomsConfig, FourRoomsDomain
-from hrl.montezuma import MontezumaConfig, StartStates
-from hrl.rainbow import Rainbow, RainbowConfig
+from importlib import import_module
+from typing import TYPE_CHECKING
+
+if TYPE_CHECKING:
+    from hrl.accuracy import AccuracyConfig, AccuracyExperiment, run_accuracy
+    from hrl.domain import ActFn, OptionDomain, OptionRollout
+    from hrl.fourrooms import FourRoomsConfig, FourRoomsDomain
+    from hrl.montezuma import MontezumaConfig, StartStates
+    from hrl.rainbow import Rainbow, RainbowConfig
+
+_API = {
+    "AccuracyConfig": "hrl.accuracy",
+    "AccuracyExperiment": "hrl.accuracy",
+    "run_accuracy": "hrl.accuracy",
+    "ActFn": "hrl.domain",
+    "OptionDomain": "hrl.domain",
+    "OptionRollout": "hrl.domain",
+    "FourRoomsConfig": "hrl.fourrooms",
+    "FourRoomsDomain": "hrl.fourrooms",
+    "MontezumaConfig": "hrl.montezuma",
+    "StartStates": "hrl.montezuma",
+    "Rainbow": "hrl.rainbow",
+    "RainbowConfig": "hrl.rainbow",
+}
+"""The package's API by the subpackage that defines it, imported on first use: ``python -m hrl --help`` and
+the commands that need no learner do not pay for torch."""
+
+
+def __getattr__(name: str) -> object:
+    if name in _API:
+        return getattr(import_module(_API[name]), name)
+    raise AttributeError(f"module 'hrl' has no attribute {name!r}")
+
 
 __all__ = [
     "AccuracyConfig",

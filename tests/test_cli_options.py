@@ -101,3 +101,18 @@ def test_every_commands_help_renders_with_its_defaults(cli: str) -> None:
         with pytest.raises(SystemExit) as stop:
             parser.parse_args([name, "--help"])
         assert stop.value.code == 0, name
+
+
+def test_hrl_help_needs_no_torch_and_the_package_api_resolves_on_use() -> None:
+    import subprocess
+    import sys
+
+    import hrl
+
+    light = "import sys, hrl.cli; print('torch' in sys.modules)"
+    out = subprocess.run([sys.executable, "-c", light], capture_output=True, text=True, check=True).stdout
+    assert out.strip() == "False"
+    for name in hrl.__all__:  # each name of the API is where the table says
+        assert getattr(hrl, name) is not None, name
+    with pytest.raises(AttributeError, match="no attribute 'nothing'"):
+        hrl.nothing  # noqa: B018
