@@ -5,8 +5,9 @@ Run from the repository root: ``.venv/bin/python docs/results/dsc/fig5/readings.
 run folder here (``config.json``, ``metrics.csv``, and ``executions.csv`` when present) and binary seed 0 from
 the gate (``../antmaze_d4rl_binary_s0``, the same settings). Given the campaign's own run folder
 (``~/campaign/fig5/runs``), it first writes each run's ``executions.csv`` here from the runs' per-episode
-snapshots (not committed). Prints, per run, the episodes done; then every run over the episodes all of them
-have done, so that they compare on the same episodes: training success, the options in the chain, the episode
+snapshots (not committed). Prints, per run, the episodes done; then every run over the episodes all finished
+runs have done (partial runs that have done fewer are named, not compared), so that they compare on the same
+episodes: training success, the options in the chain, the episode
 the goal option left gestation, the evaluations from the true start that reached the goal, and each option's
 executions and successes.
 """
@@ -77,10 +78,14 @@ def main(campaign: Path | None) -> None:
         done[name] = len(rows_of(run))
         state = "finished" if (run / "summary.json").is_file() else "partial"
         print(f"{name}: {done[name]} episodes ({state})")
-    common = min(done.values())
-    print(f"\nover the first {common} episodes, which every run has done:")
+    finished = [n for n, run in found.items() if (run / "summary.json").is_file()] or list(found)
+    common = min(done[n] for n in finished)
+    print(f"\nover the first {common} episodes, which every finished run has done:")
     for name, run in found.items():
-        compare(name, run, common)
+        if done[name] >= common:
+            compare(name, run, common)
+        else:
+            print(f"{name}: not compared ({done[name]} episodes so far)")
 
 
 if __name__ == "__main__":
