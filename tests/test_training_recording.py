@@ -229,6 +229,8 @@ def test_spawn_streams_to_the_spawned_viewer(tmp_path: Path, monkeypatch: pytest
             deadline = time.monotonic() + 20
             while time.monotonic() < deadline and _alive(pid):
                 time.sleep(0.1)
+            if _alive(pid):  # slow to finish its file on a loaded machine; the test has what it needs
+                os.kill(pid, signal.SIGKILL)
     assert "/world/probe" in entities
 
 
