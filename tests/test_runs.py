@@ -363,6 +363,26 @@ def test_a_changed_candidate_file_is_refused_on_resume_and_evaluation(tiny: Tiny
         load_trainer(tmp_path / "run")
 
 
+def test_a_run_made_with_a_relative_candidate_path_loads_from_another_folder(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    from grasp_affordance.runs import load_trainer, train
+
+    campaign = tmp_path / "campaign"
+    write_tiny_candidates(campaign / "runs" / "candidates" / "set.npz")
+    monkeypatch.chdir(campaign)  # as a sweep stores it: relative to the folder it ran in
+    train(tiny_config("runs/candidates/set.npz", episodes=2), Path("runs") / "run")
+    monkeypatch.chdir(tmp_path)
+    trainer = load_trainer(campaign / "runs" / "run")
+    try:
+        assert trainer.episode == 2 and len(trainer.candidates) == 4
+    finally:
+        trainer.close()
+    (campaign / "runs" / "candidates" / "set.npz").rename(tmp_path / "moved.npz")
+    with pytest.raises(InputError, match="does not exist"):
+        load_trainer(campaign / "runs" / "run")
+
+
 def test_start_observations_are_cached_by_key_and_recomputed_when_unreadable(tmp_path: Path) -> None:
     from grasp_affordance.runs.start_cache import cached_start_observations
 

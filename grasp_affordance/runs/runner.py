@@ -418,10 +418,27 @@ def train(
             hooks.close()
 
 
+def _candidates_seen_from_the_run(config: TrainConfig, run: RunDir) -> CandidateSet | None:
+    """The run's candidate set when its config names a relative file the current folder lacks: the file as seen
+    from the nearest folder above the run that holds it (the path was stored relative to where the run was made,
+    a campaign's folder, say). ``None``: load it as named. The run's recorded hash still checks the set."""
+    if not config.candidates or Path(config.candidates).is_absolute() or Path(config.candidates).exists():
+        return None
+    for folder in run.path.resolve().parents:
+        if (folder / config.candidates).is_file():
+            # Imported here, as in task_env.load_candidates: the grasp pipeline is slow to load.
+            from grasp_affordance.grasps.candidates import CandidateSet
+
+            return CandidateSet.load(folder / config.candidates)
+    return None
+
+
 def load_trainer(path: str | Path) -> Trainer:
-    """A run's trainer restored from its newest checkpoint, for evaluating or ranking it now."""
+    """A run's trainer restored from its newest checkpoint, for evaluating or ranking it now (from any folder:
+    a relative candidate path is also looked for above the run)."""
     run = RunDir.open(path)
-    trainer = Trainer(MANIPULATION.stored(run), run)
+    config = MANIPULATION.stored(run)
+    trainer = Trainer(config, run, candidates=_candidates_seen_from_the_run(config, run))
     try:
         if restore_latest(trainer, run) == 0:
             raise InputError(f"run {str(path)!r} has no checkpoint yet")

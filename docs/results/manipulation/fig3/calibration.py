@@ -1,8 +1,7 @@
 """The learners' calibration at the start states against rollouts, for the finished Figure 3 runs.
 
-Run on the campaign's run directories (their checkpoints are not committed), from the campaign's folder, since
-a run's candidate path is relative to where the campaign ran: ``cd ~/campaign/fig3 && PYTHONPATH=REPO
-REPO/.venv/bin/python REPO/docs/results/manipulation/fig3/calibration.py runs/lever_weighted_count_s0 ...``.
+Run from the repository root on the campaign's run directories (their checkpoints are not committed):
+``.venv/bin/python docs/results/manipulation/fig3/calibration.py ~/campaign/fig3/runs/lever_weighted_count_s0 ...``.
 For each run it restores the newest checkpoint, rolls the run's evaluation policy out once from every one of the
 250 starts (the paper protocol's evaluation), and compares the outcomes with what the learner predicted at each
 start: the classifier's probability and, for a learner with an IVF, the IVF's value V(s0). Prints per predictor
