@@ -89,6 +89,11 @@ def test_switches_aliases_groups_and_labelled_defaults() -> None:
         apply(Setup(), values, options)
     with pytest.raises(SystemExit):
         parser.parse_args(["--out", "x", "--spawn"])
+    # A labelled field that no config has is a mistake in the table, not a default left out.
+    typo = OneLineParser(prog="tool")
+    add_options(typo, {"horizon": Option("{label}.horizn", int, "steps")}, lambda: {"small": Setup()})
+    with pytest.raises(AttributeError, match="field of none of small"):
+        typo.format_help()
 
 
 @pytest.mark.parametrize("cli", ["grasp_affordance.cli.main", "hrl.cli"])

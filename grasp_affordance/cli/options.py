@@ -97,6 +97,8 @@ def _shown(option: Option, defaults: Callable[[], Any]) -> Callable[[], str]:
                 values[label] = _text(_config_value(config, option.field.replace(LABEL, label)))
             except AttributeError:  # a label that does not take the option (a benchmark without it)
                 continue
+        if not values:  # a field no config has: a mistake in the table, not a default to leave out
+            raise AttributeError(f"option {option.field!r} is a field of none of {', '.join(configs)}")
         if len(values) == len(configs) and len(set(values.values())) == 1:
             return next(iter(values.values()))
         return ", ".join(f"{label}: {value}" for label, value in values.items())

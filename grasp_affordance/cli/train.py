@@ -15,9 +15,10 @@ from __future__ import annotations
 import argparse
 import sys
 from pathlib import Path
+from types import SimpleNamespace
 from typing import TYPE_CHECKING, Any
 
-from grasp_affordance.cli.options import Option, add_options, apply
+from grasp_affordance.cli.options import Option, add_options, apply, signature_defaults
 from grasp_affordance.cli.options import given as options_given
 from grasp_affordance.cli.parser import count_or_all, on_off
 from grasp_affordance.errors import InputError
@@ -169,19 +170,24 @@ RUNNING: dict[str, Option] = {
         group="viewer",
         bare="",
     ),
-    "rerun_rollout_every": Option(
-        "rerun_rollout_every", int, "record every N-th rollout", default="10", metavar="N"
-    ),
+    "rerun_rollout_every": Option("rollout_every", int, "record every N-th rollout", metavar="N"),
     "no_progress": Option("no_progress", bool, "no progress bar", switch=True),
 }
 """The options of ``train`` that say where and how a run goes, not what it trains (a resumed run may be given
 them): the run directory and the rerun view's ``grasp_affordance.viz.RerunHook``."""
 
 
+def _rerun_defaults() -> SimpleNamespace:
+    """The rerun view's keyword defaults, which ``--help`` shows (imported only then: rerun is slow to load)."""
+    from grasp_affordance.viz import RerunHook
+
+    return signature_defaults(RerunHook)
+
+
 def add_arguments(parser: argparse.ArgumentParser) -> None:
     """Options of ``train``; every one defaults to the run's stored value with --resume."""
     add_options(parser, OPTIONS, _defaults)
-    add_options(parser, RUNNING, lambda: None)
+    add_options(parser, RUNNING, _rerun_defaults)
 
 
 def build_config(given: dict[str, Any], base: TrainConfig | None) -> TrainConfig:
