@@ -92,9 +92,8 @@ def figure_dsc(runs: Sequence[RunData], out: str | os.PathLike[str], window: int
         for p, (column, smooth, ylabel, ylim) in enumerate(panels):
             ax = axes[p][c]
             for values, lines in group_runs(group, ["initiation"]).items():
-                draw_curve(
-                    ax, mean_curve(lines, "metrics", column, window=smooth), ", ".join(map(str, values))
-                )
+                curve = mean_curve(lines, "metrics", column, window=smooth)
+                draw_curve(ax, curve, ", ".join(map(str, values)))
             ax.set_title(str(env), fontsize="medium")
             ax.set_xlabel("episode")
             ax.set_ylabel(ylabel)

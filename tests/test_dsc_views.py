@@ -36,8 +36,7 @@ from hrl.dsc import (
     snapshot_file,
     strided_episodes,
 )
-from hrl.dsc.chain_figure import CHAIN_DPI
-from hrl.dsc.chain_legend import MAX_ENTRIES, PanelMarks, legend_entries, option_rgb01
+from hrl.dsc.chain_figure import CHAIN_DPI, MAX_ENTRIES, PanelMarks, legend_entries, option_rgb01
 from hrl.dsc.snapshot import ARRAY_NAMES
 from hrl.dsc.view import EPISODE_TIMELINE, WORLD
 from hrl.figures import figure_dsc
@@ -199,7 +198,7 @@ def test_chain_legend_lists_what_the_panels_drew(tmp_path: Path) -> None:
 def test_chain_legend_shows_each_option_that_ran_in_its_colour(tmp_path: Path) -> None:
     snap = open_dsc_run(_synthetic_run(tmp_path / "run", [1, 3], contours=True)).load(1)
     panels = [PanelMarks(k, k in (1, 3), False, (True, False)) for k in range(4)]
-    entries = {e.label: e.key for e in legend_entries(snap, panels)}
+    entries = legend_entries(snap, panels)
     assert len(entries) <= MAX_ENTRIES and "pessimistic 0.75" not in entries
     for label, color in (
         ("the option's executions", "get_color"),

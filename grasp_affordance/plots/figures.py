@@ -10,6 +10,7 @@ objects with the Agg canvas, never pyplot, so nothing global changes and no disp
 
 from __future__ import annotations
 
+import functools
 import os
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
@@ -26,6 +27,11 @@ from grasp_affordance.errors import InputError
 from grasp_affordance.runs.rundir import find_runs, flatten
 
 Table = Literal["metrics", "evals"]
+
+_INITIATION_PANELS: list[tuple[Table, str, str]] = [
+    ("evals", "accuracy", "initiation accuracy"),
+    ("evals", "true_size", "true initiation-set size (fraction)"),
+]
 
 
 @dataclass(frozen=True)
@@ -101,18 +107,12 @@ def mean_curve(
             raise InputError(f"run {str(run.path)!r} has no {column!r} / {x!r} columns in its {table} table")
         keep = ~np.isnan(cols[column])
         series.append((cols[x][keep], _trailing_mean(cols[column][keep], window)))
-    shared = series[0][0]
-    for xs, _ in series[1:]:
-        shared = np.intersect1d(shared, xs)
-    ys = np.stack([y[np.searchsorted(xs, shared)] for xs, y in series]) if len(shared) else np.zeros((0, 0))
+    shared = functools.reduce(np.intersect1d, [xs for xs, _ in series])
+    ys = np.stack([y[np.searchsorted(xs, shared)] for xs, y in series])  # (runs, K)
     n = len(runs)
-    mean = ys.mean(axis=0) if len(shared) else np.zeros(0)
-    se = ys.std(axis=0, ddof=1) / np.sqrt(n) if n > 1 and len(shared) else np.zeros_like(mean)
+    mean = ys.mean(axis=0)
+    se = ys.std(axis=0, ddof=1) / np.sqrt(n) if n > 1 else np.zeros_like(mean)
     return Curve(shared.astype(np.float64), mean, se, n)
-
-
-def _label(values: tuple[Any, ...]) -> str:
-    return ", ".join(str(v) for v in values)
 
 
 def draw_curve(ax: Axes, curve: Curve, label: str) -> None:
@@ -155,7 +155,8 @@ def figure_grid(
                 group = [run for run in row_runs if run.config.get(col_key) == col_value]
                 smooth = window if table == "metrics" else 1
                 for values, lines in group_runs(group, line_keys).items():
-                    draw_curve(ax, mean_curve(lines, table, column, window=smooth), _label(values))
+                    curve = mean_curve(lines, table, column, window=smooth)
+                    draw_curve(ax, curve, ", ".join(map(str, values)))
                 where = [f"{row_key} = {row_values[0]}"] if row_key else []
                 ax.set_title(", ".join([*where, f"{col_key} = {col_value}"]), fontsize="medium")
                 ax.set_ylabel(ylabel)
@@ -180,11 +181,9 @@ def figure_success(runs: Sequence[RunData], out: str | os.PathLike[str], window:
 
 def figure_initiation(runs: Sequence[RunData], out: str | os.PathLike[str]) -> Path:
     """Figure 8: initiation-set accuracy (top) and true initiation-set size (bottom) from ``eval.csv``."""
-    panels: list[tuple[Table, str, str]] = [
-        ("evals", "accuracy", "initiation accuracy"),
-        ("evals", "true_size", "true initiation-set size (fraction)"),
-    ]
-    return figure_grid(runs, out, panels, "task", ["learner", "optimism"], title="Initiation sets")
+    return figure_grid(
+        runs, out, _INITIATION_PANELS, "task", ["learner", "optimism"], title="Initiation sets"
+    )
 
 
 def figure_optimism(runs: Sequence[RunData], out: str | os.PathLike[str], window: int = 50) -> Path:
@@ -197,11 +196,8 @@ def figure_optimism(runs: Sequence[RunData], out: str | os.PathLike[str], window
 
 def figure_run(run_dir: str | os.PathLike[str], out: str | os.PathLike[str], window: int = 10) -> Path:
     """One run's curves in one PNG: training success rate, initiation accuracy and true size."""
-    panels: list[tuple[Table, str, str]] = [
-        ("metrics", "success", f"success rate (last {window} episodes)"),
-        ("evals", "accuracy", "initiation accuracy"),
-        ("evals", "true_size", "true initiation-set size (fraction)"),
-    ]
+    success: tuple[Table, str, str] = ("metrics", "success", f"success rate (last {window} episodes)")
+    panels = [success, *_INITIATION_PANELS]
     runs = load_runs([run_dir])
     return figure_grid(runs, out, panels, "task", ["learner", "optimism"], window=window, title=str(run_dir))
 

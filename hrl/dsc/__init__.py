@@ -6,7 +6,6 @@ from hrl.dsc.chain_figure import chain_figure_size_in, draw_chain, figure_chain
 from hrl.dsc.config import DSC_ENVS, INITIATIONS, DSCConfig, DSCEnvName, GoalSampling, InitiationName
 from hrl.dsc.episode import EpisodeResult, Execution, execute, run_episode
 from hrl.dsc.option import GLOBAL, Option
-from hrl.dsc.palette import option_name, option_rgb
 from hrl.dsc.regions import free_grid_xy, grid_states, initiation_sizes, region_probabilities
 from hrl.dsc.runner import (
     RUNNER,
@@ -21,7 +20,7 @@ from hrl.dsc.runner import (
 )
 from hrl.dsc.snapshot import Snapshot
 from hrl.dsc.view import record_dsc, strided_episodes
-from hrl.dsc.viewed_run import DSCRun, open_dsc_run
+from hrl.dsc.viewed_run import DSCRun, open_dsc_run, option_name, option_rgb
 
 __all__ = [
     "DSC_ENVS",

@@ -2,16 +2,15 @@
 
 The file is a compressed ``.npz`` with one array per field of the record but ``episode`` (the file's name
 holds it), named as the field: the format ``DSCExperiment.snapshot`` has written from the start, so the
-snapshots of every run load. :meth:`Snapshot.save` and :meth:`Snapshot.load` write and read it.
+snapshots of every run load.
 """
 
 from __future__ import annotations
 
-import dataclasses
 import os
 import zipfile
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, fields
 from pathlib import Path
 from typing import Any
 
@@ -63,31 +62,25 @@ class Snapshot:
         """The snapshot of ``episode`` from its named arrays (what ``DSCExperiment.snapshot`` returns); a
         ``KeyError`` names a missing one."""
 
-        def floats(key: str) -> NDArray[np.float64]:
-            return np.asarray(arrays[key], dtype=np.float64)
-
-        def ints(key: str) -> NDArray[np.int64]:
-            return np.asarray(arrays[key], dtype=np.int64)
-
-        def bools(key: str) -> NDArray[np.bool_]:
-            return np.asarray(arrays[key], dtype=bool)
+        def array(key: str, dtype: type[np.generic]) -> NDArray[Any]:
+            return np.asarray(arrays[key], dtype=dtype)
 
         return cls(
             episode=int(episode),
-            path_xy=floats("path_xy").reshape(-1, 2),
-            execution_option=ints("execution_option"),
-            execution_goal_xy=floats("execution_goal_xy").reshape(-1, 2),
-            execution_success=bools("execution_success"),
-            execution_bounds=ints("execution_bounds"),
-            grid_xy=floats("grid_xy").reshape(-1, 2),
-            probability=floats("probability"),
-            gestating=bools("gestating"),
-            parent=ints("parent"),
-            subgoal_xy=floats("subgoal_xy").reshape(-1, 2),
-            subgoal_option=ints("subgoal_option"),
-            thresholds=floats("thresholds"),
-            goal_xy=floats("goal_xy"),
-            true_start_xy=floats("true_start_xy"),
+            path_xy=array("path_xy", np.float64).reshape(-1, 2),
+            execution_option=array("execution_option", np.int64),
+            execution_goal_xy=array("execution_goal_xy", np.float64).reshape(-1, 2),
+            execution_success=array("execution_success", np.bool_),
+            execution_bounds=array("execution_bounds", np.int64),
+            grid_xy=array("grid_xy", np.float64).reshape(-1, 2),
+            probability=array("probability", np.float64),
+            gestating=array("gestating", np.bool_),
+            parent=array("parent", np.int64),
+            subgoal_xy=array("subgoal_xy", np.float64).reshape(-1, 2),
+            subgoal_option=array("subgoal_option", np.int64),
+            thresholds=array("thresholds", np.float64),
+            goal_xy=array("goal_xy", np.float64),
+            true_start_xy=array("true_start_xy", np.float64),
         )
 
     def arrays(self) -> dict[str, NDArray[Any]]:
@@ -137,7 +130,7 @@ class Snapshot:
         return float(positive.min()) if len(positive) else fallback
 
 
-ARRAY_NAMES = tuple(f.name for f in dataclasses.fields(Snapshot) if f.name != "episode")
+ARRAY_NAMES = tuple(f.name for f in fields(Snapshot) if f.name != "episode")
 """Names of the arrays a snapshot file holds."""
 
 

@@ -4,7 +4,7 @@ after one episode is :mod:`hrl.dsc.chain_figure`.
 
 Everything is in the maze's gym frame: ``x``, ``y`` [m] as the snapshots store them, ``z`` up with the floor at
 ``z = 0`` (3-D, so that the viewer's 3-D view shows the maze from any angle). Options are named and coloured as
-:mod:`hrl.dsc.palette` says.
+:mod:`hrl.dsc.viewed_run` says.
 
 Recording entities (timeline ``episode`` unless static)::
 
@@ -32,9 +32,8 @@ from numpy.typing import NDArray
 from grasp_affordance.atomic import atomic_path
 from grasp_affordance.errors import InputError
 from hrl.antmaze import MazeLayout
-from hrl.dsc.palette import option_name, option_rgb
 from hrl.dsc.snapshot import Snapshot
-from hrl.dsc.viewed_run import describe_episodes, open_dsc_run
+from hrl.dsc.viewed_run import describe_episodes, open_dsc_run, option_name, option_rgb
 
 if TYPE_CHECKING:  # rerun and MuJoCo (through the viz package) load when a recording is written
     import rerun as rr
@@ -43,13 +42,8 @@ WORLD = "world"
 """Root entity of the recording's 3-D scene (``grasp_affordance.viz.WORLD``)."""
 EPISODE_TIMELINE = "episode"
 """Sequence timeline of training episodes (``grasp_affordance.viz.EPISODE_TIMELINE``)."""
-
-RECORDING_APP = "hrl_dsc"
-"""Application id of the recordings :func:`record_dsc` writes."""
 MAX_LOGGED_EPISODES = 200
 """Episodes a recording holds by default at most (plus the first and last): a 2000-episode run is strided."""
-WALL_RGBA = (120, 120, 120, 255)
-"""Colour of the wall blocks."""
 
 _WALL_HEIGHT_CELLS = 0.25
 """Wall height [cells]: low, so that a view from above the maze at an angle still sees the floor behind a wall."""
@@ -86,14 +80,14 @@ def _log_static(rec: rr.RecordingStream, layout: MazeLayout, first: Snapshot) ->
     s = layout.cell_size_m
     boxes = layout.wall_boxes()
     height = _WALL_HEIGHT_CELLS * s
-    centers = np.column_stack([(boxes[:, 0] + boxes[:, 2]) / 2, (boxes[:, 1] + boxes[:, 3]) / 2])
-    half = np.column_stack([(boxes[:, 2] - boxes[:, 0]) / 2, (boxes[:, 3] - boxes[:, 1]) / 2])
+    centers = (boxes[:, :2] + boxes[:, 2:]) / 2  # boxes: x0, y0, x1, y1
+    half = (boxes[:, 2:] - boxes[:, :2]) / 2
     rec.log(
         f"{WORLD}/maze/walls",
         rr.Boxes3D(
             centers=_xyz(centers, height / 2),
             half_sizes=_xyz(half, height / 2),
-            colors=WALL_RGBA,
+            colors=(120, 120, 120, 255),
             fill_mode=rr.components.FillMode.Solid,
         ),
         static=True,
@@ -111,7 +105,7 @@ def _log_static(rec: rr.RecordingStream, layout: MazeLayout, first: Snapshot) ->
 
 
 def _log_episode(
-    rec: rr.RecordingStream, layout: MazeLayout, snap: Snapshot, row: dict[str, float] | None
+    rec: rr.RecordingStream, layout: MazeLayout, snap: Snapshot, row: dict[str, float]
 ) -> list[str]:
     import rerun as rr
 
@@ -121,12 +115,13 @@ def _log_episode(
     z = _PATH_Z_CELLS * s
     rec.set_time(EPISODE_TIMELINE, sequence=snap.episode)
     options = [int(k) for k in snap.execution_option]
+    colors = [option_rgb(k) for k in options]
     success = snap.execution_success
     rec.log(
         f"{WORLD}/path",
         rr.LineStrips3D(
             [_xyz(seg, z) for seg in snap.segments()],
-            colors=[option_rgb(k) for k in options],
+            colors=colors,
             radii=0.015 * s,
             labels=[option_name(k) for k in options],
         ),
@@ -135,7 +130,7 @@ def _log_episode(
         f"{WORLD}/executions/subgoals",
         rr.Points3D(
             _xyz(snap.execution_goal_xy, z),
-            colors=[option_rgb(k) for k in options],
+            colors=colors,
             radii=np.where(success, 0.07, 0.05) * s,
             labels=[
                 f"{option_name(k)} {'reached' if ok else 'missed'}"
@@ -147,10 +142,8 @@ def _log_episode(
     grid = snap.grid_xy
     radius = 0.3 * snap.grid_spacing(s / 4)
     optimistic = float(snap.thresholds[0])
-    names = []
-    for k in range(snap.n_options):
-        name = option_name(k)
-        names.append(name)
+    names = [option_name(k) for k in range(snap.n_options)]
+    for k, name in enumerate(names):
         p = snap.probability[k]
         rec.log(
             f"{WORLD}/chain/{name}/initiation",
@@ -168,12 +161,9 @@ def _log_episode(
         )
         rec.log(f"episode/size/{name}", rr.Scalars(float(np.mean(p > optimistic)) if len(p) else 0.0))
     rec.log("episode/options", rr.Scalars(float(snap.n_options)))
-    if row is not None:
-        for key in ("success", "steps"):
-            if key in row and not math.isnan(row[key]):
-                rec.log(f"episode/{key}", rr.Scalars(row[key]))
-        if not math.isnan(row.get("eval_success", math.nan)):
-            rec.log("eval/success", rr.Scalars(row["eval_success"]))
+    for key in ("success", "steps", "eval_success"):
+        if not math.isnan(row.get(key, math.nan)):
+            rec.log("eval/success" if key == "eval_success" else f"episode/{key}", rr.Scalars(row[key]))
     return names
 
 
@@ -210,12 +200,12 @@ def record_dsc(
     rows = opened.rows()
     layout = opened.layout
     with atomic_path(target) as tmp:
-        rec = open_recording(RECORDING_APP, out=tmp)
+        rec = open_recording("hrl_dsc", out=tmp)
         try:
             _log_static(rec, layout, first)
             shown: set[str] = set()
             for e in chosen:
-                names = set(_log_episode(rec, layout, opened.load(e), rows.get(e)))
+                names = set(_log_episode(rec, layout, opened.load(e), rows.get(e, {})))
                 for gone in shown - names:  # an option the chain no longer has leaves the view
                     rec.log(f"{WORLD}/chain/{gone}", rr.Clear(recursive=True))
                 shown = names
@@ -224,12 +214,4 @@ def record_dsc(
     return target
 
 
-__all__ = [
-    "EPISODE_TIMELINE",
-    "MAX_LOGGED_EPISODES",
-    "RECORDING_APP",
-    "WALL_RGBA",
-    "WORLD",
-    "record_dsc",
-    "strided_episodes",
-]
+__all__ = ["EPISODE_TIMELINE", "MAX_LOGGED_EPISODES", "WORLD", "record_dsc", "strided_episodes"]

@@ -1,5 +1,6 @@
-"""``DSCRun``: a deep-skill-chaining run directory opened for its views: its config, maze, metrics rows and
-the snapshot of each episode that has one (:class:`hrl.dsc.snapshot.Snapshot`)."""
+"""``DSCRun``: a deep-skill-chaining run directory opened for its views (the rerun recording and the chain
+figure): its config, maze, metrics rows and the snapshot of each episode that has one
+(:class:`hrl.dsc.snapshot.Snapshot`); and how both views name and colour the chain's options."""
 
 from __future__ import annotations
 
@@ -14,8 +15,33 @@ from grasp_affordance.errors import InputError
 from grasp_affordance.runs.rundir import RunDir
 from hrl.antmaze import MazeLayout
 from hrl.dsc.config import DSCConfig
+from hrl.dsc.option import GLOBAL
 from hrl.dsc.runner import RUNNER, list_snapshots, load_config
 from hrl.dsc.snapshot import Snapshot
+
+OPTION_RGB: tuple[tuple[int, int, int], ...] = (
+    (214, 39, 40),
+    (31, 119, 180),
+    (255, 127, 14),
+    (44, 160, 44),
+    (148, 103, 189),
+    (140, 86, 75),
+    (227, 119, 194),
+    (188, 189, 34),
+    (23, 190, 207),
+)
+"""Colours of chain options 0, 1, 2, ... (cycled): matplotlib's tab10 without its grey, the global option's."""
+
+
+def option_name(index: int) -> str:
+    """``goal`` for option 0, ``option<k>`` for option ``k`` (as in ``metrics.csv``), ``global`` for
+    :data:`hrl.dsc.option.GLOBAL`."""
+    return "global" if index == GLOBAL else "goal" if index == 0 else f"option{index}"
+
+
+def option_rgb(index: int) -> tuple[int, int, int]:
+    """Colour (RGB 0-255) of option ``index`` in both views."""
+    return (127, 127, 127) if index == GLOBAL else OPTION_RGB[index % len(OPTION_RGB)]
 
 
 @dataclass(frozen=True)
@@ -84,4 +110,4 @@ def open_dsc_run(run: str | os.PathLike[str]) -> DSCRun:
     return DSCRun(opened, load_config(opened), snapshots)
 
 
-__all__ = ["DSCRun", "describe_episodes", "open_dsc_run"]
+__all__ = ["OPTION_RGB", "DSCRun", "describe_episodes", "open_dsc_run", "option_name", "option_rgb"]
