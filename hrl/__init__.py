@@ -15,22 +15,16 @@ if TYPE_CHECKING:
     from hrl.montezuma import MontezumaConfig, StartStates
     from hrl.rainbow import Rainbow, RainbowConfig
 
-_API = {
-    "AccuracyConfig": "hrl.accuracy",
-    "AccuracyExperiment": "hrl.accuracy",
-    "run_accuracy": "hrl.accuracy",
-    "ActFn": "hrl.domain",
-    "OptionDomain": "hrl.domain",
-    "OptionRollout": "hrl.domain",
-    "FourRoomsConfig": "hrl.fourrooms",
-    "FourRoomsDomain": "hrl.fourrooms",
-    "MontezumaConfig": "hrl.montezuma",
-    "StartStates": "hrl.montezuma",
-    "Rainbow": "hrl.rainbow",
-    "RainbowConfig": "hrl.rainbow",
+_SUBPACKAGES = {
+    "hrl.accuracy": ("AccuracyConfig", "AccuracyExperiment", "run_accuracy"),
+    "hrl.domain": ("ActFn", "OptionDomain", "OptionRollout"),
+    "hrl.fourrooms": ("FourRoomsConfig", "FourRoomsDomain"),
+    "hrl.montezuma": ("MontezumaConfig", "StartStates"),
+    "hrl.rainbow": ("Rainbow", "RainbowConfig"),
 }
 """The package's API by the subpackage that defines it, imported on first use: ``python -m hrl --help`` and
 the commands that need no learner do not pay for torch."""
+_API = {name: module for module, names in _SUBPACKAGES.items() for name in names}
 
 
 def __getattr__(name: str) -> object:

@@ -8,27 +8,15 @@ import argparse
 from collections.abc import Mapping
 from dataclasses import replace
 from pathlib import Path
-from types import SimpleNamespace
 from typing import TYPE_CHECKING, Any, NamedTuple
 
-from grasp_affordance.cli.options import (
-    LABEL,
-    Command,
-    Option,
-    add_options,
-    apply,
-    given,
-    signature_defaults,
-)
-from grasp_affordance.cli.sweep import sweep_config
+from grasp_affordance.cli.options import LABEL, Command, Option, add_options, apply, given
 from grasp_affordance.errors import InputError
-from hrl.cli_args import add_output_args, arguments
+from hrl.cli_args import add_output_args, arguments, keyword_defaults, run_config, run_grid
 
 if TYPE_CHECKING:
     from hrl.accuracy.config import AccuracyConfig
 
-SETTINGS_FREE = frozenset({"out", "resume", "episodes", "no_progress"})
-"""``accuracy`` options that are not run settings: a resumed run may be given them."""
 METHODS = ("binary", "ivf", "weighted")
 OPTIMISMS = ("none", "competence")
 FIGURE_2 = "the paper's Figure 2: competence for ivf and weighted in Montezuma, none otherwise"
@@ -75,8 +63,8 @@ SETTINGS: dict[str, Option] = {
     "keep_goal_tile": Option(
         "fourrooms.keep_goal_tile", bool, "FourRooms: keep MiniGrid's episode-ending Goal tile", switch=True
     ),
-    # Beside their fields, _config gives symbolic states an MLP encoder of the policy's width and lowers the
-    # IVF's floor of steps per sweep to a cap below it.
+    # Beside their fields, accuracy_config gives symbolic states an MLP encoder of the policy's width and
+    # lowers the IVF's floor of steps per sweep to a cap below it.
     "policy_width": Option(
         "rainbow.hidden", int, "Rainbow's hidden width: its symbolic encoder and its two streams"
     ),
@@ -119,13 +107,6 @@ SETTINGS: dict[str, Option] = {
 belongs to that domain only)."""
 
 
-def _default() -> AccuracyConfig:
-    """What ``--env`` shows its default from (the labelled defaults would show each domain as its own)."""
-    from hrl.accuracy.config import AccuracyConfig
-
-    return AccuracyConfig()
-
-
 def _defaults() -> dict[str, AccuracyConfig]:
     """The paper's IVF run of each domain, which the other options show their defaults from."""
     from hrl.accuracy.config import ENVS, AccuracyConfig
@@ -135,7 +116,8 @@ def _defaults() -> dict[str, AccuracyConfig]:
 
 def _accuracy_args(p: argparse.ArgumentParser, grid: bool = False) -> None:
     # A sweep takes lists where a single run takes one method, optimism setting and seed.
-    add_options(p, ENV, _default)
+    # --env's default is the config's own: the labelled defaults would show each domain as its own.
+    add_options(p, ENV, keyword_defaults("hrl.accuracy.config", "AccuracyConfig"))
     if grid:
         add_options(p, GRID, Grid)
     else:
@@ -144,18 +126,14 @@ def _accuracy_args(p: argparse.ArgumentParser, grid: bool = False) -> None:
     add_options(p, SETTINGS, _defaults)
 
 
-def accuracy_config(a: argparse.Namespace) -> AccuracyConfig:
-    """The ``AccuracyConfig`` the ``accuracy`` command's arguments describe."""
-    return _config(a, given(a, RUN))
-
-
-def _config(a: argparse.Namespace, choices: Mapping[str, Any]) -> AccuracyConfig:
-    """The paper's run on ``--env`` of ``choices`` (by :data:`RUN`'s names), with the given settings."""
+def accuracy_config(a: argparse.Namespace, choices: Mapping[str, Any] | None = None) -> AccuracyConfig:
+    """The ``AccuracyConfig`` the ``accuracy`` command's arguments describe: the paper's run on ``--env`` of the
+    given :data:`RUN` options, or of ``choices`` in their place (by their names), with the given settings."""
     from grasp_affordance.learning.networks import EncoderConfig
     from hrl.accuracy.config import ENVS, AccuracyConfig
 
     env = a.env or AccuracyConfig.env
-    values = {**choices, **given(a, SETTINGS)}
+    values = {**(given(a, RUN) if choices is None else choices), **given(a, SETTINGS)}
     options = {**RUN, **SETTINGS}
     # One domain's setting on the other's run would change a config that run never reads.
     for name in values:
@@ -178,23 +156,11 @@ def _config(a: argparse.Namespace, choices: Mapping[str, Any]) -> AccuracyConfig
     return cfg
 
 
-def resumed_config(a: argparse.Namespace, given: set[str]) -> AccuracyConfig:
-    """The configuration ``accuracy --resume`` continues: the stored one, ``--episodes`` applied.
-
-    A missing run is an error (a fresh run starts without ``--resume``); settings given on the command line must
-    be the stored ones.
-    """
-    from hrl.accuracy.runner import ACCURACY
-
-    spelled = (lambda: accuracy_config(a)) if given - SETTINGS_FREE else None
-    return ACCURACY.resumed(a.out, spelled, a.episodes)
-
-
 def _run_accuracy(a: argparse.Namespace, given: set[str]) -> int:
     from grasp_affordance.runs import format_table
-    from hrl.accuracy.runner import SUMMARY_WINDOW, run_accuracy
+    from hrl.accuracy.runner import ACCURACY, SUMMARY_WINDOW, run_accuracy
 
-    cfg = resumed_config(a, given) if a.resume else accuracy_config(a)
+    cfg = run_config(a, given, ACCURACY, accuracy_config)
 
     def log(episode: int, row: Mapping[str, float]) -> None:
         print(
@@ -219,23 +185,14 @@ def _run_accuracy(a: argparse.Namespace, given: set[str]) -> int:
 
 
 def _run_sweep(a: argparse.Namespace) -> int:
-    from grasp_affordance.runs import SweepOutcome
-    from hrl.sweep import accuracy_grid, outcome_table, run_accuracy_sweep
+    from hrl.accuracy.runner import run_accuracy_job
+    from hrl.sweep import accuracy_grid, outcome_table
 
     methods, seeds = a.learners or Grid().method, a.seeds or Grid().seed
     # The grid's first run stands for the settings every run shares; accuracy_grid sets each its own.
-    base = _config(a, {"learner": methods[0], "seed": seeds[0]})
+    base = accuracy_config(a, {"learner": methods[0], "seed": seeds[0]})
     jobs = accuracy_grid(base, methods, a.optimism, seeds, a.out)
-    cfg = sweep_config(a, len(jobs))
-
-    def report(o: SweepOutcome) -> None:
-        print(f"[{o.status}] {o.job.name}" + (f": {o.error}" if o.error else ""), flush=True)
-
-    outcomes = run_accuracy_sweep(jobs, cfg, report)
-    print(outcome_table(outcomes))
-    print(f"figures: grasp-affordance plot {a.out} --out {a.out}/plots")
-    failed = [o.job.name for o in outcomes if o.status == "failed"]
-    return 1 if failed else 0
+    return run_grid(a, run_accuracy_job, jobs, outcome_table, "figures")
 
 
 FIG11: dict[str, Option] = {
@@ -253,16 +210,9 @@ FIG11: dict[str, Option] = {
 """``fig11``'s options: keywords of ``write_fig11``."""
 
 
-def _fig11_defaults() -> SimpleNamespace:
-    """``write_fig11``'s keyword defaults (read only when ``--help`` shows them)."""
-    from hrl.accuracy.fig11 import write_fig11
-
-    return signature_defaults(write_fig11)
-
-
 def _fig11_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("run", type=Path)
-    add_options(p, FIG11, _fig11_defaults)
+    add_options(p, FIG11, keyword_defaults("hrl.accuracy.fig11", "write_fig11"))
 
 
 def _run_fig11(a: argparse.Namespace) -> int:
@@ -291,4 +241,4 @@ ACCURACY_COMMANDS: dict[str, Command] = {
 """``accuracy``, ``sweep`` and ``fig11``, sub-commands of ``python -m hrl``."""
 
 
-__all__ = ["ACCURACY_COMMANDS", "accuracy_config", "resumed_config"]
+__all__ = ["ACCURACY_COMMANDS", "accuracy_config"]

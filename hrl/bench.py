@@ -7,26 +7,17 @@ a uniformly random policy (batched as the runner does); and the learners' gradie
 random transitions of the domain's input shape: the shared Rainbow policy, the IVF (batch 32) and the
 classifier's refits (the paper's 10 + 10 kept trajectories, rebuilt and trained one epoch at batch 32 each time;
 steps/s over whole refits), each through its hand-written passes where they apply (vector inputs) with its
-autograd step, the reference, measured beside them in the same run. Then the DSC's
-goal-conditioned TD3 on the ant's sizes (batch 256). Each figure is measured for about ``seconds`` of wall
-time on one torch thread, after one untimed warm-up call. Wall time: on a shared machine the figures fall
-with the load.
+autograd step, the reference, measured beside them in the same run. Then the DSC's goal-conditioned TD3 on the
+ant's sizes (batch 256). Each figure is measured for about ``seconds`` of wall time on one torch thread, after
+one untimed warm-up call. Wall time: on a shared machine the figures fall with the load.
 
-Each learner's line gives its FLOPs per update and the ratio of its time per update to the floor, those
-FLOPs at the product rate. FLOPs count the matrix products and convolutions alone, from the networks' shapes
-(:func:`hrl.flops.products`): 2·m·k·n per ``(m × k)(k × n)`` product, 2·(C_in / groups)·kh·kw per output element of a
-convolution. A forward pass counts its products once; a backward pass counts every layer's weight gradient
-(as large as the layer's forward) and the input gradient (as large again) of every layer whose input carries a
-gradient, which is every layer but the network's first, so a trained pass costs about 3× its forward.
-Elementwise work, the optimiser, target updates and replay sampling are left out. What one update counts:
-Rainbow, online forward on ``s`` and ``s'``, target forward on ``s'``, online backward on ``s``
-(:func:`hrl.flops.rainbow_step_flops`); the IVF, target Q and the policy's greedy network forward on ``s'``, Q forward
-and backward on ``s`` (:func:`hrl.flops.ivf_step_flops`); the classifier, forward and backward on its batch
-(:func:`hrl.flops.classifier_step_flops`); TD3, :func:`grasp_affordance.bench.td3.td3_update_flops`. Small products run
-below the large-product rate, so a ratio of 1 cannot be reached; it is a floor, not an estimate. Beside it,
-each line gives the ratio of the step's products alone: one step's products replayed at their own shapes and
-layouts (:mod:`grasp_affordance.bench.products`), so the step's time splits into what its products cost here
-and what the rest of the step adds.
+Each learner's line gives its FLOPs per update, the matrix products and convolutions alone counted from the
+networks' shapes (:mod:`hrl.flops`, TD3's by :func:`grasp_affordance.bench.td3.td3_update_flops`; a trained
+pass costs about 3× its forward), and the ratio of its time per update to the floor, those FLOPs at the
+product rate. Small products run below the large-product rate, so a ratio of 1 cannot be reached; it is a
+floor, not an estimate. Beside it, each line gives the ratio of the step's products alone: one step's products
+replayed at their own shapes and layouts (:mod:`grasp_affordance.bench.products`), so the step's time splits
+into what its products cost here and what the rest of the step adds.
 
 Montezuma's pixel replay: bytes per row of real option executions (random policy, hindsight copies
 included) stored whole and with each frame once.
@@ -34,7 +25,7 @@ included) stored whole and with each frame once.
 Then whole Algorithm 1 sweeps: the first ``sweeps`` symbolic FourRooms sweeps with the defaults (weighted
 initiation, the paper's one Rainbow update per 4 transitions with no cap), for each Rainbow width in
 ``sweep_widths``, in wall seconds, each beside the floor its Rainbow updates put on it
-(:meth:`hrl.rainbow.agent.Rainbow.step_flops` at the product rate).
+(:func:`hrl.flops.rainbow_step_flops` at the product rate).
 
 The ant maze adds four rows: ``AntMazeTask.step`` under uniformly random torques and MuJoCo alone
 (``mj_step`` × frame skip on the same model and data), both in task steps of 0.1 s simulated time; the DSC
@@ -85,13 +76,8 @@ def _fill(
     rng = np.random.default_rng(0)
     n = 2048
     obs = (rng.random((n, *shape)) * (255 if dtype == np.uint8 else 1)).astype(dtype)
-    buffer_add(
-        obs,
-        rng.integers(0, n_actions, n),
-        rng.random(n).astype(np.float32),
-        obs[::-1].copy(),
-        np.zeros(n, np.float32),
-    )
+    actions, rewards = rng.integers(0, n_actions, n), rng.random(n).astype(np.float32)
+    buffer_add(obs, actions, rewards, obs[::-1].copy(), np.zeros(n, np.float32))
 
 
 @dataclass(frozen=True)
@@ -252,12 +238,8 @@ def _td3_rate(seconds: float) -> UpdateRate:
     obs = rng.normal(size=(n, agent.obs_dim)).astype(np.float32)
     actions = rng.uniform(-1, 1, (n, agent.act_dim)).astype(np.float32)
     replay.add_batch(obs, actions, -np.ones(n, np.float32), obs[::-1].copy(), np.zeros(n, np.float32))
-
-    def td3_steps() -> int:
-        agent.update(replay.sample(cfg.batch_size, rng))
-        return 1
-
-    return _measured(td3_steps, seconds, lambda: td3_update_flops(agent, cfg.batch_size))
+    steps = _steps(lambda: agent.update(replay.sample(cfg.batch_size, rng)))
+    return _measured(steps, seconds, lambda: td3_update_flops(agent, cfg.batch_size))
 
 
 def _replay_row(domain: OptionDomain, n_rollouts: int) -> str:
@@ -296,49 +278,35 @@ def _replay_row(domain: OptionDomain, n_rollouts: int) -> str:
 
 
 def _sweep_rows(
-    n_sweeps: int,
-    widths: tuple[int, ...],
-    peak: float,
-    start_stride: int = 1,
-    record: list[dict[str, float]] | None = None,
+    n_sweeps: int, widths: tuple[int, ...], peak: float, record: list[dict[str, float]], start_stride: int = 1
 ) -> Iterator[str]:
     """Wall seconds of the first ``n_sweeps`` symbolic FourRooms sweeps with the defaults (weighted initiation,
     no cap on the policy's updates), for each Rainbow width: one line per sweep, with the floor of its Rainbow
-    updates' matrix products at the product rate ``peak`` [FLOP/s]. ``start_stride`` thins the starts (tests);
-    each sweep's figures are appended to ``record`` when given."""
+    updates' matrix products at the product rate ``peak`` [FLOP/s]. Each sweep's figures are appended to
+    ``record``; ``start_stride`` thins the starts (tests)."""
     from hrl.accuracy.config import AccuracyConfig
     from hrl.accuracy.experiment import AccuracyExperiment
     from hrl.fourrooms.domain import FourRoomsConfig
 
     for width in widths:
         rainbow = RainbowConfig(hidden=width, encoder=EncoderConfig(kind="mlp", hidden=(width,)))
-        cfg = AccuracyConfig(
-            env="fourrooms",
-            method="weighted",
-            rainbow=rainbow,
-            fourrooms=FourRoomsConfig(obs="symbolic", start_stride=start_stride),
-        )
+        fourrooms = FourRoomsConfig(obs="symbolic", start_stride=start_stride)
+        cfg = AccuracyConfig(env="fourrooms", method="weighted", rainbow=rainbow, fourrooms=fourrooms)
         experiment = AccuracyExperiment(cfg)
         assert isinstance(experiment.agent, Rainbow)
-        flops = experiment.agent.step_flops() or 0
+        flops = rainbow_step_flops(experiment.agent)
         for sweep in range(1, n_sweeps + 1):
             start = time.perf_counter()
             row = experiment.episode()
             seconds = time.perf_counter() - start
-            floor = row["policy_updates"] * flops / peak
-            if record is not None:
-                record.append(
-                    {
-                        "width": width,
-                        "sweep": sweep,
-                        "seconds": seconds,
-                        "rainbow_updates": row["policy_updates"],
-                        "floor_seconds": floor,
-                    }
-                )
+            updates = row["policy_updates"]
+            floor = updates * flops / peak
+            record.append(
+                dict(width=width, sweep=sweep, seconds=seconds, rainbow_updates=updates, floor_seconds=floor)
+            )
             yield (
                 f"{'fourrooms sweep':20s} width {width:4d} sweep {sweep}: {seconds:6.1f} s "
-                f"(rollouts {row['rollout_seconds']:.1f} s, {row['policy_updates']:.0f} rainbow updates, "
+                f"(rollouts {row['rollout_seconds']:.1f} s, {updates:.0f} rainbow updates, "
                 f"{row.get('ivf_updates', 0.0):.0f} ivf updates, {row['executed']:.0f} executions); "
                 f"floor {floor:.1f} s: the updates' matrix products alone, {flops / 1e6:.1f} MFLOP each"
             )
@@ -400,21 +368,12 @@ def _dsc_learner_row(seconds: float) -> str:
     n, dim = 4096, ANT_STATE_DIM + 2
     obs = rng.normal(size=(n, dim)).astype(np.float32)
     actions = rng.uniform(-1, 1, (n, ANT_ACTION_DIM)).astype(np.float32)
-    rewards = -np.ones(n, np.float32)
-    chain.replay.add_batch(obs, actions, rewards, obs[::-1].copy(), np.zeros(n, np.float32))
-    assert chain.ivf is not None
+    chain.replay.add_batch(obs, actions, -np.ones(n, np.float32), obs[::-1].copy(), np.zeros(n, np.float32))
     ivf = chain.ivf
+    assert ivf is not None
     ivf.replay.add_batch(obs, actions, np.zeros(n, np.float32), obs[::-1].copy(), np.zeros(n, np.float32))
-
-    def td3_steps() -> int:
-        chain.td3.update(chain.replay.sample(chain.cfg.td3.batch_size, rng))
-        return 1
-
-    def ivf_steps() -> int:
-        ivf._step()
-        return 1
-
-    td3, value = work_rate(td3_steps, seconds), work_rate(ivf_steps, seconds)
+    td3_steps = _steps(lambda: chain.td3.update(chain.replay.sample(chain.cfg.td3.batch_size, rng)))
+    td3, value = work_rate(td3_steps, seconds), work_rate(_steps(ivf._step), seconds)
     return f"{'antmaze dsc learners':20s} td3 {td3:6.1f} updates/s (batch 256)   ivf {value:6.1f} updates/s (batch 32)"
 
 
@@ -525,7 +484,7 @@ def run_benchmarks(
     record["td3"] = {**td3.as_dict(peak), "input": "dsc ant s+g"}
     yield f"{'td3':20s} {td3.text(peak)} (the DSC's goal-conditioned TD3 on the ant, batch 256)"
     record["sweeps"] = []
-    yield from _sweep_rows(sweeps, sweep_widths, peak, record=record["sweeps"])
+    yield from _sweep_rows(sweeps, sweep_widths, peak, record["sweeps"])
     if antmaze:
         yield from _antmaze_rows(seconds)
 

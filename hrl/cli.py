@@ -8,21 +8,13 @@ from __future__ import annotations
 import argparse
 from collections.abc import Sequence
 from pathlib import Path
-from types import SimpleNamespace
 from typing import Any
 
 from grasp_affordance import __version__
-from grasp_affordance.cli.options import (
-    Command,
-    Option,
-    add_commands,
-    add_options,
-    run_main,
-    signature_defaults,
-)
+from grasp_affordance.cli.options import Command, Option, add_commands, add_options, run_main
 from grasp_affordance.cli.parser import OneLineParser
 from hrl.accuracy_commands import ACCURACY_COMMANDS, accuracy_config
-from hrl.cli_args import arguments
+from hrl.cli_args import arguments, keyword_defaults
 from hrl.dsc_commands import DSC_COMMANDS
 
 STARTS: dict[str, Option] = {
@@ -47,20 +39,6 @@ BENCH: dict[str, Option] = {
     ),
 }
 """``bench``'s options: keywords of ``run_benchmarks``, and the JSON line."""
-
-
-def _starts_defaults() -> SimpleNamespace:
-    """``generate_starts``' keyword defaults (read only when ``--help`` shows them)."""
-    from hrl.montezuma.starts import generate_starts
-
-    return signature_defaults(generate_starts)
-
-
-def _bench_defaults() -> SimpleNamespace:
-    """``run_benchmarks``' keyword defaults (read only when ``--help`` shows them)."""
-    from hrl.bench import run_benchmarks
-
-    return signature_defaults(run_benchmarks)
 
 
 def _run_starts(a: argparse.Namespace) -> int:
@@ -95,13 +73,13 @@ COMMANDS: dict[str, Command] = {
     **ACCURACY_COMMANDS,
     "montezuma-starts": Command(
         "rebuild the Montezuma start-state file",
-        lambda p: add_options(p, STARTS, _starts_defaults),
+        lambda p: add_options(p, STARTS, keyword_defaults("hrl.montezuma.starts", "generate_starts")),
         _run_starts,
     ),
     **DSC_COMMANDS,
     "bench": Command(
         "env steps/s and learner updates/s: FourRooms, Montezuma (symbolic and pixels) and the ant maze",
-        lambda p: add_options(p, BENCH, _bench_defaults),
+        lambda p: add_options(p, BENCH, keyword_defaults("hrl.bench", "run_benchmarks")),
         _run_bench,
     ),
 }

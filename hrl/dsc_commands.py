@@ -4,21 +4,19 @@
 from __future__ import annotations
 
 import argparse
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import replace
 from pathlib import Path
 from typing import TYPE_CHECKING, Any, NamedTuple
 
 from grasp_affordance.cli.options import Command, Option, add_options, apply, given
-from grasp_affordance.cli.sweep import sweep_config
 from grasp_affordance.errors import InputError
-from hrl.cli_args import add_output_args, no_config
+from hrl.cli_args import add_output_args, keyword_defaults, run_config, run_grid
 
 if TYPE_CHECKING:
+    from grasp_affordance.runs import SweepOutcome
     from hrl.dsc.config import DSCConfig, InitiationName
 
-SETTINGS_FREE = frozenset({"out", "resume", "episodes", "no_progress"})
-"""``dsc`` options that are not run settings: a resumed run may be given them."""
 INITIATIONS: tuple[InitiationName, ...] = ("binary", "ivf", "weighted")
 ENV: dict[str, Option] = {"env": Option("env", str, "the task", ("antmaze-medium", "pointmaze"))}
 RUN: dict[str, Option] = {
@@ -85,13 +83,6 @@ SETTINGS: dict[str, Option] = {
 """The ``DSCConfig`` settings of ``dsc`` and ``dsc-sweep`` beside the task, learner and seed."""
 
 
-def _default() -> DSCConfig:
-    """What ``--env`` shows its default from (the labelled defaults would show each task as its own)."""
-    from hrl.dsc.config import DSCConfig
-
-    return DSCConfig()
-
-
 def _defaults() -> dict[str, DSCConfig]:
     """Each task's default run, which the other options show their defaults from."""
     from hrl.dsc.config import DSC_ENVS, DSCConfig, env_defaults
@@ -101,7 +92,8 @@ def _defaults() -> dict[str, DSCConfig]:
 
 def _dsc_args(p: argparse.ArgumentParser, grid: bool = False) -> None:
     # A sweep takes lists where a single run takes one initiation learner and seed.
-    add_options(p, ENV, _default)
+    # --env's default is the config's own: the labelled defaults would show each task as its own.
+    add_options(p, ENV, keyword_defaults("hrl.dsc.config", "DSCConfig"))
     if grid:
         add_options(p, GRID, Grid)
     else:
@@ -110,39 +102,26 @@ def _dsc_args(p: argparse.ArgumentParser, grid: bool = False) -> None:
     add_output_args(p, grid, "episode")
 
 
-def dsc_config(a: argparse.Namespace) -> DSCConfig:
-    """The ``DSCConfig`` the ``dsc`` command's arguments describe."""
-    return _config(a, given(a, RUN))
-
-
-def _config(a: argparse.Namespace, choices: Mapping[str, Any]) -> DSCConfig:
-    """The run on ``--env`` of ``choices`` (by :data:`RUN`'s names), with the given settings."""
+def dsc_config(a: argparse.Namespace, choices: Mapping[str, Any] | None = None) -> DSCConfig:
+    """The ``DSCConfig`` the ``dsc`` command's arguments describe: the run on ``--env`` of the given :data:`RUN`
+    options, or of ``choices`` in their place (by their names), with the given settings."""
     from hrl.dsc.config import DSCConfig, env_defaults
 
     env = a.env or DSCConfig.env
-    settings = {**choices, **given(a, SETTINGS)}
+    settings = {**(given(a, RUN) if choices is None else choices), **given(a, SETTINGS)}
     if "ant" in settings:
         # The whole ant config anew: the robot sets its own time step and contacts unless they are given.
         settings["ant"] = {"robot": settings["ant"]}
     return apply(DSCConfig(env=env, **env_defaults(env)), settings, {**RUN, **SETTINGS})
 
 
-def resumed_dsc_config(a: argparse.Namespace, given: set[str]) -> DSCConfig:
-    """The stored configuration of the run at ``--out``, ``--episodes`` applied; settings given on the command
-    line must be the stored ones."""
-    from hrl.dsc.runner import DSC
-
-    spelled = (lambda: dsc_config(a)) if given - SETTINGS_FREE else None
-    return DSC.resumed(a.out, spelled, a.episodes)
-
-
 def run_dsc_command(a: argparse.Namespace, given: set[str]) -> int:
     """``python -m hrl dsc``; ``given``: the options the command line spelled out."""
     from grasp_affordance.runs import format_table
     from hrl.dsc.episode import EpisodeResult
-    from hrl.dsc.runner import run_dsc
+    from hrl.dsc.runner import DSC, run_dsc
 
-    cfg = resumed_dsc_config(a, given) if a.resume else dsc_config(a)
+    cfg = run_config(a, given, DSC, dsc_config)
 
     def log(episode: int, row: Mapping[str, float], result: EpisodeResult) -> None:
         evaluation = "" if row["eval_success"] != row["eval_success"] else f"  eval {row['eval_success']:.0f}"
@@ -159,27 +138,10 @@ def run_dsc_command(a: argparse.Namespace, given: set[str]) -> int:
     return 0
 
 
-def run_dsc_sweep_command(a: argparse.Namespace) -> int:
-    """``python -m hrl dsc-sweep``."""
-    from grasp_affordance.runs import SweepJob, SweepOutcome, format_table, run_sweep
-    from hrl.dsc.runner import run_dsc_job
+def _outcome_table(outcomes: Sequence[SweepOutcome]) -> str:
+    """One row per run: status, episodes, final evaluation success, options, minutes."""
+    from grasp_affordance.runs import format_table
 
-    initiations, seeds = a.initiations or Grid().initiation, a.seeds or Grid().seed
-    # The grid's first run stands for the settings every run shares; each job sets its own learner and seed.
-    base = _config(a, {"initiation": initiations[0], "seed": seeds[0]})
-    jobs = []
-    # Seeds outermost, as the manipulation sweep: a campaign stopped part-way has every learner at its first seeds.
-    for seed in dict.fromkeys(seeds):
-        for initiation in dict.fromkeys(initiations):
-            cfg = replace(base, initiation=initiation, seed=seed)
-            keys = {"env": cfg.env, "initiation": initiation, "seed": seed}
-            jobs.append(SweepJob(cfg.name, cfg, Path(a.out) / cfg.name, keys))
-    running = sweep_config(a, len(jobs))
-
-    def report(o: SweepOutcome) -> None:
-        print(f"[{o.status}] {o.job.name}" + (f": {o.error}" if o.error else ""), flush=True)
-
-    outcomes = run_sweep(run_dsc_job, jobs, running, report)
     rows = [
         {
             "run": o.job.name,
@@ -191,9 +153,25 @@ def run_dsc_sweep_command(a: argparse.Namespace) -> int:
         }
         for o in outcomes
     ]
-    print(format_table(rows))
-    print(f"figure 5: grasp-affordance plot {a.out} --out {a.out}/plots")
-    return 1 if any(o.status == "failed" for o in outcomes) else 0
+    return format_table(rows)
+
+
+def run_dsc_sweep_command(a: argparse.Namespace) -> int:
+    """``python -m hrl dsc-sweep``."""
+    from grasp_affordance.runs import SweepJob
+    from hrl.dsc.runner import run_dsc_job
+
+    initiations, seeds = a.initiations or Grid().initiation, a.seeds or Grid().seed
+    # The grid's first run stands for the settings every run shares; each job sets its own learner and seed.
+    base = dsc_config(a, {"initiation": initiations[0], "seed": seeds[0]})
+    jobs = []
+    # Seeds outermost, as the manipulation sweep: a campaign stopped part-way has every learner at its first seeds.
+    for seed in dict.fromkeys(seeds):
+        for initiation in dict.fromkeys(initiations):
+            cfg = replace(base, initiation=initiation, seed=seed)
+            keys = {"env": cfg.env, "initiation": initiation, "seed": seed}
+            jobs.append(SweepJob(cfg.name, cfg, Path(a.out) / cfg.name, keys))
+    return run_grid(a, run_dsc_job, jobs, _outcome_table, "figure 5")
 
 
 def run_dsc_view_command(a: argparse.Namespace) -> int:
@@ -244,7 +222,7 @@ VIEW: dict[str, Option] = {
 
 def _dsc_view_args(p: argparse.ArgumentParser) -> None:
     p.add_argument("run", type=Path, metavar="RUN", help="run directory of `python -m hrl dsc`")
-    add_options(p, VIEW, no_config)
+    add_options(p, VIEW, lambda: None)
 
 
 DSC_COMMANDS: dict[str, Command] = {
@@ -263,4 +241,4 @@ DSC_COMMANDS: dict[str, Command] = {
 """``dsc``, ``dsc-sweep`` and ``dsc-view``, sub-commands of ``python -m hrl``."""
 
 
-__all__ = ["DSC_COMMANDS", "dsc_config", "resumed_dsc_config"]
+__all__ = ["DSC_COMMANDS", "dsc_config"]

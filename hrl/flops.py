@@ -72,17 +72,13 @@ def products(net: nn.Module, example: Tensor) -> Products:
     return Products(forward, backward)
 
 
-def example_row(shape: tuple[int, ...]) -> Tensor:
-    """One zero row of ``shape``: the counts need shapes only (image encoders take float pixels too)."""
-    return torch.zeros(1, *shape)
-
-
 def rainbow_step_flops(agent: Rainbow) -> int:
     """FLOPs of one Rainbow gradient step's products (:func:`products`): the online network forward on ``s``
     and ``s'`` (``2B`` rows), the target network forward on ``s'`` (``B``), the online backward on ``s``
     (``B``). For vector inputs this is :meth:`Rainbow.step_flops` (the passes); the autograd step used for
     images runs its backward over the ``s'`` rows as well (zero gradients there), which this floor leaves out."""
-    example = example_row(agent.input_shape)
+    # One zero row: the counts need shapes only (image encoders take float pixels too).
+    example = torch.zeros(1, *agent.input_shape)
     online, target = products(agent.online, example), products(agent.target, example)
     b = agent.cfg.batch_size
     return 2 * b * online.forward + b * target.forward + b * online.backward
@@ -92,7 +88,7 @@ def ivf_step_flops(ivf: InitiationValueFunction, policy: nn.Module) -> int:
     """FLOPs of one IVF gradient step's products (discrete actions, ``V(s') = Q'(s', π(s'))``): the target Q
     forward on ``s'`` (``B`` rows), ``policy``'s forward on ``s'`` (the network whose greedy action the IVF
     reads, ``B``), the Q forward and backward on ``s`` (``B``)."""
-    example = example_row(ivf.obs_shape)
+    example = torch.zeros(1, *ivf.obs_shape)
     q = products(ivf.q, example)
     rest = products(ivf.q_target, example).forward + products(policy, example).forward
     return ivf.cfg.batch_size * (rest + q.forward + q.backward)
@@ -106,11 +102,4 @@ def classifier_step_flops(classifier: BinaryClassifier, example: Tensor) -> int:
     return classifier.cfg.batch_size * (net.forward + net.backward)
 
 
-__all__ = [
-    "Products",
-    "classifier_step_flops",
-    "example_row",
-    "ivf_step_flops",
-    "products",
-    "rainbow_step_flops",
-]
+__all__ = ["Products", "classifier_step_flops", "ivf_step_flops", "products", "rainbow_step_flops"]

@@ -8,13 +8,12 @@ resumed and failed ones retried, on a local process pool or on Ray (``grasp_affo
 from __future__ import annotations
 
 import dataclasses
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from pathlib import Path
 
 from grasp_affordance.errors import InputError
-from grasp_affordance.runs import SweepConfig, SweepJob, SweepOutcome, Value, format_table, run_sweep
+from grasp_affordance.runs import SweepJob, SweepOutcome, Value, format_table
 from hrl.accuracy.config import AccuracyConfig, default_optimism
-from hrl.accuracy.runner import run_accuracy_job
 
 
 def accuracy_grid(
@@ -49,13 +48,6 @@ def accuracy_grid(
     return jobs
 
 
-def run_accuracy_sweep(
-    jobs: Sequence[SweepJob], cfg: SweepConfig, report: Callable[[SweepOutcome], None] | None = None
-) -> list[SweepOutcome]:
-    """Run the jobs of :func:`accuracy_grid`; one outcome per job, in order."""
-    return run_sweep(run_accuracy_job, jobs, cfg, on_outcome=report)
-
-
 def outcome_table(outcomes: Sequence[SweepOutcome]) -> str:
     """One row per run: status, attempts, final accuracy, true and predicted size, minutes."""
     rows: list[dict[str, Value | None]] = []
@@ -76,4 +68,4 @@ def outcome_table(outcomes: Sequence[SweepOutcome]) -> str:
     return format_table(rows)
 
 
-__all__ = ["accuracy_grid", "outcome_table", "run_accuracy_sweep"]
+__all__ = ["accuracy_grid", "outcome_table"]

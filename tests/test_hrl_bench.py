@@ -80,14 +80,8 @@ def _pixel_rainbow() -> Rainbow:
     return agent
 
 
-def test_rainbow_counts_match_the_passes_and_torch() -> None:
-    symbolic = RainbowConfig(
-        buffer_size=64, batch_size=8, hidden=12, n_atoms=5, encoder=EncoderConfig(kind="mlp", hidden=(32, 16))
-    )
-    agent = Rainbow((10,), 3, symbolic)
-    assert (
-        rainbow_step_flops(agent) == agent.step_flops()
-    )  # the passes' count, itself checked by the profiler
+def test_rainbow_pixel_count_matches_torch() -> None:
+    # The vector step's count is checked against the profiler in test_hrl_rainbow.
     agent = _pixel_rainbow()
     agent._step()
     # The autograd step runs its backward over the s' rows too (their gradients are zero); the floor does not.

@@ -11,6 +11,7 @@ import torch
 from grasp_affordance.errors import InputError
 from grasp_affordance.learning.networks import EncoderConfig
 from grasp_affordance.learning.trajectory import Trajectory
+from hrl.flops import rainbow_step_flops
 from hrl.rainbow import NoisyLinear, Rainbow, RainbowConfig, nstep_targets, project_distribution
 
 # Small networks: one thread is fastest, and several threads contend badly on a busy 2-core machine.
@@ -273,8 +274,7 @@ def test_step_flops_counts_every_product_the_step_runs(encoder: EncoderConfig | 
         ):  # the profiler gives in-place addmm no FLOPs: (m, n) += (m, k)(k, n)
             (m, n), (_, k) = event.input_shapes[0], event.input_shapes[1]
             counted += 2 * m * k * n
-    assert counted > 0 and agent.step_flops() == counted
-    assert Rainbow((1, 36, 36), 2, RainbowConfig(learning_starts=0, buffer_size=8)).step_flops() is None
+    assert counted > 0 and rainbow_step_flops(agent) == counted
 
 
 def test_checkpoints_of_either_implementation_resume_with_either() -> None:

@@ -142,13 +142,13 @@ class Rainbow:
         self.device = torch.device(device)
         enc = self.cfg.encoder or default_encoder(self.input_shape)
         c = self.cfg
+
+        def network() -> DuelingDistributionalQ:
+            encoder = make_encoder(enc, self.input_shape)
+            return DuelingDistributionalQ(encoder, n_actions, c.n_atoms, c.hidden, c.noisy_sigma0).to(device)
+
         with seeded_torch(seed):
-            self.online = DuelingDistributionalQ(
-                make_encoder(enc, self.input_shape), n_actions, c.n_atoms, c.hidden, c.noisy_sigma0
-            ).to(self.device)
-            self.target = DuelingDistributionalQ(
-                make_encoder(enc, self.input_shape), n_actions, c.n_atoms, c.hidden, c.noisy_sigma0
-            ).to(self.device)
+            self.online, self.target = network(), network()
         self.target.load_state_dict(self.online.state_dict())
         self.target.requires_grad_(False)
         self._online_noisy, self._target_noisy = noisy_layers(self.online), noisy_layers(self.target)
@@ -187,11 +187,6 @@ class Rainbow:
         """Target copies made so far."""
         self._rows = torch.arange(c.batch_size, device=self.device)
         """``0 .. batch_size - 1``: the row index of every step's batch, made once."""
-
-    def step_flops(self) -> int | None:
-        """Floating-point operations in the matrix products of one gradient step through the passes (online
-        forward on ``s`` and ``s'``, target forward on ``s'``, online backward on ``s``); ``None`` for images."""
-        return None if self._passes is None else self._passes.step_flops()
 
     def _q(self, net: DuelingDistributionalQ, obs: Tensor) -> Tensor:
         return (net(obs) * self.support).sum(dim=2)

@@ -48,13 +48,9 @@ class FlatNoise:
         vectors = [(m, name) for m in layers for name in ("eps_in", "eps_out")]
         self.flat = torch.cat([getattr(m, name) for m, name in vectors])
         """Every noise vector, in drawing order."""
-        self._views: list[Tensor] = []
-        offset = 0
-        for m, name in vectors:
-            view = self.flat[offset : offset + getattr(m, name).numel()]
+        self._views = self.flat.split([getattr(m, name).numel() for m, name in vectors])
+        for (m, name), view in zip(vectors, self._views, strict=True):
             setattr(m, name, view)  # a registered buffer: the layer and its state_dict now read the view
-            self._views.append(view)
-            offset += view.numel()
 
     def draw(self, generator: torch.Generator) -> None:
         """New factorised noise ``f(x) = sgn(x)√|x|`` of standard normal draws in every layer."""
@@ -65,21 +61,21 @@ class FlatNoise:
 
 
 class _NoisyWeights:
-    """One noisy layer's effective weight ``μ_W + σ_W ⊙ (ε_out ε_inᵀ)`` and bias, composed into given buffers
-    (CPU tensors: the weight and ``σ_W``'s gradient are compiled loops over numpy views of their memory)."""
+    """One noisy layer's effective weight ``μ_W + σ_W ⊙ (ε_out ε_inᵀ)`` and bias, composed into given (or new)
+    buffers (CPU tensors: weight and ``σ_W``'s gradient are compiled loops over numpy views of memory)."""
 
-    def __init__(self, layer: NoisyLinear, weight: Tensor, bias: Tensor) -> None:
+    def __init__(self, layer: NoisyLinear, weight: Tensor | None = None, bias: Tensor | None = None) -> None:
         self.layer = layer
-        self.weight = weight
+        self.weight = torch.empty_like(layer.weight_mu) if weight is None else weight
         """``(out, in)``: the weight of the current noise."""
-        self.bias = bias
+        self.bias = torch.empty_like(layer.bias_mu) if bias is None else bias
         """``(out,)``: the bias of the current noise."""
         # Views made once: the parameters and noise are updated in place (optimiser steps, load_state_dict,
         # FlatNoise draws), never replaced, and attribute lookups on the module cost more than the small ops.
         self._bias_mu, self._bias_sigma, self._eps_out = layer.bias_mu, layer.bias_sigma, layer.eps_out
         self._arrays = tuple(
             t.detach().numpy()
-            for t in (layer.weight_mu, layer.weight_sigma, layer.eps_out, layer.eps_in, weight)
+            for t in (layer.weight_mu, layer.weight_sigma, layer.eps_out, layer.eps_in, self.weight)
         )
 
     def compose(self) -> None:
@@ -106,19 +102,13 @@ class NoisyWeights:
         value_1, value_2 = (m for m in net.value if isinstance(m, NoisyLinear))
         adv_1, adv_2 = (m for m in net.advantage if isinstance(m, NoisyLinear))
         hidden = value_1.out_features
-        like = value_1.weight_mu
-        first_weight = like.new_empty(2 * hidden, value_1.in_features)
-        first_bias = like.new_empty(2 * hidden)
-        self.value_1 = _NoisyWeights(value_1, first_weight[:hidden], first_bias[:hidden])
-        self.adv_1 = _NoisyWeights(adv_1, first_weight[hidden:], first_bias[hidden:])
-        self.value_2 = _NoisyWeights(
-            value_2, torch.empty_like(value_2.weight_mu), torch.empty_like(value_2.bias_mu)
-        )
-        self.adv_2 = _NoisyWeights(adv_2, torch.empty_like(adv_2.weight_mu), torch.empty_like(adv_2.bias_mu))
-        self.first_weight = first_weight
+        self.first_weight = value_1.weight_mu.new_empty(2 * hidden, value_1.in_features)
         """``(2·hidden, features)``: both streams' first weights."""
-        self.first_bias = first_bias
+        self.first_bias = value_1.weight_mu.new_empty(2 * hidden)
         """``(2·hidden,)``: both streams' first biases."""
+        self.value_1 = _NoisyWeights(value_1, self.first_weight[:hidden], self.first_bias[:hidden])
+        self.adv_1 = _NoisyWeights(adv_1, self.first_weight[hidden:], self.first_bias[hidden:])
+        self.value_2, self.adv_2 = _NoisyWeights(value_2), _NoisyWeights(adv_2)
 
     def compose(self) -> None:
         """Every layer's weights of its current noise."""
@@ -151,11 +141,7 @@ class DistributionalPass:
         self._encoder = [m for m in enc.modules() if isinstance(m, nn.Linear)]
         in_dim = self._encoder[0].in_features if self._encoder else enc.out_dim
         hidden = weights.value_1.layer.out_features
-        like = weights.first_weight
-
-        def empty(*shape: int) -> Tensor:
-            return like.new_empty(*shape)
-
+        empty = weights.first_weight.new_empty
         self.inputs = empty(rows, in_dim)
         """Input rows ``(rows, in_dim)``: the flattened observations."""
         self._features = [self.inputs, *(empty(rows, m.out_features) for m in self._encoder)]
@@ -164,27 +150,6 @@ class DistributionalPass:
         self._logits = empty(rows, net.n_actions, net.n_atoms)
         self._d_hidden = empty(rows, 2 * hidden)
         self._d_adv = empty(rows, net.n_actions, net.n_atoms)
-
-    def product_flops(self, rows: int, backward: bool = False) -> int:
-        """Floating-point operations in the matrix products of one :meth:`forward` (or, with ``backward``, one
-        :meth:`backward`) on ``rows`` rows, 2·m·k·n per ``(m × k)(k × n)`` product; elementwise work is left out.
-        A floor on the step's cost: no implementation of this network's update can do fewer."""
-        w = self.weights
-        hidden = w.value_1.weight.shape[0]
-        heads = w.value_2.weight.shape[0] + w.adv_2.weight.shape[0]
-        first = 2 * hidden * w.first_weight.shape[1]
-        encoder = [m.in_features * m.out_features for m in self._encoder]
-        if not backward:
-            return 2 * rows * (sum(encoder) + first + hidden * heads)
-        # Heads and first layers: weight gradient and input gradient each; the encoder's input layer has no
-        # input gradient, and without an encoder the first layers' input gradient is not needed either.
-        macs = (
-            2 * hidden * heads
-            + first * (2 if encoder else 1)
-            + 2 * sum(encoder)
-            - (encoder[0] if encoder else 0)
-        )
-        return 2 * rows * macs
 
     def forward(self, noisy: bool = True) -> Tensor:
         """``log p(z | s, a)`` ``(rows, n_actions, n_atoms)`` of :attr:`inputs` under the weights last composed
@@ -270,7 +235,7 @@ class RainbowPasses:
         lr: float,
         adam_eps: float,
     ) -> None:
-        self.online, self.target, self.support = online, target, support
+        self.online, self.support = online, support
         self.noise = FlatNoise(noisy_layers(online) + noisy_layers(target))
         """Noise of the online network's layers, then of the target's (the order the reference draws them)."""
         self.optimizer = make_adam([flatten_parameters(online)], lr, adam_eps)
@@ -284,16 +249,6 @@ class RainbowPasses:
         self._rows = torch.arange(batch_size, device=support.device)
         self._d_logits = support.new_zeros(batch_size, online.n_actions, online.n_atoms)
         """∂L/∂logits of the step; only the taken actions' rows are written, the rest stay 0."""
-
-    def step_flops(self) -> int:
-        """Floating-point operations in the matrix products of one :meth:`step` (online forward on ``s`` and
-        ``s'``, target forward on ``s'``, online backward on ``s``)."""
-        b = self._target.rows
-        return (
-            self._online.product_flops(2 * b)
-            + self._target.product_flops(b)
-            + self._online.product_flops(b, backward=True)
-        )
 
     def greedy(self, states: Tensor) -> Tensor:
         """Noise-free greedy actions ``(B,)`` of the online network on ``states``."""
