@@ -77,17 +77,15 @@ def tiny_run(small_set: Path, tmp_path_factory: pytest.TempPathFactory) -> Path:
 def test_view_colours_by_the_runs_learned_probability(
     small_set: Path, tiny_run: Path, tmp_path: Path, capsys: pytest.CaptureFixture[str]
 ) -> None:
-    from grasp_affordance.cli.view import start_probabilities
+    from grasp_affordance.cli.view import run_trainer
 
     cs = CandidateSet.load(small_set)
-    p = start_probabilities(tiny_run, cs)
-    assert p.shape == (len(cs),) and np.all((p >= 0) & (p <= 1))
     out = tmp_path / "ranked.rrd"
     assert main(["view", str(small_set), "--run", str(tiny_run), "--out", str(out)]) == 0
     assert "learned initiation probability" in capsys.readouterr().out
     assert "/world/grasps" in rrd_entities(out)
     with pytest.raises(InputError, match="another candidate set"):
-        start_probabilities(tiny_run, cs.subset([0, 1]))
+        run_trainer(tiny_run, cs.subset([0, 1]))
 
 
 def test_arm_logger_poses_the_hand_at_the_grip_site() -> None:

@@ -11,13 +11,14 @@ from __future__ import annotations
 
 import statistics
 import time
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from typing import Any
 
 import mujoco
 import numpy as np
 from numpy.typing import NDArray
 
+from grasp_affordance.bench import BenchResult
 from grasp_affordance.envs import TASK_ENVS, ArticulatedEnv, ControllerConfig, EnvConfig
 from grasp_affordance.errors import InputError
 from grasp_affordance.grasps.candidates import CandidateSet
@@ -27,8 +28,10 @@ TARGET_RATIO = 2.0
 
 
 @dataclass(frozen=True)
-class EnvBenchResult:
+class EnvBenchResult(BenchResult):
     """Milliseconds per env step of each path, measured side by side."""
+
+    DERIVED = ("lean_over_physics", "robosuite_over_lean")
 
     task: str
     """Task benchmarked."""
@@ -52,14 +55,6 @@ class EnvBenchResult:
     def robosuite_over_lean(self) -> float:
         """How many times faster the lean step is than robosuite's."""
         return self.robosuite_ms / self.lean_ms
-
-    def as_dict(self) -> dict[str, Any]:
-        """The figures as a plain dict."""
-        return {
-            **asdict(self),
-            "lean_over_physics": self.lean_over_physics,
-            "robosuite_over_lean": self.robosuite_over_lean,
-        }
 
     def format(self) -> str:
         """The figures and the target check as text."""
@@ -88,11 +83,6 @@ class _Stepper:
         self.model, self.data = self.env.sim.model._model, self.env.sim.data._data
         self.steps_left = 0
 
-    def _action(self) -> NDArray[np.float64]:
-        a = np.clip(self.rng.normal(0.0, 0.3, 13), -1.0, 1.0)
-        a[12] = 1.0
-        return a
-
     def chunk(
         self, steps: int, record: bool = False
     ) -> tuple[float, list[tuple[NDArray[Any], NDArray[Any]]]]:
@@ -106,7 +96,8 @@ class _Stepper:
             if self.steps_left == 0 or self.env.done:
                 self.env.start_episode(self.candidates.qpos[self.rng.integers(len(self.candidates))])
                 self.steps_left = 60
-            action = self._action()
+            action = np.clip(self.rng.normal(0.0, 0.3, 13), -1.0, 1.0)
+            action[12] = 1.0  # the gripper stays closed
             state = np.empty(size)
             if record:
                 mujoco.mj_getState(self.model, self.data, state, spec)
@@ -148,28 +139,22 @@ def run_env_benchmark(
     reference = _Stepper(task, "robosuite", starts, seed)
     substeps = lean.env._substeps
     chunk = steps // repeats
-    rounds: dict[str, list[float]] = {"lean": [], "robosuite": [], "physics": []}
+    # Each path's seconds per step, round by round, under the field its median [ms] goes to.
+    rounds: dict[str, list[float]] = {"lean_ms": [], "robosuite_ms": [], "physics_ms": []}
     try:
         lean.chunk(min(chunk, 50))  # compiles the controller's kernels
         for _ in range(repeats):
             seconds, recorded = lean.chunk(chunk, record=True)
-            rounds["lean"].append(seconds)
-            rounds["physics"].append(lean.physics(recorded, substeps))
-            rounds["robosuite"].append(reference.chunk(chunk)[0])
+            rounds["lean_ms"].append(seconds)
+            rounds["physics_ms"].append(lean.physics(recorded, substeps))
+            rounds["robosuite_ms"].append(reference.chunk(chunk)[0])
             # The physics replay moved the lean env's state: start its next round from a fresh episode.
             lean.steps_left = 0
     finally:
         lean.env.close()
         reference.env.close()
     ms = {k: 1e3 * statistics.median(v) for k, v in rounds.items()}
-    return EnvBenchResult(
-        task=task,
-        steps=chunk * repeats,
-        substeps=substeps,
-        lean_ms=ms["lean"],
-        robosuite_ms=ms["robosuite"],
-        physics_ms=ms["physics"],
-    )
+    return EnvBenchResult(task=task, steps=chunk * repeats, substeps=substeps, **ms)
 
 
 def physics_ms(task: str, candidates: CandidateSet, seed: int = 0, steps: int = 300) -> float:

@@ -7,13 +7,12 @@ the number of open-hand poses checked exactly per second.
 
 from __future__ import annotations
 
-import time
-from dataclasses import asdict, dataclass
-from typing import Any
+from dataclasses import dataclass
 
 import numpy as np
 import trimesh
 
+from grasp_affordance.bench import BenchResult, timed
 from grasp_affordance.errors import InputError
 from grasp_affordance.grasps.hand import JAW_FLIP, HandCollisionChecker, load_panda_hand
 from grasp_affordance.grasps.sampler import GraspSamplerConfig, sample_grasps
@@ -21,7 +20,7 @@ from grasp_affordance.models.geometry import GeomMesh
 
 
 @dataclass(frozen=True)
-class GraspBenchResult:
+class GraspBenchResult(BenchResult):
     """Grasp-sampling throughput on the synthetic lever."""
 
     seed: int
@@ -47,10 +46,6 @@ class GraspBenchResult:
     poses_checked_per_s: float
     """Open-hand poses checked exactly (python-fcl + containment) per second, collision stage alone."""
 
-    def as_dict(self) -> dict[str, Any]:
-        """The record as a plain dict (for JSON)."""
-        return asdict(self)
-
     def format(self) -> list[str]:
         """Printable lines."""
         return [
@@ -64,18 +59,13 @@ class GraspBenchResult:
 
 def lever_scene() -> list[GeomMesh]:
     """A lever-like object on a table in the world frame: base plate, two posts, a moving bar [m]."""
-    plate = trimesh.creation.box((0.24, 0.10, 0.02))
-    plate.apply_translation([0.0, 0.0, 0.01])
-    posts = []
-    for x in (-0.09, 0.09):
-        post = trimesh.creation.box((0.02, 0.02, 0.10))
-        post.apply_translation([x, 0.0, 0.07])
-        posts.append(post)
+    at = trimesh.transformations.translation_matrix
+    plate = trimesh.creation.box((0.24, 0.10, 0.02), transform=at([0.0, 0.0, 0.01]))
+    posts = [trimesh.creation.box((0.02, 0.02, 0.10), transform=at([x, 0.0, 0.07])) for x in (-0.09, 0.09)]
     bar = trimesh.creation.cylinder(radius=0.01, height=0.16, sections=32)
     bar.apply_transform(trimesh.transformations.rotation_matrix(np.pi / 2, [0.0, 1.0, 0.0]))
     bar.apply_translation([0.0, 0.0, 0.11])
-    table = trimesh.creation.box((1.0, 1.0, 0.05))
-    table.apply_translation([0.0, 0.0, -0.025])
+    table = trimesh.creation.box((1.0, 1.0, 0.05), transform=at([0.0, 0.0, -0.025]))
     return [
         GeomMesh("Lever_base", "Lever_root", False, plate),
         GeomMesh("Lever_post_left", "Lever_root", False, posts[0]),
@@ -92,12 +82,8 @@ def run_grasp_benchmark(seed: int = 0, num_samples: int = 300) -> GraspBenchResu
     scene = lever_scene()
     hand = load_panda_hand()
     cfg = GraspSamplerConfig(num_samples=num_samples)
-    start = time.perf_counter()
-    grasps = sample_grasps(scene, cfg, np.random.default_rng(seed))
-    seconds = time.perf_counter() - start
-    start = time.perf_counter()
-    checker = HandCollisionChecker(hand, [g.mesh for g in scene])
-    build = time.perf_counter() - start
+    grasps, seconds = timed(lambda: sample_grasps(scene, cfg, np.random.default_rng(seed)))
+    checker, build = timed(lambda: HandCollisionChecker(hand, [g.mesh for g in scene]))
     # Re-create every pose the run checked: all GPG hands of the same seed, both jaw orders.
     proposals = sample_grasps(
         scene,
@@ -106,9 +92,7 @@ def run_grasp_benchmark(seed: int = 0, num_samples: int = 300) -> GraspBenchResu
     )
     T = proposals.T_world_grasp
     T = np.concatenate([T, T @ JAW_FLIP])
-    start = time.perf_counter()
-    checker.collides(T)
-    check = time.perf_counter() - start
+    _, check = timed(lambda: checker.collides(T))
     return GraspBenchResult(
         seed=seed,
         num_samples=num_samples,

@@ -10,14 +10,14 @@ and random restarts from seeds of their own generator, independent of the one th
 
 from __future__ import annotations
 
-import time
 import warnings
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 import pinocchio as pin
 
+from grasp_affordance.bench import BenchResult, timed
 from grasp_affordance.errors import InputError
 from grasp_affordance.kinematics import IKConfig, PandaKinematics, solve_ik
 from grasp_affordance.models.se3 import FloatArray, pose_error
@@ -48,8 +48,10 @@ class SolverStats:
 
 
 @dataclass(frozen=True)
-class IKBenchResult:
+class IKBenchResult(BenchResult):
     """Our IK against ikpy on the same random reachable targets."""
+
+    DERIVED = ("speedup",)
 
     seed: int
     """Seed of the target generator (solver seeds are derived from it, independently)."""
@@ -69,10 +71,6 @@ class IKBenchResult:
         """Ratio of successful solves per second, ours (all targets) over ikpy's."""
         return self.ours.solves_per_s / self.ikpy.solves_per_s if self.ikpy.solves_per_s > 0 else float("inf")
 
-    def as_dict(self) -> dict[str, Any]:
-        """The record as a plain dict (for JSON)."""
-        return asdict(self) | {"speedup": self.speedup}
-
     def format(self) -> list[str]:
         """Printable lines."""
         lines = [
@@ -90,9 +88,9 @@ class IKBenchResult:
         return lines
 
 
-def _stats(
-    name: str, seconds: float, ok: list[bool], pos: list[float], rot: list[float], attempts: list[int]
-) -> SolverStats:
+def _stats(name: str, seconds: float, outcomes: list[tuple[bool, float, float, int]]) -> SolverStats:
+    """A solver's figures from its ``(solved, position err [m], rotation err [rad], attempts)`` per target."""
+    ok, pos, rot, attempts = (list(col) for col in zip(*outcomes, strict=True))
     solved = [p for p, o in zip(pos, ok, strict=True) if o]
     return SolverStats(
         name=name,
@@ -173,27 +171,17 @@ def _run_ikpy(
     rng: np.random.Generator,
 ) -> SolverStats:
     chain = ikpy_chain(kin, cfg.margin_rad)
-    start = time.perf_counter()
-    results = [_ikpy_solve(chain, kin.T_base_world @ T, cfg, max_attempts, rng) for T in targets_world]
-    seconds = time.perf_counter() - start
-    ok, pos, rot, attempts = (list(col) for col in zip(*results, strict=True))
-    return _stats("ikpy 4.2", seconds, ok, pos, rot, attempts)
+    results, seconds = timed(
+        lambda: [_ikpy_solve(chain, kin.T_base_world @ T, cfg, max_attempts, rng) for T in targets_world]
+    )
+    return _stats("ikpy 4.2", seconds, results)
 
 
 def _run_ours(
     name: str, kin: PandaKinematics, targets_world: FloatArray, cfg: IKConfig, rng: np.random.Generator
 ) -> SolverStats:
-    start = time.perf_counter()
-    results = [solve_ik(kin, T, rng, cfg) for T in targets_world]
-    seconds = time.perf_counter() - start
-    return _stats(
-        name,
-        seconds,
-        [r.success for r in results],
-        [r.pos_err_m for r in results],
-        [r.rot_err_rad for r in results],
-        [r.attempts for r in results],
-    )
+    results, seconds = timed(lambda: [solve_ik(kin, T, rng, cfg) for T in targets_world])
+    return _stats(name, seconds, [(r.success, r.pos_err_m, r.rot_err_rad, r.attempts) for r in results])
 
 
 def run_ik_benchmark(

@@ -16,13 +16,13 @@ import os
 import statistics
 import time
 from collections.abc import Callable
-from dataclasses import asdict, dataclass
-from typing import Any
+from dataclasses import dataclass
 
 import gymnasium as gym
 import numpy as np
 import torch
 
+from grasp_affordance.bench import BenchResult, timed
 from grasp_affordance.errors import InputError
 from grasp_affordance.learning.networks import StackedMLP, set_torch_threads
 from grasp_affordance.learning.td3 import TD3, TD3Config
@@ -32,8 +32,10 @@ TARGET_RATIO = 1.5
 
 
 @dataclass(frozen=True)
-class TD3BenchmarkResult:
+class TD3BenchmarkResult(BenchResult):
     """Gradient-update throughput of our TD3 and of SB3's."""
+
+    DERIVED = ("floor_ratio",)
 
     obs_dim: int
     """Observation size."""
@@ -66,10 +68,6 @@ class TD3BenchmarkResult:
     def floor_ratio(self) -> float:
         """Our time per update over its floor, ``flops_per_update / matmul_peak_flops``."""
         return self.matmul_peak_flops / (self.ours_updates_per_s * self.flops_per_update)
-
-    def as_dict(self) -> dict[str, Any]:
-        """The record as a plain dict (for JSON)."""
-        return {**asdict(self), "floor_ratio": self.floor_ratio}
 
     def format(self) -> list[str]:
         """Human-readable lines, with the ≥ 1.5× target check."""
@@ -119,7 +117,30 @@ def run_td3_update_benchmark(
     if threads is not None:
         set_torch_threads(threads)
     try:
-        return _measure(obs_dim, act_dim, batch, n_updates, seed, repeats, replay_size, matmul_seconds)
+        peak, peak_threads = matmul_rate(matmul_seconds)
+        timer = UpdateTimer(obs_dim, act_dim, batch, seed, replay_size)
+        ours_rates, autograd_rates, sb3_rates = [], [], []
+        for _ in range(repeats):
+            ours_rates.append(timer.time_ours(n_updates))
+            autograd_rates.append(timer.time_ours(n_updates, reference=True))
+            sb3_rates.append(timer.time_sb3(n_updates))
+        ours_rate = statistics.median(ours_rates)
+        sb3_rate = statistics.median(sb3_rates)
+        return TD3BenchmarkResult(
+            obs_dim=obs_dim,
+            act_dim=act_dim,
+            batch=batch,
+            n_updates=n_updates,
+            repeats=repeats,
+            torch_threads=torch.get_num_threads(),
+            ours_updates_per_s=ours_rate,
+            autograd_updates_per_s=statistics.median(autograd_rates),
+            sb3_updates_per_s=sb3_rate,
+            ratio=ours_rate / sb3_rate,
+            flops_per_update=td3_update_flops(timer.ours, batch),
+            matmul_peak_flops=peak,
+            matmul_threads=peak_threads,
+        )
     finally:
         torch.set_num_threads(before)
 
@@ -244,45 +265,8 @@ class UpdateTimer:
 
     def time_sb3(self, n_updates: int) -> float:
         """SB3's ``TD3.train`` updates per second over ``n_updates`` updates, replay sampling included."""
-        start = time.perf_counter()
-        self.sb3.train(gradient_steps=n_updates, batch_size=self.batch)
-        return n_updates / (time.perf_counter() - start)
-
-
-def _measure(
-    obs_dim: int,
-    act_dim: int,
-    batch: int,
-    n_updates: int,
-    seed: int,
-    repeats: int,
-    replay_size: int,
-    matmul_seconds: float,
-) -> TD3BenchmarkResult:
-    peak, peak_threads = matmul_rate(matmul_seconds)
-    timer = UpdateTimer(obs_dim, act_dim, batch, seed, replay_size)
-    ours_rates, autograd_rates, sb3_rates = [], [], []
-    for _ in range(repeats):
-        ours_rates.append(timer.time_ours(n_updates))
-        autograd_rates.append(timer.time_ours(n_updates, reference=True))
-        sb3_rates.append(timer.time_sb3(n_updates))
-    ours_rate = statistics.median(ours_rates)
-    sb3_rate = statistics.median(sb3_rates)
-    return TD3BenchmarkResult(
-        obs_dim=obs_dim,
-        act_dim=act_dim,
-        batch=batch,
-        n_updates=n_updates,
-        repeats=repeats,
-        torch_threads=torch.get_num_threads(),
-        ours_updates_per_s=ours_rate,
-        autograd_updates_per_s=statistics.median(autograd_rates),
-        sb3_updates_per_s=sb3_rate,
-        ratio=ours_rate / sb3_rate,
-        flops_per_update=td3_update_flops(timer.ours, batch),
-        matmul_peak_flops=peak,
-        matmul_threads=peak_threads,
-    )
+        _, seconds = timed(lambda: self.sb3.train(gradient_steps=n_updates, batch_size=self.batch))
+        return n_updates / seconds
 
 
 __all__ = [

@@ -17,13 +17,15 @@ import statistics
 import tempfile
 import time
 import typing
-from dataclasses import asdict, dataclass
+from collections import defaultdict
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Any, Literal
+from typing import Literal
 
 import numpy as np
 import torch
 
+from grasp_affordance.bench import BenchResult, timed
 from grasp_affordance.bench.td3 import UpdateTimer
 from grasp_affordance.errors import InputError
 from grasp_affordance.learning import TD3Config, set_torch_threads
@@ -37,8 +39,10 @@ UPDATE_TARGET = 1.5
 
 
 @dataclass(frozen=True)
-class TrainBenchResult:
+class TrainBenchResult(BenchResult):
     """Steps and updates per second of every part of training."""
+
+    DERIVED = ("loop_env_s", "loop_bound_steps_per_s", "loop_target_met", "update_target_met")
 
     task: str
     """Task benchmarked."""
@@ -89,16 +93,6 @@ class TrainBenchResult:
     def update_target_met(self) -> bool:
         """Our update is ``UPDATE_TARGET`` times SB3's."""
         return self.td3_updates_per_s >= UPDATE_TARGET * self.sb3_updates_per_s
-
-    def as_dict(self) -> dict[str, Any]:
-        """The measurements and the target checks as a plain dict."""
-        return {
-            **asdict(self),
-            "loop_env_s": self.loop_env_s,
-            "loop_bound_steps_per_s": self.loop_bound_steps_per_s,
-            "loop_target_met": self.loop_target_met,
-            "update_target_met": self.update_target_met,
-        }
 
     def format(self) -> str:
         """The figures and the target checks as text."""
@@ -213,9 +207,8 @@ class _SB3Learn:
 
     def chunk(self, steps: int) -> float:
         """Agent steps per second of ``learn`` over ``steps`` steps."""
-        start = time.perf_counter()
-        self.model.learn(total_timesteps=steps, reset_num_timesteps=False)
-        return steps / (time.perf_counter() - start)
+        _, seconds = timed(lambda: self.model.learn(total_timesteps=steps, reset_num_timesteps=False))
+        return steps / seconds
 
 
 def run_train_benchmark(
@@ -249,9 +242,8 @@ def run_train_benchmark(
     )
     set_torch_threads(config.torch_threads)
     chunk = steps // repeats
-    rounds: dict[str, list[float]] = {
-        k: [] for k in ("step", "env", "reset", "ours", "sb3", "loop", "plain_loop", "episodes", "sb3_learn")
-    }
+    # Each part's figures, round by round, under the field of the result their median goes to.
+    rounds: defaultdict[str, list[float]] = defaultdict(list)
     with tempfile.TemporaryDirectory() as tmp:
         bare = _BareEnv(config, np.random.default_rng(seed))
         loop = _OurLoop(config, Path(tmp), "passes")
@@ -263,41 +255,33 @@ def run_train_benchmark(
         try:
             for round_ in range(repeats):
                 step_rate, env_rate, resets = bare.chunk(chunk)
-                rounds["step"].append(step_rate)
-                rounds["env"].append(env_rate)
-                rounds["reset"].extend(resets)
-                rounds["ours"].append(updates.time_ours(chunk))
-                rounds["sb3"].append(updates.time_sb3(chunk))
+                rounds["env_step_per_s"].append(step_rate)
+                rounds["env_per_s"].append(env_rate)
+                rounds["reset_s"].extend(resets)
+                rounds["td3_updates_per_s"].append(updates.time_ours(chunk))
+                rounds["sb3_updates_per_s"].append(updates.time_sb3(chunk))
                 # The two loops take turns going first, so that neither always follows the same part.
                 if round_ % 2:
-                    rounds["plain_loop"].append(plain_loop.chunk(chunk)[0])
+                    rounds["plain_loop_steps_per_s"].append(plain_loop.chunk(chunk)[0])
                 loop_rate, episodes_per_step = loop.chunk(chunk)
-                rounds["loop"].append(loop_rate)
-                rounds["episodes"].append(episodes_per_step)
+                rounds["loop_steps_per_s"].append(loop_rate)
+                rounds["loop_episodes_per_step"].append(episodes_per_step)
                 if not round_ % 2:
-                    rounds["plain_loop"].append(plain_loop.chunk(chunk)[0])
-                rounds["sb3_learn"].append(sb3.chunk(chunk))
+                    rounds["plain_loop_steps_per_s"].append(plain_loop.chunk(chunk)[0])
+                rounds["sb3_learn_steps_per_s"].append(sb3.chunk(chunk))
         finally:
             bare.env.close()
             loop.trainer.close()
             plain_loop.trainer.close()
             sb3.env.close()
-    median = {k: statistics.median(v) for k, v in rounds.items()}
+    ratios = zip(rounds["loop_steps_per_s"], rounds["plain_loop_steps_per_s"], strict=True)
     return TrainBenchResult(
         task=task,
         steps=steps,
         batch=batch,
         torch_threads=torch.get_num_threads(),
-        env_step_per_s=median["step"],
-        env_per_s=median["env"],
-        reset_s=median["reset"],
-        loop_episodes_per_step=median["episodes"],
-        td3_updates_per_s=median["ours"],
-        sb3_updates_per_s=median["sb3"],
-        loop_steps_per_s=median["loop"],
-        plain_loop_steps_per_s=median["plain_loop"],
-        loop_ratios=tuple(a / b for a, b in zip(rounds["loop"], rounds["plain_loop"], strict=True)),
-        sb3_learn_steps_per_s=median["sb3_learn"],
+        loop_ratios=tuple(a / b for a, b in ratios),
+        **{k: statistics.median(v) for k, v in rounds.items()},
     )
 
 

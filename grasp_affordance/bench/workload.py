@@ -17,17 +17,17 @@ workload faster than that; start-up, evaluation and Python come on top.
 
 from __future__ import annotations
 
+import itertools
 import json
 import os
 import statistics
 import subprocess
 import sys
 import tempfile
-import time
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
 
+from grasp_affordance.bench import BenchResult, timed
 from grasp_affordance.bench.env import physics_ms
 from grasp_affordance.bench.td3 import matmul_rate, td3_update_flops
 from grasp_affordance.envs import default_candidates_path
@@ -65,8 +65,10 @@ class ProcessRun:
 
 
 @dataclass(frozen=True)
-class WorkloadResult:
+class WorkloadResult(BenchResult):
     """Every mode's runs, and the workload's floor on this machine."""
+
+    DERIVED = ("medians", "floor_s")
 
     task: str
     """Task of the workload."""
@@ -93,6 +95,11 @@ class WorkloadResult:
         """``mode``'s median steps per second over the rounds."""
         return statistics.median(self.rates(mode))
 
+    @property
+    def medians(self) -> dict[str, float]:
+        """Each mode's :meth:`median`."""
+        return {mode: self.median(mode) for mode in MODES}
+
     def ratios(self, mode: str, other: str) -> list[float]:
         """``mode``'s steps per second over ``other``'s, round by round."""
         return [a / b for a, b in zip(self.rates(mode), self.rates(other), strict=True)]
@@ -103,14 +110,6 @@ class WorkloadResult:
         steps = statistics.median(r.steps for r in self.runs)
         updates = max(0.0, steps - self.learning_starts)
         return updates * self.flops_per_update / self.matmul_peak_flops + steps * self.physics_ms / 1e3
-
-    def as_dict(self) -> dict[str, Any]:
-        """The figures as a plain dict."""
-        return {
-            **asdict(self),
-            "medians": {mode: self.median(mode) for mode in MODES},
-            "floor_s": self.floor_s,
-        }
 
     def format(self) -> str:
         """Each run, each mode's median, the round-by-round ratios and the floor, as text."""
@@ -127,14 +126,12 @@ class WorkloadResult:
         for mode in MODES:
             rates = ", ".join(f"{v:.1f}" for v in self.rates(mode))
             lines.append(f"  median {mode:18s} {self.median(mode):6.1f} steps/s ({rates})")
-        names = list(MODES)
-        for i, mode in enumerate(names):
-            for other in names[i + 1 :]:
-                ratios = self.ratios(mode, other)
-                lines.append(
-                    f"  {mode} / {other}: median {statistics.median(ratios):.3f}x, rounds "
-                    + ", ".join(f"{v:.3f}" for v in ratios)
-                )
+        for mode, other in itertools.combinations(MODES, 2):
+            ratios = self.ratios(mode, other)
+            lines.append(
+                f"  {mode} / {other}: median {statistics.median(ratios):.3f}x, rounds "
+                + ", ".join(f"{v:.3f}" for v in ratios)
+            )
         steps = statistics.median(r.steps for r in self.runs)
         lines.append(
             f"  floor: {max(0.0, steps - self.learning_starts):.0f} updates x {self.flops_per_update / 1e6:.1f} "
@@ -147,9 +144,7 @@ class WorkloadResult:
 def _train(mode: str, round_: int, args: list[str], out: Path, cache: Path) -> ProcessRun:
     env = dict(os.environ, XDG_CACHE_HOME=str(cache))
     command = [sys.executable, "-m", "grasp_affordance", "train", *args, "--out", str(out), "--no-progress"]
-    start = time.perf_counter()
-    done = subprocess.run(command, env=env, capture_output=True, text=True)
-    wall = time.perf_counter() - start
+    done, wall = timed(lambda: subprocess.run(command, env=env, capture_output=True, text=True))
     if done.returncode != 0:
         tail = (done.stderr or done.stdout).strip().splitlines()[-1:] or ["no output"]
         raise InputError(f"the {mode} run failed (exit code {done.returncode}): {tail[0]}")

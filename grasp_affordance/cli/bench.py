@@ -72,24 +72,11 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_options(parser, OPTIONS, _defaults)
 
 
-def _text(result: Any) -> str:
-    if hasattr(result, "format"):
-        text = result.format()
-        return "\n".join(text) if isinstance(text, list) else str(text)
-    values = result.as_dict() if hasattr(result, "as_dict") else vars(result)
-    width = max(len(k) for k in values)
-    return "\n".join(
-        f"  {k.ljust(width)}  {v:.4g}" if isinstance(v, float) else f"  {k.ljust(width)}  {v}"
-        for k, v in values.items()
-    )
-
-
 def run(args: argparse.Namespace) -> int:
     if args.target not in TARGETS:
         raise InputError(f"unknown benchmark {args.target!r}; valid: {', '.join(TARGETS)}")
     kwargs = given(args, OPTIONS)
-    parameters = _parameters(args.target)
-    for name in kwargs.keys() - parameters.keys():
+    for name in kwargs.keys() - _parameters(args.target).keys():
         owners = [t for t in TARGETS if name in _parameters(t)]
         flag = "--" + name.replace("_", "-")
         raise InputError(
@@ -97,5 +84,6 @@ def run(args: argparse.Namespace) -> int:
         )
     if args.threads is not None and args.threads < 1:
         raise InputError(f"--threads must be >= 1, got {args.threads}")
-    print(_text(_function(args.target)(**kwargs)))
+    text = _function(args.target)(**kwargs).format()  # a str, or its lines
+    print("\n".join(text) if isinstance(text, list) else text)
     return 0

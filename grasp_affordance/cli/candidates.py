@@ -29,7 +29,6 @@ DEFAULT_OUT_DIR = Path("runs") / "candidates"
 """Where a set goes without ``--out`` (the shipped sets in ``candidates/`` are only written on purpose)."""
 QUAT_NORM_TOL = 1e-3
 """How far from 1 the norm of a given orientation quaternion may be."""
-_SOURCES = ("object", "mesh", "mjcf", "point_cloud")
 
 OPTIONS: dict[str, Option] = {
     "grasps": Option("n_grasps", int, "grasps to keep"),
@@ -172,7 +171,7 @@ def _table(args: argparse.Namespace) -> Table | None:
 
 def source_kind(args: argparse.Namespace) -> str:
     """Which object source the arguments name: ``object``, ``mesh``, ``mjcf`` or ``point_cloud``."""
-    return next(k for k in _SOURCES if getattr(args, k) is not None)
+    return next(k for k in SOURCE if getattr(args, k) is not None)
 
 
 def object_name(args: argparse.Namespace) -> str:
@@ -188,7 +187,7 @@ def object_name(args: argparse.Namespace) -> str:
 
 def build_object(args: argparse.Namespace) -> SceneObject | PointCloudObject:
     """The object the arguments describe, placed in the world (files are read here)."""
-    from grasp_affordance.models import MeshObject, MJCFObject, get_object
+    from grasp_affordance.models import MeshObject, MJCFObject, get_object, make_pose
 
     kind = source_kind(args)
     position, quat, table = _xyz(args, "position"), _quat(args), _table(args)
@@ -208,21 +207,10 @@ def build_object(args: argparse.Namespace) -> SceneObject | PointCloudObject:
         return MeshObject.from_file(args.mesh, position, quat, table, name=name, scale=_scale(args))
     if kind == "mjcf":
         return MJCFObject.from_file(args.mjcf, position, quat, table, name=name)
-    return _point_cloud(Path(args.point_cloud), position, quat, table, name)
-
-
-def _point_cloud(
-    path: Path,
-    position: tuple[float, float, float],
-    quat: tuple[float, float, float, float],
-    table: Table | None,
-    name: str,
-) -> PointCloudObject:
     from grasp_affordance.grasps import load_point_cloud
     from grasp_affordance.grasps.cloud_object import PointCloudObject
-    from grasp_affordance.models import make_pose
 
-    cloud = load_point_cloud(path)
+    cloud = load_point_cloud(Path(args.point_cloud))
     T = make_pose(position, quat)
     return PointCloudObject(
         name=name,
@@ -231,7 +219,7 @@ def _point_cloud(
         position=position,
         quat_wxyz=quat,
         table=table,
-        source=path,
+        source=Path(args.point_cloud),
     )
 
 
@@ -247,18 +235,11 @@ def command_line(args: argparse.Namespace, cfg: CandidateConfig, out: Path) -> l
     if kind == "mesh":
         argv += ["--scale", repr(_scale(args))]
     argv += ["--grasps", str(cfg.n_grasps), "--ik-per-grasp", str(cfg.ik_per_grasp)]
-    argv += [
-        "--pregrasp-offset",
-        repr(float(cfg.pregrasp_offset_m)),
-        "--moving-share",
-        repr(float(cfg.moving_share)),
-        *(["--moving-grasps", str(cfg.moving_grasps)] if cfg.moving_grasps is not None else []),
-        "--seed",
-        str(_seed(args)),
-        "--out",
-        str(out),
-    ]
-    return argv
+    argv += ["--pregrasp-offset", repr(float(cfg.pregrasp_offset_m))]
+    argv += ["--moving-share", repr(float(cfg.moving_share))]
+    if cfg.moving_grasps is not None:
+        argv += ["--moving-grasps", str(cfg.moving_grasps)]
+    return [*argv, "--seed", str(_seed(args)), "--out", str(out)]
 
 
 def summary(cs: CandidateSet, out: Path) -> list[str]:
@@ -301,8 +282,7 @@ def run(args: argparse.Namespace) -> int:
     cfg = apply(_defaults(), given(args, OPTIONS), OPTIONS)
     obj = build_object(args)
     argv = command_line(args, cfg, out)
-    kind = source_kind(args)
-    source = Path(args.point_cloud) if kind == "point_cloud" else None
+    source = Path(args.point_cloud) if args.point_cloud is not None else None
     # disable=None: no bar when stderr is not a terminal, so errors there stay one line.
     with tqdm(
         total=cfg.n_grasps, desc="grasps", unit="grasp", disable=None, leave=False, file=sys.stderr

@@ -3,17 +3,16 @@
 An :class:`Option` names the config field it sets (dotted into nested configs); :func:`add_options` adds a
 table's options to a parser, each defaulting to ``None`` so that the command sees what was given, with its
 help ending in the default read from the config (imported only when help is shown, so that ``--help`` stays
-instant). An option may also be a switch (no value), take several values, have aliases, be required, or
-belong to a group of options that exclude each other. Where the config depends on a choice (FourRooms or
-Montezuma), the defaults are one config per label and a field may say ``{label}`` for the chosen one.
-:func:`given` collects what a command line spelled out and :func:`apply` sets it on a config.
-A :class:`Command` table makes the sub-commands (:func:`add_commands`), and :func:`run_main` parses and
-dispatches by it: bad input is one line on stderr and exit code 2.
+instant). Where the config depends on a choice (FourRooms or Montezuma), the defaults are one config per label
+and a field may say ``{label}`` for the chosen one. :func:`given` collects what a command line spelled out and
+:func:`apply` sets it on a config. A :class:`Command` table makes the sub-commands (:func:`add_commands`), and
+:func:`run_main` parses and dispatches by it: bad input is one line on stderr and exit code 2.
 """
 
 from __future__ import annotations
 
 import argparse
+import functools
 import inspect
 import sys
 from collections.abc import Callable, Mapping, Sequence
@@ -64,10 +63,7 @@ LABEL = "{label}"
 
 
 def _config_value(config: Any, field: str) -> Any:
-    value = config
-    for part in field.split("."):
-        value = getattr(value, part)
-    return value
+    return functools.reduce(getattr, field.split("."), config)
 
 
 def _text(value: Any) -> str:

@@ -203,18 +203,14 @@ def _grid_rows(outcomes: Sequence[SweepOutcome]) -> list[dict[str, Value | None]
         if o.summary is not None:
             key = (o.job.keys["task"], o.job.keys["learner"], o.job.keys["optimism"])
             cells.setdefault(key, []).append(float(o.summary["success_rate_last_100"]))
-    grid: list[dict[str, Value | None]] = []
-    for (task, learner, optimism), values in sorted(cells.items()):
-        v = np.asarray(values)
-        se = float(v.std(ddof=1) / np.sqrt(len(v))) if len(v) > 1 else 0.0
-        grid.append(
-            {
-                "task": task,
-                "learner": learner,
-                "optimism": optimism,
-                "seeds": len(v),
-                "success_last_100": float(v.mean()),
-                "se": se,
-            }
-        )
-    return grid
+    return [
+        {
+            "task": task,
+            "learner": learner,
+            "optimism": optimism,
+            "seeds": len(v),
+            "success_last_100": float(np.mean(v)),
+            "se": float(np.std(v, ddof=1) / np.sqrt(len(v))) if len(v) > 1 else 0.0,
+        }
+        for (task, learner, optimism), v in sorted(cells.items())
+    ]

@@ -1,13 +1,12 @@
 """``grasp-affordance train``: train a task's skill and its initiation learner into a run directory.
 
 Without any training setting (no arguments at all, or only ``--out``, ``--rerun``, ``--no-progress``) it runs
-the embedded default: a short real training of DOOR from the shipped candidates (weighted classifier with
-count bonus, 60 episodes, evaluated every 20 on a 10-start subset; one to three minutes on two CPU cores)
-into ``--out``, or into ``runs/default`` (continued there if it exists). Every run ends with a summary table
-and a PNG of its curves (``training.png`` in the run directory). ``--rerun FILE.rrd`` records, while
-training, each start's initiation probability at its grasp position, the episode outcomes and now and then
-a rollout with the arm, fingers and object joint as they moved (``grasp_affordance.viz.RerunHook``);
-``--rerun-spawn`` shows the same live in a new rerun viewer and ``--rerun-connect [ADDR]`` in a running one.
+the embedded default, :data:`DEFAULT_RUN`: a short real training of DOOR from the shipped candidates (one to
+three minutes on two CPU cores) into ``--out``, or into ``runs/default`` (continued there if it exists). Every
+run ends with a summary table and a PNG of its curves (``training.png`` in the run directory). ``--rerun
+FILE.rrd`` records, while training, each start's initiation probability at its grasp position, the episode
+outcomes and now and then a rollout of the arm, fingers and object joint (``grasp_affordance.viz.RerunHook``);
+``--rerun-spawn`` and ``--rerun-connect [ADDR]`` show the same live in a new or a running rerun viewer.
 """
 
 from __future__ import annotations
@@ -214,10 +213,6 @@ def run(args: argparse.Namespace) -> int:
         print(f"no training settings given: the default run ({settings}) into {out}")
     if resume and out is None:
         raise InputError("--resume needs --out RUN_DIR, the run to continue")
-    return _train(args, given, out, resume)
-
-
-def _train(args: argparse.Namespace, given: dict[str, Any], out: str | None, resume: bool) -> int:
     from grasp_affordance.grasps.candidates import CandidateSet
     from grasp_affordance.runs import (
         CHECKPOINT_DIR,
@@ -261,15 +256,9 @@ def _train(args: argparse.Namespace, given: dict[str, Any], out: str | None, res
             candidates, out=args.rerun, spawn=bool(args.rerun_spawn), connect=args.rerun_connect, **every
         )
     result = train(
-        config,
-        out,
-        resume=resume,
-        hooks=hooks,
-        progress=not args.no_progress,
-        candidates=candidates,
+        config, out, resume=resume, hooks=hooks, progress=not args.no_progress, candidates=candidates
     )
-    rows = [{"metric": k, "value": v} for k, v in result.summary.items()]
-    print(format_table(rows))
+    print(format_table([{"metric": k, "value": v} for k, v in result.summary.items()]))
     from grasp_affordance.plots import figure_run  # matplotlib is slow to import: only once training is done
 
     figure = figure_run(

@@ -117,16 +117,6 @@ def add_arguments(parser: argparse.ArgumentParser) -> None:
     add_options(parser, OPTIONS, ViewConfig)
 
 
-def start_probabilities(run: Path, cs: CandidateSet) -> NDArray[np.float64]:
-    """Learned initiation probability (no optimism bonus) of each start of ``cs`` (N,), from the run's newest
-    checkpoint; ``InputError`` when the run was trained on another candidate set."""
-    trainer = run_trainer(run, cs)
-    try:
-        return np.asarray(trainer.learner.probability(trainer.start_observations), dtype=np.float64)
-    finally:
-        trainer.close()
-
-
 def run_trainer(run: Path, cs: CandidateSet) -> Trainer:
     """The run's trainer at its newest checkpoint; ``InputError`` when it was trained on another set than ``cs``."""
     from grasp_affordance.runs import load_trainer
@@ -264,39 +254,38 @@ def log_candidates(
         rec.log(f"{WORLD}/current_start/info", rr.TextDocument(label))
 
 
-def _check(cfg: ViewConfig, cs: CandidateSet) -> None:
-    """The rollouts' starts lie in ``cs``."""
-    bad = [i for i in cfg.rollouts if not 0 <= i < len(cs)]
-    if bad:
-        raise InputError(f"--rollouts starts must lie in [0, {len(cs)}), got {bad}")
-
-
 def run(args: argparse.Namespace) -> int:
     """Load and check everything first, then write the recording (atomically) or stream it to a viewer."""
     from grasp_affordance.atomic import atomic_path, check_writable
     from grasp_affordance.grasps.candidates import CandidateSet
-    from grasp_affordance.viz import close_recording, open_recording
+    from grasp_affordance.viz import ObjectLogger, close_recording, open_recording
 
     cfg = apply(ViewConfig(), given(args, OPTIONS), OPTIONS)
     cs = CandidateSet.load(args.file)
-    _check(cfg, cs)
+    bad = [i for i in cfg.rollouts if not 0 <= i < len(cs)]
+    if bad:
+        raise InputError(f"--rollouts starts must lie in [0, {len(cs)}), got {bad}")
     for path in (cfg.picture, cfg.video):
         if path is not None:
             check_writable(path)
     starts = list(cfg.rollouts or (picture_starts(cs) if cfg.video is not None else []))
     with contextlib.ExitStack() as held:
-        trainer = run_trainer(cfg.run, cs) if cfg.run is not None else None
-        if trainer is not None:
+        trainer: Trainer | None = None
+        probability: NDArray[np.float64] | None = None
+        if cfg.run is not None:
+            trainer = run_trainer(cfg.run, cs)
             held.callback(trainer.close)
-        probability = (
-            np.asarray(trainer.learner.probability(trainer.start_observations), dtype=np.float64)
-            if trainer is not None
-            else None
-        )
-        env = None
+            probability = np.asarray(
+                trainer.learner.probability(trainer.start_observations), dtype=np.float64
+            )
+        env: ManipulationTaskEnv | None = None
         if starts or cfg.picture is not None:
-            env = _task_env(cs, trainer)
-            if trainer is None:
+            if trainer is not None:  # the run's own env: its task and success test
+                env = trainer.env.unwrapped  # type: ignore[assignment]
+            else:
+                from grasp_affordance.envs import ManipulationTaskEnv, task_of_candidates
+
+                env = ManipulationTaskEnv(task_of_candidates(cs.metadata), candidates=cs)
                 held.callback(env.close)
         video = None
         if cfg.video is not None and env is not None:
@@ -304,19 +293,25 @@ def run(args: argparse.Namespace) -> int:
             tmp_video = held.enter_context(atomic_path(cfg.video))
             video = VideoWriter(tmp_video, ROLLOUT_FRAME_PX, float(env.metadata["render_fps"]))
             held.callback(video.close)
-        if cfg.spawn:
-            rec = open_recording("grasp_affordance_view", spawn=True)
-            outcomes = _record(rec, cfg, cs, probability, env, trainer, starts, video)
-            close_recording(rec)
-            out_text = "a spawned viewer"
-        else:
+        sink: contextlib.AbstractContextManager[Path | None] = contextlib.nullcontext()
+        out_text = "a spawned viewer"
+        if not cfg.spawn:
             out = cfg.out if cfg.out is not None else DEFAULT_OUT_DIR / f"{args.file.stem}.rrd"
             check_writable(out)
-            with atomic_path(out) as tmp:
-                rec = open_recording("grasp_affordance_view", out=tmp)
-                outcomes = _record(rec, cfg, cs, probability, env, trainer, starts, video)
-                close_recording(rec)
-            out_text = str(out)
+            sink, out_text = atomic_path(out), str(out)
+        with sink as tmp:
+            rec = open_recording("grasp_affordance_view", out=tmp, spawn=cfg.spawn)
+            ObjectLogger(rec, cs.scene_object())
+            log_candidates(rec, cs, probability)
+            outcomes: list[bool] = []
+            if starts and env is not None:
+                from grasp_affordance.envs import pregrasp_action
+
+                hold = pregrasp_action().astype(np.float32)
+                policy: ActionFunction = trainer.greedy if trainer is not None else (lambda obs: hold)
+                with _frames(env, ROLLOUT_FRAME_PX) as frames:
+                    outcomes = log_rollouts(rec, env, frames, starts, policy, cfg.rollout_steps, video)
+            close_recording(rec)
         if cfg.picture is not None and env is not None:
             starts = list(cfg.rollouts) or picture_starts(cs)
             with _frames(env, PICTURE_FRAME_PX) as frames:
@@ -333,16 +328,6 @@ def run(args: argparse.Namespace) -> int:
     return 0
 
 
-def _task_env(cs: CandidateSet, trainer: Trainer | None) -> ManipulationTaskEnv:
-    """The run's own env (its task and success test), or the task the set's object makes."""
-    from grasp_affordance.envs import ManipulationTaskEnv, task_of_candidates
-
-    if trainer is not None:
-        env: ManipulationTaskEnv = trainer.env.unwrapped  # type: ignore[assignment]
-        return env
-    return ManipulationTaskEnv(task_of_candidates(cs.metadata), candidates=cs)
-
-
 @contextlib.contextmanager
 def _frames(env: ManipulationTaskEnv, size: tuple[int, int]) -> Iterator[FrameRenderer]:
     from grasp_affordance.envs import CameraConfig, FrameRenderer
@@ -356,28 +341,3 @@ def _frames(env: ManipulationTaskEnv, size: tuple[int, int]) -> Iterator[FrameRe
         yield frames
     finally:
         frames.close()
-
-
-def _record(
-    rec: rr.RecordingStream,
-    cfg: ViewConfig,
-    cs: CandidateSet,
-    probability: NDArray[np.float64] | None,
-    env: ManipulationTaskEnv | None,
-    trainer: Trainer | None,
-    starts: list[int],
-    video: VideoWriter | None,
-) -> list[bool]:
-    """Everything the recording holds; the rollouts' outcomes (empty without rollouts)."""
-    from grasp_affordance.viz import ObjectLogger
-
-    ObjectLogger(rec, cs.scene_object())
-    log_candidates(rec, cs, probability)
-    if not starts or env is None:
-        return []
-    from grasp_affordance.envs import pregrasp_action
-
-    hold = pregrasp_action().astype(np.float32)
-    policy: ActionFunction = trainer.greedy if trainer is not None else (lambda obs: hold)
-    with _frames(env, ROLLOUT_FRAME_PX) as frames:
-        return log_rollouts(rec, env, frames, starts, policy, cfg.rollout_steps, video)
