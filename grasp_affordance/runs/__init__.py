@@ -14,12 +14,7 @@ from grasp_affordance.runs.checkpoint import (
     restore_rng,
     save_checkpoint,
 )
-from grasp_affordance.runs.config import (
-    TrainConfig,
-    config_from_dict,
-    config_to_dict,
-    train_grid,
-)
+from grasp_affordance.runs.config import TrainConfig, config_from_dict, config_to_dict, train_grid
 from grasp_affordance.runs.engine import (
     Experiment,
     RunConfig,
@@ -28,6 +23,7 @@ from grasp_affordance.runs.engine import (
     held_run,
     migrate,
     restore_latest,
+    run_episodes,
     run_experiment,
 )
 from grasp_affordance.runs.evaluation import (
@@ -40,7 +36,6 @@ from grasp_affordance.runs.evaluation import (
     run_episode,
 )
 from grasp_affordance.runs.hooks import EpisodeEvent, EvaluationEvent, HookList, RolloutEvent, TrainHooks
-from grasp_affordance.runs.loop import run_episodes
 from grasp_affordance.runs.metrics import MetricsTable, Value, format_table, max_rss_gib
 from grasp_affordance.runs.protocol import (
     PAPER_MOVING_GRASPS,

@@ -55,11 +55,9 @@ def checkpoint_path(directory: str | os.PathLike[str], episode: int) -> Path:
 
 def list_checkpoints(directory: str | os.PathLike[str]) -> list[tuple[int, Path]]:
     """``(episode, path)`` of every checkpoint in ``directory``, oldest first."""
-    d = Path(directory)
-    if not d.is_dir():
-        return []
-    found = [(int(m.group(1)), p) for p in d.iterdir() if (m := _NAME.match(p.name))]
-    return sorted(found)
+    return sorted(
+        (int(m.group(1)), p) for p in Path(directory).glob("ckpt_*.pt") if (m := _NAME.match(p.name))
+    )
 
 
 def latest_checkpoint(directory: str | os.PathLike[str]) -> tuple[int, Path] | None:
@@ -141,8 +139,7 @@ def load_checkpoint(path: str | os.PathLike[str]) -> dict[str, Any]:
         raise InputError(f"{str(p)!r} is not a readable checkpoint ({first})") from None
     if not isinstance(state, dict) or "episode" not in state:
         raise InputError(f"{str(p)!r} is not a checkpoint written by save_checkpoint")
-    restored: dict[str, Any] = from_checkpoint(state)
-    return restored
+    return from_checkpoint(state)
 
 
 class DeferredInterrupt:

@@ -176,21 +176,6 @@ class TrainConfig:
         return f"{task}_{self.learner}_{self.optimism}_s{self.seed}"
 
 
-EARLIER_DEFAULTS: Mapping[str, Any] = {
-    "clip_targets": False,
-    "protocol": "project",
-    "eval_policy": "greedy",
-    "tip_forces": "symlog",
-    "torch_threads": 1,
-}
-"""Settings whose default changed or that came later, with the value a run directory that lacks them ran with
-(the manipulation runner's ``runs.engine.RunKind.earlier``): such a run was started before the setting existed,
-when the package did what that value does. ``clip_targets``
-came in off and became on (for the progress reward) later; ``protocol``, ``eval_policy`` and ``tip_forces``
-came in with the paper protocol, at the values every earlier run had; ``torch_threads`` was 1 before it became
-one per core."""
-
-
 def train_grid(
     base: TrainConfig,
     tasks: Sequence[str],
@@ -285,11 +270,4 @@ def config_from_dict(cls: type[C], data: Mapping[str, Any]) -> C:
     return cls(**{k: _convert(hints[k], v) for k, v in data.items()})
 
 
-__all__ = [
-    "DEFAULT_OPTIMISM",
-    "EARLIER_DEFAULTS",
-    "TrainConfig",
-    "config_from_dict",
-    "config_to_dict",
-    "train_grid",
-]
+__all__ = ["DEFAULT_OPTIMISM", "TrainConfig", "config_from_dict", "config_to_dict", "train_grid"]

@@ -2,21 +2,9 @@
 
 A runner (the manipulation trainer, the hrl accuracy runner, DSC) is an :class:`Experiment`: it runs one episode,
 does what follows it, hands over its state and its summary. :func:`run_experiment` does the rest, the same way
-for all of them:
-
-1. open the run directory (:func:`held_run`): a new run's is created (``RunDir.create`` refuses an existing run
-   and a folder of other files); a resumed run's is held first (``RunDir.lock``), then its stored settings are
-   migrated (:meth:`RunKind.stored`) and must equal the ones given except ``episodes``, which may only grow
-   past the last checkpoint; ``config.json`` is rewritten when they differ from what it holds (more episodes,
-   or a record written before a setting existed);
-2. build the experiment, restore the newest checkpoint and every random stream (:func:`restore_latest`), and
-   drop the table rows written after it;
-3. run the episodes through the shared loop (``runs.loop.run_episodes``: checkpoints on schedule, SIGINT and
-   SIGTERM finish the episode under way and checkpoint it);
-4. write ``summary.json``.
-
-A new run that stops before it finished its first episode (a failure, or a stop while it starts) removes what
-it wrote, so that the same command starts it again.
+for all of them: it opens the run directory (:func:`held_run`), restores the newest checkpoint and every random
+stream (:func:`restore_latest`), runs the episodes through the shared loop (:func:`run_episodes`: checkpoints on
+a schedule; Ctrl-C or SIGTERM finishes the episode under way, checkpoints and stops) and writes ``summary.json``.
 
 Old run directories are read through one migration (:func:`migrate`): a setting added since a run was written
 takes the value that run ran with (``RunKind.earlier``), a retired one is dropped (:data:`RETIRED_SETTINGS`).
@@ -33,9 +21,11 @@ from pathlib import Path
 from typing import Any, Generic, Protocol, TypeVar
 
 import numpy as np
+from tqdm.auto import tqdm
 
 from grasp_affordance.errors import InputError
 from grasp_affordance.runs.checkpoint import (
+    DeferredInterrupt,
     capture_rng,
     latest_checkpoint,
     load_checkpoint,
@@ -44,7 +34,6 @@ from grasp_affordance.runs.checkpoint import (
     terminate_as_interrupt,
 )
 from grasp_affordance.runs.config import config_from_dict, config_to_dict
-from grasp_affordance.runs.loop import run_episodes
 from grasp_affordance.runs.provenance import record_code_session
 from grasp_affordance.runs.rundir import RunDir, differences
 
@@ -277,6 +266,56 @@ def _save(experiment: Experiment, run: RunDir, episode: int, keep: int) -> Path:
     return save_checkpoint(run.checkpoints, episode, state, keep)
 
 
+def run_episodes(
+    done: int,
+    total: int,
+    episode: Callable[[int], Mapping[str, str] | None],
+    save: Callable[[int], object],
+    checkpoint_every: int,
+    progress: bool = False,
+    after: Callable[[int], object] | None = None,
+) -> int:
+    """Run episodes ``done + 1 .. total`` (``episode(n)`` runs one to its end, its rows on disk, and may return
+    the progress bar's postfix; ``save(n)`` checkpoints it); returns the last episode finished (``total`` unless
+    interrupted, in which case ``KeyboardInterrupt`` propagates).
+
+    A checkpoint follows every ``checkpoint_every``-th episode and the last. On the first interrupt the
+    episode under way finishes, a checkpoint of it is written (unless one exists already) and
+    ``KeyboardInterrupt`` is raised; a second interrupt stops at once, and then the newest checkpoint is the
+    last complete one. ``after(n)`` runs once episode ``n`` and its checkpoint are done (hooks, logs); an
+    interrupt raised there is taken between episodes.
+    """
+    if checkpoint_every < 1:
+        raise InputError(f"checkpoint_every must be >= 1, got {checkpoint_every}")
+    last_saved = finished = done
+    # An interrupt inside an episode leaves the state mid-episode: nothing may be saved from it.
+    between_episodes = True
+    bar = tqdm(total=total, initial=done, unit="ep", disable=not progress, dynamic_ncols=True)
+    try:
+        with DeferredInterrupt("finishing this episode, then a checkpoint") as interrupt:
+            for n in range(done + 1, total + 1):
+                if interrupt.requested:
+                    raise KeyboardInterrupt
+                between_episodes = False
+                postfix = episode(n)
+                finished, between_episodes = n, True
+                if n % checkpoint_every == 0 or n == total:
+                    save(n)
+                    last_saved = n
+                if after is not None:
+                    after(n)
+                if postfix:
+                    bar.set_postfix(postfix, refresh=False)
+                bar.update(1)
+    except KeyboardInterrupt:
+        if between_episodes and finished != last_saved:
+            save(finished)
+        raise
+    finally:
+        bar.close()
+    return finished
+
+
 @dataclass(frozen=True)
 class RunResult:
     """What :func:`run_experiment` returns."""
@@ -296,9 +335,11 @@ def run_experiment(
     progress: bool = False,
 ) -> RunResult:
     """Run ``config``'s episodes into ``out`` (a new run, or with ``resume`` the one there, continued from its
-    newest checkpoint); ``build(run)`` makes the experiment once the run directory is held. Returns the summary,
-    also written to ``summary.json``. Ctrl-C or SIGTERM finishes the episode under way, checkpoints it and raises
-    ``KeyboardInterrupt``; while the run starts, they stop it at once (``terminate_as_interrupt``).
+    newest checkpoint, the table rows written after it dropped); ``build(run)`` makes the experiment once the run
+    directory is held. Returns the summary, also written to ``summary.json``. Ctrl-C or SIGTERM finishes the
+    episode under way, checkpoints it and raises ``KeyboardInterrupt``; while the run starts, they stop it at once
+    (``terminate_as_interrupt``). A new run that stops before it finished its first episode (a failure, or a stop
+    while it starts) removes what it wrote, so that the same command starts it again.
     """
     out = Path(out)
     made = [] if resume else [folder for folder in (out, *out.parents) if not folder.exists()]
@@ -310,7 +351,7 @@ def run_experiment(
             run = held.enter_context(held_run(kind, config, out, resume))
             experiment = build(run)
             try:
-                done = finished = restore_latest(experiment, run)
+                done = restore_latest(experiment, run)
                 run.metrics.truncate(done)
                 run.evals.truncate(done)
                 experiment.start(done)
@@ -358,5 +399,6 @@ __all__ = [
     "held_run",
     "migrate",
     "restore_latest",
+    "run_episodes",
     "run_experiment",
 ]

@@ -48,22 +48,19 @@ def run_episode(
 ) -> Episode:
     """Reset ``env`` to ``start`` and act with ``policy`` until the episode terminates or is truncated."""
     obs, _ = env.reset(options={"start": start})
-    observations, actions, rewards, next_obs, terminals, successes, qpos = [], [], [], [], [], [], []
+    steps = []
     done = False
     while not done:
         action = policy(obs)
         nxt, reward, terminated, truncated, info = env.step(action)
         if on_step is not None:
             on_step(obs, action, float(reward), nxt, bool(terminated))
-        observations.append(obs)
-        actions.append(action)
-        rewards.append(reward)
-        next_obs.append(nxt)
-        terminals.append(terminated)
-        successes.append(bool(info["success"]))
-        qpos.append(float(info["object_qpos"]))
+        steps.append(
+            (obs, action, reward, nxt, terminated, bool(info["success"]), float(info["object_qpos"]))
+        )
         obs = nxt
         done = bool(terminated or truncated)
+    observations, actions, rewards, next_obs, terminals, successes, qpos = zip(*steps, strict=True)
     trajectory = Trajectory(
         observations=np.asarray(observations, dtype=np.float32),
         actions=np.asarray(actions, dtype=np.float32),

@@ -137,8 +137,7 @@ class MetricsTable:
         if not self.path.exists():
             return []
         with self.path.open(newline="") as f:
-            first = next(csv.reader(f), [])
-        return list(first)
+            return next(csv.reader(f), [])
 
     def _rewrite(self, columns: list[str], rows: Sequence[Mapping[str, str]]) -> None:
         buf = io.StringIO()

@@ -80,10 +80,4 @@ def write_ranking(path: str | os.PathLike[str], ranked: Sequence[RankedStart]) -
     MetricsTable(path, index="rank").replace([asdict(r) for r in ranked])
 
 
-__all__ = [
-    "RANKING_FILE",
-    "RankedStart",
-    "moving_precision",
-    "rank_starts",
-    "write_ranking",
-]
+__all__ = ["RANKING_FILE", "RankedStart", "moving_precision", "rank_starts", "write_ranking"]

@@ -182,10 +182,7 @@ class RunDir:
 
     def episode_files(self, folder: str) -> list[tuple[int, Path]]:
         """``(episode, path)`` of every per-episode file in the run's sub-folder ``folder``, oldest first."""
-        directory = self.path / folder
-        if not directory.is_dir():
-            return []
-        return sorted((int(p.stem.split("_")[1]), p) for p in directory.glob("ep_*.npz"))
+        return sorted((int(p.stem.split("_")[1]), p) for p in (self.path / folder).glob("ep_*.npz"))
 
     def write_config(self, runner: str, config: Mapping[str, Any]) -> None:
         """Write ``config.json`` atomically (a ``provenance`` block already there stays)."""

@@ -34,16 +34,13 @@ from grasp_affordance.errors import InputError
 from grasp_affordance.initiation import ActionSpec, make_learner, sample_start
 from grasp_affordance.learning import TD3, set_torch_threads
 from grasp_affordance.runs.checkpoint import terminate_as_interrupt
-from grasp_affordance.runs.config import EARLIER_DEFAULTS, TrainConfig, config_to_dict
+from grasp_affordance.runs.config import TrainConfig, config_to_dict
 from grasp_affordance.runs.engine import Experiment, RunKind, RunResult, restore_latest, run_experiment
 from grasp_affordance.runs.evaluation import ActionFunction, Evaluation, evaluate, run_episode
 from grasp_affordance.runs.hooks import EpisodeEvent, EvaluationEvent, HookList, RolloutEvent, TrainHooks
 from grasp_affordance.runs.protocol import departures
-from grasp_affordance.runs.rundir import RunDir, flatten
-from grasp_affordance.runs.start_cache import (
-    cached_start_observations,
-    start_observations_key,
-)
+from grasp_affordance.runs.rundir import RunDir, differences
+from grasp_affordance.runs.start_cache import cached_start_observations, start_observations_key
 from grasp_affordance.runs.task_env import env_config, load_candidates, make_env, resolve_task
 from grasp_affordance.runs.updates import Updates
 
@@ -52,8 +49,10 @@ if TYPE_CHECKING:
 
 RUNNER = "manipulation"
 """The ``runner`` name this loop writes into ``config.json``."""
-MANIPULATION = RunKind(RUNNER, TrainConfig, EARLIER_DEFAULTS)
-"""The manipulation runs' entry in ``config.json``."""
+MANIPULATION = RunKind(RUNNER, TrainConfig, {"clip_targets": False, "torch_threads": 1})
+"""The manipulation runs' entry in ``config.json``: runs written before ``clip_targets`` existed trained on
+unclipped targets, and before ``torch_threads`` became one per core on 1 thread (``protocol``, ``eval_policy``
+and ``tip_forces`` came in at their defaults, what every earlier run did)."""
 START_CACHE_DIR = "start_observations"
 """Folder of the run's (and of the machine-wide cache's) start observations, one ``<key>.npy`` per key."""
 EVAL_NOISE_STREAM = 0xE7A1
@@ -86,15 +85,9 @@ class Trainer(Experiment):
             name: np.random.default_rng(s)
             for name, s in (("starts", starts), ("actions", actions), ("replay", replay))
         }
-        td3 = config.td3
-        self.agent = TD3(OBS_DIM, ACTION_DIM, td3, seed=config.seed, device=config.device)
+        self.agent = TD3(OBS_DIM, ACTION_DIM, config.td3, seed=config.seed, device=config.device)
         self.updates = Updates(self.agent, self.rngs["replay"])
         """The replay and the TD3 updates (``grasp_affordance.runs.updates``)."""
-        self._build(config, candidates, evals)
-
-    def _build(
-        self, config: TrainConfig, candidates: CandidateSet | None, evals: np.random.SeedSequence
-    ) -> None:
         self.env = make_env(config, candidates)
         self.candidates: CandidateSet = self.env.unwrapped.candidates  # type: ignore[attr-defined]
         self.candidates_sha256 = self.candidates.content_hash()
@@ -108,7 +101,6 @@ class Trainer(Experiment):
                 f"the task's spaces are {obs_dim}-D / {act_dim}-D, expected "
                 f"{self.agent.obs_dim} / {self.agent.act_dim}"
             )
-        per_grasp = config.count_key == "grasp"
         self.starts = np.arange(n, dtype=np.int64)
         """Every start's index (what the learners' count bonuses map to their counts)."""
         subset = n if config.eval_starts is None else min(config.eval_starts, n)
@@ -122,7 +114,7 @@ class Trainer(Experiment):
             action=ActionSpec(act_dim),
             seed=config.seed,
             cfg=config.initiation,
-            count_keys=self.candidates.grasp_index if per_grasp else None,
+            count_keys=self.candidates.grasp_index if config.count_key == "grasp" else None,
             device=config.device,
         )
         self.start_observations = self._start_observations()
@@ -158,17 +150,13 @@ class Trainer(Experiment):
                 "or start a new run"
             )
 
-    def record_provenance(self) -> None:
+    def start(self, episode: int) -> None:
         """Write the run's environment, candidate file and hash into ``config.json`` (``runs.provenance``; the run
         engine adds this session's code version); a run resumed on another environment is refused."""
         environment = config_to_dict(self.env.unwrapped.robosuite_env.config)  # type: ignore[attr-defined]
         stored = self.run.provenance()
         if "environment" in stored and stored["environment"] != environment:
-            changed = sorted(
-                k
-                for k in set(flatten(stored["environment"])) | set(flatten(environment))
-                if flatten(stored["environment"]).get(k) != flatten(environment).get(k)
-            )
+            changed = differences(stored["environment"], environment)
             raise InputError(
                 f"run {str(self.run.path)!r} was trained on another environment (changed: {', '.join(changed)}); "
                 "continue it with the code it started with, or start a new run"
@@ -185,6 +173,7 @@ class Trainer(Experiment):
                 },
             }
         )
+        self.startup_s = time.monotonic() - IMPORTED_AT
 
     def _start_observations(self) -> NDArray[np.float32]:
         # Seeds the env's own generator whether or not the observations are cached (a checkpoint, when there is
@@ -317,11 +306,6 @@ class Trainer(Experiment):
         )
 
     # -- the run -------------------------------------------------------------------------------------------
-    def start(self, episode: int) -> None:
-        """Record this session's provenance (from the restored episode on)."""
-        self.record_provenance()
-        self.startup_s = time.monotonic() - IMPORTED_AT
-
     def run_episode(self, n: int) -> dict[str, str]:
         """Train episode ``n``, write its row and, when due, evaluate after it."""
         event = self.train_episode()
@@ -359,13 +343,11 @@ class Trainer(Experiment):
             "protocol": c.protocol,
             "departures_from_protocol": departures(c),
         }
-        if self.last_eval is not None:
+        if (last := self.last_eval) is not None:
+            out.update({f"eval_{key}": last.get(key) for key in ("accuracy", "true_size", "predicted_size")})
             # Runs evaluated before the score-weighted rate got its name call it success_rate.
-            renamed = {"score_weighted_success": "success_rate"}
-            for key in ("accuracy", "true_size", "predicted_size", "score_weighted_success"):
-                value = self.last_eval.get(key, self.last_eval.get(renamed.get(key, key)))
-                out[f"eval_{key}"] = value
-            out["eval_episode"] = self.last_eval["episode"]
+            out["eval_score_weighted_success"] = last.get("score_weighted_success", last.get("success_rate"))
+            out["eval_episode"] = last["episode"]
         return out
 
     def close(self) -> None:

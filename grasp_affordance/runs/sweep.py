@@ -147,11 +147,6 @@ def _drive(backend: _Backend, jobs: Sequence[SweepJob], retries: int) -> list[Sw
     seconds: dict[str, float] = {}
     running: dict[Any, tuple[SweepJob, float]] = {}
     done: list[SweepOutcome] = []
-
-    def submit(job: SweepJob) -> None:
-        attempts[job.name] = attempts.get(job.name, 0) + 1
-        running[backend.submit(job)] = (job, time.perf_counter())
-
     waiting = list(jobs)
     capacity = backend.capacity or len(waiting)
     try:
@@ -159,24 +154,24 @@ def _drive(backend: _Backend, jobs: Sequence[SweepJob], retries: int) -> list[Sw
             # A process pool queues more calls than it has workers, and a queued call starts even after Ctrl-C
             # stopped the sweep; so attempts are handed over only as workers free up.
             while waiting and len(running) < capacity:
-                submit(waiting.pop(0))
+                job = waiting.pop(0)
+                attempts[job.name] = attempts.get(job.name, 0) + 1
+                running[backend.submit(job)] = (job, time.perf_counter())
             for handle in backend.wait_any(list(running)):
                 job, started = running.pop(handle)
+                summary: Mapping[str, Any] | None = None
                 try:
                     summary = backend.result(handle)
                 except Exception as exc:
-                    seconds[job.name] = seconds.get(job.name, 0.0) + time.perf_counter() - started
-                    if attempts[job.name] <= retries:
-                        waiting.insert(0, job)
-                    else:
-                        done.append(
-                            SweepOutcome(
-                                job, "failed", attempts[job.name], None, _one_line(exc), seconds[job.name]
-                            )
-                        )
+                    error = _one_line(exc)
+                seconds[job.name] = seconds.get(job.name, 0.0) + time.perf_counter() - started
+                tries = attempts[job.name]
+                if summary is not None:
+                    done.append(SweepOutcome(job, "done", tries, summary, seconds=seconds[job.name]))
+                elif tries <= retries:
+                    waiting.insert(0, job)
                 else:
-                    total = seconds.get(job.name, 0.0) + time.perf_counter() - started
-                    done.append(SweepOutcome(job, "done", attempts[job.name], summary, seconds=total))
+                    done.append(SweepOutcome(job, "failed", tries, None, error, seconds[job.name]))
     finally:
         backend.close()
     return done
@@ -207,8 +202,7 @@ class _PoolBackend:
         return list(finished)
 
     def result(self, handle: Any) -> Mapping[str, Any]:
-        result: Mapping[str, Any] = handle.result()
-        return result
+        return handle.result()
 
     def close(self) -> None:
         self.pool.shutdown(wait=True, cancel_futures=True)
@@ -245,8 +239,7 @@ class _RayBackend:
         return list(ready)
 
     def result(self, handle: Any) -> Mapping[str, Any]:
-        result: Mapping[str, Any] = self.ray.get(handle)
-        return result
+        return self.ray.get(handle)
 
     def close(self) -> None:
         """The Ray instance outlives the sweep: it may be a shared cluster or the caller's."""

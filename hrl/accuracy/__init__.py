@@ -10,13 +10,7 @@ from hrl.accuracy.config import (
     paper_initiation,
 )
 from hrl.accuracy.experiment import AccuracyExperiment, OptionPolicy, SweepProgress, make_domain
-from hrl.accuracy.initiation import (
-    METHODS,
-    OPTIMISMS,
-    Method,
-    Optimism,
-    OptionInitiationSets,
-)
+from hrl.accuracy.initiation import METHODS, OPTIMISMS, Method, Optimism, OptionInitiationSets
 from hrl.accuracy.memory import GIB, MemoryPlan, budgeted, plan_memory
 from hrl.accuracy.relabel import hindsight_trajectory, option_trajectory, stack_goal
 from hrl.accuracy.runner import (

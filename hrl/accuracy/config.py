@@ -8,6 +8,7 @@ from typing import Any, Literal
 from grasp_affordance.errors import InputError
 from grasp_affordance.initiation import ClassifierConfig, IVFConfig, LearnerConfig, WeightedConfig
 from grasp_affordance.learning.networks import EncoderConfig
+from grasp_affordance.vocabulary import check_one_of
 from hrl.accuracy.initiation import METHODS, OPTIMISMS
 from hrl.fourrooms.domain import FourRoomsConfig
 from hrl.montezuma.config import MontezumaConfig
@@ -156,23 +157,18 @@ class AccuracyConfig:
     configured ones."""
 
     def __post_init__(self) -> None:
-        if self.env not in ENVS:
-            raise InputError(f"env {self.env!r} unknown; valid: {', '.join(ENVS)}")
-        if self.method not in METHODS:
-            raise InputError(f"method {self.method!r} unknown; valid: {', '.join(METHODS)}")
-        if self.optimism not in OPTIMISMS:
-            raise InputError(f"optimism {self.optimism!r} unknown; valid: {', '.join(OPTIMISMS)}")
+        check_one_of("env", self.env, ENVS)
+        check_one_of("method", self.method, METHODS)
+        check_one_of("optimism", self.optimism, OPTIMISMS)
         if self.method == "binary" and self.optimism != "none":
             raise InputError("competence progress needs an IVF: use it with method 'ivf' or 'weighted'")
         if self.seed < 0:
             raise InputError(f"seed must be >= 0, got {self.seed}")
-        for name in ("episodes", "checkpoint_every", "keep_checkpoints", "snapshot_every"):
+        for name in ("episodes", "checkpoint_every", "keep_checkpoints", "snapshot_every", "torch_threads"):
             if getattr(self, name) < 1:
                 raise InputError(f"{name} must be >= 1, got {getattr(self, name)}")
         if self.rollout_batch is not None and self.rollout_batch < 1:
             raise InputError(f"rollout_batch must be None or >= 1, got {self.rollout_batch}")
-        if self.torch_threads < 1:
-            raise InputError(f"torch_threads must be >= 1, got {self.torch_threads}")
         if not self.memory_budget_gib > 0:
             raise InputError(f"memory_budget_gib must be > 0 [GiB], got {self.memory_budget_gib}")
 

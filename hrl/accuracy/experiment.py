@@ -20,7 +20,6 @@ from torch import Tensor
 
 from grasp_affordance.initiation import StateView
 from grasp_affordance.learning.trajectory import Trajectory
-from grasp_affordance.runs.checkpoint import capture_rng, restore_rng
 from grasp_affordance.runs.evaluation import InitiationAgreement
 from hrl.accuracy.config import DEFAULT_ROLLOUT_BATCH, AccuracyConfig, encoders_for
 from hrl.accuracy.initiation import OptionInitiationSets
@@ -126,6 +125,7 @@ class AccuracyExperiment:
             input_dtype=d.state_dtype,
         )
         self.rng = np.random.default_rng(cfg.seed)
+        """The rollouts' random stream."""
         starts = d.start_states()
         self.start_inputs = [stack_goal(starts, self.goals[o]) for o in range(d.n_options)]
         """Goal-stacked input of every start for each option, ``n_options × (n_starts, *input_shape)``."""
@@ -236,18 +236,13 @@ class AccuracyExperiment:
         }
 
     def state_dict(self) -> dict[str, Any]:
-        """Policy, initiation learners and random streams."""
-        return {
-            "agent": self.agent.state_dict(),
-            "initiation": self.initiation.state_dict(),
-            "rng": capture_rng({"run": self.rng}),
-        }
+        """Policy and initiation learners (the run engine adds :attr:`rng` with the process-wide streams)."""
+        return {"agent": self.agent.state_dict(), "initiation": self.initiation.state_dict()}
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
         """Restore what :meth:`state_dict` returned."""
         self.agent.load_state_dict(state["agent"])
         self.initiation.load_state_dict(state["initiation"])
-        restore_rng(state["rng"], {"run": self.rng})
 
 
 __all__ = [

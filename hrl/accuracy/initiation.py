@@ -30,6 +30,7 @@ from grasp_affordance.initiation import (
     make_learner,
 )
 from grasp_affordance.learning.trajectory import Trajectory
+from grasp_affordance.vocabulary import check_one_of
 
 Method = Literal["binary", "ivf", "weighted"]
 METHODS: tuple[Method, ...] = ("binary", "ivf", "weighted")
@@ -56,16 +57,12 @@ class OptionInitiationSets:
         seed: int = 0,
         input_dtype: DTypeLike = np.float32,
     ) -> None:
-        if method not in METHODS:
-            raise InputError(f"method {method!r} unknown; valid: {', '.join(METHODS)}")
-        if optimism not in OPTIMISMS:
-            raise InputError(f"optimism {optimism!r} unknown; valid: {', '.join(OPTIMISMS)}")
+        check_one_of("method", method, METHODS)
+        check_one_of("optimism", optimism, OPTIMISMS)
         if method == "binary" and optimism == "competence":
             raise InputError("competence progress needs an IVF: use it with 'ivf' or 'weighted'")
         if n_options < 1:
             raise InputError(f"n_options must be >= 1, got {n_options}")
-        self.method = method
-        self.optimism = optimism
         self.input_shape = tuple(input_shape)
         self.ivf: InitiationValueFunction | None = None
         """The IVF shared by all options (``None`` for the binary method)."""
@@ -145,10 +142,4 @@ class OptionInitiationSets:
             learner.load_state_dict(s)
 
 
-__all__ = [
-    "METHODS",
-    "OPTIMISMS",
-    "Method",
-    "Optimism",
-    "OptionInitiationSets",
-]
+__all__ = ["METHODS", "OPTIMISMS", "Method", "Optimism", "OptionInitiationSets"]

@@ -4,8 +4,8 @@ Measured on pixel Montezuma (goal-stacked input ``(5, 84, 84)`` uint8): a replay
 70.6 kB, in both the policy's and the IVF's buffer, and every executed rollout is stored twice (option and
 hindsight trajectory), so two sweeps of 10 starts × 5 options fill 30k rows (2 × 2.1 GB). Classifier example
 deques hold full goal-stacked next states (20 trajectories × ``H`` rows per option). A checkpoint copies the
-filled rows once (``state_dict``); :mod:`hrl.accuracy.checkpoint` keeps ``torch.save`` from copying them again.
-The paper's 3e5-row pixel replay (Table 4) would need about 40 GiB for the two buffers, 79 GiB with the copy.
+filled rows once (``state_dict``); ``runs.checkpoint.save_checkpoint`` keeps ``torch.save`` from copying them
+again. The paper's 3e5-row pixel replay (Table 4) would need about 40 GiB for the two buffers, 79 GiB with the copy.
 
 So image replay stores frames once (:class:`~grasp_affordance.learning.frame_replay.FrameReplayBuffer`, the
 default): a row is then the ids of its 2C frames (80 B), the paper's row capacities are kept, and what the

@@ -132,14 +132,9 @@ class AccuracyRunner(Wrapper):
 
     def run_episode(self, n: int) -> dict[str, str]:
         """One sweep and its updates: the metrics row and, when due, the snapshot after it."""
-        row: dict[str, float] = {
-            "episode": n,
-            **self.model.episode(self.sweep_bar),
-            "max_rss_gib": max_rss_gib(),
-        }
+        row = {"episode": n, **self.model.episode(self.sweep_bar), "max_rss_gib": max_rss_gib()}
         self.run.metrics.append([row])
-        cfg = self.cfg
-        if n == 1 or n % cfg.snapshot_every == 0 or n == cfg.episodes:
+        if n == 1 or n % self.cfg.snapshot_every == 0 or n == self.cfg.episodes:
             path = snapshot_path(self.run, n)
             path.parent.mkdir(exist_ok=True)
             with atomic_path(path) as tmp, open(tmp, "wb") as f:
@@ -161,13 +156,12 @@ class AccuracyRunner(Wrapper):
             for k in ("accuracy", "true_size", "predicted_size")
             if k in cols
         }
-        memory = self.model.memory.as_dict()
         return {
             "name": self.cfg.name,
             "episodes": int(last.get("episode", 0)),
             "final": last,
             **tail,
-            "memory": memory,
+            "memory": self.model.memory.as_dict(),
         }
 
     def close(self) -> None:
@@ -183,13 +177,13 @@ def run_accuracy(
     log: Callable[[int, Mapping[str, float]], None] | None = None,
     progress: bool = False,
 ) -> dict[str, Any]:
-    """Run (or with ``resume``, continue from its last checkpoint) the experiment into ``out``.
+    """Run (or with ``resume``, continue from its last checkpoint) the experiment into ``out``; returns the
+    summary.
 
     ``log(episode, row)`` is called after each episode's row is on disk. ``progress`` shows the episodes on a
-    bar and, under it, the sweep under way (:class:`SweepBar`). Ctrl-C or SIGTERM finishes the
-    sweep under way, checkpoints and raises ``KeyboardInterrupt`` (:func:`grasp_affordance.runs.run_episodes`).
-    A budget the buffers cannot fit is an ``InputError`` that leaves nothing behind. Returns the summary.
-    """
+    bar and, under it, the sweep under way (:class:`SweepBar`). Ctrl-C or SIGTERM finishes the sweep under way,
+    checkpoints and raises ``KeyboardInterrupt``. A budget the buffers cannot fit is an ``InputError`` that
+    leaves nothing behind."""
     set_torch_threads(cfg.torch_threads)
     return run_experiment(
         ACCURACY, cfg, out, resume, lambda run: AccuracyRunner(cfg, run, log, progress), progress

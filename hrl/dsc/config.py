@@ -14,6 +14,7 @@ from typing import Any, Literal
 from grasp_affordance.errors import InputError
 from grasp_affordance.initiation import ClassifierConfig, IVFConfig
 from grasp_affordance.learning import TD3Config
+from grasp_affordance.vocabulary import check_one_of
 from hrl.antmaze import AntMazeConfig, PointMazeConfig
 
 DSCEnvName = Literal["antmaze-medium", "pointmaze"]
@@ -161,18 +162,11 @@ class DSCConfig:
     """Torch intra-op threads."""
 
     def __post_init__(self) -> None:
-        if self.env not in DSC_ENVS:
-            raise InputError(f"env {self.env!r} unknown; valid: {', '.join(DSC_ENVS)}")
-        if self.initiation not in INITIATIONS:
-            raise InputError(f"initiation {self.initiation!r} unknown; valid: {', '.join(INITIATIONS)}")
-        if self.goal_sampling not in ("argmax", "proportional"):
-            raise InputError(f"goal_sampling must be 'argmax' or 'proportional', got {self.goal_sampling!r}")
-        if self.refit not in REFIT_SCHEDULES:
-            raise InputError(f"refit must be one of {', '.join(REFIT_SCHEDULES)}, got {self.refit!r}")
-        if self.td3_updates not in TD3_SCHEDULES:
-            raise InputError(
-                f"td3_updates must be one of {', '.join(TD3_SCHEDULES)}, got {self.td3_updates!r}"
-            )
+        check_one_of("env", self.env, DSC_ENVS)
+        check_one_of("initiation", self.initiation, INITIATIONS)
+        check_one_of("goal_sampling", self.goal_sampling, ("argmax", "proportional"))
+        check_one_of("refit", self.refit, REFIT_SCHEDULES)
+        check_one_of("td3_updates", self.td3_updates, TD3_SCHEDULES)
         if self.seed < 0:
             raise InputError(f"seed must be >= 0, got {self.seed}")
         for name in (

@@ -127,14 +127,12 @@ class DSCExperiment:
             row["eval_steps"] = float(evaluation.steps)
         row.update(result.metrics)
         self.wall_s += time.perf_counter() - began
-        row.update(
-            {
-                "total_steps": float(self.total_steps),
-                "replay_size": float(len(self.chain.replay)),
-                "wall_s": self.wall_s,
-                "max_rss_gib": max_rss_gib(),
-            }
-        )
+        row |= {
+            "total_steps": float(self.total_steps),
+            "replay_size": float(len(self.chain.replay)),
+            "wall_s": self.wall_s,
+            "max_rss_gib": max_rss_gib(),
+        }
         return row, result, snapshot
 
     def snapshot(self, result: EpisodeResult) -> dict[str, NDArray[Any]]:
@@ -239,11 +237,8 @@ def run_dsc(
     log: EpisodeLog | None = None,
     progress: bool = False,
 ) -> dict[str, Any]:
-    """Run (or with ``resume``, continue from its last checkpoint) robust DSC into ``out``.
-
-    Ctrl-C or SIGTERM finishes the episode under way, checkpoints and raises ``KeyboardInterrupt``
-    (:func:`grasp_affordance.runs.run_episodes`). Returns the summary.
-    """
+    """Run (or with ``resume``, continue from its last checkpoint) robust DSC into ``out``; returns the summary.
+    Ctrl-C or SIGTERM finishes the episode under way, checkpoints and raises ``KeyboardInterrupt``."""
     set_torch_threads(cfg.torch_threads)
     return run_experiment(DSC, cfg, out, resume, lambda run: DSCRunner(cfg, run, log), progress).summary
 
