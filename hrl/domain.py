@@ -89,11 +89,7 @@ class OptionDomain(Protocol):
         """Hindsight cumulant: where ``s_{t+1}`` satisfies the goal ``rollout.achieved[-1]``, ``(T,)``."""
 
     def rollout(
-        self,
-        starts: NDArray[np.int64],
-        options: NDArray[np.int64],
-        act: ActFn,
-        rng: np.random.Generator,
+        self, starts: NDArray[np.int64], options: NDArray[np.int64], act: ActFn, rng: np.random.Generator
     ) -> list[OptionRollout]:
         """Execute ``options[i]`` from ``starts[i]`` for every ``i`` with the policy ``act``."""
 

@@ -44,38 +44,24 @@ class FrameReplayBuffer(TransitionStore):
             raise InputError(f"capacity and frame_capacity must be >= 1, got {capacity} and {frame_capacity}")
         if len(obs_shape) != 3:
             raise InputError(f"frame replay stores (C, H, W) images, got observations of shape {obs_shape}")
-        self.capacity = capacity
-        """Most rows held."""
+        super().__init__(capacity, obs_shape, action_shape, action_dtype)
         self.frame_capacity = frame_capacity
         """Frames the pool holds."""
-        self.obs_shape = tuple(obs_shape)
-        self.action_shape = tuple(action_shape)
         self.channels = obs_shape[0]
-        frame_shape = tuple(obs_shape[1:])
-        self._frames = np.zeros((frame_capacity, *frame_shape), dtype=obs_dtype)
-        self._frame_bytes = self._frames[0].nbytes
+        self._frames = np.zeros((frame_capacity, *obs_shape[1:]), dtype=obs_dtype)
         self._frame_keys = np.zeros(frame_capacity, dtype=np.uint64)
         self._refs = np.zeros(frame_capacity, dtype=np.int64)
         self._free = list(range(frame_capacity - 1, -1, -1))  # popped from the end: frame 0 first
         self._lookup: dict[int, int] = {}
         # Row r uses frames _ids[r, :C] as s and _ids[r, C:] as s'.
         self._ids = np.zeros((capacity, 2 * self.channels), dtype=np.int64)
-        self._actions = np.zeros((capacity, *self.action_shape), dtype=action_dtype)
-        self._rewards = np.zeros(capacity, dtype=np.float32)
-        self._terminals = np.zeros(capacity, dtype=np.float32)
-        words = self._frame_bytes // 8 if self._frame_bytes % 8 == 0 else self._frames[0].size
+        frame_bytes = self._frames[0].nbytes
+        words = frame_bytes // 8 if frame_bytes % 8 == 0 else self._frames[0].size
         self._multipliers = np.random.default_rng(_HASH_SEED).integers(
             1, 2**63, size=words, dtype=np.uint64
         ) | np.uint64(1)
-        self._position = 0
-        """Slot of the next row written."""
-        self._size = 0
-        """Live rows: the ``_size`` slots before ``_position`` (ring order)."""
         self.evicted: NDArray[np.int64] = np.zeros(0, dtype=np.int64)
         """Slots the last :meth:`add_batch` evicted early to free frames (not counting the slots it reused)."""
-
-    def __len__(self) -> int:
-        return self._size
 
     @property
     def frames_held(self) -> int:
@@ -97,20 +83,13 @@ class FrameReplayBuffer(TransitionStore):
     def _oldest(self, n: int) -> NDArray[np.int64]:
         return (self._position - self._size + np.arange(n, dtype=np.int64)) % self.capacity
 
-    def add_batch(
-        self,
-        observations: NDArray[Any],
-        actions: NDArray[Any],
-        rewards: NDArray[Any],
-        next_observations: NDArray[Any],
-        terminals: NDArray[Any],
+    def _store_observations(
+        self, observations: NDArray[Any], next_observations: NDArray[Any], skipped: int
     ) -> NDArray[np.int64]:
-        """Append ``N`` transitions, evicting the oldest rows if the pool needs room; returns their slots."""
-        n = self._checked_rows(observations, actions, rewards, next_observations, terminals)
-        skip = max(0, n - self.capacity)
-        n -= skip
+        # The live rows stay the `_size` slots before `_position`; the oldest are evicted when the pool is full.
+        n = len(observations)
         c = self.channels
-        frames = np.concatenate([observations[skip:], next_observations[skip:]], axis=1)
+        frames = np.concatenate([observations, next_observations], axis=1)
         frames = frames.reshape(n * 2 * c, *self.obs_shape[1:])
         keys = self._keys(frames)
         unique_keys, first, inverse = np.unique(keys, return_index=True, return_inverse=True)
@@ -149,9 +128,6 @@ class FrameReplayBuffer(TransitionStore):
         self._refs[new_ids] = uses[~hit]
         slots = (self._position + np.arange(n, dtype=np.int64)) % self.capacity
         self._ids[slots] = known[inverse].reshape(n, 2 * c)
-        self._actions[slots] = actions[skip:]
-        self._rewards[slots] = rewards[skip:]
-        self._terminals[slots] = terminals[skip:]
         self._position = (self._position + n) % self.capacity
         self._size += n
         return slots

@@ -54,12 +54,8 @@ class MLPPass:
         self.in_dim = widths[0]
         """Input width."""
         if inputs is None:
-            inputs = torch.empty(batch, self.in_dim, dtype=first.dtype, device=first.device)
-        elif (
-            inputs.shape != (batch, self.in_dim)
-            or inputs.dtype != first.dtype
-            or inputs.device != first.device
-        ):
+            inputs = first.new_empty(batch, self.in_dim)
+        elif (inputs.shape, inputs.dtype, inputs.device) != ((batch, self.in_dim), first.dtype, first.device):
             raise InputError(
                 f"inputs must be ({batch}, {self.in_dim}) {first.dtype} on {first.device}, "
                 f"got {tuple(inputs.shape)} {inputs.dtype} on {inputs.device}"
@@ -70,16 +66,14 @@ class MLPPass:
         # Layer i reads _acts[i]; every member reads the same input rows (a stride-0 view, no copy).
         self._acts = [
             inputs.unsqueeze(0).expand(k, batch, self.in_dim),
-            *(torch.empty(k, batch, w, dtype=first.dtype, device=first.device) for w in widths[1:]),
+            *(first.new_empty(k, batch, w) for w in widths[1:]),
         ]
         # _hidden_grads[i - 1] holds ∂L/∂_acts[i] for the hidden layers i = 1 … L − 1; made on the first backward
         # pass, since target networks and policies only ever run forward.
         self._hidden_grads: list[Tensor] = []
         # With layer norm, hidden layer i keeps its normalised output x̂ and 1/σ per row for the backward pass.
         self._normed = [torch.empty_like(a) for a in self._acts[1:-1]] if self._gains else []
-        self._inv_std = [
-            torch.empty(k, batch, 1, dtype=first.dtype, device=first.device) for _ in self._normed
-        ]
+        self._inv_std = [first.new_empty(k, batch, 1) for _ in self._normed]
 
     def load(self, *parts: Tensor, start: int = 0) -> None:
         """Write ``parts`` (each ``(batch, …)``, flattened per row) side by side into the input columns from

@@ -236,12 +236,7 @@ class CriticEnsemble(nn.Module):
         self.n_critics = n_critics
         self.heads = StackedMLP(n_critics, encoder.out_dim + act_dim, hidden, n_outputs, layer_norm)
 
-    def forward(
-        self,
-        obs: Tensor,
-        actions: Tensor | None = None,
-        members: int | None = None,
-    ) -> Tensor:
+    def forward(self, obs: Tensor, actions: Tensor | None = None, members: int | None = None) -> Tensor:
         """Q-values ``(n_critics, B, n_outputs)`` (only the first ``members`` critics if given)."""
         x = self.encoder(obs)
         if self.act_dim:

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numba
@@ -243,16 +243,8 @@ class PrioritizedReplayBuffer:
         weights = (size * probs) ** (-self.beta)
         weights /= weights.max()
         self._n_samples += 1
-        batch = self.storage.gather(indices, device)
-        return Batch(
-            observations=batch.observations,
-            actions=batch.actions,
-            rewards=batch.rewards,
-            next_observations=batch.next_observations,
-            terminals=batch.terminals,
-            indices=indices,
-            weights=torch.from_numpy(weights.astype(np.float32)).to(device),
-        )
+        weights_t = torch.from_numpy(weights.astype(np.float32)).to(device)
+        return replace(self.storage.gather(indices, device), indices=indices, weights=weights_t)
 
     def update_priorities(self, indices: NDArray[np.int64], td_errors: NDArray[Any]) -> None:
         """Set the priorities of ``indices`` from their TD errors ``(B,)``: ``(min(|δ|, max_error) + ε)^α``."""

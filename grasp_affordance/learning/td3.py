@@ -33,6 +33,11 @@ from grasp_affordance.learning.networks import Actor, CriticEnsemble, FlattenEnc
 from grasp_affordance.learning.replay import Batch, ReplayBuffer
 from grasp_affordance.learning.schedule import UpdateSchedule
 
+_NETWORKS = ("actor", "critic", "actor_target", "critic_target")
+"""The agent's networks, by attribute name (and ``state_dict`` key)."""
+_OPTIMIZERS = ("actor_optimizer", "critic_optimizer")
+"""Its optimisers, likewise."""
+
 
 @dataclass(frozen=True)
 class TD3Config:
@@ -97,12 +102,8 @@ class TD3Config:
             raise InputError(f"TD3Config.tau must be in (0, 1], got {self.tau}")
         if not 0 <= self.gamma <= 1:
             raise InputError(f"TD3Config.gamma must be in [0, 1], got {self.gamma}")
-        for name, value in (
-            ("policy_noise", self.policy_noise),
-            ("noise_clip", self.noise_clip),
-            ("exploration_sigma", self.exploration_sigma),
-            ("learning_starts", self.learning_starts),
-        ):
+        for name in ("policy_noise", "noise_clip", "exploration_sigma", "learning_starts"):
+            value = getattr(self, name)
             if value < 0:
                 raise InputError(f"TD3Config.{name} must be >= 0, got {value}")
         if self.target_range is not None:
@@ -240,25 +241,15 @@ class TD3:
         The optimisers' states hold one tensor per parameter (``autograd``) or one flat tensor per network
         (``passes``); :meth:`load_state_dict` reads either into either.
         """
-        return {
-            "actor": self.actor.state_dict(),
-            "critic": self.critic.state_dict(),
-            "actor_target": self.actor_target.state_dict(),
-            "critic_target": self.critic_target.state_dict(),
-            "actor_optimizer": self.actor_optimizer.state_dict(),
-            "critic_optimizer": self.critic_optimizer.state_dict(),
-            "n_updates": self.n_updates,
-            "noise_generator": self.noise_generator.get_state(),
-        }
+        parts = {name: getattr(self, name).state_dict() for name in (*_NETWORKS, *_OPTIMIZERS)}
+        return {**parts, "n_updates": self.n_updates, "noise_generator": self.noise_generator.get_state()}
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
         """Restore what :meth:`state_dict` returned, by either implementation; training then continues with
         identical numbers (with the other implementation: equal to float rounding)."""
         try:
-            self.actor.load_state_dict(state["actor"])
-            self.critic.load_state_dict(state["critic"])
-            self.actor_target.load_state_dict(state["actor_target"])
-            self.critic_target.load_state_dict(state["critic_target"])
+            for name in _NETWORKS:
+                getattr(self, name).load_state_dict(state[name])
         except RuntimeError as exc:
             # torch's message is a header line, then one line per problem (missing keys, size mismatches).
             lines = [line.strip() for line in str(exc).splitlines() if line.strip()]
@@ -267,8 +258,8 @@ class TD3:
                 f"TD3 state does not fit this agent's network sizes (hidden {self.cfg.hidden}) or was written "
                 f"by an older grasp-affordance: {detail}"
             ) from exc
-        load_adam_state(self.actor_optimizer, state["actor_optimizer"])
-        load_adam_state(self.critic_optimizer, state["critic_optimizer"])
+        for name in _OPTIMIZERS:
+            load_adam_state(getattr(self, name), state[name])
         self.n_updates = int(state["n_updates"])
         self.noise_generator.set_state(state["noise_generator"])
 

@@ -35,16 +35,10 @@ class Trajectory:
 
     def __post_init__(self) -> None:
         T = len(self.rewards)
-        arrays = {
-            "observations": self.observations,
-            "actions": self.actions,
-            "next_observations": self.next_observations,
-            "terminals": self.terminals,
-            "successes": self.successes,
-        }
-        for name, value in arrays.items():
-            if len(value) != T:
-                raise InputError(f"Trajectory.{name} has {len(value)} rows, expected {T} (one per reward)")
+        for name in ("observations", "actions", "next_observations", "terminals", "successes"):
+            rows = len(getattr(self, name))
+            if rows != T:
+                raise InputError(f"Trajectory.{name} has {rows} rows, expected {T} (one per reward)")
         if self.observations.shape[1:] != self.next_observations.shape[1:]:
             raise InputError(
                 f"observations {self.observations.shape} and next_observations "

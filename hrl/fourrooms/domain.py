@@ -152,11 +152,7 @@ class FourRoomsDomain:
         return np.all(rollout.positions[1:] == rollout.positions[-1], axis=1)
 
     def rollout(
-        self,
-        starts: NDArray[np.int64],
-        options: NDArray[np.int64],
-        act: ActFn,
-        rng: np.random.Generator,
+        self, starts: NDArray[np.int64], options: NDArray[np.int64], act: ActFn, rng: np.random.Generator
     ) -> list[OptionRollout]:
         """Lock-step rollouts of every pair; the simulator is deterministic, ``rng`` is not used."""
         starts, options = check_pairs(starts, options, self.n_starts, self.n_options)
@@ -173,15 +169,14 @@ class FourRoomsDomain:
         gx, gy = self.layout.goal_tile
         for t in range(self.horizon):
             c, d = cells[-1], dirs[-1]
-            a = np.zeros(n, dtype=np.int64)
             idx = np.flatnonzero(active)
             if len(idx) == 0:
                 break
+            a = actions[t]  # stays 0 for the pairs that have stopped
             a[idx] = act(self.observe(c[idx], d[idx]), goal_obs[idx])
             nc, nd = step_poses(self.layout.walls, c, d, a)
             nc = np.where(active[:, None], nc, c)
             nd = np.where(active, nd, d)
-            actions[t] = a
             reached[t] = active & np.all(nc == subgoal, axis=1)
             if self.cfg.keep_goal_tile:
                 ended[t] = active & ~reached[t] & (nc[:, 0] == gx) & (nc[:, 1] == gy)

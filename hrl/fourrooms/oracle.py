@@ -13,10 +13,8 @@ from hrl.fourrooms.layout import FourRoomsLayout
 
 def distances_to(layout: FourRoomsLayout, goal: tuple[int, int]) -> NDArray[np.int64]:
     """Fewest actions from every pose to the goal cell (any direction), ``(height, width, 4)``; -1 unreachable."""
-    h, w = layout.height, layout.width
-    dist = np.full((h, w, 4), -1, dtype=np.int64)
-    free = np.argwhere(~layout.walls)
-    poses = [(int(x), int(y), d) for y, x in free for d in range(4)]
+    dist = np.full((layout.height, layout.width, 4), -1, dtype=np.int64)
+    poses = [(int(x), int(y), d) for y, x in np.argwhere(~layout.walls) for d in range(4)]
     # Forward BFS from every pose would repeat work: build the reverse graph once and search back from the goal.
     parents: dict[tuple[int, int, int], list[tuple[int, int, int]]] = {p: [] for p in poses}
     cells = np.array([[p[0], p[1]] for p in poses], dtype=np.int64)
@@ -25,10 +23,8 @@ def distances_to(layout: FourRoomsLayout, goal: tuple[int, int]) -> NDArray[np.i
         nc, nd = step_poses(layout.walls, cells, dirs, np.full(len(poses), a, dtype=np.int64))
         for p, (x, y), d in zip(poses, nc, nd, strict=True):
             parents[(int(x), int(y), int(d))].append(p)
-    queue: deque[tuple[int, int, int]] = deque()
-    for d in range(4):
-        dist[goal[1], goal[0], d] = 0
-        queue.append((goal[0], goal[1], d))
+    dist[goal[1], goal[0]] = 0
+    queue = deque((goal[0], goal[1], d) for d in range(4))
     while queue:
         x, y, d = queue.popleft()
         for px, py, pd in parents[(x, y, d)]:

@@ -114,11 +114,7 @@ class MontezumaDomain:
         return np.all(d <= self.cfg.tolerance, axis=1)
 
     def rollout(
-        self,
-        starts: NDArray[np.int64],
-        options: NDArray[np.int64],
-        act: ActFn,
-        rng: np.random.Generator,
+        self, starts: NDArray[np.int64], options: NDArray[np.int64], act: ActFn, rng: np.random.Generator
     ) -> list[OptionRollout]:
         """Run the pairs in rounds of ``EMULATORS``; the emulator is deterministic, ``rng`` is not used."""
         starts, options = check_pairs(starts, options, self.n, self.n_options)

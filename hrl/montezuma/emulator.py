@@ -11,7 +11,7 @@ import numpy as np
 from numpy.typing import NDArray
 
 from grasp_affordance.errors import InputError
-from hrl.montezuma.ram import PlayerState
+from hrl.montezuma.ram import PLAYER_X, PLAYER_Y, PlayerState
 
 FRAME_SKIP = 4
 """Emulator frames per agent step."""
@@ -60,8 +60,7 @@ class Emulator:
     def step(self, action: int) -> float:
         """One agent step (4 frames, max-pooled last two); updates ``frames``; returns the summed reward."""
         reward = 0.0
-        last = self.ale.getScreenGrayscale()
-        before = last
+        before = self.ale.getScreenGrayscale()
         for i in range(FRAME_SKIP):
             reward += self.ale.act(self.actions[action])
             if i == FRAME_SKIP - 2:
@@ -90,8 +89,6 @@ class Emulator:
 
     def teleport(self, x: int, y: int) -> None:
         """Write the player's position into the RAM (the game then carries on from there)."""
-        from hrl.montezuma.ram import PLAYER_X, PLAYER_Y
-
         self.ale.setRAM(PLAYER_X, int(x))
         self.ale.setRAM(PLAYER_Y, int(y))
 

@@ -39,6 +39,11 @@ SKULL_MARGIN = 20
 SETTLE_STEPS = 8
 """NOOP agent steps a teleported player must stand still for to be kept."""
 
+_ARRAYS = ("states", "state_lengths", "frames", "positions", "skull_x", "goal_frames", "goal_positions")
+"""The array fields of :class:`StartStates`, in the file's order."""
+_BYTES = ("states", "frames", "goal_frames")
+"""Those of them that are uint8; the others are read as int64."""
+
 
 @dataclass(frozen=True)
 class StartStates:
@@ -63,7 +68,7 @@ class StartStates:
 
     def __post_init__(self) -> None:
         n = len(self.states)
-        for name in ("states", "frames", "goal_frames"):
+        for name in _BYTES:
             if getattr(self, name).dtype != np.uint8:
                 raise InputError(f"{name} must be uint8, got {getattr(self, name).dtype}")
         if self.states.ndim != 2 or n == 0:
@@ -76,11 +81,9 @@ class StartStates:
             raise InputError("positions (N, 2), state_lengths (N,) and skull_x (N,) must match the states")
         if np.any(self.state_lengths < 1) or np.any(self.state_lengths > self.states.shape[1]):
             raise InputError(f"state_lengths must lie in 1..{self.states.shape[1]} (the row width)")
-        if self.goal_frames.shape != (len(OPTIONS), FRAME_SIZE, FRAME_SIZE) or self.goal_positions.shape != (
-            len(OPTIONS),
-            2,
-        ):
-            raise InputError(f"need one goal frame and position per option ({len(OPTIONS)})")
+        k = len(OPTIONS)
+        if self.goal_frames.shape != (k, FRAME_SIZE, FRAME_SIZE) or self.goal_positions.shape != (k, 2):
+            raise InputError(f"need one goal frame and position per option ({k})")
 
     def __len__(self) -> int:
         return len(self.states)
@@ -93,19 +96,9 @@ class StartStates:
         """Write the file atomically (``.npz``)."""
         target = Path(path)
         with atomic_path(target) as tmp, open(tmp, "wb") as f:
-            np.savez_compressed(
-                f,
-                allow_pickle=False,
-                format_version=np.array(FORMAT_VERSION),
-                command=np.array(self.command),
-                states=self.states,
-                state_lengths=self.state_lengths,
-                frames=self.frames,
-                positions=self.positions,
-                skull_x=self.skull_x,
-                goal_frames=self.goal_frames,
-                goal_positions=self.goal_positions,
-            )
+            members = {"format_version": np.array(FORMAT_VERSION), "command": np.array(self.command)}
+            members.update((name, getattr(self, name)) for name in _ARRAYS)
+            np.savez_compressed(f, allow_pickle=False, **members)
         return target
 
     @classmethod
@@ -119,16 +112,10 @@ class StartStates:
                     raise InputError(
                         f"{str(p)!r} has start-state format {version}, expected {FORMAT_VERSION}; rebuild: {REBUILD_COMMAND}"
                     )
-                return cls(
-                    states=data["states"],
-                    state_lengths=data["state_lengths"].astype(np.int64),
-                    frames=data["frames"],
-                    positions=data["positions"].astype(np.int64),
-                    skull_x=data["skull_x"].astype(np.int64),
-                    goal_frames=data["goal_frames"],
-                    goal_positions=data["goal_positions"].astype(np.int64),
-                    command=str(data["command"]),
-                )
+                arrays = {
+                    name: data[name] if name in _BYTES else data[name].astype(np.int64) for name in _ARRAYS
+                }
+                return cls(**arrays, command=str(data["command"]))
         except NPZ_READ_ERRORS as exc:
             raise InputError(f"{str(p)!r} is not a Montezuma start-state file ({exc})") from None
 
@@ -154,7 +141,7 @@ def generate_starts(x_step: int = 2, max_starts: int = 100, seed: int = 0) -> St
     emu = Emulator(seed)
     base, base_frames = _settled(emu)
     lives = emu.player().lives
-    kept: list[tuple[bytes, NDArray[np.uint8], int, int, int]] = []
+    kept: list[tuple[bytes, NDArray[np.uint8], tuple[int, int], int]] = []
     for y, stretches in FLOORS:
         for lo, hi in stretches:
             for x in range(lo, hi + 1, x_step):
@@ -168,15 +155,14 @@ def generate_starts(x_step: int = 2, max_starts: int = 100, seed: int = 0) -> St
                 for _ in range(SETTLE_STEPS):
                     emu.step(NOOP)
                 if _holds(emu, p.x, y, lives):
-                    kept.append((state, frames, p.x, p.y, p.skull_x))
+                    kept.append((state, frames, (p.x, p.y), p.skull_x))
     if not kept:
         raise InputError("no teleport produced a standing player; the ROM or ALE version may differ")
     pick = np.unique(np.linspace(0, len(kept) - 1, min(max_starts, len(kept))).round().astype(int))
-    chosen = [kept[i] for i in pick]
-    width = max(len(c[0]) for c in chosen)
-    states = np.zeros((len(chosen), width), dtype=np.uint8)
-    for i, c in enumerate(chosen):
-        states[i, : len(c[0])] = np.frombuffer(c[0], dtype=np.uint8)
+    blobs, stacks, positions, skulls = zip(*(kept[i] for i in pick), strict=True)
+    states = np.zeros((len(blobs), max(len(b) for b in blobs)), dtype=np.uint8)
+    for i, blob in enumerate(blobs):
+        states[i, : len(blob)] = np.frombuffer(blob, dtype=np.uint8)
     goal_frames, goal_positions = [], []
     for option in OPTIONS:
         emu.restore(base, base_frames)
@@ -195,10 +181,10 @@ def generate_starts(x_step: int = 2, max_starts: int = 100, seed: int = 0) -> St
         goal_positions.append((p.x, p.y))
     return StartStates(
         states=states,
-        state_lengths=np.array([len(c[0]) for c in chosen], dtype=np.int64),
-        frames=np.stack([c[1] for c in chosen]),
-        positions=np.array([(c[2], c[3]) for c in chosen], dtype=np.int64),
-        skull_x=np.array([c[4] for c in chosen], dtype=np.int64),
+        state_lengths=np.array([len(b) for b in blobs], dtype=np.int64),
+        frames=np.stack(stacks),
+        positions=np.array(positions, dtype=np.int64),
+        skull_x=np.array(skulls, dtype=np.int64),
         goal_frames=np.stack(goal_frames),
         goal_positions=np.array(goal_positions, dtype=np.int64),
     )

@@ -1,11 +1,8 @@
 """TD3's update through hand-written forward and backward passes: :meth:`TD3.update`'s plain code, for CPU speed.
 
-Autograd rebuilds its graph and allocates every activation and gradient afresh on each step, and
-``torch.optim.Adam.step`` runs several small kernels per parameter tensor from Python. Here both critics run as
-one stacked MLP through :class:`MLPPass` (buffers allocated once per batch size, weight gradients written straight
-into ``.grad``); the actor step takes only the first critic's input gradient for the action columns; each
-network's parameters sit in one flat tensor, so its Adam step (torch's fused kernel, :func:`adam_step`) and the
-Polyak update are one kernel each.
+Both critics run as one stacked MLP through :class:`MLPPass` (its module says what autograd costs here); the
+actor step takes only the first critic's input gradient for the action columns; each network's parameters sit
+in one flat tensor, so its fused Adam step (:func:`adam_step`) and the Polyak update are one kernel each.
 
 It computes the plain update (``tests/test_td3.py`` checks losses, gradients and parameters to float rounding,
 with and without layer-normalised critics and clipped targets) for the MLPs :class:`TD3` builds. Its speed
