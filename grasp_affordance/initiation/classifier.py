@@ -21,9 +21,9 @@ from numpy.typing import NDArray
 from torch import Tensor, nn
 
 from grasp_affordance.errors import InputError
+from grasp_affordance.initiation.base import ThresholdedLearner
 from grasp_affordance.initiation.bonus import Bonus
-from grasp_affordance.initiation.ivf import EVAL_CHUNK
-from grasp_affordance.initiation.scored import ThresholdedLearner
+from grasp_affordance.initiation.ivf import evaluate_in_chunks
 from grasp_affordance.learning.adam import adam_step, load_adam_state, make_adam
 from grasp_affordance.learning.fast.dense import DenseLayer, DensePass, dense_layers
 from grasp_affordance.learning.flat_params import flatten_parameters
@@ -170,15 +170,6 @@ class BinaryClassifier(ThresholdedLearner):
             return start
         return np.concatenate([start, trajectory.next_observations[-self.cfg.tail :]])
 
-    def _training_set(self) -> tuple[NDArray[Any], NDArray[np.bool_]]:
-        """Example states and their labels."""
-        groups = [*self.positives, *self.negatives]
-        states = np.concatenate(groups)
-        labels = np.concatenate(
-            [np.full(len(g), i < len(self.positives)) for i, g in enumerate(groups)]
-        ).astype(bool)
-        return states, labels
-
     def example_weights(self, states: NDArray[Any], labels: NDArray[np.bool_]) -> NDArray[np.float64]:
         """Per-example loss weights before minority upweighting: all 1 for the binary classifier."""
         return np.ones(len(labels))
@@ -196,6 +187,10 @@ class BinaryClassifier(ThresholdedLearner):
             self._optimizer = make_adam([flatten_parameters(self.net)], self.cfg.lr)
         else:
             self._optimizer = make_adam(list(self.net.parameters()), self.cfg.lr)
+
+    def _inputs(self, states: NDArray[Any]) -> Tensor:
+        """What the network sees of ``states``: their view, as a tensor on the device."""
+        return as_tensor(states if self.view is None else self.view(states), self.device)
 
     def _step(self, x: Tensor, y: Tensor, w: Tensor, pos_weight: Tensor) -> Tensor:
         """One gradient step on examples ``x`` with labels ``y``, weights ``w`` and the minority upweighting
@@ -226,8 +221,9 @@ class BinaryClassifier(ThresholdedLearner):
         """Refit on the kept examples (needs ``batch_size`` examples of both classes)."""
         if not self.positives or not self.negatives:
             return {"classifier_trained": 0.0}
-        states, labels = self._training_set()
-        m = len(labels)
+        states = np.concatenate([*self.positives, *self.negatives])
+        m = len(states)
+        labels = np.arange(m) < sum(len(g) for g in self.positives)
         if m < self.cfg.batch_size:
             return {"classifier_trained": 0.0}
         # Batches holding one class are skipped, as in the authors' code: where positives are rare most batches
@@ -245,7 +241,7 @@ class BinaryClassifier(ThresholdedLearner):
         if self.cfg.reinitialize or self.net is None:
             self._new_network()
         assert self.net is not None and self._optimizer is not None
-        x = as_tensor(states if self.view is None else self.view(states), self.device)
+        x = self._inputs(states)
         w = torch.from_numpy(weights.astype(np.float32)).to(self.device)
         total = torch.zeros((), device=self.device)
         for idx in mixed:
@@ -265,19 +261,11 @@ class BinaryClassifier(ThresholdedLearner):
 
     def probability(self, states: NDArray[Any]) -> NDArray[np.float64]:
         """Predicted success probability, ``(N,)``."""
-        states = np.asarray(states)
-        if states.shape[1:] != self.obs_shape:
-            raise InputError(f"states have shape {states.shape}, expected (N, *{self.obs_shape})")
-        if self.net is None:
+        states = self._checked(states)
+        net = self.net
+        if net is None:
             return np.full(len(states), 1.0 if self.positives and not self.negatives else 0.0)
-        out = np.empty(len(states))
-        with torch.no_grad():
-            for lo in range(0, len(states), EVAL_CHUNK):
-                hi = lo + EVAL_CHUNK
-                x = as_tensor(states[lo:hi] if self.view is None else self.view(states[lo:hi]), self.device)
-                logits = self.net(x)
-                out[lo:hi] = torch.sigmoid(logits).cpu().numpy()
-        return out
+        return evaluate_in_chunks(lambda s: torch.sigmoid(net(self._inputs(s))), states)
 
     def state_dict(self) -> dict[str, Any]:
         """Kept examples, network and optimiser (if fitted), random state and the bonus's state."""
@@ -294,10 +282,7 @@ class BinaryClassifier(ThresholdedLearner):
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
         """Restore what :meth:`state_dict` returned."""
-        if (state["bonus"] is None) != (self.bonus is None):
-            raise InputError(
-                "classifier state and this classifier disagree on whether there is an optimism bonus"
-            )
+        self._load_bonus_state(state, "classifier state and this classifier")
         self.positives.clear()
         self.negatives.clear()
         self.positives.extend(np.asarray(s) for s, _ in state["positives"])
@@ -313,13 +298,6 @@ class BinaryClassifier(ThresholdedLearner):
             load_adam_state(self._optimizer, state["optimizer"])
             # Building the network drew a seed; the saved stream must continue from where it was.
             self._rng.bit_generator.state = state["rng"]
-        if self.bonus is not None:
-            self.bonus.load_state_dict(state["bonus"])
 
 
-__all__ = [
-    "BinaryClassifier",
-    "ClassifierConfig",
-    "ExampleStates",
-    "StateView",
-]
+__all__ = ["BinaryClassifier", "ClassifierConfig", "ExampleStates", "StateView"]

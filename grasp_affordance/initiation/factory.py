@@ -14,19 +14,10 @@ from grasp_affordance.errors import InputError
 from grasp_affordance.initiation.base import InitiationLearner
 from grasp_affordance.initiation.bonus import CompetenceProgressBonus, CountBonus
 from grasp_affordance.initiation.classifier import BinaryClassifier, ClassifierConfig, StateView
-from grasp_affordance.initiation.gestation import Gestation
-from grasp_affordance.initiation.ivf import ActionSpec, InitiationValueFunction, IVFConfig, Policy
-from grasp_affordance.initiation.shared_ivf import SharedIVF
-from grasp_affordance.initiation.uniform import UniformInitiation
+from grasp_affordance.initiation.gestation import Gestation, UniformInitiation
+from grasp_affordance.initiation.ivf import ActionSpec, InitiationValueFunction, IVFConfig, Policy, SharedIVF
 from grasp_affordance.initiation.weighted import WeightedClassifier, WeightedConfig
-from grasp_affordance.vocabulary import (
-    LEARNER_NAMES,
-    OPTIMISM_NAMES,
-    LearnerName,
-    OptimismName,
-    check_learner,
-    valid_learner,
-)
+from grasp_affordance.vocabulary import check_learner
 
 COUNT_BONUS_SCALES: dict[str, float] = {"binary": 0.1, "ivf": 0.5, "weighted": 0.5}
 """Table 3: count-bonus scales of the robosuite runs."""
@@ -97,54 +88,40 @@ def make_learner(
         scale = COUNT_BONUS_SCALES[name] if optimism == "count" else 1.0
     count = CountBonus(scale, cfg.count_offset, count_keys) if optimism == "count" else None
 
-    ivf = shared_ivf
-    if ivf is None and name in ("ivf", "weighted"):
-        if policy is None or action is None:
-            raise InputError(
-                f"the {name!r} learner evaluates a policy: pass policy and action, or shared_ivf"
-            )
-        ivf = InitiationValueFunction(
-            obs_shape, action, policy, cfg.ivf, seed + 1, obs_dtype=obs_dtype, device=device
-        )
-    competence = CompetenceProgressBonus(ivf, scale) if ivf is not None and optimism == "competence" else None
-
     learner: InitiationLearner
     if name == "binary":
         learner = BinaryClassifier(
             obs_shape, cfg.classifier, seed, bonus=count, view=classifier_view, device=device
         )
-    elif name == "ivf":
-        assert ivf is not None
-        ivf.bonus = competence or count
-        learner = ivf if shared_ivf is None else SharedIVF(ivf)
     else:
-        assert ivf is not None
-        learner = WeightedClassifier(
-            obs_shape,
-            ivf,
-            cfg.classifier,
-            cfg.weighted,
-            seed,
-            bonus=count,
-            weight_bonus=competence,
-            view=classifier_view,
-            device=device,
-            owns_ivf=shared_ivf is None,
-            values=values,
-        )
-    if cfg.gestation_period > 0:
-        return Gestation(learner, cfg.gestation_period)
-    return learner
+        ivf = shared_ivf
+        if ivf is None:
+            if policy is None or action is None:
+                raise InputError(
+                    f"the {name!r} learner evaluates a policy: pass policy and action, or shared_ivf"
+                )
+            ivf = InitiationValueFunction(
+                obs_shape, action, policy, cfg.ivf, seed + 1, obs_dtype=obs_dtype, device=device
+            )
+        competence = CompetenceProgressBonus(ivf, scale) if optimism == "competence" else None
+        if name == "ivf":
+            ivf.bonus = competence or count
+            learner = ivf if shared_ivf is None else SharedIVF(ivf)
+        else:
+            learner = WeightedClassifier(
+                obs_shape,
+                ivf,
+                cfg.classifier,
+                cfg.weighted,
+                seed,
+                bonus=count,
+                weight_bonus=competence,
+                view=classifier_view,
+                device=device,
+                owns_ivf=shared_ivf is None,
+                values=values,
+            )
+    return Gestation(learner, cfg.gestation_period) if cfg.gestation_period > 0 else learner
 
 
-__all__ = [
-    "COUNT_BONUS_SCALES",
-    "LEARNER_NAMES",
-    "OPTIMISM_NAMES",
-    "LearnerConfig",
-    "LearnerName",
-    "OptimismName",
-    "check_learner",
-    "make_learner",
-    "valid_learner",
-]
+__all__ = ["COUNT_BONUS_SCALES", "LearnerConfig", "make_learner"]

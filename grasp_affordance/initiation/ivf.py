@@ -23,8 +23,8 @@ from numpy.typing import DTypeLike, NDArray
 from torch import Tensor
 
 from grasp_affordance.errors import InputError
+from grasp_affordance.initiation.base import ThresholdedLearner
 from grasp_affordance.initiation.bonus import Bonus
-from grasp_affordance.initiation.scored import ThresholdedLearner
 from grasp_affordance.learning.adam import adam_step, load_adam_state, make_adam
 from grasp_affordance.learning.fast.dense import DensePass, dense_layers
 from grasp_affordance.learning.flat_params import flatten_parameters
@@ -41,11 +41,21 @@ from grasp_affordance.learning.schedule import UpdateSchedule
 from grasp_affordance.learning.trajectory import Trajectory
 
 EVAL_CHUNK = 4096
-"""States evaluated per forward pass in ``value`` / ``target_value``."""
+"""States evaluated per forward pass by :func:`evaluate_in_chunks`."""
 
 Policy = Callable[[Tensor], Tensor]
 """``policy(observations (B, *obs_shape)) -> actions``: ``(B, A)`` floats for
 continuous skills (e.g. a TD3 actor), ``(B,)`` integer actions for discrete ones."""
+
+
+def evaluate_in_chunks(f: Callable[[NDArray[Any]], Tensor], states: NDArray[Any]) -> NDArray[np.float64]:
+    """``f`` (states to values ``(n,)``) over ``states`` ``(N, ...)`` in chunks of :data:`EVAL_CHUNK`, without
+    gradients: memory stays bounded when weighting tens of thousands of (image) examples."""
+    out = np.empty(len(states))
+    with torch.no_grad():
+        for lo in range(0, len(states), EVAL_CHUNK):
+            out[lo : lo + EVAL_CHUNK] = f(states[lo : lo + EVAL_CHUNK]).cpu().numpy()
+    return out
 
 
 @dataclass(frozen=True)
@@ -178,32 +188,23 @@ class InitiationValueFunction(ThresholdedLearner):
         self._rng = np.random.default_rng(seed)
         act_in = 0 if action.discrete else action.dim
         n_out = action.dim if action.discrete else 1
-        with seeded_torch(seed):
+
+        def critic() -> CriticEnsemble:
             encoder = make_encoder(self.cfg.encoder, self.obs_shape)
-            self.q = CriticEnsemble(encoder, act_in, self.cfg.hidden, self.cfg.n_critics, n_out).to(
-                self.device
-            )
-            self.q_target = CriticEnsemble(
-                make_encoder(self.cfg.encoder, self.obs_shape),
-                act_in,
-                self.cfg.hidden,
-                self.cfg.n_critics,
-                n_out,
-            ).to(self.device)
+            return CriticEnsemble(encoder, act_in, self.cfg.hidden, self.cfg.n_critics, n_out).to(self.device)
+
+        with seeded_torch(seed):
+            self.q, self.q_target = critic(), critic()
         self.q_target.load_state_dict(self.q.state_dict())
         self.q_target.requires_grad_(False)
-        layers = dense_layers(self.q.encoder, self.q.heads) if action.discrete else None
+        online, target = (dense_layers(net.encoder, net.heads) for net in (self.q, self.q_target))
         self._passes: tuple[DensePass, DensePass] | None = None
-        if implementation == "passes" and layers is not None:
-            target_layers = dense_layers(self.q_target.encoder, self.q_target.heads)
-            assert target_layers is not None
+        if implementation == "passes" and action.discrete and online is not None and target is not None:
             # One flat tensor per network: Adam and the Polyak update are one kernel each.
             self._online: list[Tensor] = [flatten_parameters(self.q)]
             self._targets: list[Tensor] = [flatten_parameters(self.q_target, with_grad=False)]
-            self._passes = (
-                DensePass(layers, self.cfg.batch_size),
-                DensePass(target_layers, self.cfg.batch_size),
-            )
+            b = self.cfg.batch_size
+            self._passes = (DensePass(online, b), DensePass(target, b))
         else:
             self._online, self._targets = list(self.q.parameters()), list(self.q_target.parameters())
         self.optimizer = make_adam(self._online, self.cfg.lr)
@@ -327,16 +328,8 @@ class InitiationValueFunction(ThresholdedLearner):
         return errors.mean(), error.abs()
 
     def _evaluate(self, net: CriticEnsemble, states: NDArray[Any]) -> NDArray[np.float64]:
-        states = np.asarray(states)
-        if states.shape[1:] != self.obs_shape:
-            raise InputError(f"states have shape {states.shape}, expected (N, *{self.obs_shape})")
-        out = np.empty(len(states))
-        # Chunks keep memory bounded when weighting tens of thousands of (image) examples.
-        with torch.no_grad():
-            for lo in range(0, len(states), EVAL_CHUNK):
-                hi = lo + EVAL_CHUNK
-                out[lo:hi] = self._values(net, as_tensor(states[lo:hi], self.device)).cpu().numpy()
-        return out
+        states = self._checked(states)
+        return evaluate_in_chunks(lambda s: self._values(net, as_tensor(s, self.device)), states)
 
     def value(self, states: NDArray[Any]) -> NDArray[np.float64]:
         """``V(s) = Q(s, π(s))`` from the online network, ``(N,)`` in ``[0, 1]``.
@@ -368,6 +361,7 @@ class InitiationValueFunction(ThresholdedLearner):
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
         """Restore what :meth:`state_dict` returned."""
+        self._load_bonus_state(state, "IVF state and this IVF")
         try:
             self.q.load_state_dict(state["q"])
             self.q_target.load_state_dict(state["q_target"])
@@ -379,10 +373,37 @@ class InitiationValueFunction(ThresholdedLearner):
         self._rng.bit_generator.state = state["rng"]
         self.pending = int(state["pending"])
         self.n_updates = int(state["n_updates"])
-        if (state["bonus"] is None) != (self.bonus is None):
-            raise InputError("IVF state and this IVF disagree on whether there is an optimism bonus")
-        if self.bonus is not None:
-            self.bonus.load_state_dict(state["bonus"])
 
 
-__all__ = ["ActionSpec", "IVFConfig", "InitiationValueFunction", "Policy"]
+class SharedIVF:
+    """One option's initiation set read from an IVF that several options share (the ``ivf`` learner of hrl):
+    ``V(s) (+ bonus) > T``. Feeding, training and saving the IVF belong to its owner (one goal-conditioned IVF
+    for all options, like their policy), so this view does none of it."""
+
+    def __init__(self, ivf: InitiationValueFunction) -> None:
+        self.ivf = ivf
+
+    def observe(self, trajectory: Trajectory) -> None:
+        """Nothing: the owner gives every trajectory to the shared IVF once."""
+
+    def update(self) -> dict[str, float]:
+        """Nothing: the owner updates the shared IVF."""
+        return {}
+
+    def probability(self, states: NDArray[Any]) -> NDArray[np.float64]:
+        return self.ivf.probability(states)
+
+    def scores(self, states: NDArray[Any], starts: NDArray[np.int64] | None = None) -> NDArray[np.float64]:
+        return self.ivf.scores(states, starts)
+
+    def decide(self, states: NDArray[Any], starts: NDArray[np.int64] | None = None) -> NDArray[np.bool_]:
+        return self.ivf.decide(states, starts)
+
+    def state_dict(self) -> dict[str, Any]:
+        return {}
+
+    def load_state_dict(self, state: dict[str, Any]) -> None:
+        """Nothing to restore: the owner saves the shared IVF once."""
+
+
+__all__ = ["ActionSpec", "IVFConfig", "InitiationValueFunction", "Policy", "SharedIVF"]
