@@ -29,7 +29,7 @@ from robosuite.models.robots.robot_model import RobotModel
 from robosuite.utils.binding_utils import MjSim
 
 from grasp_affordance.envs.compiled_model import compile_model
-from grasp_affordance.envs.controller import ControllerConfig, TorqueRateLimiter, pregrasp_action
+from grasp_affordance.envs.controller import ControllerConfig, pregrasp_action
 from grasp_affordance.envs.observation import TIP_FORCE_MODES, ObservationReader, TipForces
 from grasp_affordance.envs.osc import LeanGripper, LeanOSC
 from grasp_affordance.errors import InputError
@@ -84,6 +84,32 @@ def joint_rest(joint_range: tuple[float, float]) -> float:
     return float(min(max(0.0, lo), hi))
 
 
+def default_success_threshold(joint_range: tuple[float, float]) -> float:
+    """Halfway from the joint's rest position to its farther limit ([rad] hinge, [m] slide)."""
+    lo, hi = joint_range
+    rest = joint_rest(joint_range)
+    far = hi if hi - rest >= rest - lo else lo
+    return rest + 0.5 * (far - rest)
+
+
+def opening_direction(obj: SceneObject, threshold: float) -> float:
+    """+1 when opening ``obj``'s joint toward the success ``threshold`` raises q, -1 when it lowers it (a threshold
+    below the joint's rest); ``InputError`` naming the valid values unless ``threshold`` lies inside the joint's
+    range and off its rest (and for an object without a joint)."""
+    if obj.joint_range is None:
+        raise InputError(f"object {obj.name!r} has no joint for a joint task; a rigid object lifts")
+    lo, hi = obj.joint_range
+    rest = joint_rest(obj.joint_range)
+    unit = "rad" if obj.joint_kind == "hinge" else "m"
+    if not (lo < threshold < hi) or threshold == rest:
+        raise InputError(
+            f"success threshold {threshold:g} {unit} does not fit joint {obj.joint_name!r}: give a value in "
+            f"({lo:g}, {hi:g}) {unit} other than its rest position {rest:g} (default "
+            f"{default_success_threshold(obj.joint_range):g})"
+        )
+    return 1.0 if threshold > rest else -1.0
+
+
 @dataclass(frozen=True)
 class EnvConfig:
     """Episode settings of the tasks (the paper's values by default)."""
@@ -117,10 +143,7 @@ class EnvConfig:
             raise InputError(f"joint_limit_margin_rad must be >= 0, got {self.joint_limit_margin_rad!r}")
         if not self.progress_clip > 0:
             raise InputError(f"progress_clip must be > 0, got {self.progress_clip!r}")
-        if self.tip_forces not in TIP_FORCE_MODES:
-            raise InputError(
-                f"tip_forces must be one of {', '.join(TIP_FORCE_MODES)}, got {self.tip_forces!r}"
-            )
+        check_one_of("tip_forces", self.tip_forces, TIP_FORCE_MODES)
         if self.control_freq <= 0 or 500 % self.control_freq:
             raise InputError(f"control_freq must divide the 500 Hz physics rate, got {self.control_freq!r}")
 
@@ -153,22 +176,7 @@ class ArticulatedEnv(ManipulationEnv):  # type: ignore[misc]
         self.task_spec = spec
         self.config = config or EnvConfig()
         self.obj = spec.make_object()
-        if spec.measure == "joint":
-            if self.obj.joint_range is None:
-                raise InputError(
-                    f"object {self.obj.name!r} has no joint for a joint task; a rigid object lifts"
-                )
-            lo, hi = self.obj.joint_range
-            rest = joint_rest(self.obj.joint_range)
-            if not (lo < spec.success_threshold < hi and spec.success_threshold != rest):
-                raise InputError(
-                    f"success threshold {spec.success_threshold} lies outside the joint range ({lo}, {hi}) or at "
-                    f"its rest position {rest}; give a value in ({lo}, {hi}) other than {rest}"
-                )
-            opening = 1.0 if spec.success_threshold > rest else -1.0
-        else:
-            opening = 1.0
-        self._opening = opening
+        self._opening = 1.0 if spec.measure == "lift" else opening_direction(self.obj, spec.success_threshold)
         """+1 when opening raises q, -1 when it lowers it (a joint whose threshold lies below its rest)."""
         self._q_max = 0.0
         self.last_outcome: StepOutcome | None = None
@@ -241,10 +249,6 @@ class ArticulatedEnv(ManipulationEnv):  # type: ignore[misc]
         self.gripper_command = LeanGripper(
             raw, tuple(raw.actuator(int(i)).name for i in names["right_gripper"])
         )
-        limit = self.config.controller.torque_rate_limit
-        self._robosuite_limiter = (
-            None if limit is None else TorqueRateLimiter(limit, self.osc.ctrl_low, self.osc.ctrl_high)
-        )
         self._substeps = int(self.control_timestep / self.model_timestep)
 
     def _setup_observables(self) -> OrderedDict[str, Any]:
@@ -253,13 +257,20 @@ class ArticulatedEnv(ManipulationEnv):  # type: ignore[misc]
         return OrderedDict()
 
     def _pre_action(self, action: ArrayLike, policy_step: bool = False) -> None:
-        # robosuite backend: robosuite's controller writes the clipped torques, then the fork's rate limit.
+        # robosuite backend: robosuite's controller writes the clipped torques, then the fork's rate limit (the
+        # lean controller's limiter, which that backend leaves otherwise unused).
         super()._pre_action(action, policy_step)
-        if self._robosuite_limiter is not None:
+        limiter = self.osc.rate_limiter
+        if limiter is not None:
             ctrl = self.sim.data._data.ctrl
-            ctrl[self.osc.actuators] = self._robosuite_limiter(ctrl[self.osc.actuators])
+            ctrl[self.osc.actuators] = limiter(ctrl[self.osc.actuators])
 
-    def _lean_step(self, action: NDArray[np.float64]) -> None:
+    def _advance(self, action: NDArray[np.float64]) -> None:
+        """One env step from a robosuite action, with the configured controller: robosuite's ``step``, or its
+        bookkeeping around the lean controller's substeps."""
+        if self.config.controller.backend == "robosuite":
+            self.step(action)
+            return
         if self.done:
             raise ValueError("executing action in terminated episode")
         self.timestep += 1
@@ -273,13 +284,6 @@ class ArticulatedEnv(ManipulationEnv):  # type: ignore[misc]
             mujoco.mj_step2(model, data)
         self.cur_time += self.control_timestep
         self._post_action(action)
-
-    def _advance(self, action: NDArray[np.float64]) -> None:
-        """One env step from a robosuite action, with the configured controller."""
-        if self.config.controller.backend == "lean":
-            self._lean_step(action)
-        else:
-            self.step(action)
 
     def reward(self, action: ArrayLike | None = None) -> float:
         """Reward of the current state against the running max of the opening (not updated here)."""
@@ -342,15 +346,13 @@ class ArticulatedEnv(ManipulationEnv):  # type: ignore[misc]
         data.qpos[self.finger_qpos_adr] = FINGER_OPEN_QPOS
         data.qvel[:] = 0.0
         mujoco.mj_forward(model, data)
+        self.osc.reset(data, q)  # the robosuite backend uses its rate limiter (see ``_pre_action``)
         if self.config.controller.backend == "lean":
-            self.osc.reset(data, q)
             self.gripper_command.reset()
         else:
             arm = self.robots[0]
             arm.part_controllers["right"].update_initial_joints(q)
             arm.gripper["right"].current_action = np.zeros(arm.gripper["right"].dof)
-            if self._robosuite_limiter is not None:
-                self._robosuite_limiter.reset(data.qfrc_bias[self.osc.dof])
         self._q_max = self._opening * self.object_qpos
         self.last_outcome = None
 
@@ -370,4 +372,14 @@ class ArticulatedEnv(ManipulationEnv):  # type: ignore[misc]
         return self.last_outcome
 
 
-__all__ = ["MEASURES", "ArticulatedEnv", "EnvConfig", "Measure", "StepOutcome", "TaskSpec", "joint_rest"]
+__all__ = [
+    "MEASURES",
+    "ArticulatedEnv",
+    "EnvConfig",
+    "Measure",
+    "StepOutcome",
+    "TaskSpec",
+    "default_success_threshold",
+    "joint_rest",
+    "opening_direction",
+]

@@ -13,20 +13,12 @@ from __future__ import annotations
 from collections.abc import Mapping
 from typing import Any
 
-from grasp_affordance.envs.articulated import TaskSpec, joint_rest
+from grasp_affordance.envs.articulated import TaskSpec, default_success_threshold, opening_direction
 from grasp_affordance.envs.registration import builtin_task
 from grasp_affordance.errors import InputError
 from grasp_affordance.grasps.candidates import CandidateSet
 from grasp_affordance.models import object_from_metadata, record_kind, same_object
 from grasp_affordance.vocabulary import CANDIDATES_TASK, DEFAULT_LIFT_HEIGHT_M, TASK_NAMES
-
-
-def default_success_threshold(joint_range: tuple[float, float]) -> float:
-    """Halfway from the joint's rest position to its farther limit ([rad] hinge, [m] slide)."""
-    lo, hi = joint_range
-    rest = joint_rest(joint_range)
-    far = hi if hi - rest >= rest - lo else lo
-    return rest + 0.5 * (far - rest)
 
 
 def candidates_task(
@@ -47,32 +39,16 @@ def candidates_task(
             )
         if not lift_height_m > 0:
             raise InputError(f"lift height must be > 0 m, got {lift_height_m!r}")
+        height = float(lift_height_m)
         return TaskSpec(
-            name=CANDIDATES_TASK,
-            make_object=lambda: obj,
-            success_threshold=float(lift_height_m),
-            dense_goal=float(lift_height_m),
-            measure="lift",
+            CANDIDATES_TASK, lambda: obj, success_threshold=height, dense_goal=height, measure="lift"
         )
     lo, hi = obj.joint_range
-    rest = joint_rest(obj.joint_range)
     threshold = (
         default_success_threshold(obj.joint_range) if success_threshold is None else float(success_threshold)
     )
-    unit = "rad" if obj.joint_kind == "hinge" else "m"
-    if not (lo < threshold < hi) or threshold == rest:
-        raise InputError(
-            f"success threshold {threshold:g} {unit} does not fit joint {obj.joint_name!r}: give a value in "
-            f"({lo:g}, {hi:g}) {unit} other than its rest position {rest:g} (default "
-            f"{default_success_threshold(obj.joint_range):g})"
-        )
-    return TaskSpec(
-        name=CANDIDATES_TASK,
-        make_object=lambda: obj,
-        success_threshold=threshold,
-        dense_goal=hi if threshold > rest else lo,
-        measure="joint",
-    )
+    goal = hi if opening_direction(obj, threshold) > 0 else lo
+    return TaskSpec(CANDIDATES_TASK, lambda: obj, success_threshold=threshold, dense_goal=goal)
 
 
 def task_of_candidates(metadata: Mapping[str, Any]) -> str:

@@ -25,6 +25,7 @@ from numpy.typing import ArrayLike, NDArray
 from robosuite.controllers import load_composite_controller_config
 
 from grasp_affordance.errors import InputError
+from grasp_affordance.vocabulary import check_one_of
 
 ACTION_DIM = 13
 """Length of the agent's action."""
@@ -62,8 +63,7 @@ class ControllerConfig:
             value = getattr(self, name)
             if not (np.isfinite(value) and value > 0):
                 raise InputError(f"controller {name} must be a positive number, got {value!r}")
-        if self.backend not in BACKENDS:
-            raise InputError(f"controller backend must be one of {', '.join(BACKENDS)}, got {self.backend!r}")
+        check_one_of("controller backend", self.backend, BACKENDS)
         limit = self.torque_rate_limit
         if limit is not None and (len(limit) != 7 or not all(np.isfinite(v) and v > 0 for v in limit)):
             raise InputError(

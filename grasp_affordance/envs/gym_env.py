@@ -70,12 +70,7 @@ class ManipulationTaskEnv(gymnasium.Env[NDArray[np.float32], NDArray[np.float32]
             raise InputError(
                 f"task {CANDIDATES_TASK!r} is made from a candidate set: pass candidates=PATH.npz or a CandidateSet"
             )
-        self.candidates = _load_candidates(task, candidates)
-        where = (
-            "the given candidate set"
-            if isinstance(candidates, CandidateSet)
-            else f"candidate set {str(candidates or default_candidates_path(task))!r}"
-        )
+        self.candidates, where = _load_candidates(task, candidates)
         spec = fitted_task(task, self.candidates, where, success_threshold, lift_height_m)
         self.robosuite_env = ArticulatedEnv(spec, env_config)
         self.task = task
@@ -158,15 +153,16 @@ class ManipulationTaskEnv(gymnasium.Env[NDArray[np.float32], NDArray[np.float32]
         }
 
 
-def _load_candidates(task: str, candidates: CandidateSet | str | Path | None) -> CandidateSet:
+def _load_candidates(task: str, candidates: CandidateSet | str | Path | None) -> tuple[CandidateSet, str]:
+    """The set, and how an error names it."""
     if isinstance(candidates, CandidateSet):
-        return candidates
+        return candidates, "the given candidate set"
     path = Path(candidates) if candidates is not None else default_candidates_path(task)
     if candidates is None and not path.is_file():
         raise InputError(
             f"no candidate set for task {task!r} at {str(path)!r}; generate it or pass candidates=PATH"
         )
-    return CandidateSet.load(path)
+    return CandidateSet.load(path), f"candidate set {str(candidates or path)!r}"
 
 
 __all__ = ["EpisodeOverError", "ManipulationTaskEnv"]

@@ -38,6 +38,7 @@ largest finite float32 to 88.7, so the inputs stay bounded without clipping away
 
 from __future__ import annotations
 
+import itertools
 from types import MappingProxyType
 
 import mujoco
@@ -47,7 +48,7 @@ from numpy.typing import NDArray
 from grasp_affordance.errors import InputError
 from grasp_affordance.models import ARM_JOINT_NAMES, GRIP_SITE_NAME, HAND_BODY_NAME, SCENE_FINGER_JOINT_NAMES
 from grasp_affordance.models.scene_object import SceneObject
-from grasp_affordance.vocabulary import TIP_FORCE_MODES, TipForces
+from grasp_affordance.vocabulary import TIP_FORCE_MODES, TipForces, check_one_of
 
 _SIZES = (
     ("joint_pos_cos", 7),
@@ -67,17 +68,12 @@ _SIZES = (
 )
 
 
-def _layout() -> MappingProxyType[str, slice]:
-    out, start = {}, 0
-    for name, size in _SIZES:
-        out[name] = slice(start, start + size)
-        start += size
-    return MappingProxyType(out)
-
-
-OBSERVATION_LAYOUT = _layout()
+_ENDS = tuple(itertools.accumulate(size for _, size in _SIZES))
+OBSERVATION_LAYOUT = MappingProxyType(
+    {name: slice(end - size, end) for (name, size), end in zip(_SIZES, _ENDS, strict=True)}
+)
 """Entry name -> slice of the observation vector, in order (read-only)."""
-OBS_DIM = sum(size for _, size in _SIZES)
+OBS_DIM = _ENDS[-1]
 """Length of the observation: 51."""
 PROPRIO_DIM = 38
 """Length of the proprio-state part (the first entries)."""
@@ -125,8 +121,7 @@ class ObservationReader:
         tip_forces: TipForces = "symlog",
         measure: str = "joint",
     ) -> None:
-        if tip_forces not in TIP_FORCE_MODES:
-            raise InputError(f"tip_forces must be one of {', '.join(TIP_FORCE_MODES)}, got {tip_forces!r}")
+        check_one_of("tip_forces", tip_forces, TIP_FORCE_MODES)
         self.tip_forces = tip_forces
         """How the fingertip forces enter the observation."""
         self._arm_q = np.array([model.jnt_qposadr[model.joint(n).id] for n in ARM_JOINT_NAMES])
@@ -136,7 +131,8 @@ class ObservationReader:
         self._tips = np.concatenate(
             [np.arange(3) + model.sensor_adr[model.sensor(n).id] for n in TIP_FORCE_SENSORS]
         )
-        self._grip = model.site(GRIP_SITE_NAME).id
+        self.grip_site_id = int(model.site(GRIP_SITE_NAME).id)
+        """Site id of the grip site (``eef_pos``)."""
         self._hand = model.body(HAND_BODY_NAME).id
         if measure == "lift":
             root = model.body(obj.root_body_name).id
@@ -145,8 +141,10 @@ class ObservationReader:
                 or model.jnt_type[model.body_jntadr[root]] != mujoco.mjtJoint.mjJNT_FREE
             ):
                 raise InputError(f"object {obj.name!r} is not loose on one free joint, as a lift task needs")
-            self._moving = root
-            self._handle: tuple[str, int] = ("body_com", root)
+            self.object_body_id = int(root)
+            """Body whose origin is ``object_pos``: the object's moving body, or a loose object's root."""
+            self._handle: tuple[str, int] = ("xipos", root)
+            """The ``MjData`` array and row ``handle_pos`` is read from."""
             # The free joint's z coordinate; the object starts (qpos0) at its recorded pose.
             self.object_qpos_adr = int(model.jnt_qposadr[model.body_jntadr[root]]) + 2
             """``qpos`` address of the object coordinate (the joint, or the free joint's z)."""
@@ -157,26 +155,16 @@ class ObservationReader:
                 raise InputError(
                     f"object {obj.name!r} needs a joint and a moving body for a joint task; a rigid object lifts"
                 )
-            self._moving = model.body(obj.moving_body_name).id
+            self.object_body_id = int(model.body(obj.moving_body_name).id)
             self._handle = (
-                ("site", model.site(obj.handle_site_name).id)
+                ("site_xpos", model.site(obj.handle_site_name).id)
                 if obj.handle_site_name is not None
-                else ("body", self._moving)
+                else ("xpos", self.object_body_id)
             )
             self.object_qpos_adr = int(model.jnt_qposadr[model.joint(obj.joint_name).id])
             self.object_qpos_rest = 0.0
         else:
             raise InputError(f"measure must be 'joint' or 'lift', got {measure!r}")
-
-    @property
-    def object_body_id(self) -> int:
-        """Body whose origin is ``object_pos``: the object's moving body, or a loose object's root."""
-        return int(self._moving)
-
-    @property
-    def grip_site_id(self) -> int:
-        """Site id of the grip site (``eef_pos``)."""
-        return int(self._grip)
 
     def object_coordinate(self, data: mujoco.MjData) -> float:
         """The task's object coordinate q at ``data``: joint position, or height above the start [m]."""
@@ -189,7 +177,7 @@ class ObservationReader:
         out[0:7] = np.cos(q)
         out[7:14] = np.sin(q)
         out[14:21] = data.qvel[self._arm_v]
-        eef = data.site_xpos[self._grip]
+        eef = data.site_xpos[self.grip_site_id]
         out[21:24] = eef
         quat = data.xquat[self._hand]
         out[24:27] = quat[1:]
@@ -198,15 +186,9 @@ class ObservationReader:
         out[30:32] = data.qvel[self._finger_v]
         forces = data.sensordata[self._tips]
         out[32:38] = symlog(forces) if self.tip_forces == "symlog" else forces
-        out[38:41] = data.xpos[self._moving]
-        kind, handle = self._handle
-        out[41:44] = (
-            data.site_xpos[handle]
-            if kind == "site"
-            else data.xipos[handle]
-            if kind == "body_com"
-            else data.xpos[handle]
-        )
+        out[38:41] = data.xpos[self.object_body_id]
+        array, row = self._handle
+        out[41:44] = getattr(data, array)[row]
         out[44:47] = out[38:41] - eef
         out[47:50] = out[41:44] - eef
         out[50] = data.qpos[self.object_qpos_adr] - self.object_qpos_rest

@@ -137,8 +137,7 @@ class LeanOSC:
         self.dof = np.array([model.jnt_dofadr[model.joint(n).id] for n in joint_names], dtype=np.int64)
         self.qadr = np.array([model.jnt_qposadr[model.joint(n).id] for n in joint_names], dtype=np.int64)
         self.actuators = np.array([model.actuator(n).id for n in actuator_names], dtype=np.int64)
-        self.ctrl_low = model.actuator_ctrlrange[self.actuators, 0].copy()
-        self.ctrl_high = model.actuator_ctrlrange[self.actuators, 1].copy()
+        self.ctrl_low, self.ctrl_high = model.actuator_ctrlrange[self.actuators].T.copy()
         n = len(joint_names)
         self.rate_limiter = (
             None
@@ -222,10 +221,8 @@ class LeanGripper:
         if len(actuator_names) != 2:
             raise InputError(f"the Panda gripper has 2 finger actuators, got {len(actuator_names)}")
         self.actuators = np.array([model.actuator(n).id for n in actuator_names], dtype=np.int64)
-        low = model.actuator_ctrlrange[self.actuators, 0]
-        high = model.actuator_ctrlrange[self.actuators, 1]
-        self._low, self._high = low.copy(), high.copy()
-        self._mid, self._half = 0.5 * (high + low), 0.5 * (high - low)
+        self._low, self._high = model.actuator_ctrlrange[self.actuators].T.copy()
+        self._mid, self._half = 0.5 * (self._high + self._low), 0.5 * (self._high - self._low)
         self.command = np.zeros(len(actuator_names))
         """Normalised finger command in [-1, 1] (robosuite's ``current_action``)."""
 

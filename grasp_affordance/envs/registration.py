@@ -37,19 +37,13 @@ class BuiltinTask:
 
 
 BUILTIN_TASKS: dict[str, BuiltinTask] = {
-    task.name: task
+    name: BuiltinTask(TaskSpec(name, make, success_threshold=threshold, dense_goal=goal), env_id)
     # Thresholds and goals in the joint's units (task spec §3): [rad] for the door's and the lever's hinges, [m]
     # for the slider; the door's dense goal is its hinge limit.
-    for task in (
-        BuiltinTask(
-            TaskSpec("door", DoorObject, success_threshold=0.3, dense_goal=0.4), "grasp_affordance/Door-v0"
-        ),
-        BuiltinTask(
-            TaskSpec("lever", LeverObject, success_threshold=0.5, dense_goal=0.6), "grasp_affordance/Lever-v0"
-        ),
-        BuiltinTask(
-            TaskSpec("slide", SlideObject, success_threshold=0.2, dense_goal=0.3), "grasp_affordance/Slide-v0"
-        ),
+    for name, make, threshold, goal, env_id in (
+        ("door", DoorObject, 0.3, 0.4, "grasp_affordance/Door-v0"),
+        ("lever", LeverObject, 0.5, 0.6, "grasp_affordance/Lever-v0"),
+        ("slide", SlideObject, 0.2, 0.3, "grasp_affordance/Slide-v0"),
     )
 }
 """The paper's tasks by name, in the vocabulary's order."""

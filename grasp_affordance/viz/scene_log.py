@@ -119,27 +119,22 @@ class ArmLogger:
         ]
         self.bodies = sorted({int(m.geom_bodyid[g]) for g in visual})
         for g in visual:
-            self._log_geom(g)
+            mid = int(m.geom_dataid[g])
+            v0, f0 = m.mesh_vertadr[mid], m.mesh_faceadr[mid]
+            rgba = m.mat_rgba[m.geom_matid[g]] if m.geom_matid[g] >= 0 else m.geom_rgba[g]
+            rec.log(
+                f"{self._body_path(int(m.geom_bodyid[g]))}/{m.geom(g).name}",
+                rr.Transform3D(translation=m.geom_pos[g], quaternion=np.roll(m.geom_quat[g], -1)),
+                rr.Mesh3D(
+                    vertex_positions=m.mesh_vert[v0 : v0 + m.mesh_vertnum[mid]],
+                    triangle_indices=m.mesh_face[f0 : f0 + m.mesh_facenum[mid]].astype(np.uint32),
+                    albedo_factor=np.round(255 * np.asarray(rgba)).astype(np.uint8),
+                ),
+                static=True,
+            )
 
     def _body_path(self, body: int) -> str:
         return f"{self.root}/{self.model.body(body).name}"
-
-    def _log_geom(self, g: int) -> None:
-        m = self.model
-        mid = int(m.geom_dataid[g])
-        v0, nv, f0, nf = m.mesh_vertadr[mid], m.mesh_vertnum[mid], m.mesh_faceadr[mid], m.mesh_facenum[mid]
-        rgba = m.mat_rgba[m.geom_matid[g]] if m.geom_matid[g] >= 0 else m.geom_rgba[g]
-        path = f"{self._body_path(int(m.geom_bodyid[g]))}/{m.geom(g).name}"
-        self.rec.log(
-            path,
-            rr.Transform3D(translation=m.geom_pos[g], quaternion=np.roll(m.geom_quat[g], -1)),
-            rr.Mesh3D(
-                vertex_positions=m.mesh_vert[v0 : v0 + nv],
-                triangle_indices=m.mesh_face[f0 : f0 + nf].astype(np.uint32),
-                albedo_factor=np.round(255 * np.asarray(rgba)).astype(np.uint8),
-            ),
-            static=True,
-        )
 
     def body_poses(
         self, qpos: ArrayLike, finger_qpos_m: ArrayLike | None = None

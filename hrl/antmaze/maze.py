@@ -114,17 +114,14 @@ class MazeLayout:
         rows, cols = self.shape
         return cols * self.cell_size_m / 2, rows * self.cell_size_m / 2
 
-    def _check_cell(self, r: int, c: int) -> None:
+    def cell_center_xy(self, r: int, c: int) -> NDArray[np.float64]:
+        """Centre of cell ``(r, c)`` [m, gym frame], ``(2,)``."""
         rows, cols = self.shape
         if not (0 <= r < rows and 0 <= c < cols):
             raise InputError(
                 f"cell ({r}, {c}) is outside the {rows}×{cols} map; valid rows 0..{rows - 1}, "
                 f"columns 0..{cols - 1}"
             )
-
-    def cell_center_xy(self, r: int, c: int) -> NDArray[np.float64]:
-        """Centre of cell ``(r, c)`` [m, gym frame], ``(2,)``."""
-        self._check_cell(r, c)
         hx, hy = self._half_extent_m
         s = self.cell_size_m
         return np.array([s * (c + 0.5) - hx, hy - s * (r + 0.5)])
@@ -150,8 +147,6 @@ class MazeLayout:
     @cached_property
     def _boxes(self) -> NDArray[np.float64]:
         rc = np.argwhere(self.walls)
-        if len(rc) == 0:  # pragma: no cover - the enclosure check makes every map have walls
-            return np.zeros((0, 4))
         hx, hy = self._half_extent_m
         s = self.cell_size_m
         x0 = rc[:, 1] * s - hx
@@ -223,25 +218,18 @@ class MazeLayout:
             f"space; use a margin well below half a cell ({self.cell_size_m / 2} m)"
         )
 
-    def _d4rl_origin_xy(self) -> NDArray[np.float64]:
-        return self.cell_center_xy(*self.d4rl_origin_cell)
-
     def to_d4rl_xy(self, xy: ArrayLike) -> NDArray[np.float64]:
         """Gym-frame points ``(..., 2)`` [m] in D4RL's frame (origin at ``d4rl_origin_cell``, ``y`` flipped);
         on the medium map ``(x + 10, 10 − y)``."""
         p = np.asarray(xy, dtype=np.float64)
-        o = self._d4rl_origin_xy()
+        o = self.cell_center_xy(*self.d4rl_origin_cell)
         return np.stack([p[..., 0] - o[0], o[1] - p[..., 1]], axis=-1)
 
     def from_d4rl_xy(self, xy_d4rl: ArrayLike) -> NDArray[np.float64]:
         """D4RL-frame points ``(..., 2)`` [m] in the gym frame; on the medium map ``(x − 10, 10 − y)``."""
         p = np.asarray(xy_d4rl, dtype=np.float64)
-        o = self._d4rl_origin_xy()
+        o = self.cell_center_xy(*self.d4rl_origin_cell)
         return np.stack([p[..., 0] + o[0], o[1] - p[..., 1]], axis=-1)
-
-    def ascii(self) -> str:
-        """The map as text, top row first: ``#`` wall, ``.`` free."""
-        return "\n".join("".join("#" if v else "." for v in row) for row in self.cells)
 
 
 def _check_margin(margin_m: float) -> None:

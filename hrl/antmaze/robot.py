@@ -36,16 +36,12 @@ STEP_FRAME_SKIP: dict[AntRobot, int] = {"d4rl": 5, "gymnasium": 10}
 5; gymnasium's default, 5, would give 0.05 s)."""
 
 
-def gymnasium_ant_xml_path() -> str:
-    """The ``ant.xml`` that gymnasium-robotics' ``AntMaze_*-v5`` loads by default: gymnasium's own."""
-    from gymnasium.envs.mujoco import ant_v5
-
-    return os.path.join(os.path.dirname(ant_v5.__file__), "assets", "ant.xml")
-
-
 def d4rl_ant_xml() -> str:
     """The MJCF text of D4RL's ant, made from gymnasium's ``ant.xml`` (see the module notes)."""
-    source = gymnasium_ant_xml_path()
+    from gymnasium.envs.mujoco import ant_v5
+
+    # The file gymnasium-robotics' AntMaze_*-v5 loads by default.
+    source = os.path.join(os.path.dirname(ant_v5.__file__), "assets", "ant.xml")
     root = ET.parse(source).getroot()
     option, geom_default = root.find("option"), root.find("default/geom")
     motors = root.findall("actuator/motor")
@@ -86,7 +82,6 @@ __all__ = [
     "STEP_FRAME_SKIP",
     "AntRobot",
     "d4rl_ant_xml",
-    "gymnasium_ant_xml_path",
     "torso_up_z",
     "upside_down",
 ]

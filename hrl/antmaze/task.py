@@ -89,12 +89,15 @@ def _action(action: ArrayLike, dim: int) -> NDArray[np.float64]:
     return np.clip(a, -1.0, 1.0)
 
 
-def _check_free_cell(layout: MazeLayout, cell: tuple[int, int], what: str) -> None:
-    r, c = cell
+def _check_cells(layout: MazeLayout, start_cell: tuple[int, int], goal_cell: tuple[int, int]) -> None:
     rows, cols = layout.shape
-    if not (0 <= r < rows and 0 <= c < cols) or layout.walls[r, c]:
-        free = ", ".join(f"({a}, {b})" for a, b in layout.free_cells()[:6])
-        raise InputError(f"{what} {cell} must be a free cell of the maze (e.g. {free}, ...)")
+    for what, cell in (("start_cell", start_cell), ("goal_cell", goal_cell)):
+        r, c = cell
+        if not (0 <= r < rows and 0 <= c < cols) or layout.walls[r, c]:
+            free = ", ".join(f"({a}, {b})" for a, b in layout.free_cells()[:6])
+            raise InputError(f"{what} {cell} must be a free cell of the maze (e.g. {free}, ...)")
+    if start_cell == goal_cell:
+        raise InputError(f"start_cell and goal_cell must differ, both are {start_cell}")
 
 
 def _nonnegative(name: str, value: float) -> None:
@@ -160,10 +163,7 @@ class AntMazeConfig:
             raise InputError(
                 f"teleport_margin_m must be in [0, {layout.cell_size_m / 2}) m, got {self.teleport_margin_m}"
             )
-        _check_free_cell(layout, self.start_cell, "start_cell")
-        _check_free_cell(layout, self.goal_cell, "goal_cell")
-        if self.start_cell == self.goal_cell:
-            raise InputError(f"start_cell and goal_cell must differ, both are {self.start_cell}")
+        _check_cells(layout, self.start_cell, self.goal_cell)
 
 
 def _import_gymnasium_robotics() -> Any:
@@ -217,11 +217,15 @@ class AntMazeTask:
         # Not a make-kwarg (passing it crashes): an attribute read at every reset.
         self._maze.position_noise_range = 0.0
         self._ant: Any = self._maze.ant_env
-        model = self._ant.model
+        self.model: Any = self._ant.model
+        """The MuJoCo model (``mujoco.MjModel``) of the maze with the ant."""
+        self.data: Any = self._ant.data
+        """The MuJoCo data (``mujoco.MjData``) the task steps (the env keeps this one object)."""
         if tuple(map(tuple, self._maze.maze.maze_map)) != self.layout.cells:
             raise InputError(
                 f"{ANT_ENV_ID}'s map differs from MazeLayout.medium(); install gymnasium-robotics 1.4.2"
             )
+        model = self.model
         if (model.nq, model.nv, model.nu) != (15, 14, ANT_ACTION_DIM):
             raise InputError(
                 f"{ANT_ENV_ID} has nq, nv, nu = {model.nq}, {model.nv}, {model.nu}, not the ant's 15, 14, 8; "
@@ -236,20 +240,10 @@ class AntMazeTask:
         """Seconds of simulated time per ``step`` (frame skip × the robot's MuJoCo time step)."""
         # An action a in [−1, 1] drives the motors with centre + half · a, as D4RL's NormalizedBoxEnv did (for
         # gymnasium's ±1 range that is a itself).
-        low, high = model.actuator_ctrlrange.T.astype(np.float64)
+        low, high = self.model.actuator_ctrlrange.T.astype(np.float64)
         self._ctrl_centre, self._ctrl_half = (high + low) / 2, (high - low) / 2
         self._options = {"reset_cell": list(self.config.start_cell), "goal_cell": list(self.config.goal_cell)}
         self._was_reset = False
-
-    @property
-    def model(self) -> Any:
-        """The MuJoCo model (``mujoco.MjModel``) of the maze with the ant."""
-        return self._ant.model
-
-    @property
-    def data(self) -> Any:
-        """The MuJoCo data (``mujoco.MjData``) the task steps."""
-        return self._ant.data
 
     def _state(self) -> NDArray[np.float32]:
         # qpos ⊕ qvel is exactly achieved_goal ⊕ observation without contact forces (a test checks it)
@@ -327,10 +321,7 @@ class PointMazeConfig:
     def __post_init__(self) -> None:
         if not isinstance(self.layout, MazeLayout):
             raise InputError(f"layout must be a MazeLayout, got {type(self.layout).__name__}")
-        _check_free_cell(self.layout, self.start_cell, "start_cell")
-        _check_free_cell(self.layout, self.goal_cell, "goal_cell")
-        if self.start_cell == self.goal_cell:
-            raise InputError(f"start_cell and goal_cell must differ, both are {self.start_cell}")
+        _check_cells(self.layout, self.start_cell, self.goal_cell)
         if not (math.isfinite(self.max_step_m) and self.max_step_m > 0):
             raise InputError(f"max_step_m must be a finite distance > 0 [m], got {self.max_step_m}")
         half = self.layout.cell_size_m / 2

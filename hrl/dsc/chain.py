@@ -244,18 +244,14 @@ class SkillChain:
         start: the edge of the option's region that faces away from its own subgoal, where the global option,
         run from outside every region, arrives first."""
         xy = np.atleast_2d(state)[0, :2]
-        nearest: tuple[float, Option] | None = None
-        for option in self.options:
-            if option.gestating:
-                continue
-            inside = self._positives_in_region(option)
-            if not len(inside):
-                continue
-            distance = float(np.median(np.linalg.norm(inside[:, :2] - xy, axis=1)))
-            if nearest is None or distance < nearest[0]:
-                nearest = (distance, option)
-        if nearest is not None:
-            option = nearest[1]
+        regions = ((o, self._positives_in_region(o)) for o in self.options if not o.gestating)
+        distance = {
+            o: float(np.median(np.linalg.norm(inside[:, :2] - xy, axis=1)))
+            for o, inside in regions
+            if len(inside)
+        }
+        if distance:
+            option = min(distance, key=distance.__getitem__)  # the first of equals, in creation order
             for _ in range(GLOBAL_GOAL_TRIES):
                 trajectory = option.positives[int(self.rng.integers(len(option.positives)))]
                 inside_mask = self.pessimistic(option, trajectory)
@@ -361,16 +357,14 @@ class SkillChain:
         }
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
-        """Restore what :meth:`state_dict` returned (options are rebuilt first, then their states loaded)."""
+        """Restore what :meth:`state_dict` returned (each option is rebuilt, then its state loaded)."""
         self.td3.load_state_dict(state["td3"])
         self.replay.load_state_dict(state["replay"])
         if self.ivf is not None:
             self.ivf.load_state_dict(state["ivf"])
         del self.options[:]
-        for _ in state["options"]:
-            self.add_option()
-        for option, saved in zip(self.options, state["options"], strict=True):
-            option.load_state_dict(saved)
+        for saved in state["options"]:
+            self.add_option().load_state_dict(saved)
         self.global_option.load_state_dict(state["global_option"])
         self.rng.bit_generator.state = state["rng"]
         self.changed()

@@ -18,7 +18,7 @@ def free_grid_xy(layout: MazeLayout, spacing_m: float) -> NDArray[np.float64]:
     xs = np.arange(xmin + spacing_m / 2, xmax, spacing_m)
     ys = np.arange(ymin + spacing_m / 2, ymax, spacing_m)
     points = np.stack(np.meshgrid(xs, ys, indexing="xy"), axis=-1).reshape(-1, 2)
-    return points[[layout.is_free(p) for p in points]]
+    return points[layout.free_mask(points)]
 
 
 def grid_states(grid_xy: NDArray[Any], reference: NDArray[Any]) -> NDArray[np.float32]:
