@@ -22,13 +22,12 @@ from typing import Any
 
 import numpy as np
 from numpy.typing import NDArray
-from scipy.spatial import cKDTree
 
 from grasp_affordance.errors import InputError, UnreachableError
 from grasp_affordance.grasps.candidates import FORMAT_VERSION, CandidateSet
 from grasp_affordance.grasps.cloud_object import ArmPointCheck, PointCloudObject
-from grasp_affordance.grasps.hand import HandCollisionChecker, PandaHand, load_panda_hand
-from grasp_affordance.grasps.pointcloud import sample_grasps_from_points
+from grasp_affordance.grasps.hand import HandCollisionChecker, load_panda_hand
+from grasp_affordance.grasps.pointcloud import hand_cloud_check, sample_grasps_from_points
 from grasp_affordance.grasps.sampler import Grasps, GraspSamplerConfig, sample_grasps
 from grasp_affordance.kinematics import (
     CollisionChecker,
@@ -192,16 +191,13 @@ class _ArmChecks:
     """Cloud points inside an arm link (point clouds)."""
 
     def accept(self, q: FloatArray, stats: GenerationStats) -> bool:
-        """Whether ``q`` passes every check; the first one it fails is counted in ``stats``."""
-        if self.arm_collision(q):
-            stats.ik_rejected_arm_collision += 1
-            return False
-        if self.mujoco_contact is not None and self.mujoco_contact(q):
-            stats.ik_rejected_mujoco_contact += 1
-            return False
-        if self.cloud_points is not None and self.cloud_points(q):
-            stats.ik_rejected_cloud_points += 1
-            return False
+        """Whether ``q`` passes every check; the first one it fails is counted in ``stats.ik_rejected_<check>``."""
+        for check in dataclasses.fields(self):
+            rejects = getattr(self, check.name)
+            if rejects is not None and rejects(q):
+                counter = f"ik_rejected_{check.name}"
+                setattr(stats, counter, getattr(stats, counter) + 1)
+                return False
         return True
 
 
@@ -214,8 +210,8 @@ class _Setup:
     are wanted)."""
     arm_checks: _ArmChecks
     """Checks of each converged IK solution."""
-    hand_blocked: Callable[[FloatArray], NDArray[np.bool_]] | None
-    """Whether the open hand collides at poses (N, 4, 4); None when there is no pre-grasp check."""
+    hand_blocked: Callable[[FloatArray], NDArray[np.bool_]]
+    """Whether the open hand collides at poses (N, 4, 4) (the pre-grasp check, run when its offset is > 0)."""
 
 
 class _Search:
@@ -251,62 +247,49 @@ class _Search:
             self.stats.grasps_sampled += len(grasps)
             self._round(grasps, offset)
             offset += len(grasps)
-        if self.cfg.moving_grasps is not None:
-            self._keep_ratio()
-        elif self.cfg.moving_share > 0:
-            self._keep_moving_share()
+        if self.cfg.moving_grasps is not None or self.cfg.moving_share > 0:
+            self._drop_for_ratio()
         self.stats.grasps_kept = len(self.kept)
         return self.kept, self.stats
 
-    def _keep_moving_share(self) -> None:
-        """Drop the last fixed-part grasps where too few moving ones were found to make ``moving_share``."""
-        share = self.cfg.moving_share
-        moving = sum(bool(k.grasps.on_moving_part[k.row]) for k in self.kept)
-        allowed = math.floor(moving * (1.0 - share) / share + 1e-9)
-        out, fixed = [], 0
-        for k in self.kept:
-            if not k.grasps.on_moving_part[k.row]:
-                fixed += 1
-                if fixed > allowed:
-                    self.stats.skipped_for_moving_share += 1
-                    continue
-            out.append(k)
-        self.kept = out
-
-    def _keep_ratio(self) -> None:
-        """With an exact ``moving_grasps``: where one kind ran short, drop the last grasps of the other so that
-        the kept set has the asked-for ratio (a smaller set, never a different mix)."""
+    def _drop_for_ratio(self) -> None:
+        """Where one kind ran short, drop the last grasps of the other: with an exact ``moving_grasps`` down to
+        the asked-for ratio (a smaller set, never a different mix), with ``moving_share`` the fixed-part grasps
+        beyond what the moving ones found make up the share."""
         cfg = self.cfg
-        assert cfg.moving_grasps is not None
         moving = sum(bool(k.grasps.on_moving_part[k.row]) for k in self.kept)
-        fixed = len(self.kept) - moving
-        want_fixed = cfg.n_grasps - cfg.moving_grasps
-        # The largest scale of the (moving, fixed) split both kinds can fill.
-        scale = min(
-            moving / cfg.moving_grasps if cfg.moving_grasps else math.inf,
-            fixed / want_fixed if want_fixed else math.inf,
-            1.0,
-        )
-        allowed = {
-            True: math.floor(scale * cfg.moving_grasps + 1e-9),
-            False: math.floor(scale * want_fixed + 1e-9),
-        }
+        if cfg.moving_grasps is None:
+            share = cfg.moving_share
+            allowed = {True: len(self.kept), False: math.floor(moving * (1.0 - share) / share + 1e-9)}
+        else:
+            want_fixed = cfg.n_grasps - cfg.moving_grasps
+            # The largest scale of the (moving, fixed) split both kinds can fill.
+            scale = min(
+                moving / cfg.moving_grasps if cfg.moving_grasps else math.inf,
+                (len(self.kept) - moving) / want_fixed if want_fixed else math.inf,
+                1.0,
+            )
+            allowed = {
+                True: math.floor(scale * cfg.moving_grasps + 1e-9),
+                False: math.floor(scale * want_fixed + 1e-9),
+            }
         out, seen = [], {True: 0, False: 0}
         for k in self.kept:
             kind = bool(k.grasps.on_moving_part[k.row])
             seen[kind] += 1
-            if seen[kind] > allowed[kind]:
-                self.stats.skipped_for_moving_share += 1
-                continue
-            out.append(k)
+            if seen[kind] <= allowed[kind]:
+                out.append(k)
+        self.stats.skipped_for_moving_share += len(self.kept) - len(out)
         self.kept = out
 
     def _round(self, grasps: Grasps, offset: int) -> None:
         """Try one sampler output's grasps in a random order until enough are kept."""
         cfg, stats, T = self.cfg, self.stats, grasps.T_world_grasp
-        far = self._shoulder_distance_m(T) > self.reach
+        T_base_world = self.kin.T_base_world
+        p_base = (T_base_world[:3, :3] @ T[:, :3, 3].T).T + T_base_world[:3, 3]
+        far = np.linalg.norm(p_base - self.shoulder, axis=1) > self.reach
         blocked = np.zeros(len(T), dtype=bool)
-        if self.setup.hand_blocked is not None and len(T):
+        if cfg.pregrasp_offset_m > 0 and len(T):
             blocked = self.setup.hand_blocked(T @ make_pose([0.0, 0.0, -cfg.pregrasp_offset_m]))
         kept_hands: set[int] = set()
         for row in self.order_rng.permutation(len(T)):
@@ -329,12 +312,6 @@ class _Search:
         if moving:
             return len(self.kept) - self.fixed_kept >= self.moving_cap
         return self.fixed_kept >= self.fixed_cap
-
-    def _shoulder_distance_m(self, T_world_grasp: FloatArray) -> FloatArray:
-        """Distance [m] from the shoulder to each grasp position (N,)."""
-        T_base_world = self.kin.T_base_world
-        p_base = (T_base_world[:3, :3] @ T_world_grasp[:, :3, 3].T).T + T_base_world[:3, 3]
-        return np.asarray(np.linalg.norm(p_base - self.shoulder, axis=1))
 
     def _try(self, grasps: Grasps, row: int, offset: int) -> bool:
         """Run IK for one grasp; keep it (and say so) when it gets ``ik_per_grasp`` accepted solutions."""
@@ -376,22 +353,21 @@ def _scene_metadata(obj: SceneObject | PointCloudObject, source: Path | None) ->
     if isinstance(obj, SceneObject):
         return scene_metadata(obj)
     path = source.resolve() if source is not None else None
-    record = {
-        "kind": "point_cloud",
-        "name": obj.name,
-        "class": type(obj).__name__,
-        "n_points": len(obj.points_world),
-        "source": str(path) if path is not None else None,
-        "source_sha256": file_sha256(path) if path is not None and path.is_file() else None,
-    }
     return {
-        "object": record,
+        "object": {
+            "kind": "point_cloud",
+            "name": obj.name,
+            "class": type(obj).__name__,
+            "n_points": len(obj.points_world),
+            "source": str(path) if path is not None else None,
+            "source_sha256": file_sha256(path) if path is not None and path.is_file() else None,
+        },
         "object_pose": {"position": list(obj.position), "quat_wxyz": list(obj.quat_wxyz)},
         "table": asdict(obj.table) if obj.table is not None else None,
     }
 
 
-def _object_setup(obj: SceneObject, cfg: CandidateConfig, kin: PandaKinematics, hand: PandaHand) -> _Setup:
+def _object_setup(obj: SceneObject, cfg: CandidateConfig, kin: PandaKinematics) -> _Setup:
     """Sampling on the object's collision surface; the arm checked by coal, then by MuJoCo in the task scene."""
     meshes = obj.collision_meshes()
     share = (
@@ -410,75 +386,24 @@ def _object_setup(obj: SceneObject, cfg: CandidateConfig, kin: PandaKinematics, 
             arm_collision=coal.in_collision,
             mujoco_contact=lambda q: bool(robot_contacts(scene, q, cfg.max_contact_depth_m)),
         ),
-        hand_blocked=HandCollisionChecker(hand, [g.mesh for g in meshes]).collides,
+        hand_blocked=HandCollisionChecker(load_panda_hand(), [g.mesh for g in meshes]).collides,
     )
 
 
-def _cloud_setup(
-    obj: PointCloudObject, cfg: CandidateConfig, kin: PandaKinematics, hand: PandaHand
-) -> _Setup:
+def _cloud_setup(obj: PointCloudObject, cfg: CandidateConfig, kin: PandaKinematics) -> _Setup:
     """Sampling on the cloud; the arm checked against the table (coal) and against the points."""
     table = (
         GeomMesh(TABLE_GEOM_NAME, TABLE_BODY_NAME, False, obj.table.mesh(), "table") if obj.table else None
     )
     coal = CollisionChecker(kin, [table] if table else [], margin_m=cfg.clearance_m)
     cloud = ArmPointCheck(kin, obj.points_world)
-    tree = cKDTree(obj.points_world)
-    table_check = HandCollisionChecker(hand, [table.mesh]) if table else None
-
-    def hand_blocked(T: FloatArray) -> NDArray[np.bool_]:
-        hit = hand.touches_points(T, obj.points_world, tree)
-        return hit | table_check.collides(T) if table_check is not None else hit
-
     return _Setup(
         # A point cloud has no moving part, so moving_only never holds (moving_share is 0 here).
         sample=lambda rng, moving_only: sample_grasps_from_points(
             obj.points_world, obj.normals_world, cfg.sampler, rng, table
         ),
         arm_checks=_ArmChecks(arm_collision=coal.in_collision, cloud_points=cloud.hits),
-        hand_blocked=hand_blocked,
-    )
-
-
-def _metadata(
-    obj: SceneObject | PointCloudObject,
-    cfg: CandidateConfig,
-    seed: int,
-    command: str | None,
-    source: Path | None,
-    stats: GenerationStats,
-) -> dict[str, Any]:
-    """Everything a set records about how it was made (the wall time is added by the caller)."""
-    return {
-        "format_version": FORMAT_VERSION,
-        **_scene_metadata(obj, source),
-        "robot": {"name": "panda", "gripper": "PandaGripper (tactile)", "finger_open_m": FINGER_OPEN_M},
-        "seed": int(seed),
-        "generator": {"candidates": asdict(cfg)},
-        "n_grasps_requested": cfg.n_grasps,
-        "command": command,
-        "versions": _versions(),
-        "counts": asdict(stats),
-    }
-
-
-def _candidate_set(
-    kin: PandaKinematics, kept: list[_Kept], ik_per_grasp: int, metadata: dict[str, Any]
-) -> CandidateSet:
-    """The kept grasps' solutions as rows of a candidate set, ``ik_per_grasp`` consecutive rows per grasp."""
-    sols = [r for g in kept for r in g.solutions]
-    qpos = np.array([r.q for r in sols])
-    rows = np.repeat(np.arange(len(kept)), ik_per_grasp)
-    return CandidateSet(
-        qpos=qpos,
-        T_world_grasp=kin.fk_batch(qpos),
-        grasp_index=np.array([g.index for g in kept], dtype=np.int64)[rows],
-        on_moving_part=np.array([bool(g.grasps.on_moving_part[g.row]) for g in kept], dtype=bool)[rows],
-        grasp_geom=np.array([str(g.grasps.geom[g.row]) for g in kept], dtype=np.str_)[rows],
-        grasp_body=np.array([str(g.grasps.body[g.row]) for g in kept], dtype=np.str_)[rows],
-        ik_pos_err_m=np.array([r.pos_err_m for r in sols]),
-        ik_rot_err_rad=np.array([r.rot_err_rad for r in sols]),
-        metadata=metadata,
+        hand_blocked=hand_cloud_check(obj.points_world, table),
     )
 
 
@@ -494,8 +419,9 @@ def generate_candidates(
 
     ``command`` (the command line that asked for the set) goes into the metadata, and so does the scene
     (``models.scene_metadata``: object kind, source file and sha256, pose, table, joint, moving body, handle
-    site); ``source`` is the file a point cloud was read from (scene objects know their own). Deterministic in ``seed``. Fewer
-    grasps than asked are a result (``metadata["counts"]`` says why); none at all raises ``UnreachableError``.
+    site); ``source`` is the file a point cloud was read from (scene objects know their own). Deterministic in
+    ``seed``. Fewer grasps than asked are a result (``metadata["counts"]`` says why); none at all raises
+    ``UnreachableError``.
     For a :class:`PointCloudObject` the arm is checked against the table (coal) and the cloud points (inside
     the arm's convex parts); there is no object model for MuJoCo to verify against.
     """
@@ -506,13 +432,7 @@ def generate_candidates(
         )
     start = time.perf_counter()
     kin = PandaKinematics(finger_open_m=FINGER_OPEN_M)
-    hand = load_panda_hand()
-    if isinstance(obj, SceneObject):
-        setup = _object_setup(obj, cfg, kin, hand)
-    else:
-        setup = _cloud_setup(obj, cfg, kin, hand)
-    if cfg.pregrasp_offset_m == 0:
-        setup = dataclasses.replace(setup, hand_blocked=None)
+    setup = _object_setup(obj, cfg, kin) if isinstance(obj, SceneObject) else _cloud_setup(obj, cfg, kin)
     kept, stats = _Search(kin, setup, cfg, seed, progress).run()
     if not kept:
         raise UnreachableError(
@@ -521,9 +441,32 @@ def generate_candidates(
             f"{stats.grasps_tried} tried): the object is out of the arm's reach or blocked; move it closer "
             f"to the robot base at world ({BASE_POS_WORLD[0]:g}, {BASE_POS_WORLD[1]:g}, {BASE_POS_WORLD[2]:g})"
         )
-    metadata = _metadata(obj, cfg, seed, command, Path(source) if source is not None else None, stats)
-    metadata["wall_time_s"] = time.perf_counter() - start
-    return _candidate_set(kin, kept, cfg.ik_per_grasp, metadata)
+    metadata = {
+        "format_version": FORMAT_VERSION,
+        **_scene_metadata(obj, Path(source) if source is not None else None),
+        "robot": {"name": "panda", "gripper": "PandaGripper (tactile)", "finger_open_m": FINGER_OPEN_M},
+        "seed": int(seed),
+        "generator": {"candidates": asdict(cfg)},
+        "n_grasps_requested": cfg.n_grasps,
+        "command": command,
+        "versions": _versions(),
+        "counts": asdict(stats),
+        "wall_time_s": time.perf_counter() - start,
+    }
+    sols = [r for g in kept for r in g.solutions]
+    qpos = np.array([r.q for r in sols])
+    rows = np.repeat(np.arange(len(kept)), cfg.ik_per_grasp)  # ik_per_grasp consecutive rows per kept grasp
+    return CandidateSet(
+        qpos=qpos,
+        T_world_grasp=kin.fk_batch(qpos),
+        grasp_index=np.array([g.index for g in kept], dtype=np.int64)[rows],
+        on_moving_part=np.array([bool(g.grasps.on_moving_part[g.row]) for g in kept], dtype=bool)[rows],
+        grasp_geom=np.array([str(g.grasps.geom[g.row]) for g in kept], dtype=np.str_)[rows],
+        grasp_body=np.array([str(g.grasps.body[g.row]) for g in kept], dtype=np.str_)[rows],
+        ik_pos_err_m=np.array([r.pos_err_m for r in sols]),
+        ik_rot_err_rad=np.array([r.rot_err_rad for r in sols]),
+        metadata=metadata,
+    )
 
 
 __all__ = ["CandidateConfig", "GenerationStats", "Progress", "generate_candidates"]

@@ -20,7 +20,7 @@ from scipy.spatial import ConvexHull, cKDTree
 
 from grasp_affordance.errors import InputError
 from grasp_affordance.models.robot import FINGER_OPEN_M
-from grasp_affordance.models.se3 import FloatArray, invert
+from grasp_affordance.models.se3 import FloatArray, invert, make_pose
 
 JAW_FLIP = np.diag([-1.0, -1.0, 1.0, 1.0])
 """Right-multiply a grip-site pose by this to turn it 180° about its approach axis (the other jaw order)."""
@@ -139,7 +139,11 @@ class PandaHand:
         return hit
 
 
-def _extract_panda_hand(finger_q_m: float) -> PandaHand:
+@lru_cache(maxsize=4)
+def load_panda_hand(finger_q_m: float = FINGER_OPEN_M) -> PandaHand:
+    """The Panda hand's collision parts at finger opening ``finger_q_m`` [m] (cached: built once per value)."""
+    if not 0.0 <= finger_q_m <= FINGER_OPEN_M:
+        raise InputError(f"finger_q_m must be within [0, {FINGER_OPEN_M}] m, got {finger_q_m}")
     import mujoco
 
     from grasp_affordance.quiet import quiet_robosuite
@@ -155,18 +159,12 @@ def _extract_panda_hand(finger_q_m: float) -> PandaHand:
         data.qpos[model.jnt_qposadr[j]] = finger_q_m if hi > 0 else -finger_q_m
     mujoco.mj_forward(model, data)
     site = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, "gripper0_grip_site")
-    T_world_site = np.eye(4)
-    T_world_site[:3, :3] = data.site_xmat[site].reshape(3, 3)
-    T_world_site[:3, 3] = data.site_xpos[site]
-    T_site_world = invert(T_world_site)
+    T_site_world = invert(make_pose(data.site_xpos[site], data.site_xmat[site].reshape(3, 3)))
     parts = []
     for g in range(model.ngeom):
         if model.geom_contype[g] == 0 and model.geom_conaffinity[g] == 0:
             continue  # visual-only geom
-        T_world_geom = np.eye(4)
-        T_world_geom[:3, :3] = data.geom_xmat[g].reshape(3, 3)
-        T_world_geom[:3, 3] = data.geom_xpos[g]
-        T_site_geom = T_site_world @ T_world_geom
+        T_site_geom = T_site_world @ make_pose(data.geom_xpos[g], data.geom_xmat[g].reshape(3, 3))
         if model.geom_type[g] == mujoco.mjtGeom.mjGEOM_MESH:
             mesh_id = model.geom_dataid[g]
             start = model.mesh_vertadr[mesh_id]
@@ -181,14 +179,6 @@ def _extract_panda_hand(finger_q_m: float) -> PandaHand:
         vertices_site = local @ T_site_geom[:3, :3].T + T_site_geom[:3, 3]
         parts.append(_convex_part(model.geom(g).name, vertices_site))
     return PandaHand(parts=tuple(parts), finger_q_m=finger_q_m)
-
-
-@lru_cache(maxsize=4)
-def load_panda_hand(finger_q_m: float = FINGER_OPEN_M) -> PandaHand:
-    """The Panda hand's collision parts at finger opening ``finger_q_m`` [m] (cached: built once per value)."""
-    if not 0.0 <= finger_q_m <= FINGER_OPEN_M:
-        raise InputError(f"finger_q_m must be within [0, {FINGER_OPEN_M}] m, got {finger_q_m}")
-    return _extract_panda_hand(finger_q_m)
 
 
 def gpg_to_site(palm_world: FloatArray, frame_world: FloatArray, hand: PandaHand) -> FloatArray:
@@ -273,11 +263,4 @@ class HandCollisionChecker:
         return inside
 
 
-__all__ = [
-    "JAW_FLIP",
-    "HandCollisionChecker",
-    "HandPart",
-    "PandaHand",
-    "gpg_to_site",
-    "load_panda_hand",
-]
+__all__ = ["JAW_FLIP", "HandCollisionChecker", "HandPart", "PandaHand", "gpg_to_site", "load_panda_hand"]

@@ -78,21 +78,15 @@ class _Fit:
 
 def _place_fingers(x: FloatArray, y: FloatArray, cfg: GraspSamplerConfig) -> _Placement:
     """Finger placements and palm test at the initial bite; the middle fitting placement of each orientation."""
-    D, w, depth, n = (
-        cfg.hand_outer_diameter_m,
-        cfg.finger_width_m,
-        cfg.hand_depth_m,
-        cfg.num_finger_placements,
-    )
+    D, w, n = cfg.hand_outer_diameter_m, cfg.finger_width_m, cfg.num_finger_placements
     spacing = np.linspace(0.0, D - w, n)
     starts = np.concatenate([spacing - D + w, spacing])  # left finger slots, then right
     bite = cfg.init_bite_m
     below = x < bite
     in_slot = below[:, None, :] & (y[:, None, :] > starts[:, None]) & (y[:, None, :] < starts[:, None] + w)
     free = ~np.asarray(in_slot.any(axis=2))
-    feasible = np.asarray(
-        ~(x < bite - depth).any(axis=1) & below.any(axis=1)
-    )  # palm clear, something to grasp
+    # The palm is clear, and there is something to grasp.
+    feasible = np.asarray(~(x < bite - cfg.hand_depth_m).any(axis=1) & below.any(axis=1))
     ok = free[:, :n] & free[:, n:] & feasible[:, None]
     count = ok.sum(axis=1)
     # GPD deepens the middle feasible placement: the ceil(count / 2)-th one.
@@ -171,20 +165,15 @@ def search_hands(
         K = cfg.num_orientations
         local = (rel @ R_hand[s].transpose(1, 0, 2).reshape(3, 3 * K)).reshape(-1, K, 3).transpose(1, 0, 2)
         x, y, z = local[..., 0], local[..., 1], local[..., 2]
-        n_lat = cloud.normals[idx] @ R_hand[s, :, :, 1].T  # (N, K)
-        n_lat = n_lat.T
+        n_lat = (cloud.normals[idx] @ R_hand[s, :, :, 1].T).T  # (K, N)
         fit = _fit_orientations(x, y, z, n_lat, cfg)
         ks = np.flatnonzero(fit.found)
         if ks.size == 0:
             continue
-        palm_local = np.stack(
-            [
-                fit.tip_m[ks] - cfg.hand_depth_m,
-                0.5 * (fit.inner_left_m[ks] + fit.inner_right_m[ks]),
-                np.zeros(ks.size),
-            ],
-            1,
-        )
+        # The palm centre in hand coordinates: behind the fingertips by the hand depth, between the fingers.
+        palm_local = np.zeros((ks.size, 3))
+        palm_local[:, 0] = fit.tip_m[ks] - cfg.hand_depth_m
+        palm_local[:, 1] = 0.5 * (fit.inner_left_m[ks] + fit.inner_right_m[ks])
         inside = fit.closing[ks]
         ys = np.where(inside, y[ks], np.nan)
         found_hands.append(

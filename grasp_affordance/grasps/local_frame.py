@@ -65,8 +65,7 @@ def estimate_local_frames(
     M = np.add.reduceat((n[:, :, None] * n[:, None, :]).reshape(-1, 9), starts, axis=0).reshape(-1, 3, 3)
     summed = np.add.reduceat(n, starts, axis=0)
     _, vecs = np.linalg.eigh(M)
-    axis = vecs[:, :, 0]
-    normal = vecs[:, :, 2]
+    axis, normal = vecs[:, :, 0], vecs[:, :, 2]
     normal = np.where((np.einsum("si,si->s", normal, summed) < 0)[:, None], -normal, normal)
     binormal = np.cross(axis, normal)
     return LocalFrames(

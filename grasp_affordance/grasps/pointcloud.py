@@ -6,12 +6,13 @@ needs Debian's ``libusb-1.0-0`` at import time.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
-from numpy.typing import ArrayLike
+from numpy.typing import ArrayLike, NDArray
 from scipy.spatial import cKDTree
 
 from grasp_affordance.errors import InputError
@@ -113,23 +114,30 @@ def sample_grasps_from_points(
     cloud = SurfaceCloud(
         pts, nrm / lengths[:, None], np.zeros(len(pts), dtype=np.int64), ("",), ("",), (False,)
     )
+    return search_grasps(cloud, cfg, rng, hand_cloud_check(pts, table) if cfg.check_collisions else None)
+
+
+def hand_cloud_check(points: FloatArray, table: GeomMesh | None) -> Callable[[FloatArray], NDArray[np.bool_]]:
+    """The open-hand check against a bare cloud: which grip-site poses (Q, 4, 4) put a world point of
+    ``points`` (P, 3) inside a hand part or, when given, the hand into ``table`` (python-fcl), shape ``(Q,)``."""
     hand = load_panda_hand()
     checker = HandCollisionChecker(hand, [table.mesh]) if table is not None else None
-    tree = cKDTree(pts)
+    tree = cKDTree(points)
 
-    def collides(T: FloatArray) -> np.ndarray[Any, np.dtype[np.bool_]]:
-        hit = hand.touches_points(T, pts, tree)
+    def collides(T: FloatArray) -> NDArray[np.bool_]:
+        hit = hand.touches_points(T, points, tree)
         if checker is not None and np.any(~hit):
             hit[~hit] = checker.collides(T[~hit])
         return hit
 
-    return search_grasps(cloud, cfg, rng, collides if cfg.check_collisions else None)
+    return collides
 
 
 __all__ = [
     "MISSING_OPEN3D",
     "POINT_CLOUD_SUFFIXES",
     "PointCloud",
+    "hand_cloud_check",
     "load_point_cloud",
     "orient_outward",
     "sample_grasps_from_points",

@@ -19,7 +19,7 @@ from scipy.spatial import cKDTree
 from grasp_affordance.errors import InputError
 from grasp_affordance.grasps.hand import JAW_FLIP, HandCollisionChecker, gpg_to_site, load_panda_hand
 from grasp_affordance.grasps.hand_search import search_hands
-from grasp_affordance.grasps.surface import SurfaceCloud, object_meshes, sample_surface, voxel_downsample
+from grasp_affordance.grasps.surface import SurfaceCloud, sample_surface, voxel_downsample
 from grasp_affordance.models.geometry import GeomMesh
 from grasp_affordance.models.se3 import FloatArray
 
@@ -249,9 +249,8 @@ def sample_grasps(meshes: Sequence[GeomMesh], cfg: GraspSamplerConfig, rng: np.r
     The surface cloud covers every object geom, fixed and moving alike; the exact check runs the open Panda
     hand against every geom, the table included. Deterministic given ``rng``.
     """
-    objects = object_meshes(meshes)
     hand = load_panda_hand()
-    cloud = sample_surface(objects, cfg.point_spacing_m, rng, cfg.max_cloud_points)
+    cloud = sample_surface(meshes, cfg.point_spacing_m, rng, cfg.max_cloud_points)
     checker = HandCollisionChecker(hand, [g.mesh for g in meshes]) if cfg.check_collisions else None
     return search_grasps(cloud, cfg, rng, checker.collides if checker is not None else None)
 

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 
 import numpy as np
 from numpy.typing import NDArray
@@ -57,13 +57,8 @@ class SurfaceCloud:
 
     def subset(self, rows: NDArray[np.int64]) -> SurfaceCloud:
         """The cloud restricted to ``rows`` (geom tables kept)."""
-        return SurfaceCloud(
-            self.points[rows],
-            self.normals[rows],
-            self.geom_index[rows],
-            self.geom_names,
-            self.body_names,
-            self.geom_moving,
+        return replace(
+            self, points=self.points[rows], normals=self.normals[rows], geom_index=self.geom_index[rows]
         )
 
 
@@ -83,10 +78,7 @@ def object_meshes(meshes: Sequence[GeomMesh]) -> list[GeomMesh]:
 
 
 def sample_surface(
-    meshes: Sequence[GeomMesh],
-    spacing_m: float,
-    rng: np.random.Generator,
-    max_points: int = 200_000,
+    meshes: Sequence[GeomMesh], spacing_m: float, rng: np.random.Generator, max_points: int = 200_000
 ) -> SurfaceCloud:
     """About one point per ``spacing_m``² of area over the object geoms, uniform by area, with face normals.
 

@@ -44,24 +44,6 @@ def _hull(points: FloatArray) -> coal.CollisionGeometry:
     return convex
 
 
-def _robot_geometry(geometry: coal.CollisionGeometry) -> coal.CollisionGeometry:
-    """A robot geom as MuJoCo collides it: meshes by their hull, primitives (boxes, cylinders) as they are."""
-    if isinstance(geometry, coal.BVHModelBase):
-        return _hull(np.asarray(geometry.vertices()))
-    return geometry
-
-
-def _obstacle_geometry(obstacle: GeomMesh, T_base_world: FloatArray) -> coal.CollisionGeometry:
-    """Hull of a world-frame obstacle mesh, expressed in the robot base frame."""
-    vertices = np.asarray(obstacle.mesh.vertices, dtype=np.float64)
-    return _hull(vertices @ T_base_world[:3, :3].T + T_base_world[:3, 3])
-
-
-def _self_pair_allowed(joint_a: int, joint_b: int, parents: Sequence[int]) -> bool:
-    """MuJoCo's filter: no pair on one weld body, nor on a parent/child pair of bodies."""
-    return joint_a != joint_b and parents[joint_a] != joint_b and parents[joint_b] != joint_a
-
-
 class CollisionChecker:
     """Self, mount and obstacle collisions of the arm at a configuration ``q`` [rad] (7,).
 
@@ -88,16 +70,18 @@ class CollisionChecker:
         if len(set(names)) != len(names) or set(names) & set(robot_names):
             raise InputError(f"obstacle names must be unique and differ from the robot's geoms, got {names}")
         for obj in kin.collision_model.geometryObjects:
+            # As MuJoCo collides them: a mesh by its hull, a primitive (box, cylinder) as it is.
+            g = obj.geometry
+            geometry = _hull(np.asarray(g.vertices())) if isinstance(g, coal.BVHModelBase) else g
             self.geom_model.addGeometryObject(
-                pin.GeometryObject(
-                    obj.name, obj.parentJoint, obj.parentFrame, obj.placement, _robot_geometry(obj.geometry)
-                )
+                pin.GeometryObject(obj.name, obj.parentJoint, obj.parentFrame, obj.placement, geometry)
             )
+        R, t = kin.T_base_world[:3, :3], kin.T_base_world[:3, 3]
         for o in obstacles:
+            # The hull of a world-frame obstacle, in the base frame.
+            hull = _hull(np.asarray(o.mesh.vertices, dtype=np.float64) @ R.T + t)
             self.geom_model.addGeometryObject(
-                pin.GeometryObject(
-                    o.name, UNIVERSE_JOINT, 0, pin.SE3.Identity(), _obstacle_geometry(o, kin.T_base_world)
-                )
+                pin.GeometryObject(o.name, UNIVERSE_JOINT, 0, pin.SE3.Identity(), hull)
             )
         self._add_pairs(len(robot_names), len(obstacles), self_collision)
         self.data = kin.model.createData()
@@ -110,13 +94,14 @@ class CollisionChecker:
         ]
 
     def _add_pairs(self, n_robot: int, n_obstacles: int, self_collision: bool) -> None:
-        full = self.kin.full_model
-        parents = list(full.parents)
+        parents = list(self.kin.full_model.parents)
         full_joint = {obj.name: obj.parentJoint for obj in self.kin.full_collision_model.geometryObjects}
         objs = self.geom_model.geometryObjects
         for i in range(n_robot if self_collision else 0):
             for j in range(i + 1, n_robot):
-                if _self_pair_allowed(full_joint[objs[i].name], full_joint[objs[j].name], parents):
+                a, b = full_joint[objs[i].name], full_joint[objs[j].name]
+                # MuJoCo's filter: no pair on one weld body, nor on a parent/child pair of bodies.
+                if a != b and parents[a] != b and parents[b] != a:
                     self.geom_model.addCollisionPair(pin.CollisionPair(i, j))
         for i in range(n_robot):
             if objs[i].parentJoint == UNIVERSE_JOINT:

@@ -97,8 +97,7 @@ class PandaKinematics:
 
     def fk_base(self, q: ArrayLike) -> FloatArray:
         """Pose (4, 4) of the grip frame in the robot BASE frame at arm configuration ``q`` [rad] (7,)."""
-        qa = as_config(q)
-        pin.framesForwardKinematics(self.model, self.data, qa)
+        pin.framesForwardKinematics(self.model, self.data, as_config(q))
         return np.array(self.data.oMf[self.grip_frame_id].homogeneous)
 
     def fk(self, q: ArrayLike) -> FloatArray:

@@ -1,6 +1,6 @@
-"""Layer 1, the world as data: SE(3) helpers, the Panda's MJCF and constants, the task objects and their collision geometry, the table, the arena,
-the tactile Panda gripper and the offline MuJoCo scene, and the
-scene record of a candidate set (``object_from_metadata``)."""
+"""Layer 1, the world as data: SE(3) helpers, the Panda's MJCF and constants, the task objects and their
+collision geometry, the table, the arena, the tactile Panda gripper and the offline MuJoCo scene, and the scene
+record of a candidate set (``object_from_metadata``)."""
 
 from grasp_affordance.models.arena import ROBOT_MOUNT_XPOS_WORLD, TaskArena, compose_task
 from grasp_affordance.models.door import DoorObject

@@ -6,7 +6,6 @@
 
 from __future__ import annotations
 
-import xml.etree.ElementTree as ET
 from typing import TYPE_CHECKING
 
 import numpy as np
@@ -31,29 +30,26 @@ class TaskArena(Arena):
     def __init__(self, table: Table | None) -> None:
         super().__init__(xml_path_completion("arenas/empty_arena.xml"))
         self.table = table
-        if table is not None:
-            self.worldbody.append(_table_body(table))
-
-
-def _table_body(table: Table) -> ET.Element:
-    body = new_body(name=TABLE_BODY_NAME, pos=table.center_world)
-    half = array_to_string(table.half_size_m)
-    body.append(new_geom(name=TABLE_GEOM_NAME, type="box", size=half, group=0, rgba="0.5 0.5 0.5 0"))
-    body.append(
-        new_geom(
-            name="table_visual",
-            type="box",
-            size=half,
-            group=1,
-            contype=0,
-            conaffinity=0,
-            rgba="0.85 0.85 0.8 1",
+        if table is None:
+            return
+        body = new_body(name=TABLE_BODY_NAME, pos=table.center_world)
+        half = array_to_string(table.half_size_m)
+        body.append(new_geom(name=TABLE_GEOM_NAME, type="box", size=half, group=0, rgba="0.5 0.5 0.5 0"))
+        body.append(
+            new_geom(
+                name="table_visual",
+                type="box",
+                size=half,
+                group=1,
+                contype=0,
+                conaffinity=0,
+                rgba="0.85 0.85 0.8 1",
+            )
         )
-    )
-    body.append(
-        new_site(name="table_top", pos=(0, 0, table.half_size_m[2]), size=(0.001,), rgba=(0, 0, 0, 0))
-    )
-    return body
+        body.append(
+            new_site(name="table_top", pos=(0, 0, table.half_size_m[2]), size=(0.001,), rgba=(0, 0, 0, 0))
+        )
+        self.worldbody.append(body)
 
 
 def compose_task(

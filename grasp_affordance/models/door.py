@@ -14,14 +14,16 @@ from grasp_affordance.models.table import DOOR_TABLE, Table
 
 @dataclass(frozen=True)
 class DoorObject(SceneObject):
-    """Door on a frame: hinge about world +z through (-0.455, -0.350), range [0, 0.4] rad; opening is a pull.
+    """Door on a frame: hinge ``Door_hinge`` about world +z through (-0.455, -0.350), range [0, 0.4] rad (from
+    robosuite's door.xml); opening is a pull. The hinge carries the panel body ``Door_door``; the handle site
+    ``Door_handle`` is robosuite's, on the grip bar. robosuite prefixes every name with ``Door_``, so the name
+    and the joint fields are fixed (not init arguments).
 
     Moving geoms (panel body and the latch body under it): ``Door_panel``, ``Door_handle_base`` (post),
     ``Door_handle`` (grip bar). Fixed geoms: the frame posts ``Door_r_frame`` (hinge side), ``Door_l_frame``.
     """
 
     name: str = field(default="Door", init=False)
-    """Fixed: robosuite prefixes the door's names with ``Door_``."""
     position: tuple[float, float, float] = (-0.12, -0.35, 1.1)
     """World position [m] of the door's root body (the paper's deterministic pose)."""
     quat_wxyz: tuple[float, float, float, float] = OBJECT_QUAT_WXYZ
@@ -29,15 +31,10 @@ class DoorObject(SceneObject):
     table: Table | None = DOOR_TABLE
     """Slab under the door."""
     joint_name: str | None = field(default="Door_hinge", init=False)
-    """The door hinge."""
     joint_kind: str | None = field(default="hinge", init=False)
-    """A hinge: positions in [rad]."""
     moving_body_name: str | None = field(default="Door_door", init=False)
-    """The panel body."""
     handle_site_name: str | None = field(default="Door_handle", init=False)
-    """robosuite's handle site, on the grip bar."""
     joint_range: tuple[float, float] | None = field(default=(0.0, 0.4), init=False)
-    """Hinge limits [rad], from robosuite's door.xml."""
     damping: float = 0.1
     """Hinge damping [N m s/rad]; overrides the XML's 1 as robosuite's Door task does."""
     frictionloss: float = 0.0

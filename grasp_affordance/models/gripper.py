@@ -56,10 +56,5 @@ class TactilePandaGripper(PandaGripper):  # type: ignore[misc]
             self._sites.append(site)
             self._sensors.append(sensor)
 
-    @property
-    def tip_sensor_names(self) -> tuple[str, str]:
-        """Full MuJoCo names of the (left, right) fingertip force sensors."""
-        return (self.naming_prefix + _TIPS[0][2], self.naming_prefix + _TIPS[1][2])
-
 
 __all__ = ["TACTILE_GRIPPER_NAME", "TactilePandaGripper"]

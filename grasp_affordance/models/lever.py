@@ -15,7 +15,9 @@ LEVER_XML = Path(__file__).resolve().parents[1] / "assets" / "objects" / "lever.
 
 @dataclass(frozen=True)
 class LeverObject(MJCFObject):
-    """Lever: hinge at (-0.6, y, 1.325) about world -y, range [0, 1.75] rad, no damping or friction loss.
+    """Lever: hinge ``Lever_hinge`` at (-0.6, y, 1.325) about world -y, range [0, 1.75] rad (the lever rests
+    on the lower limit), no damping or friction loss; handle site ``Lever_handle`` on the bar, 0.25 m from the
+    pivot. The name, the joint fields and the source are the shipped ``LEVER_XML``'s (not init arguments).
 
     Moving geoms (body ``Lever_link``, mass 0.241 kg): ``Lever_pivot`` (cylinder, x -0.60..-0.45) and
     ``Lever_lever`` (the bar to grip, x -0.45..-0.30). Fixed geoms: ``Lever_base``, ``Lever_support1`` and
@@ -23,7 +25,6 @@ class LeverObject(MJCFObject):
     """
 
     name: str = field(default="Lever", init=False)
-    """Fixed: the lever's names are prefixed ``Lever_``."""
     position: tuple[float, float, float] = (-0.6, -0.5, 1.3)
     """World position [m] of the lever's root body (the paper's deterministic pose)."""
     quat_wxyz: tuple[float, float, float, float] = OBJECT_QUAT_WXYZ
@@ -31,17 +32,11 @@ class LeverObject(MJCFObject):
     table: Table | None = LEVER_TABLE
     """Slab under the lever, 0.2 m below its base."""
     joint_name: str | None = field(default="Lever_hinge", init=False)
-    """The lever hinge."""
     joint_kind: str | None = field(default="hinge", init=False)
-    """A hinge: positions in [rad]."""
     moving_body_name: str | None = field(default="Lever_link", init=False)
-    """The bar's body."""
     handle_site_name: str | None = field(default="Lever_handle", init=False)
-    """On the bar, 0.25 m from the pivot."""
     joint_range: tuple[float, float] | None = field(default=(0.0, 1.75), init=False)
-    """Hinge limits [rad]; the lever rests on the lower one."""
     source: Path = field(default=LEVER_XML, init=False)
-    """The shipped lever MJCF."""
 
 
 __all__ = ["LEVER_XML", "LeverObject"]

@@ -174,34 +174,26 @@ def convex_parts(mesh: trimesh.Trimesh, config: ConvexDecompositionConfig) -> li
 def _write_cache(folder: Path, mesh: trimesh.Trimesh, parts: list[trimesh.Trimesh]) -> None:
     folder.mkdir(parents=True, exist_ok=True)
     mesh.export(folder / "visual.stl")
-    assets = ['    <mesh name="visual" file="visual.stl"/>']
-    geoms = [
-        '        <geom name="mesh" type="mesh" mesh="visual" group="1" contype="0" conaffinity="0" '
-        'rgba="0.7 0.6 0.5 1"/>'
-    ]
-    for k, part in enumerate(parts):
-        part.export(folder / f"part_{k:03d}.stl")
-        assets.append(f'    <mesh name="part_{k:03d}" file="part_{k:03d}.stl"/>')
-        geoms.append(
-            f'        <geom name="part_{k:03d}" type="mesh" mesh="part_{k:03d}" group="0" rgba="0 0 0 0"/>'
-        )
-    xml = "\n".join(
-        [
-            '<mujoco model="mesh_object">',
-            "  <asset>",
-            *assets,
-            "  </asset>",
-            "  <worldbody>",
-            "    <body>",
-            '      <body name="object">',
-            *geoms,
-            "      </body>",
-            "    </body>",
-            "  </worldbody>",
-            "</mujoco>",
-            "",
-        ]
+    names = [f"part_{k:03d}" for k in range(len(parts))]
+    for name, part in zip(names, parts, strict=True):
+        part.export(folder / f"{name}.stl")
+    assets = "".join(f'\n    <mesh name="{n}" file="{n}.stl"/>' for n in names)
+    geoms = "".join(
+        f'\n        <geom name="{n}" type="mesh" mesh="{n}" group="0" rgba="0 0 0 0"/>' for n in names
     )
+    xml = f"""<mujoco model="mesh_object">
+  <asset>
+    <mesh name="visual" file="visual.stl"/>{assets}
+  </asset>
+  <worldbody>
+    <body>
+      <body name="object">
+        <geom name="mesh" type="mesh" mesh="visual" group="1" contype="0" conaffinity="0" rgba="0.7 0.6 0.5 1"/>{geoms}
+      </body>
+    </body>
+  </worldbody>
+</mujoco>
+"""
     # The XML is written last and atomically: its presence marks a complete cache entry.
     write_text_atomic(folder / "object.xml", xml)
 

@@ -142,15 +142,16 @@ def object_from_metadata(meta: Mapping[str, Any]) -> SceneObject:
             "the candidate set was made from a point cloud, which has no object model to simulate or draw as "
             "a mesh; make the set from the object's mesh (--mesh) or MJCF file (--mjcf)"
         )
-    position, quat = _pose(meta)
-    table = _table(meta)
+    position, quat = recorded_pose(meta)
+    table = recorded_table(meta)
     if kind in OBJECT_NAMES:
-        builtin = get_object(kind)
-        _check_source(record, source_file(builtin), f"built-in {kind} model")
-        obj: SceneObject = dataclasses.replace(builtin, position=position, quat_wxyz=quat, table=table)
+        recorded_source(meta)
+        obj: SceneObject = dataclasses.replace(
+            get_object(kind), position=position, quat_wxyz=quat, table=table
+        )
     else:
         name = _text(record, "name")
-        source = _check_source(record, None, f"{kind} source")
+        source = recorded_source(meta)
         if kind == "mjcf":
             handle = record.get("handle_site")
             prefix = f"{name}_"
@@ -159,14 +160,9 @@ def object_from_metadata(meta: Mapping[str, Any]) -> SceneObject:
             )
             obj = MJCFObject.from_file(source, position, quat, table, name=name, handle_site=site)
         else:
+            scale, decomposition = _scale(record), _decomposition(record)
             obj = MeshObject.from_file(
-                source,
-                position,
-                quat,
-                table,
-                name=name,
-                scale=_scale(record),
-                decomposition=_decomposition(record),
+                source, position, quat, table, name=name, scale=scale, decomposition=decomposition
             )
     _check_parts(record, obj)
     return obj
@@ -177,20 +173,25 @@ def recorded_source(meta: Mapping[str, Any]) -> Path:
     (for every kind; a built-in's is its model file wherever it is installed now)."""
     kind = record_kind(meta)
     record: Mapping[str, Any] = meta["object"]
-    builtin = source_file(get_object(kind)) if kind in OBJECT_NAMES else None
-    return _check_source(record, builtin, f"built-in {kind} model" if builtin else f"{kind} source")
-
-
-def recorded_pose(
-    meta: Mapping[str, Any],
-) -> tuple[tuple[float, float, float], tuple[float, float, float, float]]:
-    """The object pose a candidate set records: world position [m] and orientation (w, x, y, z)."""
-    return _pose(meta)
-
-
-def recorded_table(meta: Mapping[str, Any]) -> Table | None:
-    """The table a candidate set records, or None."""
-    return _table(meta)
+    recorded = record.get("source_sha256")
+    if kind in OBJECT_NAMES:
+        source, what = source_file(get_object(kind)), f"built-in {kind} model"
+    else:
+        source, what = Path(_text(record, "source")), f"{kind} source"
+    if not isinstance(recorded, str):
+        raise InputError(f"the candidate set's object record lacks 'source_sha256' for its {what}")
+    if not source.is_file():
+        raise InputError(
+            f"the {what} {str(source)!r} of this candidate set is missing; restore it (sha256 {recorded[:12]}…) or "
+            "make the set again"
+        )
+    now = file_sha256(source)
+    if now != recorded:
+        raise InputError(
+            f"the {what} {str(source)!r} changed since the candidate set was made (sha256 {now[:12]}…, the set "
+            f"recorded {recorded[:12]}…); restore that file or make the set again"
+        )
+    return source
 
 
 def same_object(a: SceneObject, b: SceneObject) -> str | None:
@@ -204,15 +205,10 @@ def same_object(a: SceneObject, b: SceneObject) -> str | None:
     qa, qb = np.asarray(a.quat_wxyz), np.asarray(b.quat_wxyz)
     if min(np.abs(qa - qb).max(), np.abs(qa + qb).max()) > QUAT_TOL:
         return f"object orientation {_fmt(a.quat_wxyz)} against {_fmt(b.quat_wxyz)} (w x y z)"
-    if (a.table is None) != (b.table is None):
+    # A missing table has no numbers, so it matches only another missing one.
+    ta, tb = ([] if t is None else [*t.top_center_world, *t.full_size_m] for t in (a.table, b.table))
+    if len(ta) != len(tb) or not np.allclose(ta, tb, rtol=0.0, atol=POSE_TOL_M):
         return f"table {_table_text(a.table)} against {_table_text(b.table)}"
-    if a.table is not None and b.table is not None:
-        ta, tb = a.table, b.table
-        close = np.allclose(
-            ta.top_center_world, tb.top_center_world, rtol=0.0, atol=POSE_TOL_M
-        ) and np.allclose(ta.full_size_m, tb.full_size_m, rtol=0.0, atol=POSE_TOL_M)
-        if not close:
-            return f"table {_table_text(ta)} against {_table_text(tb)}"
     return None
 
 
@@ -233,27 +229,10 @@ def _text(record: Mapping[str, Any], key: str) -> str:
     return value
 
 
-def _check_source(record: Mapping[str, Any], path: Path | None, what: str) -> Path:
-    """The recorded source (or ``path``, a built-in's own file), checked to exist and to have the recorded hash."""
-    recorded = record.get("source_sha256")
-    source = path if path is not None else Path(_text(record, "source"))
-    if not isinstance(recorded, str):
-        raise InputError(f"the candidate set's object record lacks 'source_sha256' for its {what}")
-    if not source.is_file():
-        raise InputError(
-            f"the {what} {str(source)!r} of this candidate set is missing; restore it (sha256 {recorded[:12]}…) or "
-            "make the set again"
-        )
-    now = file_sha256(source)
-    if now != recorded:
-        raise InputError(
-            f"the {what} {str(source)!r} changed since the candidate set was made (sha256 {now[:12]}…, the set "
-            f"recorded {recorded[:12]}…); restore that file or make the set again"
-        )
-    return source
-
-
-def _pose(meta: Mapping[str, Any]) -> tuple[tuple[float, float, float], tuple[float, float, float, float]]:
+def recorded_pose(
+    meta: Mapping[str, Any],
+) -> tuple[tuple[float, float, float], tuple[float, float, float, float]]:
+    """The object pose a candidate set records: world position [m] and orientation (w, x, y, z)."""
     pose = meta.get("object_pose")
     try:
         position = tuple(float(v) for v in pose["position"])  # type: ignore[index]
@@ -270,7 +249,8 @@ def _pose(meta: Mapping[str, Any]) -> tuple[tuple[float, float, float], tuple[fl
     return (position[0], position[1], position[2]), (quat[0], quat[1], quat[2], quat[3])
 
 
-def _table(meta: Mapping[str, Any]) -> Table | None:
+def recorded_table(meta: Mapping[str, Any]) -> Table | None:
+    """The table a candidate set records, or None."""
     if "table" not in meta:
         raise InputError("the candidate set's metadata lacks 'table' (the slab under the object, or null)")
     table = meta["table"]

@@ -18,6 +18,7 @@ from grasp_affordance.models.arena import TaskArena, compose_task
 from grasp_affordance.models.gripper import TACTILE_GRIPPER_NAME
 from grasp_affordance.models.robot import ARM_JOINT_NAMES, FINGER_OPEN_M
 from grasp_affordance.models.scene_object import SceneObject
+from grasp_affordance.models.se3 import make_pose
 from grasp_affordance.models.table import TABLE_BODY_NAME
 
 ROBOT_NAME = "Panda"
@@ -65,10 +66,8 @@ class Scene:
 
     def T_world_grip(self) -> NDArray[np.float64]:
         """Pose (4, 4) of the grip site in the world frame at the current kinematics."""
-        T = np.eye(4)
-        T[:3, :3] = self.data.site_xmat[self.grip_site_id].reshape(3, 3)
-        T[:3, 3] = self.data.site_xpos[self.grip_site_id]
-        return T
+        site = self.grip_site_id
+        return make_pose(self.data.site_xpos[site], self.data.site_xmat[site].reshape(3, 3))
 
 
 @dataclass(frozen=True)

@@ -193,10 +193,7 @@ def geom_trimesh(model: mujoco.MjModel, data: mujoco.MjData, geom_id: int) -> tr
             f"geom {name!r} has type {mujoco.mjtGeom(kind).name}; collision export supports "
             "box, cylinder, capsule, sphere, ellipsoid and mesh"
         )
-    T = np.eye(4)
-    T[:3, :3] = np.asarray(data.geom_xmat[geom_id]).reshape(3, 3)
-    T[:3, 3] = data.geom_xpos[geom_id]
-    mesh.apply_transform(T)
+    mesh.apply_transform(make_pose(data.geom_xpos[geom_id], data.geom_xmat[geom_id].reshape(3, 3)))
     return mesh
 
 

@@ -41,12 +41,10 @@ def make_pose(position: ArrayLike, rotation: ArrayLike | None = None) -> FloatAr
 def invert(T: ArrayLike) -> FloatArray:
     """Inverse of a homogeneous transform (..., 4, 4), using the rotation's transpose."""
     M = np.asarray(T, dtype=np.float64)
-    R = M[..., :3, :3]
-    p = M[..., :3, 3]
     out = np.zeros_like(M)
-    Rt = np.swapaxes(R, -1, -2)
+    Rt = np.swapaxes(M[..., :3, :3], -1, -2)
     out[..., :3, :3] = Rt
-    out[..., :3, 3] = -np.einsum("...ij,...j->...i", Rt, p)
+    out[..., :3, 3] = -np.einsum("...ij,...j->...i", Rt, M[..., :3, 3])
     out[..., 3, 3] = 1.0
     return out
 

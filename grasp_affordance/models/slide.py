@@ -15,7 +15,9 @@ SLIDE_XML = Path(__file__).resolve().parents[1] / "assets" / "objects" / "slide.
 
 @dataclass(frozen=True)
 class SlideObject(MJCFObject):
-    """Slide: prismatic joint along world -x, range [0, 0.4] m, damping 1 N s/m, no friction loss.
+    """Slide: prismatic joint ``Slide_slide`` along world -x, range [0, 0.4] m, damping 1 N s/m, no friction
+    loss; handle site ``Slide_handle`` 5 cm above the slider block's centre, in the grip post. The name, the
+    joint fields and the source are those of the shipped ``SLIDE_XML`` (not init arguments).
 
     Moving geoms (body ``Slide_link``, mass 0.148 kg): ``Slide_slider`` (block between the rails) and
     ``Slide_grip`` (the vertical post to grip). Fixed geoms: ``Slide_base`` (plate, ends at x = -0.7),
@@ -23,7 +25,6 @@ class SlideObject(MJCFObject):
     """
 
     name: str = field(default="Slide", init=False)
-    """Fixed: the slide's names are prefixed ``Slide_``."""
     position: tuple[float, float, float] = (-0.6, -0.5, 0.8)
     """World position [m] of the slide's root body (the paper's deterministic pose)."""
     quat_wxyz: tuple[float, float, float, float] = OBJECT_QUAT_WXYZ
@@ -31,17 +32,11 @@ class SlideObject(MJCFObject):
     table: Table | None = SLIDE_TABLE
     """Slab under the slide."""
     joint_name: str | None = field(default="Slide_slide", init=False)
-    """The prismatic joint."""
     joint_kind: str | None = field(default="slide", init=False)
-    """A slide: positions in [m]."""
     moving_body_name: str | None = field(default="Slide_link", init=False)
-    """The slider's body."""
     handle_site_name: str | None = field(default="Slide_handle", init=False)
-    """5 cm above the slider block's centre, in the grip post."""
     joint_range: tuple[float, float] | None = field(default=(0.0, 0.4), init=False)
-    """Joint limits [m]."""
     source: Path = field(default=SLIDE_XML, init=False)
-    """The shipped slide MJCF."""
 
 
 __all__ = ["SLIDE_XML", "SlideObject"]
