@@ -8,8 +8,9 @@ sets under ``FOLDER/candidates`` (each run's config names its file there).
 Per run: episodes done, success over its last 500 episodes and over episodes 1..E (E the fewest episodes of any
 run in the folder, so that partial runs compare over the same episodes), the best 250-episode block (blocks
 1-250, 251-500, ...), the share of episodes started from a grasp on the moving part and their success rate, the
-TD3 critic loss per 500 episodes (mean) and its worst single episode, the calibration of the learner's
-probability at the chosen start against the training outcome, and the last evaluation. Per learner: the mean
+grasps the last 500 episodes used most, the TD3 critic loss per 500 episodes (mean) and its worst single
+episode, the calibration of the learner's probability at the chosen start against the training outcome, and the
+last evaluation. Per learner: the mean
 ± standard error over seeds of the success over episodes 1..E and over each run's last 500.
 """
 
@@ -83,6 +84,20 @@ def main(folder: Path) -> None:
         print(
             f"  last 500: {share:.3f} of episodes from moving-part starts (the set: "
             f"{on_moving_part(folder, config).mean():.3f} of its starts); success there {hit:.3f}, elsewhere {miss:.3f}"
+        )
+        # Which grasps the learner concentrates on, and whether they are the moving part's: training success is
+        # high when a learner keeps returning to a few reliable starts, whatever the rest of the set does.
+        grasps = column(table, "grasp").astype(int)[last]
+        used, counts = np.unique(grasps, return_counts=True)
+        top = [(int(used[i]), int(counts[i])) for i in np.argsort(-counts, kind="stable")[:3]]
+        parts = []
+        for g, n in top:
+            where = grasps == g
+            part = "moving" if moving[last][where][0] else "fixed"
+            parts.append(f"grasp {g} ({part}) {n} episodes, success {success[last][where].mean():.2f}")
+        print(
+            f"  last 500: {len(used)} grasps used; the 3 most used take {sum(n for _, n in top) / len(grasps):.3f} "
+            "of the episodes: " + "; ".join(parts)
         )
         print(
             "  critic loss per 500: "
