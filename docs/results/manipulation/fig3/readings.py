@@ -17,6 +17,7 @@ last evaluation. Per learner: the mean
 from __future__ import annotations
 
 import csv
+import itertools
 import json
 import math
 import sys
@@ -74,9 +75,15 @@ def main(folder: Path) -> None:
         print(f"\n{label}")
         print(f"  protocol {config.get('protocol', 'project')}, clip_targets {config['clip_targets']}")
         print(f"  success, last 500 (episodes {last.start + 1}-{done}): {success[last].mean():.3f}")
-        print(f"  success, episodes 1-{common}: {success[:common].mean():.3f}; whole run {success.mean():.3f}")
-        print(f"  best 250-block: {blocks[best]:.3f} (episodes {250 * best + 1}-{min(250 * best + 250, done)})")
-        per500 = [f"{i + 1}-{min(i + 500, done)}: {success[i : i + 500].mean():.3f}" for i in range(0, done, 500)]
+        print(
+            f"  success, episodes 1-{common}: {success[:common].mean():.3f}; whole run {success.mean():.3f}"
+        )
+        print(
+            f"  best 250-block: {blocks[best]:.3f} (episodes {250 * best + 1}-{min(250 * best + 250, done)})"
+        )
+        per500 = [
+            f"{i + 1}-{min(i + 500, done)}: {success[i : i + 500].mean():.3f}" for i in range(0, done, 500)
+        ]
         print("  success per 500: " + ", ".join(per500))
         share = moving[last].mean()
         hit = success[last][moving[last]].mean() if moving[last].any() else math.nan
@@ -108,10 +115,12 @@ def main(folder: Path) -> None:
         if config["learner"] != "random":
             edges = [0.0, 0.25, 0.5, 0.75, 1.0001]
             cells = []
-            for lo, hi in zip(edges[:-1], edges[1:], strict=True):
+            for lo, hi in itertools.pairwise(edges):
                 inside = (probability[last] >= lo) & (probability[last] < hi)
                 if inside.any():
-                    cells.append(f"[{lo:.2f},{min(hi, 1):.2f}): {success[last][inside].mean():.2f} of {int(inside.sum())}")
+                    cells.append(
+                        f"[{lo:.2f},{min(hi, 1):.2f}): {success[last][inside].mean():.2f} of {int(inside.sum())}"
+                    )
             print("  last 500, chosen start's probability -> training success: " + "; ".join(cells))
         evals = rows(run / "eval.csv") if (run / "eval.csv").is_file() else []
         if evals:
@@ -122,7 +131,10 @@ def main(folder: Path) -> None:
                 f"that succeeded) {float(e['true_size']):.3f}, predicted size {float(e['predicted_size']):.3f}"
             )
             print(f"  predicted size over time: {sizes}")
-            print("  true size over time: " + ", ".join(f"{r['episode']}: {float(r['true_size']):.2f}" for r in evals))
+            print(
+                "  true size over time: "
+                + ", ".join(f"{r['episode']}: {float(r['true_size']):.2f}" for r in evals)
+            )
         key = f"{config['learner']}+{config['optimism']}" + (" clipped" if config["clip_targets"] else "")
         by_learner.setdefault(key, []).append((success[:common].mean(), success[last].mean()))
     print("\nper learner, mean ± standard error over seeds")
