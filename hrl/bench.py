@@ -6,9 +6,10 @@ and on every core (:func:`matmul_rate`). Then per domain and observation mode: e
 a uniformly random policy (batched as the runner does); and the learners' gradient steps on replay filled with
 random transitions of the domain's input shape: the shared Rainbow policy, the IVF (batch 32) and the
 classifier's refits (the paper's 10 + 10 kept trajectories, rebuilt and trained one epoch at batch 32 each time;
-steps/s over whole refits), each through its hand-written passes where they apply (vector inputs) with its
-autograd step, the reference, measured beside them in the same run. Then the DSC's goal-conditioned TD3 on the
-ant's sizes (batch 256). Each figure is measured for about ``seconds`` of wall time on one torch thread, after
+steps/s over whole refits, of one classifier alone and of the domain's options together as the runner refits
+them), each through its hand-written passes where they apply (vector inputs) with its autograd step, the
+reference, measured beside them in the same run. Then the DSC's goal-conditioned TD3 on the ant's sizes
+(batch 256). Each figure is measured for about ``seconds`` of wall time on one torch thread, after
 one untimed warm-up call. Wall time: on a shared machine the figures fall with the load.
 
 Each learner's line gives its FLOPs per update, the matrix products and convolutions alone counted from the
@@ -50,7 +51,7 @@ from numpy.typing import NDArray
 from grasp_affordance.bench.products import products_rate
 from grasp_affordance.bench.td3 import matmul_rate, td3_update_flops, work_rate
 from grasp_affordance.errors import InputError
-from grasp_affordance.initiation import ActionSpec, BinaryClassifier, InitiationValueFunction
+from grasp_affordance.initiation import ActionSpec, BinaryClassifier, InitiationValueFunction, refit_together
 from grasp_affordance.learning.networks import EncoderConfig, set_torch_threads
 from hrl.accuracy.config import encoders_for, paper_initiation
 from hrl.accuracy.experiment import classifier_view
@@ -179,28 +180,37 @@ def _ivf_rate(
 
 
 def _classifier_rate(
-    domain: OptionDomain, shape: tuple[int, ...], seconds: float, implementation: Implementation
+    domain: OptionDomain,
+    shape: tuple[int, ...],
+    seconds: float,
+    implementation: Implementation,
+    options: int = 1,
 ) -> tuple[bool, UpdateRate]:
     """Steps/s over whole classifier refits (:data:`CLASSIFIER_EXAMPLES`, the network rebuilt each time as the
-    paper's runs do), and whether its passes apply."""
+    paper's runs do), and whether its passes apply; with ``options`` > 1 that many classifiers refit together
+    (:func:`~grasp_affordance.initiation.refit_together`), as the accuracy runner refits the options'."""
     cfg = encoders_for(paper_initiation(), len(shape) == 3).classifier
     view = classifier_view(domain.state_shape)
-    classifier = BinaryClassifier(shape, cfg, view=view, implementation=implementation)
+    classifiers = [
+        BinaryClassifier(shape, cfg, seed=o, view=view, implementation=implementation) for o in range(options)
+    ]
     rng = np.random.default_rng(0)
     per_class, length = CLASSIFIER_EXAMPLES
     scale = 255 if domain.state_dtype == np.uint8 else 1
-    for examples in (classifier.positives, classifier.negatives):
-        examples.extend(
-            (rng.random((length, *shape)) * scale).astype(domain.state_dtype) for _ in range(per_class)
-        )
+    for classifier in classifiers:
+        for examples in (classifier.positives, classifier.negatives):
+            examples.extend(
+                (rng.random((length, *shape)) * scale).astype(domain.state_dtype) for _ in range(per_class)
+            )
     batches = -(-2 * per_class * length // cfg.batch_size) * cfg.epochs
 
     def classifier_steps() -> int:
-        return batches - int(classifier.update()["classifier_skipped_batches"])
+        metrics = refit_together(classifiers) if options > 1 else [classifiers[0].update()]
+        return sum(batches - int(m["classifier_skipped_batches"]) for m in metrics)
 
     seen = torch.from_numpy(view(np.zeros((1, *shape), dtype=np.float32)))
-    rate = _measured(classifier_steps, seconds, lambda: classifier_step_flops(classifier, seen))
-    return classifier._layers is not None, rate
+    rate = _measured(classifier_steps, seconds, lambda: classifier_step_flops(classifiers[0], seen))
+    return classifiers[0]._layers is not None, rate
 
 
 def _update_rates(domain: OptionDomain, seconds: float) -> dict[str, UpdateRate]:
@@ -208,7 +218,8 @@ def _update_rates(domain: OptionDomain, seconds: float) -> dict[str, UpdateRate]
     the IVF (``ivf``, batch 32, evaluating Rainbow's greedy policy) and of the classifier's refits
     (``classifier``), each in its default implementation; where a learner's hand-written passes apply, its
     autograd reference beside it in the same run (``rainbow_autograd``, ``ivf_autograd``,
-    ``classifier_autograd``)."""
+    ``classifier_autograd``), and for the classifier the domain's options refitting together
+    (``classifier_joint``)."""
     shape = (domain.state_shape[0] + domain.goal_shape[0], *domain.state_shape[1:])
     rates: dict[str, UpdateRate] = {}
     agent, rates["rainbow"] = _rainbow_rate(domain, shape, seconds, "passes")
@@ -220,6 +231,8 @@ def _update_rates(domain: OptionDomain, seconds: float) -> dict[str, UpdateRate]
     passes, rates["classifier"] = _classifier_rate(domain, shape, seconds, "passes")
     if passes:
         rates["classifier_autograd"] = _classifier_rate(domain, shape, seconds, "autograd")[1]
+        joint = _classifier_rate(domain, shape, seconds, "passes", domain.n_options)[1]
+        rates["classifier_joint"] = joint
     return rates
 
 
@@ -403,6 +416,7 @@ NAMED_ENTRIES: dict[str, tuple[str, str]] = {
     "ivf_pixels": ("fourrooms pixels", "ivf"),
     "classifier": ("fourrooms symbolic", "classifier"),
     "classifier_pixels": ("fourrooms pixels", "classifier"),
+    "classifier_joint": ("fourrooms symbolic", "classifier_joint"),
 }
 """Top-level keys of the JSON record: ``(domain, learner)`` of ``domains`` each repeats (FourRooms, which every
 run measures, so the keys are always there); ``td3`` sits beside them."""
@@ -478,6 +492,12 @@ def run_benchmarks(
                     f"  {kind + ' autograd':18s} {autograd.text(peak)}: the passes above are "
                     f"{rate.updates_per_s / autograd.updates_per_s:.2f}x its rate"
                 )
+        joint = rates.get("classifier_joint")
+        if joint is not None:
+            yield (
+                f"  {'classifier joint':18s} {joint.text(peak)} (the {domain.n_options} options' refits "
+                f"together): {joint.updates_per_s / rates['classifier'].updates_per_s:.2f}x one at a time"
+            )
     for key, (name, kind) in NAMED_ENTRIES.items():
         record[key] = {**record["domains"][name][kind], "input": name}
     td3 = _td3_rate(seconds)

@@ -157,7 +157,7 @@ def test_bench_json_is_the_last_line_with_every_update_kind(capsys: pytest.Captu
     lines = capsys.readouterr().out.strip().splitlines()
     record = json.loads(lines[-1])
     assert record["matmul_peak_flops"] > 0
-    for key in ("rainbow_symbolic", "rainbow_pixels", "ivf", "classifier", "td3"):
+    for key in ("rainbow_symbolic", "rainbow_pixels", "ivf", "classifier", "classifier_joint", "td3"):
         entry = record[key]
         assert entry["updates_per_s"] > 0 and entry["flops_per_update"] > 0, key
         ratio = record["matmul_peak_flops"] / (entry["updates_per_s"] * entry["flops_per_update"])
@@ -165,8 +165,11 @@ def test_bench_json_is_the_last_line_with_every_update_kind(capsys: pytest.Captu
         # Replayed alone, a step's products take part of the step, and never beat the large-product rate by much.
         assert entry["products_per_s"] > 0 and entry["products_floor_ratio"] > 0.5, key
     assert record["rainbow_pixels"]["flops_per_update"] > 10 * record["rainbow_symbolic"]["flops_per_update"]
-    # 3 learners x 2 FourRooms modes, their 3 autograd references on symbolic inputs, and TD3.
-    assert sum("x floor" in line for line in lines) == 10
+    # 3 learners x 2 FourRooms modes, their 3 autograd references and the joint refits on symbolic inputs, TD3.
+    assert sum("x floor" in line for line in lines) == 11
+    joint = record["classifier_joint"]
+    assert joint["flops_per_update"] == record["classifier"]["flops_per_update"]
+    assert "classifier_joint" not in record["domains"]["fourrooms pixels"]
     symbolic = record["domains"]["fourrooms symbolic"]
     for kind in ("rainbow", "ivf", "classifier"):
         assert symbolic[f"{kind}_autograd"]["flops_per_update"] == symbolic[kind]["flops_per_update"], kind

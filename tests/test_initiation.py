@@ -294,9 +294,22 @@ def test_refit_from_scratch_or_warm_start(reinitialize: bool) -> None:
     for t in _trajectories([0.5] * 5, 30, seed=2):
         classifier.observe(t)
     assert classifier.update()["classifier_trained"] == 1.0
-    first = classifier.net
+    assert classifier._optimizer is not None
+    steps = classifier._optimizer.state_dict()["state"][0]["step"].item()
+    rebuilt = copy.deepcopy(classifier)
+    rebuilt.net = rebuilt._flat = None  # the network is built anew, not redrawn in place
     classifier.update()
-    assert (classifier.net is first) != reinitialize
+    rebuilt.update()
+    # From scratch, Adam starts again; the network redrawn in place is the one built anew with the same seed.
+    assert rebuilt._optimizer is not None
+    second = rebuilt._optimizer.state_dict()["state"][0]["step"].item()
+    assert classifier._optimizer.state_dict()["state"][0]["step"].item() == second + (
+        0 if reinitialize else steps
+    )
+    if reinitialize:
+        assert rebuilt.net is not None and classifier.net is not None
+        for p, q in zip(classifier.net.parameters(), rebuilt.net.parameters(), strict=True):
+            torch.testing.assert_close(p, q, rtol=0, atol=0)
 
 
 def test_binary_classifier_learns_a_fixed_policy_initiation_set() -> None:

@@ -11,6 +11,7 @@ from grasp_affordance.initiation.classifier import (
 from grasp_affordance.initiation.factory import COUNT_BONUS_SCALES, LearnerConfig, make_learner
 from grasp_affordance.initiation.gestation import Gestation, UniformInitiation
 from grasp_affordance.initiation.ivf import ActionSpec, InitiationValueFunction, IVFConfig, Policy, SharedIVF
+from grasp_affordance.initiation.joint_refit import refit_together, update_together
 from grasp_affordance.initiation.sampling import SAMPLER_NAMES, SamplerName, sample_start
 from grasp_affordance.initiation.weighted import WeightedClassifier, WeightedConfig, eq1_weights
 from grasp_affordance.vocabulary import (
@@ -53,6 +54,8 @@ __all__ = [
     "check_learner",
     "eq1_weights",
     "make_learner",
+    "refit_together",
     "sample_start",
+    "update_together",
     "valid_learner",
 ]

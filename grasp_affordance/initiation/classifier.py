@@ -94,6 +94,42 @@ class ClassifierConfig:
             raise InputError(f"ClassifierConfig.threshold must be in [0, 1], got {self.threshold}")
 
 
+def minority_weight(labels: Tensor) -> Tensor:
+    """The per-batch upweighting of positives, ``n_neg / n_pos``, of a batch's 0/1 ``labels`` (last dimension);
+    the batch must hold a positive."""
+    n_pos = labels.sum(-1)
+    return (labels.shape[-1] - n_pos) / n_pos
+
+
+def _mixed(labels: NDArray[np.bool_], perms: list[NDArray[np.int64]], batch: int) -> NDArray[np.bool_]:
+    """Whether each batch of ``batch`` consecutive examples of each permutation holds both classes."""
+    starts = np.arange(0, len(labels), batch)
+    sizes = np.minimum(batch, len(labels) - starts)
+    positives = np.concatenate([np.add.reduceat(labels[perm].astype(np.int64), starts) for perm in perms])
+    return (positives > 0) & (positives < np.tile(sizes, len(perms)))
+
+
+@dataclass(frozen=True)
+class RefitPlan:
+    """A refit drawn and ready to train: what the network sees of the kept examples, their labels and weights,
+    and the batches that hold both classes. The network it trains is already (re)built."""
+
+    inputs: Tensor
+    """What the network sees of every kept example, ``(m, *input_shape)``."""
+    labels: Tensor
+    """1.0 for the examples of successful trajectories, else 0.0, ``(m,)``."""
+    weights: Tensor
+    """Per-example loss weights before the minority upweighting, ``(m,)``."""
+    batches: tuple[Tensor, ...]
+    """Indices into the examples of each gradient step's batch, in order."""
+    metrics: dict[str, float]
+    """The refit's metrics; ``classifier_loss`` is known once the batches are trained (:meth:`finished`)."""
+
+    def finished(self, total_loss: float) -> dict[str, float]:
+        """The metrics, given the sum of the batches' losses."""
+        return {**self.metrics, "classifier_loss": total_loss / len(self.batches)}
+
+
 class _ClassifierNet(nn.Module):
     def __init__(self, encoder: Encoder, hidden: tuple[int, ...]) -> None:
         super().__init__()
@@ -141,6 +177,8 @@ class BinaryClassifier(ThresholdedLearner):
         """The current network's dense layers where the passes run it (``passes``, vector inputs)."""
         self._passes: dict[int, DensePass] = {}
         """Passes of the current network by batch size."""
+        self._flat: Tensor | None = None
+        """The one tensor behind the current network's parameters where the passes run it."""
 
     @property
     def threshold(self) -> float:
@@ -175,16 +213,29 @@ class BinaryClassifier(ThresholdedLearner):
         return np.ones(len(labels))
 
     def _new_network(self) -> None:
-        with seeded_torch(int(self._rng.integers(2**62))):
+        seed = int(self._rng.integers(2**62))
+        if self._flat is not None and self._optimizer is not None and self.device.type == "cpu":
+            # Redrawn in place: every layer's reset_parameters in construction order under the same seed draws
+            # what building the network anew would, without rebuilding the modules, flat tensor and optimiser
+            # (a third of a refit's time at the accuracy runs' sizes). Dense layers only, drawn on the CPU.
+            with seeded_torch(seed):
+                for module in self.net.modules() if self.net is not None else ():
+                    if isinstance(module, nn.Linear):
+                        module.reset_parameters()
+            self._optimizer.state.clear()
+            return
+        with seeded_torch(seed):
             encoder = make_encoder(self.cfg.encoder, self._input_shape)
             self.net = _ClassifierNet(encoder, self.cfg.hidden).to(self.device)
         self._passes = {}
         self._layers = None
         if self.implementation == "passes":
             self._layers = dense_layers(self.net.encoder, self.net.head)
+        self._flat = None
         if self._layers is not None:
             # One flat tensor: Adam is one kernel.
-            self._optimizer = make_adam([flatten_parameters(self.net)], self.cfg.lr)
+            self._flat = flatten_parameters(self.net)
+            self._optimizer = make_adam([self._flat], self.cfg.lr)
         else:
             self._optimizer = make_adam(list(self.net.parameters()), self.cfg.lr)
 
@@ -219,6 +270,14 @@ class BinaryClassifier(ThresholdedLearner):
 
     def update(self) -> dict[str, float]:
         """Refit on the kept examples (needs ``batch_size`` examples of both classes)."""
+        plan = self.plan_refit()
+        return plan if isinstance(plan, dict) else self.train(plan)
+
+    def plan_refit(self) -> RefitPlan | dict[str, float]:
+        """Draw the refit's batches and weights and (re)build the network, ready to :meth:`train`; or the
+        metrics of a refit that has nothing to train on. :meth:`update` is ``train(plan_refit())``; a joint
+        refit of several classifiers (:func:`~grasp_affordance.initiation.joint_refit.refit_together`) draws
+        the same plans and trains them together."""
         if not self.positives or not self.negatives:
             return {"classifier_trained": 0.0}
         states = np.concatenate([*self.positives, *self.negatives])
@@ -229,35 +288,41 @@ class BinaryClassifier(ThresholdedLearner):
         # Batches holding one class are skipped, as in the authors' code: where positives are rare most batches
         # would otherwise be all-negative steps that pull every prediction down.
         y = torch.from_numpy(labels.astype(np.float32)).to(self.device)
+        perms = [self._rng.permutation(m) for _ in range(self.cfg.epochs)]
         batches = [
-            idx
-            for _ in range(self.cfg.epochs)
-            for idx in torch.from_numpy(self._rng.permutation(m)).to(self.device).split(self.cfg.batch_size)
+            idx for perm in perms for idx in torch.from_numpy(perm).to(self.device).split(self.cfg.batch_size)
         ]
-        mixed = [idx for idx in batches if 0 < int(y[idx].sum()) < len(idx)]
+        mixed = [
+            idx for idx, keep in zip(batches, _mixed(labels, perms, self.cfg.batch_size), strict=True) if keep
+        ]
         if not mixed:
             return {"classifier_trained": 0.0, "classifier_skipped_batches": float(len(batches))}
         weights = self.example_weights(states, labels)
         if self.cfg.reinitialize or self.net is None:
             self._new_network()
+        return RefitPlan(
+            inputs=self._inputs(states),
+            labels=y,
+            weights=torch.from_numpy(weights.astype(np.float32)).to(self.device),
+            batches=tuple(mixed),
+            metrics={
+                "classifier_trained": 1.0,
+                "classifier_loss": float("nan"),
+                "classifier_examples": float(m),
+                "classifier_positive_fraction": float(labels.mean()),
+                "classifier_mean_weight": float(weights.mean()),
+                "classifier_skipped_batches": float(len(batches) - len(mixed)),
+            },
+        )
+
+    def train(self, plan: RefitPlan) -> dict[str, float]:
+        """Take the gradient steps of ``plan`` (from :meth:`plan_refit`); returns the refit's metrics."""
         assert self.net is not None and self._optimizer is not None
-        x = self._inputs(states)
-        w = torch.from_numpy(weights.astype(np.float32)).to(self.device)
         total = torch.zeros((), device=self.device)
-        for idx in mixed:
-            yb = y[idx]
-            n_pos = yb.sum()
-            # Per-batch minority upweighting.
-            pos_weight = (len(idx) - n_pos) / n_pos
-            total += self._step(x[idx], yb, w[idx], pos_weight)
-        return {
-            "classifier_trained": 1.0,
-            "classifier_loss": float(total) / len(mixed),
-            "classifier_examples": float(m),
-            "classifier_positive_fraction": float(labels.mean()),
-            "classifier_mean_weight": float(weights.mean()),
-            "classifier_skipped_batches": float(len(batches) - len(mixed)),
-        }
+        for idx in plan.batches:
+            yb = plan.labels[idx]
+            total += self._step(plan.inputs[idx], yb, plan.weights[idx], minority_weight(yb))
+        return plan.finished(float(total))
 
     def probability(self, states: NDArray[Any]) -> NDArray[np.float64]:
         """Predicted success probability, ``(N,)``."""
@@ -300,4 +365,11 @@ class BinaryClassifier(ThresholdedLearner):
             self._rng.bit_generator.state = state["rng"]
 
 
-__all__ = ["BinaryClassifier", "ClassifierConfig", "ExampleStates", "StateView"]
+__all__ = [
+    "BinaryClassifier",
+    "ClassifierConfig",
+    "ExampleStates",
+    "RefitPlan",
+    "StateView",
+    "minority_weight",
+]

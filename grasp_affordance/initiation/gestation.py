@@ -68,9 +68,11 @@ class Gestation:
         self.learner.observe(trajectory)
 
     def update(self) -> dict[str, float]:
-        metrics = self.learner.update()
-        metrics["gestating"] = float(self.gestating)
-        return metrics
+        return self.tagged(self.learner.update())
+
+    def tagged(self, metrics: dict[str, float]) -> dict[str, float]:
+        """The wrapped learner's update ``metrics`` with whether the period still runs (``gestating``)."""
+        return {**metrics, "gestating": float(self.gestating)}
 
     def probability(self, states: NDArray[Any]) -> NDArray[np.float64]:
         """What the wrapped learner has learned so far (gestation changes the decisions, not the estimate)."""

@@ -7,7 +7,7 @@ It is the binary classifier with every example weighted by how much the current 
 from __future__ import annotations
 
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Any
 
 import numpy as np
@@ -16,7 +16,7 @@ from numpy.typing import NDArray
 
 from grasp_affordance.errors import InputError
 from grasp_affordance.initiation.bonus import Bonus
-from grasp_affordance.initiation.classifier import BinaryClassifier, ClassifierConfig, StateView
+from grasp_affordance.initiation.classifier import BinaryClassifier, ClassifierConfig, RefitPlan, StateView
 from grasp_affordance.initiation.ivf import InitiationValueFunction
 from grasp_affordance.learning.trajectory import Trajectory
 
@@ -90,10 +90,14 @@ class WeightedClassifier(BinaryClassifier):
             v = v + self.weight_bonus(states)
         return eq1_weights(labels, np.clip(v, 0.0, 1.0), self.weighted.improvement_prior)
 
-    def update(self) -> dict[str, float]:
-        metrics = self.ivf.update() if self.owns_ivf else {}
-        metrics.update(super().update())
-        return metrics
+    def plan_refit(self) -> RefitPlan | dict[str, float]:
+        """Train the IVF first where this learner owns it (its metrics lead the refit's), then draw the refit
+        with weights from it."""
+        before = self.ivf.update() if self.owns_ivf else {}
+        plan = super().plan_refit()
+        if isinstance(plan, dict):
+            return before | plan
+        return replace(plan, metrics=before | plan.metrics)
 
     def state_dict(self) -> dict[str, Any]:
         return {"classifier": super().state_dict(), "ivf": self.ivf.state_dict() if self.owns_ivf else None}

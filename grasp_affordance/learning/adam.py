@@ -30,16 +30,11 @@ def make_adam(params: list[Tensor], lr: float, eps: float = 1e-8) -> torch.optim
         return torch.optim.Adam(params, lr=lr, eps=eps, foreach=True)
 
 
-def adam_step(optimizer: torch.optim.Adam) -> None:
-    """``optimizer.step()``, with the fused kernel called directly when that gives the same update.
-
-    That is the case for a fused Adam with one parameter group without AMSGrad, maximisation or decoupled weight
-    decay, once ``step()`` has created the state of every parameter and each has a gradient; anything else goes
-    through ``step()``.
-    """
+def fused_kernel_applies(optimizer: torch.optim.Adam) -> bool:
+    """Whether the fused kernel, called on tensors of the caller's choosing, gives ``optimizer``'s update: a
+    fused Adam with one parameter group without AMSGrad, maximisation or decoupled weight decay."""
     group = optimizer.param_groups[0]
-    params = group["params"]
-    if (
+    return not (
         _FUSED_ADAM is None
         or len(optimizer.param_groups) != 1
         or not group["fused"]
@@ -48,20 +43,28 @@ def adam_step(optimizer: torch.optim.Adam) -> None:
         or group.get("decoupled_weight_decay")
         or group["capturable"]
         or group["differentiable"]
-        or any(p.grad is None or not optimizer.state.get(p) for p in params)
-    ):
-        optimizer.step()
-        return
-    states = [optimizer.state[p] for p in params]
+    )
+
+
+def fused_adam_step(
+    group: dict[str, Any],
+    params: list[Tensor],
+    grads: list[Tensor],
+    exp_avgs: list[Tensor],
+    exp_avg_sqs: list[Tensor],
+    steps: list[Tensor],
+) -> None:
+    """One Adam step of ``params`` with the hyperparameters of an optimiser's parameter ``group``, through the
+    fused kernel (:func:`fused_kernel_applies` must hold): the step counts are incremented first, as ``step()``
+    does before its kernel reads them for the bias corrections."""
+    assert _FUSED_ADAM is not None
     beta1, beta2 = group["betas"]
-    steps = [s["step"] for s in states]
-    # step() increments the step counts before its kernel reads them for the bias corrections; so must we.
     torch._foreach_add_(steps, 1)
     _FUSED_ADAM(
-        [p.detach() for p in params],
-        [p.grad for p in params],
-        [s["exp_avg"] for s in states],
-        [s["exp_avg_sq"] for s in states],
+        params,
+        grads,
+        exp_avgs,
+        exp_avg_sqs,
         [],
         steps,
         lr=float(group["lr"]),
@@ -71,6 +74,29 @@ def adam_step(optimizer: torch.optim.Adam) -> None:
         eps=group["eps"],
         amsgrad=False,
         maximize=False,
+    )
+
+
+def adam_step(optimizer: torch.optim.Adam) -> None:
+    """``optimizer.step()``, with the fused kernel called directly when that gives the same update.
+
+    That is the case where :func:`fused_kernel_applies`, once ``step()`` has created the state of every
+    parameter and each has a gradient; anything else goes through ``step()``.
+    """
+    params = optimizer.param_groups[0]["params"]
+    if not fused_kernel_applies(optimizer) or any(
+        p.grad is None or not optimizer.state.get(p) for p in params
+    ):
+        optimizer.step()
+        return
+    states = [optimizer.state[p] for p in params]
+    fused_adam_step(
+        optimizer.param_groups[0],
+        [p.detach() for p in params],
+        [p.grad for p in params],
+        [s["exp_avg"] for s in states],
+        [s["exp_avg_sq"] for s in states],
+        [s["step"] for s in states],
     )
 
 
@@ -106,4 +132,4 @@ def load_adam_state(optimizer: torch.optim.Adam, state: dict[str, Any]) -> None:
     optimizer.load_state_dict({"state": regrouped, "param_groups": optimizer.state_dict()["param_groups"]})
 
 
-__all__ = ["adam_step", "load_adam_state", "make_adam"]
+__all__ = ["adam_step", "fused_adam_step", "fused_kernel_applies", "load_adam_state", "make_adam"]

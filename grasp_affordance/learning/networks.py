@@ -49,10 +49,12 @@ def seeded_torch(seed: int) -> Iterator[None]:
     """Run the block with torch's global generator seeded to ``seed``, then restore it.
 
     Module constructors draw their initial weights from the global generator; this makes them reproducible
-    without disturbing anyone else's random stream.
+    without disturbing anyone else's random stream. Only the CPU generator is seeded (modules are built on the
+    CPU and moved after): ``torch.manual_seed`` would also queue a seeding of every accelerator backend, each
+    formatting a stack trace, about a millisecond per call, which a classifier rebuilt at every refit pays.
     """
     with torch.random.fork_rng(devices=[]):
-        torch.manual_seed(seed)
+        torch.default_generator.manual_seed(seed)
         yield
 
 

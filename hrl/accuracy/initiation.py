@@ -28,6 +28,7 @@ from grasp_affordance.initiation import (
     Policy,
     StateView,
     make_learner,
+    update_together,
 )
 from grasp_affordance.learning.trajectory import Trajectory
 from grasp_affordance.vocabulary import check_one_of
@@ -117,9 +118,10 @@ class OptionInitiationSets:
                 self.ivf.observe(hindsight)
 
     def update(self) -> dict[str, float]:
-        """Update the shared IVF, then every option's learner; returns IVF metrics and per-option means."""
+        """Update the shared IVF, then every option's learner (the classifiers' refits as one batched product);
+        returns IVF metrics and per-option means."""
         metrics: dict[str, float] = {} if self.ivf is None else self.ivf.update()
-        per_option = [learner.update() for learner in self.learners]
+        per_option = update_together(self.learners)
         for key in sorted({k for m in per_option for k in m}):
             values = [m[key] for m in per_option if key in m]
             metrics[key] = float(np.mean(values))
