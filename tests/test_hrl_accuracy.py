@@ -59,6 +59,9 @@ def test_fourrooms_smoke_run_writes_a_run_directory(tmp_path: Path, method: str,
     for key in ("accuracy", "true_size", "predicted_size", "accuracy_o3", "true_size_o0"):
         assert np.all((cols[key] >= 0) & (cols[key] <= 1))
     assert cols["predicted_size"][0] == 1.0  # the gestation period admits every start
+    # Admitted executions that succeeded: during gestation every pair is admitted, so all the sweep's successes.
+    assert cols["executed_successes"][0] == pytest.approx(cols["executed"][0] * cols["true_size"][0])
+    assert np.all(cols["executed_successes"] <= cols["executed"])
     assert run.finished and summary["episodes"] == 2
     snaps = list_snapshots(run)
     assert [e for e, _ in snaps] == [1, 2]

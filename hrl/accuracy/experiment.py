@@ -192,6 +192,9 @@ class AccuracyExperiment:
         row: dict[str, float] = {
             **InitiationAgreement(x, y).measures(),
             "executed": float(executed),
+            # Of the executions the initiation sets admitted, how many reached the subgoal: whether the policy
+            # improves where it is allowed to practise (the rest of the sweep's successes it never learns from).
+            "executed_successes": float(np.sum(x & y)),
             "env_steps": float(steps),
         }
         for o in range(d.n_options):
