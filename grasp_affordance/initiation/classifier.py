@@ -214,12 +214,15 @@ class BinaryClassifier(ThresholdedLearner):
 
     def _new_network(self) -> None:
         seed = int(self._rng.integers(2**62))
-        if self._flat is not None and self._optimizer is not None and self.device.type == "cpu":
-            # Redrawn in place: every layer's reset_parameters in construction order under the same seed draws
+        built = self.net is not None and self._flat is not None and self._optimizer is not None
+        if built and self.device.type == "cpu":
+            # Redrawn in place: every layer's reset_parameters, in construction order under the same seed, draws
             # what building the network anew would, without rebuilding the modules, flat tensor and optimiser
-            # (a third of a refit's time at the accuracy runs' sizes). Dense layers only, drawn on the CPU.
+            # (about 1 ms a refit at the accuracy runs' sizes). Dense layers only (the passes'), drawn on the CPU
+            # as construction draws them.
+            assert self.net is not None and self._optimizer is not None
             with seeded_torch(seed):
-                for module in self.net.modules() if self.net is not None else ():
+                for module in self.net.modules():
                     if isinstance(module, nn.Linear):
                         module.reset_parameters()
             self._optimizer.state.clear()
