@@ -1,0 +1,48 @@
+#!/usr/bin/env bash
+# Copy the campaigns' small files into docs/results, never checkpoints or replay, and mark unfinished runs.
+#   bash scripts/collect_campaigns.sh [CAMPAIGNS]     (default: ~/campaign, with fig3/, fig5/ and fig2/ under it)
+# fig3 (Lever, paper protocol): config.json, metrics.csv, eval.csv, summary.json and the per-seed candidate sets.
+# fig5 (DSC on the ant): config.json, metrics.csv, summary.json (its binary s0 is the gate run, committed apart).
+# fig2 (FourRooms, paper schedule): config.json, metrics.csv, summary.json and the first and last initiation
+# snapshots (the early and late panels `python -m hrl fig11` draws).
+# A run without summary.json gets a PARTIAL file saying how far it got on the day this ran.
+set -euo pipefail
+campaigns=${1:-$HOME/campaign}
+root=$(cd "$(dirname "$0")/.." && pwd)
+today=$(date -u +%F)
+
+copy_run() {  # copy_run RUN DEST TOTAL FILES...
+  local run=$1 dest=$2 total=$3; shift 3
+  mkdir -p "$dest"
+  for f in "$@"; do [ -f "$run/$f" ] && cp "$run/$f" "$dest/"; done
+  if [ -f "$run/summary.json" ]; then
+    rm -f "$dest/PARTIAL"
+  else
+    echo "partial: $(($(wc -l < "$run/metrics.csv") - 1)) of $total episodes when the session of $today stopped; the campaign resumes it" > "$dest/PARTIAL"
+  fi
+}
+
+if [ -d "$campaigns/fig3/runs" ]; then
+  dst=$root/docs/results/manipulation/fig3
+  mkdir -p "$dst/candidates"
+  cp "$campaigns"/fig3/runs/candidates/*.npz "$dst/candidates/"
+  for r in "$campaigns"/fig3/runs/lever_*; do
+    copy_run "$r" "$dst/$(basename "$r")" 5000 config.json metrics.csv eval.csv summary.json
+  done
+fi
+if [ -d "$campaigns/fig5/runs" ]; then
+  for r in "$campaigns"/fig5/runs/antmaze-medium_*; do
+    [ "$(basename "$r")" = antmaze-medium_binary_s0 ] && continue  # docs/results/dsc/antmaze_d4rl_binary_s0
+    copy_run "$r" "$root/docs/results/dsc/fig5/$(basename "$r")" 300 config.json metrics.csv summary.json
+  done
+fi
+if [ -d "$campaigns/fig2/runs" ]; then
+  for r in "$campaigns"/fig2/runs/fourrooms_*; do
+    dest=$root/docs/results/fourrooms/$(basename "$r")
+    copy_run "$r" "$dest" 300 config.json metrics.csv summary.json
+    snapshots=$(ls "$r"/initiation/ep_*.npz 2>/dev/null | sed -n '1p;$p' | sort -u)
+    if [ -n "$snapshots" ]; then
+      rm -rf "$dest/initiation"; mkdir -p "$dest/initiation"; cp $snapshots "$dest/initiation/"
+    fi
+  done
+fi
