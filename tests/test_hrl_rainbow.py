@@ -237,8 +237,9 @@ def test_hrl_bench_times_the_learners_both_ways_and_whole_sweeps() -> None:
 
     rates = _update_rates(FourRoomsDomain(FourRoomsConfig(obs="symbolic")), 0.05)
     kinds = ("rainbow", "ivf", "classifier")
-    assert set(rates) == {*kinds, *(f"{kind}_autograd" for kind in kinds)}
+    assert set(rates) == {*kinds, *(f"{kind}_autograd" for kind in kinds), "classifier_joint"}
     assert all(r.updates_per_s > 0 and r.flops_per_update > 0 for r in rates.values())
+    assert rates["classifier_joint"].flops_per_update == rates["classifier"].flops_per_update
     record: list[dict[str, float]] = []
     rows = list(_sweep_rows(2, (8,), 1e10, start_stride=60, record=record))
     assert len(rows) == 2 and all("width    8" in r and "rainbow updates" in r and "floor" in r for r in rows)
