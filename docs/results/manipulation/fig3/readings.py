@@ -11,7 +11,8 @@ run in the folder, so that partial runs compare over the same episodes), the bes
 grasps the last 500 episodes used most, the TD3 critic loss per 500 episodes (mean) and its worst single
 episode, the calibration of the learner's probability at the chosen start against the training outcome, and the
 last evaluation. Per learner: the mean
-± standard error over seeds of the success over episodes 1..E and over each run's last 500.
+± standard error over seeds of the success over episodes 1..E and over each run's last 500 (and, where some runs
+are partial, over the finished runs' last 500 alone).
 """
 
 from __future__ import annotations
@@ -136,11 +137,14 @@ def main(folder: Path) -> None:
                 + ", ".join(f"{r['episode']}: {float(r['true_size']):.2f}" for r in evals)
             )
         key = f"{config['learner']}+{config['optimism']}" + (" clipped" if config["clip_targets"] else "")
-        by_learner.setdefault(key, []).append((success[:common].mean(), success[last].mean()))
+        by_learner.setdefault(key, []).append((success[:common].mean(), success[last].mean(), finished))
     print("\nper learner, mean ± standard error over seeds")
     for key, values in sorted(by_learner.items()):
-        print(f"  {key}: episodes 1-{common} {mean_se([a for a, _ in values])}")
-        print(f"  {key}: last 500 of each run {mean_se([b for _, b in values])}")
+        print(f"  {key}: episodes 1-{common} {mean_se([a for a, _, _ in values])}")
+        print(f"  {key}: last 500 of each run {mean_se([b for _, b, _ in values])}")
+        done = [b for _, b, finished in values if finished]
+        if done and len(done) < len(values):
+            print(f"  {key}: last 500 of each finished run {mean_se(done)}")
 
 
 if __name__ == "__main__":
