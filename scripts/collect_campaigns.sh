@@ -18,7 +18,7 @@ copy_run() {  # copy_run RUN DEST TOTAL FILES...
   if [ -f "$run/summary.json" ]; then
     rm -f "$dest/PARTIAL"
   else
-    echo "partial: $(($(wc -l < "$run/metrics.csv") - 1)) of $total episodes when the session of $today stopped; the campaign resumes it" > "$dest/PARTIAL"
+    echo "partial: $(($(wc -l < "$run/metrics.csv") - 1)) of $total episodes when collected in the session of $today; the campaign goes on from its checkpoints" > "$dest/PARTIAL"
   fi
 }
 

@@ -8,7 +8,7 @@ without summary.json is partial and said so).
 Per run: sweeps done; per block of 50 sweeps the mean accuracy, true and predicted set size, admitted
 executions per sweep and the share of them that reached the subgoal (``executed_successes / executed``), and
 Rainbow updates per sweep; at the last sweep every run has done (S, so partial runs compare at the same sweep)
-and over the 10 sweeps up to it, the accuracy and the two sizes. Per learner (method and optimism): the mean ±
+and over the 10 sweeps up to it, the accuracy and the two sizes, and the same at the run's own last sweep. Per learner (method and optimism): the mean ±
 standard error over seeds of those, and the issue's target at S: true sets of ivf and weighted above 0.1 of the
 pairs, and their accuracy above binary's by more than the two standard errors.
 """
@@ -92,6 +92,13 @@ def main(folder: Path) -> None:
             f"predicted {reading['predicted_size']:.3f}; sweeps {window.start + 1}-{common}: accuracy "
             f"{reading['accuracy_window']:.3f}, true size {reading['true_size_window']:.3f}"
         )
+        if done != common:
+            end = slice(done - WINDOW, done)
+            print(
+                f"  at its last sweep, {done}: accuracy {c['accuracy'][-1]:.3f}, true size "
+                f"{c['true_size'][-1]:.3f}, predicted {c['predicted_size'][-1]:.3f}; sweeps {end.start + 1}-{done}: "
+                f"accuracy {c['accuracy'][end].mean():.3f}, true size {c['true_size'][end].mean():.3f}"
+            )
         name = f"{config['method']} + {config['optimism']}"
         for key, value in reading.items():
             learners.setdefault(name, {}).setdefault(key, []).append(float(value))
