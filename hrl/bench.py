@@ -205,7 +205,7 @@ def _classifier_rate(
     batches = -(-2 * per_class * length // cfg.batch_size) * cfg.epochs
 
     def classifier_steps() -> int:
-        metrics = refit_together(classifiers) if options > 1 else [classifiers[0].update()]
+        metrics = refit_together(classifiers)  # one classifier alone trains as its own update does
         return sum(batches - int(m["classifier_skipped_batches"]) for m in metrics)
 
     seen = torch.from_numpy(view(np.zeros((1, *shape), dtype=np.float32)))
