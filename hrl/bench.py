@@ -32,7 +32,8 @@ The ant maze adds four rows: ``AntMazeTask.step`` under uniformly random torques
 (``mj_step`` × frame skip on the same model and data), both in task steps of 0.1 s simulated time; the DSC
 learners' gradient steps (the UVFA TD3 on ``s ⊕ g``, batch 256, and the twin goal-conditioned IVF, batch 32);
 and whole DSC episodes (weighted initiation, 200 steps each, learning on), in env steps/s, which is where a
-run's time goes.
+run's time goes, under both TD3 schedules (two updates per env step, the authors', and one, Table 2's) taking
+turns, with their ratio.
 
 ``--json`` prints the figures (:func:`run_benchmarks`'s ``record``) as one JSON object on the last line.
 """
@@ -391,20 +392,42 @@ def _dsc_learner_row(seconds: float) -> str:
 
 
 def _dsc_loop_row(seconds: float) -> str:
-    """Env steps/s of whole DSC episodes (200 steps each) once the TD3 has started learning."""
-    from hrl.dsc.config import DSCConfig
+    """Env steps/s of whole DSC episodes (200 steps each) once the TD3 has started learning, under each TD3
+    schedule: two updates per env step (one per stored transition, the authors' code) and one (the paper's
+    Table 2). The schedules take turns an episode at a time, so that load on the machine falls on both."""
+    from hrl.dsc.config import TD3_SCHEDULES, DSCConfig, TD3Schedule
     from hrl.dsc.runner import DSCExperiment
 
-    experiment = DSCExperiment(DSCConfig(initiation="weighted", episode_steps=200, true_start_every=1))
-    episodes = iter(range(1, 10**9))
+    experiments = {
+        schedule: DSCExperiment(
+            DSCConfig(initiation="weighted", episode_steps=200, true_start_every=1, td3_updates=schedule)
+        )
+        for schedule in TD3_SCHEDULES
+    }
+    episodes = {schedule: iter(range(1, 10**9)) for schedule in TD3_SCHEDULES}
+    steps = dict.fromkeys(TD3_SCHEDULES, 0)
+    timed = dict.fromkeys(TD3_SCHEDULES, 0.0)
+
+    def episode(schedule: TD3Schedule) -> int:
+        return int(experiments[schedule].episode(next(episodes[schedule]))[0]["steps"])
+
     try:
+        for schedule in TD3_SCHEDULES:  # untimed warm-up, as work_rate's
+            episode(schedule)
         wall, cpu = time.perf_counter(), time.process_time()
-        steps = work_rate(lambda: int(experiment.episode(next(episodes))[0]["steps"]), seconds)
+        while min(timed.values()) < seconds:
+            for schedule in TD3_SCHEDULES:
+                start = time.perf_counter()
+                steps[schedule] += episode(schedule)
+                timed[schedule] += time.perf_counter() - start
         share = (time.process_time() - cpu) / (time.perf_counter() - wall)
     finally:
-        experiment.task.close()
+        for experiment in experiments.values():
+            experiment.task.close()
+    rate = {schedule: steps[schedule] / timed[schedule] for schedule in TD3_SCHEDULES}
     return (
-        f"{'antmaze dsc episodes':20s} env {steps:9.0f} steps/s (weighted, 2 TD3 updates per step)   "
+        f"{'antmaze dsc episodes':20s} env {rate['transition']:9.0f} steps/s (weighted, 2 TD3 updates per step)   "
+        f"{rate['step']:6.0f} (1 per step)   step / transition {rate['step'] / rate['transition']:.2f}x   "
         f"cpu share {share:.2f}"
     )
 
