@@ -1,14 +1,21 @@
-"""The DSC gate (issue 22) read from a run's metrics.csv: every number docs/results/README.md gives about it.
+"""The DSC gates (issue 22) read from their runs' files: every number docs/results/README.md gives about them.
 
-Run from the repository root: ``.venv/bin/python docs/results/dsc/gate_readings.py [RUN]`` (default: this
-folder's ``antmaze_d4rl_binary_s0``). Prints the episodes done, the first episode whose goal option is out of
-gestation, the number of options over time, training success and the upside-down fraction per block of 50
-episodes, the upside-down fraction of all stored steps (each episode's fraction weighted by its steps: the
-replay holds every step), the evaluations from the true start, and each option's executions and successes.
+Two gate runs, binary, seed 0, 300 episodes on D4RL's ant, the same settings but the TD3 schedule:
+``antmaze_d4rl_binary_s0`` (two updates per env step, one per stored transition, the authors' code) and
+``antmaze_d4rl_binary_step_s0`` (one per env step, the paper's Table 2), when it is here.
 
-The executions come from ``executions.csv`` beside this script, one row per option execution (episode, option,
-success, steps), which the script writes from the run's per-episode snapshots (``RUN/episodes/``, 4.5 MB, not
-committed) when it is given a run that has them.
+Run from the repository root: ``.venv/bin/python docs/results/dsc/gate_readings.py [SOURCE DEST]``. For each
+gate: the episodes done, the first episode whose goal option is out of gestation, the number of options over
+time, training success and the upside-down fraction per block of 50 episodes, the upside-down fraction of all
+stored steps (each episode's fraction weighted by its steps: the replay holds every step), the evaluations
+from the true start, and each option's executions and successes. Then the two schedules over the episodes
+both have done: the same figures, TD3 updates per env step, and wall time (each run's own, on a machine shared
+with other runs, so a rough ratio only; ``python -m hrl bench``'s last row measures it side by side).
+
+The executions come from ``executions.csv`` in each gate's folder, one row per option execution (episode,
+option, success, steps, where it started and the subgoal it pursued). Given a campaign run ``SOURCE`` with
+per-episode snapshots (``SOURCE/episodes/``, 4.5 MB, not committed) and a gate folder ``DEST`` here, the
+script first writes ``DEST/executions.csv`` from them.
 """
 
 from __future__ import annotations
@@ -29,9 +36,20 @@ def number(text: str | None) -> float:
     return float(text) if text not in (None, "", "nan") else math.nan
 
 
-def main(run: Path) -> None:
+GATES = {
+    "transition": HERE / "antmaze_d4rl_binary_s0",
+    "step": HERE / "antmaze_d4rl_binary_step_s0",
+}
+"""The gate run of each TD3 schedule, by ``DSCConfig.td3_updates``."""
+
+
+def rows_of(run: Path) -> list[dict[str, str]]:
     with (run / "metrics.csv").open(newline="") as f:
-        rows = list(csv.DictReader(f))
+        return list(csv.DictReader(f))
+
+
+def read(run: Path) -> None:
+    rows = rows_of(run)
     finished = (run / "summary.json").is_file()
     print(f"{run.name}: {len(rows)} episodes ({'finished' if finished else 'partial'})")
     mature = [int(r["episode"]) for r in rows if number(r["goal_gestating"]) == 0.0]
@@ -120,11 +138,41 @@ def executions(table: Path) -> None:
     print("\n".join(option_lines(rows)))
 
 
+def compare(gates: dict[str, Path]) -> None:
+    """The schedules over the episodes every gate has done."""
+    runs = {schedule: rows_of(run) for schedule, run in gates.items()}
+    common = min(len(rows) for rows in runs.values())
+    print(f"\nthe TD3 schedules over episodes 1-{common}:")
+    for schedule, rows in runs.items():
+        rows = rows[:common]
+        steps = sum(number(r["steps"]) for r in rows)
+        updates = sum(number(r["td3_updates"]) for r in rows)
+        wall = np.diff([0.0, *(number(r["wall_s"]) for r in rows)])
+        success = sum(number(r["success"]) for r in rows) / common
+        mature = [int(r["episode"]) for r in rows if number(r["goal_gestating"]) == 0.0]
+        evals = [number(r["eval_success"]) for r in rows if not math.isnan(number(r["eval_success"]))]
+        print(
+            f"  {schedule}: {updates / steps:.2f} TD3 updates per env step; {steps / wall.sum():.1f} env steps/s, "
+            f"median {np.median(wall):.1f} s an episode (its own machine's load); training success "
+            f"{success:.3f}; goal option out of gestation from episode {mature[0] if mature else 'never'}; "
+            f"options {int(number(rows[-1]['options']))}; evaluations {len(evals)}, reached the goal "
+            f"{int(sum(evals))}"
+        )
+
+
+def main(argv: list[str]) -> None:
+    if argv:
+        source, dest = (Path(a).expanduser() for a in argv)
+        write_executions(source, dest / "executions.csv")
+    gates = {schedule: run for schedule, run in GATES.items() if (run / "metrics.csv").is_file()}
+    for schedule, run in gates.items():
+        print(f"--- td3_updates {schedule} ---")
+        read(run)
+        if (run / "executions.csv").is_file():
+            executions(run / "executions.csv")
+    if len(gates) > 1:
+        compare(gates)
+
+
 if __name__ == "__main__":
-    given = Path(sys.argv[1]) if len(sys.argv) > 1 else HERE / "antmaze_d4rl_binary_s0"
-    main(given)
-    table = HERE / "antmaze_d4rl_binary_s0" / "executions.csv"
-    if (given / "episodes").is_dir():
-        write_executions(given, table)
-    if table.is_file():
-        executions(table)
+    main(sys.argv[1:])
