@@ -50,7 +50,7 @@ SETTINGS: dict[str, Option] = {
     "episodes": Option(
         "episodes",
         int,
-        "sweeps over starts x options (a resumed run keeps its own; the authors ran the default)",
+        "sweeps over starts x options (a resumed run may raise it; the authors ran the default)",
     ),
     "horizon": Option(
         f"{LABEL}.horizon",

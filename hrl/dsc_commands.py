@@ -45,7 +45,7 @@ class Grid(NamedTuple):
 
 
 SETTINGS: dict[str, Option] = {
-    "episodes": Option("episodes", int, "training episodes (a resumed run keeps its own)"),
+    "episodes": Option("episodes", int, "training episodes (a resumed run may raise it)"),
     "episode_steps": Option("episode_steps", int, "env steps per episode"),
     "option_horizon": Option("option_horizon", int, "steps per option execution"),
     "gestation": Option("gestation", int, "gestation period (the paper's)"),

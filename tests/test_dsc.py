@@ -345,6 +345,13 @@ def test_sweep_runs_every_learner_and_seed(tmp_path: Path, capsys: pytest.Captur
     names = sorted(p.name for p in tmp_path.iterdir() if p.is_dir())
     assert names == [f"pointmaze_{m}_s{s}" for m in ("binary", "ivf") for s in (0, 1)]
     assert all(RunDir.open(tmp_path / n).finished for n in names) and printed.count("[done]") == 4
+    # A larger budget goes on with the finished runs from their last checkpoints.
+    assert main([*argv, "--episodes", "2"]) == 0  # the last --episodes counts
+    printed = capsys.readouterr().out
+    assert printed.count("[done]") == 4
+    for name in names:
+        run = RunDir.open(tmp_path / name)
+        assert run.finished and run.config()["episodes"] == 2 and len(run.metrics.read_rows()) == 2
 
 
 def test_bench_prints_the_ant_rows(capsys: pytest.CaptureFixture[str]) -> None:

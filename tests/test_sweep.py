@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 from collections.abc import Iterator
+from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
@@ -67,6 +68,32 @@ def test_finished_runs_are_skipped(tmp_path: Path) -> None:
     assert outcomes[0].attempts == 0
     assert outcomes[0].summary == {"value": 0, "attempt": 1}
     assert (tmp_path / "job0" / "tries").read_text() == "1"
+
+
+@dataclass(frozen=True)
+class Budget:
+    """A config with an episode budget, as the runners' are."""
+
+    episodes: int
+
+
+def budget_run(config: Budget, out: Path) -> dict[str, Any]:
+    """A run function that records the budget it ran to."""
+    run = RunDir(out) if (out / "config.json").exists() else RunDir.create(out, "fake", asdict(config))
+    run.write_config("fake", asdict(config))
+    run.write_summary({"episodes": config.episodes})
+    return {"episodes": config.episodes}
+
+
+def test_a_larger_budget_takes_finished_runs_on_and_a_smaller_one_skips_them(tmp_path: Path) -> None:
+    def sweep(episodes: int) -> list[str]:
+        jobs = [SweepJob("job", Budget(episodes), tmp_path / "job")]
+        return [o.status for o in run_sweep(budget_run, jobs, SweepConfig())]
+
+    assert sweep(2) == ["done"]
+    assert sweep(2) == ["skipped"]
+    assert sweep(1) == ["skipped"]
+    assert sweep(3) == ["done"] and RunDir(tmp_path / "job").read_summary() == {"episodes": 3}
 
 
 def test_sweep_config_is_validated(tmp_path: Path) -> None:

@@ -3,8 +3,9 @@
 A sweep is a *run function* plus a list of ``SweepJob`` (a name, a config, an output directory). The run
 function is a module-level callable ``run_fn(config, out) -> summary`` that starts the run at ``out`` or
 resumes it from its last checkpoint; the sweep only relies on the run directory layout: a job whose
-``summary.json`` exists is skipped, and a job that raises is retried (it then resumes) up to ``retries``
-times before being reported failed. The manipulation runner and the ``hrl`` runners share this code.
+``summary.json`` exists is skipped, unless its config asks for more ``episodes`` than the finished run holds
+(then the run goes on from its last checkpoint to the new budget), and a job that raises is retried (it then
+resumes) up to ``retries`` times before being reported failed. The manipulation runner and the ``hrl`` runners share this code.
 """
 
 from __future__ import annotations
@@ -94,6 +95,15 @@ def _one_line(exc: BaseException) -> str:
     return f"{type(err).__name__}: {lines[0]}" if lines else type(err).__name__
 
 
+def _finished(run: RunDir, job: SweepJob) -> bool:
+    """Whether ``job`` has nothing left to run: its run finished, with at least the job's ``episodes`` when its
+    config has them (a sweep given a larger budget takes its finished runs on to it)."""
+    if not run.finished:
+        return False
+    wanted = getattr(job.config, "episodes", None)
+    return not isinstance(wanted, int) or int(run.config().get("episodes", wanted)) >= wanted
+
+
 def run_sweep(
     run_fn: RunFunction,
     jobs: Sequence[SweepJob],
@@ -109,7 +119,7 @@ def run_sweep(
     todo: list[SweepJob] = []
     for job in jobs:
         run = RunDir(job.out)
-        if run.finished:
+        if _finished(run, job):
             outcomes[job.name] = SweepOutcome(job, "skipped", 0, run.read_summary())
             report(outcomes[job.name])
         else:
