@@ -57,9 +57,17 @@ def test_train_resume_extends_the_run(
     out = tmp_path / "run"
     assert main(["train", "--candidates", str(candidates), "--out", str(out), *TINY]) == 0
     assert main(["train", "--out", str(out), "--resume", "--episodes", "3", "--no-progress"]) == 0
-    assert [r["episode"] for r in RunDir.open(out).metrics.read_rows()] == ["1", "2", "3"]
+    extended = RunDir.open(out).metrics.read_rows()
+    assert [r["episode"] for r in extended] == ["1", "2", "3"]
     printed = capsys.readouterr().out
     assert "success_rate" in printed and "training.png" in printed
+    # The same run as one given 3 episodes from the start: the checkpoint holds every random stream.
+    direct = tmp_path / "direct"
+    assert main(["train", "--candidates", str(candidates), "--out", str(direct), *TINY, "--episodes", "3"]) == 0
+    timing = ("wall_s", "max_rss_gib")
+    assert [{k: v for k, v in r.items() if k not in timing} for r in extended] == [
+        {k: v for k, v in r.items() if k not in timing} for r in RunDir.open(direct).metrics.read_rows()
+    ]
 
 
 def test_no_training_settings_means_the_default_run(
