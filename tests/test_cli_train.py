@@ -63,7 +63,9 @@ def test_train_resume_extends_the_run(
     assert "success_rate" in printed and "training.png" in printed
     # The same run as one given 3 episodes from the start: the checkpoint holds every random stream.
     direct = tmp_path / "direct"
-    assert main(["train", "--candidates", str(candidates), "--out", str(direct), *TINY, "--episodes", "3"]) == 0
+    assert (
+        main(["train", "--candidates", str(candidates), "--out", str(direct), *TINY, "--episodes", "3"]) == 0
+    )
     timing = ("wall_s", "max_rss_gib")
     assert [{k: v for k, v in r.items() if k not in timing} for r in extended] == [
         {k: v for k, v in r.items() if k not in timing} for r in RunDir.open(direct).metrics.read_rows()
