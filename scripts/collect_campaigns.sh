@@ -1,10 +1,11 @@
 #!/usr/bin/env bash
 # Copy the campaigns' small files into docs/results, never checkpoints or replay, and mark unfinished runs.
-#   bash scripts/collect_campaigns.sh [CAMPAIGNS]     (default: ~/campaign, with fig3/, fig5/, dsc_step/, fig2/ under it)
+#   bash scripts/collect_campaigns.sh [CAMPAIGNS]     (default: ~/campaign: fig3/, fig5/, dsc/, dsc_step/, fig2/)
 # fig3 (Lever, paper protocol): config.json, metrics.csv, eval.csv, summary.json and the per-seed candidate sets.
 # fig5 (DSC on the ant): config.json, metrics.csv, summary.json (its binary s0 is the gate run, committed apart).
 # dsc_step (the DSC gate with one TD3 update per env step): the same files, beside the gate run it compares with
 # (its executions.csv: docs/results/dsc/gate_readings.py SOURCE DEST).
+# dsc (the gate taken on from 300 to 1000 episodes): the same files, beside the 300-episode gate.
 # fig2 (FourRooms, paper schedule): config.json, metrics.csv, summary.json and the first and last initiation
 # snapshots (the early and late panels `python -m hrl fig11` draws).
 # A run without summary.json gets a PARTIAL file saying how far it got on the day this ran.
@@ -37,6 +38,10 @@ if [ -d "$campaigns/fig5/runs" ]; then
     [ "$(basename "$r")" = antmaze-medium_binary_s0 ] && continue  # docs/results/dsc/antmaze_d4rl_binary_s0
     copy_run "$r" "$root/docs/results/dsc/fig5/$(basename "$r")" 300 config.json metrics.csv summary.json
   done
+fi
+gate=$campaigns/dsc/runs/gate_binary_s0
+if [ -f "$gate/metrics.csv" ] && [ "$(($(wc -l < "$gate/metrics.csv") - 1))" -gt 300 ]; then
+  copy_run "$gate" "$root/docs/results/dsc/antmaze_d4rl_binary_s0_1000" 1000 config.json metrics.csv summary.json
 fi
 if [ -d "$campaigns/dsc_step/runs/gate_binary_step_s0" ]; then
   copy_run "$campaigns/dsc_step/runs/gate_binary_step_s0" "$root/docs/results/dsc/antmaze_d4rl_binary_step_s0" 300 \
