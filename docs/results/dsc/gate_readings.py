@@ -2,7 +2,8 @@
 
 Two gate runs, binary, seed 0, 300 episodes on D4RL's ant, the same settings but the TD3 schedule:
 ``antmaze_d4rl_binary_s0`` (two updates per env step, one per stored transition, the authors' code) and
-``antmaze_d4rl_binary_step_s0`` (one per env step, the paper's Table 2), when it is here.
+``antmaze_d4rl_binary_step_s0`` (one per env step, the paper's Table 2), when it is here; and the first taken
+on from 300 to 1000 episodes, ``antmaze_d4rl_binary_s0_1000``, when it is here.
 
 Run from the repository root: ``.venv/bin/python docs/results/dsc/gate_readings.py [SOURCE DEST]``. For each
 gate: the episodes done, the first episode whose goal option is out of gestation, the number of options over
@@ -41,6 +42,8 @@ GATES = {
     "step": HERE / "antmaze_d4rl_binary_step_s0",
 }
 """The gate run of each TD3 schedule, by ``DSCConfig.td3_updates``."""
+EXTENDED = HERE / "antmaze_d4rl_binary_s0_1000"
+"""The transition gate taken on from 300 to 1000 episodes (the same run: its first 300 rows are the gate's)."""
 
 
 def rows_of(run: Path) -> list[dict[str, str]]:
@@ -172,6 +175,11 @@ def main(argv: list[str]) -> None:
             executions(run / "executions.csv")
     if len(gates) > 1:
         compare(gates)
+    if (EXTENDED / "metrics.csv").is_file():
+        print("\n--- td3_updates transition, taken on to 1000 episodes ---")
+        read(EXTENDED)
+        if (EXTENDED / "executions.csv").is_file():
+            executions(EXTENDED / "executions.csv")
 
 
 if __name__ == "__main__":
