@@ -5,7 +5,8 @@ function is a module-level callable ``run_fn(config, out) -> summary`` that star
 resumes it from its last checkpoint; the sweep only relies on the run directory layout: a job whose
 ``summary.json`` exists is skipped, unless its config asks for more ``episodes`` than the finished run holds
 (then the run goes on from its last checkpoint to the new budget), and a job that raises is retried (it then
-resumes) up to ``retries`` times before being reported failed. The manipulation runner and the ``hrl`` runners share this code.
+resumes) up to ``retries`` times before being reported failed. The manipulation runner and the ``hrl`` runners
+share this code.
 """
 
 from __future__ import annotations

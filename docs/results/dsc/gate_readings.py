@@ -51,12 +51,24 @@ def rows_of(run: Path) -> list[dict[str, str]]:
         return list(csv.DictReader(f))
 
 
+def first_mature(rows: list[dict[str, str]]) -> int | None:
+    """The first episode of ``rows`` after which the goal option was out of gestation (``None``: never)."""
+    return next((int(r["episode"]) for r in rows if number(r["goal_gestating"]) == 0.0), None)
+
+
+def evaluations(rows: list[dict[str, str]]) -> list[tuple[str, float]]:
+    """``(episode, success)`` of every evaluation from the true start in ``rows``."""
+    return [
+        (r["episode"], number(r["eval_success"])) for r in rows if not math.isnan(number(r["eval_success"]))
+    ]
+
+
 def read(run: Path) -> None:
     rows = rows_of(run)
     finished = (run / "summary.json").is_file()
     print(f"{run.name}: {len(rows)} episodes ({'finished' if finished else 'partial'})")
-    mature = [int(r["episode"]) for r in rows if number(r["goal_gestating"]) == 0.0]
-    print(f"goal option out of gestation from episode: {mature[0] if mature else 'not yet'}")
+    mature = first_mature(rows)
+    print(f"goal option out of gestation from episode: {mature if mature is not None else 'not yet'}")
     print(
         "options at episode: "
         + ", ".join(f"{r['episode']}: {int(number(r['options']))}" for r in rows[24::25])
@@ -73,9 +85,7 @@ def read(run: Path) -> None:
     steps = sum(number(r["steps"]) for r in rows)
     upside = sum(number(r["upside_down"]) * number(r["steps"]) for r in rows) / steps
     print(f"upside-down fraction of all {int(steps)} stored steps: {upside:.4f}")
-    evals = [
-        (r["episode"], number(r["eval_success"])) for r in rows if not math.isnan(number(r["eval_success"]))
-    ]
+    evals = evaluations(rows)
     reached = sum(v for _, v in evals)
     print(f"evaluations from the true start: {len(evals)}, reached the goal {int(reached)}")
     print("  " + ", ".join(f"{e}: {int(v)}" for e, v in evals))
@@ -152,15 +162,23 @@ def compare(gates: dict[str, Path]) -> None:
         updates = sum(number(r["td3_updates"]) for r in rows)
         wall = np.diff([0.0, *(number(r["wall_s"]) for r in rows)])
         success = sum(number(r["success"]) for r in rows) / common
-        mature = [int(r["episode"]) for r in rows if number(r["goal_gestating"]) == 0.0]
-        evals = [number(r["eval_success"]) for r in rows if not math.isnan(number(r["eval_success"]))]
+        mature = first_mature(rows)
+        evals = [v for _, v in evaluations(rows)]
         print(
             f"  {schedule}: {updates / steps:.2f} TD3 updates per env step; {steps / wall.sum():.1f} env steps/s, "
             f"median {np.median(wall):.1f} s an episode (its own machine's load); training success "
-            f"{success:.3f}; goal option out of gestation from episode {mature[0] if mature else 'never'}; "
+            f"{success:.3f}; goal option out of gestation from episode {mature or 'never'}; "
             f"options {int(number(rows[-1]['options']))}; evaluations {len(evals)}, reached the goal "
             f"{int(sum(evals))}"
         )
+
+
+def report(title: str, run: Path) -> None:
+    """``title``, then ``run``'s readings and its executions when they are here."""
+    print(title)
+    read(run)
+    if (run / "executions.csv").is_file():
+        executions(run / "executions.csv")
 
 
 def main(argv: list[str]) -> None:
@@ -169,17 +187,11 @@ def main(argv: list[str]) -> None:
         write_executions(source, dest / "executions.csv")
     gates = {schedule: run for schedule, run in GATES.items() if (run / "metrics.csv").is_file()}
     for schedule, run in gates.items():
-        print(f"--- td3_updates {schedule} ---")
-        read(run)
-        if (run / "executions.csv").is_file():
-            executions(run / "executions.csv")
+        report(f"--- td3_updates {schedule} ---", run)
     if len(gates) > 1:
         compare(gates)
     if (EXTENDED / "metrics.csv").is_file():
-        print("\n--- td3_updates transition, taken on to 1000 episodes ---")
-        read(EXTENDED)
-        if (EXTENDED / "executions.csv").is_file():
-            executions(EXTENDED / "executions.csv")
+        report("\n--- td3_updates transition, taken on to 1000 episodes ---", EXTENDED)
 
 
 if __name__ == "__main__":

@@ -15,7 +15,6 @@ executions and successes.
 from __future__ import annotations
 
 import csv
-import math
 import sys
 from pathlib import Path
 
@@ -23,18 +22,13 @@ HERE = Path(__file__).resolve().parent
 GATE = HERE.parent / "antmaze_d4rl_binary_s0"
 sys.path.insert(0, str(HERE.parent))
 
-from gate_readings import number, option_lines, write_executions  # noqa: E402
+from gate_readings import evaluations, first_mature, number, option_lines, rows_of, write_executions  # noqa: E402
 
 
 def runs() -> dict[str, Path]:
     found = {p.name: p for p in sorted(HERE.iterdir()) if (p / "metrics.csv").is_file()}
     found.setdefault("antmaze-medium_binary_s0", GATE)
     return dict(sorted(found.items()))
-
-
-def rows_of(run: Path) -> list[dict[str, str]]:
-    with (run / "metrics.csv").open(newline="") as f:
-        return list(csv.DictReader(f))
 
 
 def executions_of(run: Path, episodes: int) -> list[dict[str, str]]:
@@ -52,11 +46,11 @@ def compare(name: str, run: Path, episodes: int) -> None:
         f"{sum(number(r['success']) for r in rows[lo : lo + 50]) / len(rows[lo : lo + 50]):.2f}"
         for lo in range(0, len(rows), 50)
     )
-    mature = [int(r["episode"]) for r in rows if number(r["goal_gestating"]) == 0.0]
-    evals = [number(r["eval_success"]) for r in rows if not math.isnan(number(r["eval_success"]))]
+    mature = first_mature(rows)
+    evals = [v for _, v in evaluations(rows)]
     print(
         f"{name}: training success {success:.3f} (per 50: {blocks}); options {int(number(rows[-1]['options']))}; "
-        f"goal option out of gestation from episode {mature[0] if mature else 'never'}; evaluations "
+        f"goal option out of gestation from episode {mature or 'never'}; evaluations "
         f"{len(evals)}, reached the goal {int(sum(evals))}"
     )
     done = executions_of(run, episodes)
