@@ -270,6 +270,25 @@ def test_resume_continues_exactly(tmp_path: Path) -> None:
         run_dsc(replace(cfg, seed=3), tmp_path / "straight", resume=True)
 
 
+def test_a_loaded_chain_keeps_its_cached_subgoal_sets_and_stream() -> None:
+    # More positives than the candidate limit: the cached set is a random subset, drawn from the chain's stream.
+    # A resume must reuse it, not redraw it (the gate's resume at episode 620 parted from the first pass so).
+    cfg = replace(_tiny("binary"), max_subgoals=1)
+    chain = DSCExperiment(cfg).chain
+    rng = np.random.default_rng(0)
+    chain.options[0].positives.extend(rng.uniform(0.5, 3.5, (3, 5, 2)).astype(np.float32))
+    child = chain.add_option()
+    cached = chain.subgoals(child).copy()
+    loaded = DSCExperiment(cfg).chain
+    loaded.load_state_dict(chain.state_dict())
+    np.testing.assert_array_equal(loaded.subgoals(loaded.options[1]), cached)
+    assert loaded.rng.bit_generator.state == chain.rng.bit_generator.state
+    legacy = chain.state_dict()
+    del legacy["subgoal_cache"]
+    loaded.load_state_dict(legacy)  # a checkpoint from before the sets were saved: they are redrawn
+    assert len(loaded.subgoals(loaded.options[1])) <= 1
+
+
 def test_a_run_written_before_the_refit_and_robot_settings_resumes_as_it_ran(tmp_path: Path) -> None:
     cfg = _tiny("weighted", episodes=2)
     run_dsc(cfg, tmp_path / "old")

@@ -346,18 +346,22 @@ class SkillChain:
     # -- saving -----------------------------------------------------------------------------------------
 
     def state_dict(self) -> dict[str, Any]:
-        """Policy, replay, IVF, every option and the random stream."""
+        """Policy, replay, IVF, every option, the cached subgoal sets and the random stream."""
         return {
             "td3": self.td3.state_dict(),
             "replay": self.replay.state_dict(),
             "ivf": None if self.ivf is None else self.ivf.state_dict(),
             "options": [o.state_dict() for o in self.options],
             "global_option": self.global_option.state_dict(),
+            # A cached set may be a random subset of the parent's positives, drawn from ``rng``: redrawn after a
+            # resume, it would differ and shift the stream, so the run would not go on as it would have.
+            "subgoal_cache": {k: v.copy() for k, v in self._subgoal_cache.items()},
             "rng": self.rng.bit_generator.state,
         }
 
     def load_state_dict(self, state: dict[str, Any]) -> None:
-        """Restore what :meth:`state_dict` returned (each option is rebuilt, then its state loaded)."""
+        """Restore what :meth:`state_dict` returned (each option is rebuilt, then its state loaded). A checkpoint
+        written before the subgoal sets were saved resumes with them redrawn."""
         self.td3.load_state_dict(state["td3"])
         self.replay.load_state_dict(state["replay"])
         if self.ivf is not None:
@@ -368,6 +372,7 @@ class SkillChain:
         self.global_option.load_state_dict(state["global_option"])
         self.rng.bit_generator.state = state["rng"]
         self.changed()
+        self._subgoal_cache.update({int(k): np.asarray(v) for k, v in state.get("subgoal_cache", {}).items()})
 
 
 __all__ = ["SkillChain", "near", "with_goal"]
