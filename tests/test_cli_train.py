@@ -6,11 +6,14 @@ from pathlib import Path
 
 import numpy as np
 import pytest
+from run_rows import untimed_rows
 from test_runs import write_tiny_candidates
 
 from grasp_affordance.cli.main import main
 from grasp_affordance.runs import RANKING_FILE, MetricsTable, RunDir
 
+TIMING = ("wall_s", "max_rss_gib")
+"""The columns that time a run (wall-clock time, memory), the only ones two runs of one setting may differ in."""
 TINY = [
     "--episodes", "2",
     "--eval-every", "1",
@@ -57,7 +60,7 @@ def test_train_resume_extends_the_run(
     out = tmp_path / "run"
     assert main(["train", "--candidates", str(candidates), "--out", str(out), *TINY]) == 0
     assert main(["train", "--out", str(out), "--resume", "--episodes", "3", "--no-progress"]) == 0
-    extended = RunDir.open(out).metrics.read_rows()
+    extended = untimed_rows(out, TIMING)
     assert [r["episode"] for r in extended] == ["1", "2", "3"]
     printed = capsys.readouterr().out
     assert "success_rate" in printed and "training.png" in printed
@@ -66,10 +69,7 @@ def test_train_resume_extends_the_run(
     assert (
         main(["train", "--candidates", str(candidates), "--out", str(direct), *TINY, "--episodes", "3"]) == 0
     )
-    timing = ("wall_s", "max_rss_gib")
-    assert [{k: v for k, v in r.items() if k not in timing} for r in extended] == [
-        {k: v for k, v in r.items() if k not in timing} for r in RunDir.open(direct).metrics.read_rows()
-    ]
+    assert untimed_rows(direct, TIMING) == extended
 
 
 def test_no_training_settings_means_the_default_run(

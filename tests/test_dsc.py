@@ -12,6 +12,7 @@ from typing import Any
 
 import numpy as np
 import pytest
+from run_rows import untimed_rows
 
 from grasp_affordance.errors import InputError
 from grasp_affordance.initiation import BinaryClassifier, ClassifierConfig
@@ -257,13 +258,8 @@ def test_resume_continues_exactly(tmp_path: Path) -> None:
     run_dsc(cfg, tmp_path / "straight")
     run_dsc(replace(cfg, episodes=2), tmp_path / "split")
     run_dsc(cfg, tmp_path / "split", resume=True)
-    a = RunDir.open(tmp_path / "straight").metrics.read_rows()
-    b = RunDir.open(tmp_path / "split").metrics.read_rows()
-    assert len(a) == len(b) == 4
-    for ra, rb in zip(a, b, strict=True):
-        assert {k: v for k, v in ra.items() if k not in TIMING} == {
-            k: v for k, v in rb.items() if k not in TIMING
-        }
+    straight = untimed_rows(tmp_path / "straight", TIMING)
+    assert len(straight) == 4 and untimed_rows(tmp_path / "split", TIMING) == straight
     with pytest.raises(InputError):
         run_dsc(cfg, tmp_path / "straight")  # exists, and no resume
     with pytest.raises(InputError):

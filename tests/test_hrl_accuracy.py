@@ -10,6 +10,7 @@ from typing import Any
 import numpy as np
 import pytest
 import torch
+from run_rows import untimed_rows
 
 from grasp_affordance.errors import InputError
 from grasp_affordance.learning.trajectory import Trajectory
@@ -93,13 +94,8 @@ def test_resume_continues_exactly(tmp_path: Path) -> None:
     run_accuracy(cfg, tmp_path / "straight")
     run_accuracy(replace(cfg, episodes=1), tmp_path / "resumed")
     run_accuracy(cfg, tmp_path / "resumed", resume=True)
-    a = RunDir.open(tmp_path / "straight").metrics.read_rows()
-    b = RunDir.open(tmp_path / "resumed").metrics.read_rows()
-    assert len(a) == len(b) == 3
-    for ra, rb in zip(a, b, strict=True):
-        assert {k: v for k, v in ra.items() if k not in TIMING} == {
-            k: v for k, v in rb.items() if k not in TIMING
-        }
+    straight = untimed_rows(tmp_path / "straight", TIMING)
+    assert len(straight) == 3 and untimed_rows(tmp_path / "resumed", TIMING) == straight
     with pytest.raises(InputError):
         run_accuracy(cfg, tmp_path / "straight")  # exists, and no --resume
     with pytest.raises(InputError):
