@@ -9,9 +9,10 @@ Run from the repository root: ``.venv/bin/python docs/results/dsc/gate_readings.
 gate: the episodes done, the first episode whose goal option is out of gestation, the number of options over
 time, training success and the upside-down fraction per block of 50 episodes, the upside-down fraction of all
 stored steps (each episode's fraction weighted by its steps: the replay holds every step), the evaluations
-from the true start, and each option's executions and successes. Then the two schedules over the episodes
-both have done: the same figures, TD3 updates per env step, and wall time (each run's own, on a machine shared
-with other runs, so a rough ratio only; ``python -m hrl bench``'s last row measures it side by side).
+from the true start, each option's executions and successes, and how far back towards the true start its
+subgoals lie, in cells along the maze's corridors. Then the two schedules over the episodes both have done: the
+same figures, TD3 updates per env step, and wall time (each run's own, on a machine shared with other runs, so a
+rough ratio only; ``python -m hrl bench``'s last row measures it side by side).
 
 The executions come from ``executions.csv`` in each gate's folder, one row per option execution (episode,
 option, success, steps, where it started and the subgoal it pursued). Given a campaign run ``SOURCE`` with
@@ -23,12 +24,15 @@ from __future__ import annotations
 
 import csv
 import itertools
+import json
 import math
 import sys
 from collections import Counter
 from pathlib import Path
 
 import numpy as np
+
+from hrl.antmaze import MazeLayout
 
 HERE = Path(__file__).resolve().parent
 
@@ -144,11 +148,56 @@ def option_lines(rows: list[dict[str, str]]) -> list[str]:
     return lines
 
 
+def corridor_cells(layout: MazeLayout, start: tuple[int, int]) -> dict[tuple[int, int], int]:
+    """Each free cell's distance from ``start`` in cells along the maze's corridors (breadth first)."""
+    walls, dist = layout.walls, {start: 0}
+    frontier = [start]
+    while frontier:
+        r, c = frontier.pop(0)
+        for cell in ((r + 1, c), (r - 1, c), (r, c + 1), (r, c - 1)):
+            if not walls[cell] and cell not in dist:
+                dist[cell] = dist[(r, c)] + 1
+                frontier.append(cell)
+    return dist
+
+
+RECENT = 50
+"""Executions per option that :func:`reach_lines` reads the option's current subgoals from."""
+
+
+def reach_lines(rows: list[dict[str, str]], config: dict[str, object]) -> list[str]:
+    """How far the chain reaches back towards the true start: each option's subgoals as they stood at the end
+    (the median of those its last :data:`RECENT` executions pursued: the sets move as the parent's region
+    does), their cell, and that cell's distance from the true start's cell along the corridors."""
+    antmaze = config["antmaze"]
+    assert isinstance(antmaze, dict)
+    layout = MazeLayout.medium()
+    dist = corridor_cells(layout, tuple(antmaze["start_cell"]))
+    lines = [
+        f"  the goal's cell {tuple(antmaze['goal_cell'])}: {dist[tuple(antmaze['goal_cell'])]} cells from the start's"
+    ]
+    for option in sorted({r["option"] for r in rows}, key=int):
+        if option == "-1":
+            continue  # the global option's subgoals lie wherever the nearest mature option starts
+        mine = [r for r in rows if r["option"] == option][-RECENT:]
+        goals = np.array([(float(r["goal_x"]), float(r["goal_y"])) for r in mine])
+        x, y = np.median(goals, axis=0)
+        cell = layout.cell_of((x, y))
+        lines.append(
+            f"  option {option} (its last {len(mine)} executions, from episode {mine[0]['episode']}): subgoals "
+            f"around ({x:.1f}, {y:.1f}) m, cell {cell}, {dist[cell]} cells from the start's"
+        )
+    return lines
+
+
 def executions(table: Path) -> None:
     with table.open(newline="") as f:
         rows = list(csv.DictReader(f))
     print(f"option executions ({table.name}, {len({r['episode'] for r in rows})} episodes):")
     print("\n".join(option_lines(rows)))
+    config = json.loads((table.parent / "config.json").read_text())["config"]
+    print("how far back the chain reaches (cells of 4 m, along the corridors):")
+    print("\n".join(reach_lines(rows, config)))
 
 
 def compare(gates: dict[str, Path]) -> None:
