@@ -141,7 +141,9 @@ def main(folder: Path) -> None:
     print("\nper learner, mean ± standard error over seeds")
     for key, values in sorted(by_learner.items()):
         print(f"  {key}: episodes 1-{common} {mean_se([a for a, _, _ in values])}")
-        print(f"  {key}: last 500 of each run {mean_se([b for _, b, _ in values])}")
+        partial = sum(not finished for _, _, finished in values)
+        so_far = f" ({partial} of {len(values)} partial: their last 500 so far)" if partial else ""
+        print(f"  {key}: last 500 of each run{so_far} {mean_se([b for _, b, _ in values])}")
         done = [b for _, b, finished in values if finished]
         if done and len(done) < len(values):
             print(f"  {key}: last 500 of each finished run {mean_se(done)}")
