@@ -2,7 +2,8 @@
 # Copy the campaigns' small files into docs/results, never checkpoints or replay, and mark unfinished runs.
 #   bash scripts/collect_campaigns.sh [CAMPAIGNS]     (default: ~/campaign: fig3/, fig5/, dsc/, dsc_step/, fig2/)
 # fig3 (Lever, paper protocol): config.json, metrics.csv, eval.csv, summary.json and the per-seed candidate sets.
-# fig5 (DSC on the ant): config.json, metrics.csv, summary.json (its binary s0 is the gate run, committed apart).
+# fig5 (DSC on the ant, 1000 episodes): config.json, metrics.csv, summary.json (its binary s0 is the gate run taken on
+# to 1000, committed apart as docs/results/dsc/antmaze_d4rl_binary_s0_1000).
 # dsc_step (the DSC gate with one TD3 update per env step): the same files, beside the gate run it compares with
 # (its executions.csv: docs/results/dsc/gate_readings.py SOURCE DEST).
 # dsc (the gate taken on from 300 to 1000 episodes): the same files, beside the 300-episode gate.
@@ -36,7 +37,7 @@ fi
 if [ -d "$campaigns/fig5/runs" ]; then
   for r in "$campaigns"/fig5/runs/antmaze-medium_*; do
     [ "$(basename "$r")" = antmaze-medium_binary_s0 ] && continue  # docs/results/dsc/antmaze_d4rl_binary_s0
-    copy_run "$r" "$root/docs/results/dsc/fig5/$(basename "$r")" 300 config.json metrics.csv summary.json
+    copy_run "$r" "$root/docs/results/dsc/fig5/$(basename "$r")" 1000 config.json metrics.csv summary.json
   done
 fi
 gate=$campaigns/dsc/runs/gate_binary_s0
