@@ -6,7 +6,8 @@
 # to 1000, committed apart as docs/results/dsc/antmaze_d4rl_binary_s0_1000).
 # dsc_step (the DSC gate with one TD3 update per env step): the same files, beside the gate run it compares with
 # (its executions.csv: docs/results/dsc/gate_readings.py SOURCE DEST).
-# dsc (the gate taken on from 300 to 1000 episodes): the same files, beside the 300-episode gate.
+# dsc (the gate taken on from 300 to 1000, then 2000 episodes): the same files, beside the 300-episode gate; the
+# 1000-episode folder from the copy kept when it finished 1000 (~/campaign/dsc/at1000), the 2000 one as it goes.
 # fig2 (FourRooms, paper schedule): config.json, metrics.csv, summary.json and the first and last initiation
 # snapshots (the early and late panels `python -m hrl fig11` draws).
 # A run without summary.json gets a PARTIAL file saying how far it got on the day this ran.
@@ -41,8 +42,16 @@ if [ -d "$campaigns/fig5/runs" ]; then
   done
 fi
 gate=$campaigns/dsc/runs/gate_binary_s0
-if [ -f "$gate/metrics.csv" ] && [ "$(($(wc -l < "$gate/metrics.csv") - 1))" -gt 300 ]; then
+gate_rows=0
+[ -f "$gate/metrics.csv" ] && gate_rows=$(($(wc -l < "$gate/metrics.csv") - 1))
+if [ -f "$campaigns/dsc/at1000/summary.json" ]; then  # the gate's files as it finished 1000, kept by after_gate.sh
+  copy_run "$campaigns/dsc/at1000" "$root/docs/results/dsc/antmaze_d4rl_binary_s0_1000" 1000 \
+    config.json metrics.csv summary.json
+elif [ "$gate_rows" -gt 300 ]; then
   copy_run "$gate" "$root/docs/results/dsc/antmaze_d4rl_binary_s0_1000" 1000 config.json metrics.csv summary.json
+fi
+if [ "$gate_rows" -gt 1000 ]; then
+  copy_run "$gate" "$root/docs/results/dsc/antmaze_d4rl_binary_s0_2000" 2000 config.json metrics.csv summary.json
 fi
 if [ -d "$campaigns/dsc_step/runs/gate_binary_step_s0" ]; then
   copy_run "$campaigns/dsc_step/runs/gate_binary_step_s0" "$root/docs/results/dsc/antmaze_d4rl_binary_step_s0" 300 \

@@ -3,7 +3,8 @@
 Two gate runs, binary, seed 0, 300 episodes on D4RL's ant, the same settings but the TD3 schedule:
 ``antmaze_d4rl_binary_s0`` (two updates per env step, one per stored transition, the authors' code) and
 ``antmaze_d4rl_binary_step_s0`` (one per env step, the paper's Table 2), when it is here; and the first taken
-on from 300 to 1000 episodes, ``antmaze_d4rl_binary_s0_1000``, when it is here.
+on from 300 to 1000 episodes, ``antmaze_d4rl_binary_s0_1000``, then to 2000, ``antmaze_d4rl_binary_s0_2000``,
+when they are here.
 
 Run from the repository root: ``.venv/bin/python docs/results/dsc/gate_readings.py [SOURCE DEST]``. For each
 gate: the episodes done, the first episode whose goal option is out of gestation, the number of options over
@@ -17,7 +18,7 @@ rough ratio only; ``python -m hrl bench``'s last row measures it side by side).
 The executions come from ``executions.csv`` in each gate's folder, one row per option execution (episode,
 option, success, steps, where it started and the subgoal it pursued). Given a campaign run ``SOURCE`` with
 per-episode snapshots (``SOURCE/episodes/``, 4.5 MB, not committed) and a gate folder ``DEST`` here, the
-script first writes ``DEST/executions.csv`` from them.
+script first writes ``DEST/executions.csv`` from them, for the episodes of ``DEST/metrics.csv``.
 """
 
 from __future__ import annotations
@@ -46,8 +47,9 @@ GATES = {
     "step": HERE / "antmaze_d4rl_binary_step_s0",
 }
 """The gate run of each TD3 schedule, by ``DSCConfig.td3_updates``."""
-EXTENDED = HERE / "antmaze_d4rl_binary_s0_1000"
-"""The transition gate taken on from 300 to 1000 episodes (the same run: its first 300 rows are the gate's)."""
+EXTENDED = {1000: HERE / "antmaze_d4rl_binary_s0_1000", 2000: HERE / "antmaze_d4rl_binary_s0_2000"}
+"""The transition gate taken on from 300 to 1000, then to 2000 episodes, by budget (the same run: each folder's
+first rows are the shorter budget's)."""
 
 
 def rows_of(run: Path) -> list[dict[str, str]]:
@@ -95,12 +97,14 @@ def read(run: Path) -> None:
     print("  " + ", ".join(f"{e}: {int(v)}" for e, v in evals))
 
 
-def write_executions(run: Path, out: Path) -> None:
-    """One row per option execution of every snapshotted episode (the snapshot after episode n holds its
-    executions: option index, success, bounds into its path, the subgoal pursued): where it started, the
-    subgoal it pursued, and the distance between them [m]."""
+def write_executions(run: Path, out: Path, episodes: int) -> None:
+    """One row per option execution of each snapshotted episode up to ``episodes`` (the snapshot after episode n
+    holds its executions: option index, success, bounds into its path, the subgoal pursued): where it started,
+    the subgoal it pursued, and the distance between them [m]."""
     rows = []
     for path in sorted((run / "episodes").glob("ep_*.npz")):
+        if int(path.stem.split("_")[1]) > episodes:
+            continue
         with np.load(path) as snap:
             bounds, path_xy, goals = snap["execution_bounds"], snap["path_xy"], snap["execution_goal_xy"]
             for i, (option, success) in enumerate(
@@ -233,14 +237,15 @@ def report(title: str, run: Path) -> None:
 def main(argv: list[str]) -> None:
     if argv:
         source, dest = (Path(a).expanduser() for a in argv)
-        write_executions(source, dest / "executions.csv")
+        write_executions(source, dest / "executions.csv", len(rows_of(dest)))
     gates = {schedule: run for schedule, run in GATES.items() if (run / "metrics.csv").is_file()}
     for schedule, run in gates.items():
         report(f"--- td3_updates {schedule} ---", run)
     if len(gates) > 1:
         compare(gates)
-    if (EXTENDED / "metrics.csv").is_file():
-        report("\n--- td3_updates transition, taken on to 1000 episodes ---", EXTENDED)
+    for budget, run in EXTENDED.items():
+        if (run / "metrics.csv").is_file():
+            report(f"\n--- td3_updates transition, taken on to {budget} episodes ---", run)
 
 
 if __name__ == "__main__":
