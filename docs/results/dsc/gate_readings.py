@@ -171,19 +171,29 @@ RECENT = 50
 
 def reach_lines(rows: list[dict[str, str]], config: dict[str, object]) -> list[str]:
     """How far the chain reaches back towards the true start: each option's subgoals as they stood at the end
-    (the median of those its last :data:`RECENT` executions pursued: the sets move as the parent's region
-    does), their cell, and that cell's distance from the true start's cell along the corridors."""
+    (the median of those its last :data:`RECENT` executions pursued, leaving out those that fell back on the task
+    goal: the sets move as the parent's region does), their cell, and that cell's distance from the true start's cell along the corridors."""
     antmaze = config["antmaze"]
     assert isinstance(antmaze, dict)
     layout = MazeLayout.medium()
     dist = corridor_cells(layout, tuple(antmaze["start_cell"]))
+    goal = layout.cell_center_xy(*antmaze["goal_cell"])
     lines = [
         f"  the goal's cell {tuple(antmaze['goal_cell'])}: {dist[tuple(antmaze['goal_cell'])]} cells from the start's"
     ]
     for option in sorted({r["option"] for r in rows}, key=int):
         if option == "-1":
             continue  # the global option's subgoals lie wherever the nearest mature option starts
-        mine = [r for r in rows if r["option"] == option][-RECENT:]
+        # An option whose parent has no positive state in its region yet pursues the task goal: not its reach.
+        mine = [
+            r
+            for r in rows
+            if r["option"] == option
+            and (option == "0" or np.hypot(float(r["goal_x"]) - goal[0], float(r["goal_y"]) - goal[1]) > 1e-3)
+        ][-RECENT:]
+        if not mine:
+            lines.append(f"  option {option}: pursued only the task goal so far (no subgoal of its own yet)")
+            continue
         goals = np.array([(float(r["goal_x"]), float(r["goal_y"])) for r in mine])
         x, y = np.median(goals, axis=0)
         cell = layout.cell_of((x, y))
