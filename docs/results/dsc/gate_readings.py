@@ -28,7 +28,7 @@ import itertools
 import json
 import math
 import sys
-from collections import Counter
+from collections import Counter, deque
 from pathlib import Path
 
 import numpy as np
@@ -155,9 +155,9 @@ def option_lines(rows: list[dict[str, str]]) -> list[str]:
 def corridor_cells(layout: MazeLayout, start: tuple[int, int]) -> dict[tuple[int, int], int]:
     """Each free cell's distance from ``start`` in cells along the maze's corridors (breadth first)."""
     walls, dist = layout.walls, {start: 0}
-    frontier = [start]
+    frontier = deque([start])
     while frontier:
-        r, c = frontier.pop(0)
+        r, c = frontier.popleft()
         for cell in ((r + 1, c), (r - 1, c), (r, c + 1), (r, c - 1)):
             if not walls[cell] and cell not in dist:
                 dist[cell] = dist[(r, c)] + 1
@@ -172,7 +172,8 @@ RECENT = 50
 def reach_lines(rows: list[dict[str, str]], config: dict[str, object]) -> list[str]:
     """How far the chain reaches back towards the true start: each option's subgoals as they stood at the end
     (the median of those its last :data:`RECENT` executions pursued, leaving out those that fell back on the task
-    goal: the sets move as the parent's region does), their cell, and that cell's distance from the true start's cell along the corridors."""
+    goal: the sets move as the parent's region does), their cell, and that cell's distance from the true start's
+    cell along the corridors."""
     antmaze = config["antmaze"]
     assert isinstance(antmaze, dict)
     layout = MazeLayout.medium()
