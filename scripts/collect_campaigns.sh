@@ -1,7 +1,8 @@
 #!/usr/bin/env bash
 # Copy the campaigns' small files into docs/results, never checkpoints or replay, and mark unfinished runs.
 #   bash scripts/collect_campaigns.sh [CAMPAIGNS]     (default: ~/campaign: fig3/, fig5/, dsc/, dsc_step/, fig2/)
-# fig3 (Lever, paper protocol): config.json, metrics.csv, eval.csv, summary.json and the per-seed candidate sets.
+# fig3 (Lever, paper protocol): config.json, metrics.csv, eval.csv, summary.json and the per-seed candidate sets;
+# its Door and Slide runs into manipulation/fig3_door_slide, its clipped ablation (runs_clipped) into fig3_clipped.
 # fig5 (DSC on the ant, 1000 episodes): config.json, metrics.csv, summary.json (its binary s0 is the gate run taken on
 # to 1000, committed apart as docs/results/dsc/antmaze_d4rl_binary_s0_1000).
 # dsc_step (the DSC gate with one TD3 update per env step): the same files, beside the gate run it compares with
@@ -18,6 +19,12 @@ today=$(date -u +%F)
 
 copy_run() {  # copy_run RUN DEST TOTAL FILES...
   local run=$1 dest=$2 total=$3; shift 3
+  # A run started again on a fresh machine repeats the committed one: keep the longer copy until it passes it.
+  if [ -f "$dest/metrics.csv" ] && [ -f "$run/metrics.csv" ] && \
+     [ "$(wc -l < "$run/metrics.csv")" -lt "$(wc -l < "$dest/metrics.csv")" ]; then
+    echo "collect: $(basename "$run") kept as committed ($(($(wc -l < "$dest/metrics.csv") - 1)) episodes, the run has $(($(wc -l < "$run/metrics.csv") - 1)))"
+    return
+  fi
   mkdir -p "$dest"
   for f in "$@"; do [ -f "$run/$f" ] && cp "$run/$f" "$dest/"; done
   if [ -f "$run/summary.json" ]; then
@@ -34,6 +41,17 @@ if [ -d "$campaigns/fig3/runs" ]; then
   cp "$campaigns"/fig3/runs/candidates/*.npz "$dst/candidates/"
   for r in "$campaigns"/fig3/runs/lever_*; do
     copy_run "$r" "$dst/$(basename "$r")" 5000 config.json metrics.csv eval.csv summary.json
+  done
+  for r in "$campaigns"/fig3/runs/door_* "$campaigns"/fig3/runs/slide_*; do
+    [ -d "$r" ] || continue
+    total=5000; [[ "$(basename "$r")" == slide_* ]] && total=10000
+    copy_run "$r" "$root/docs/results/manipulation/fig3_door_slide/$(basename "$r")" "$total" \
+      config.json metrics.csv eval.csv summary.json
+  done
+  for r in "$campaigns"/fig3/runs_clipped/lever_*; do
+    [ -d "$r" ] || continue
+    copy_run "$r" "$root/docs/results/manipulation/fig3_clipped/$(basename "$r")" 5000 \
+      config.json metrics.csv eval.csv summary.json
   done
 fi
 if [ -d "$campaigns/fig5/runs" ]; then

@@ -1,0 +1,85 @@
+#!/usr/bin/env bash
+# Run a queue of the benchmark campaigns' runs, one after the other, each from a clone at the commit its committed
+# runs in docs/results record, so a run started again on a fresh machine repeats them (runs are deterministic).
+#   bash scripts/campaign.sh RUN...
+# RUN is FIGURE/LEARNER/SEED:
+#   lever/LEARNER/SEED      Figure 3 under the paper protocol (5000 episodes); LEARNER random|binary|ivf|weighted
+#   clipped/LEARNER/SEED    its ablation with clipped TD3 targets (--clip-targets on), binary|weighted
+#   door/LEARNER/SEED       Door under the paper protocol (5000 episodes)
+#   slide/LEARNER/SEED      Slide under the paper protocol (10000 episodes)
+#   ant/LEARNER/SEED        Figure 5: DSC on the Ant Medium Maze (1000 episodes); binary|ivf|weighted
+#   fourrooms/LEARNER-OPTIMISM/SEED   Figures 2 and 9 (300 sweeps); e.g. ivf-competence, binary-none
+# Campaigns live in CAMPAIGNS (default ~/campaign) outside the work tree: fig3/ (lever, door, slide; clipped in
+# fig3/runs_clipped), fig5/, fig2/, each with its clone in src/. One queue per core, for example:
+#   nohup setsid nice -n 5 bash scripts/campaign.sh lever/ivf/2 lever/random/2 >> ~/campaign/core0.log 2>&1 &
+# A finished run is skipped and one under way resumes from its last checkpoint (the sweeps do both); then
+# `bash scripts/collect_campaigns.sh` copies their small files into docs/results.
+set -euo pipefail
+root=$(cd "$(dirname "$0")/.." && pwd)
+campaigns=${CAMPAIGNS:-$HOME/campaign}
+python=${PYTHON:-$root/.venv/bin/python}
+usage="usage: campaign.sh RUN... with RUN lever|clipped|door|slide|ant|fourrooms/LEARNER/SEED (see the header)"
+
+clone() {  # clone DIR COMMIT: the campaign's source at COMMIT in DIR/src, made once
+  local dir=$1 commit=$2
+  if [ ! -d "$dir/src/.git" ]; then
+    mkdir -p "$dir"
+    git clone --quiet "$root" "$dir/src"
+    git -C "$dir/src" checkout --quiet "$commit"
+  fi
+  local head
+  head=$(git -C "$dir/src" rev-parse HEAD)
+  if [ "${head:0:7}" != "${commit:0:7}" ]; then
+    echo "campaign.sh: $dir/src is at ${head:0:7}, not $commit; move it away to start that campaign again" >&2
+    exit 2
+  fi
+}
+
+# Check the whole queue before running any of it: a typo in its last run should not surface hours later.
+for run in "$@"; do
+  IFS=/ read -r figure learner seed <<< "$run"
+  case "$figure/$learner" in
+    lever/random | lever/binary | lever/ivf | lever/weighted | clipped/binary | clipped/weighted | \
+      door/random | door/binary | door/weighted | slide/random | slide/binary | slide/weighted | \
+      ant/binary | ant/ivf | ant/weighted | \
+      fourrooms/binary-none | fourrooms/ivf-none | fourrooms/ivf-competence | fourrooms/weighted-none | \
+      fourrooms/weighted-competence) ;;
+    *) echo "campaign.sh: no run $run; $usage" >&2; exit 2 ;;
+  esac
+  [[ "$seed" =~ ^[0-9]+$ ]] || { echo "campaign.sh: seed of $run is not a whole number; $usage" >&2; exit 2; }
+done
+[ $# -gt 0 ] || { echo "$usage" >&2; exit 2; }
+[ -x "$python" ] || { echo "campaign.sh: no $python; run scripts/setup.sh first" >&2; exit 2; }
+
+for run in "$@"; do
+  IFS=/ read -r figure learner seed <<< "$run"
+  echo "$(date -u +%FT%TZ) campaign.sh: $run"
+  case "$figure" in
+    lever | clipped | door | slide)
+      dir=$campaigns/fig3
+      clone "$dir" da5208d
+      # The paper protocol's per-seed sets as committed (the sweep would make the same ones, a few seconds each).
+      mkdir -p "$dir/runs/candidates" "$dir/runs_clipped/candidates"
+      for set in "$root"/docs/results/manipulation/fig3/candidates/*.npz; do
+        for into in "$dir/runs/candidates" "$dir/runs_clipped/candidates"; do
+          [ -f "$into/$(basename "$set")" ] || cp "$set" "$into/"
+        done
+      done
+      task=$figure out=runs episodes=5000 extra=()
+      [ "$figure" = clipped ] && { task=lever out=runs_clipped extra=(--clip-targets on); }
+      [ "$figure" = slide ] && episodes=10000
+      (cd "$dir" && PYTHONPATH=$dir/src MUJOCO_GL=osmesa "$python" -m grasp_affordance sweep \
+        --protocol paper --tasks "$task" --learners "$learner" --optimism default --seeds "$seed" \
+        --episodes "$episodes" --out "$out" --workers 1 "${extra[@]}") ;;
+    ant)
+      dir=$campaigns/fig5
+      clone "$dir" 6d3d031
+      (cd "$dir" && PYTHONPATH=$dir/src MUJOCO_GL=osmesa "$python" -m hrl dsc-sweep --env antmaze-medium \
+        --initiations "$learner" --seeds "$seed" --episodes 1000 --out runs --workers 1) ;;
+    fourrooms)
+      dir=$campaigns/fig2
+      clone "$dir" 7922461
+      (cd "$dir" && PYTHONPATH=$dir/src "$python" -m hrl sweep --env fourrooms --learners "${learner%-*}" \
+        --optimism "${learner#*-}" --seeds "$seed" --episodes 300 --out runs --workers 1) ;;
+  esac
+done
