@@ -1,0 +1,78 @@
+"""Contracts of the campaign scripts: ``scripts/campaign.sh`` checks its whole queue before it runs any of it,
+and ``scripts/collect_campaigns.sh`` copies only small files, marks unfinished runs and never replaces a
+committed copy with a shorter one."""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+from pathlib import Path
+
+import pytest
+
+SCRIPTS = Path(__file__).resolve().parents[1] / "scripts"
+
+
+def bash(*args: str | Path, env: dict[str, str] | None = None) -> subprocess.CompletedProcess[str]:
+    return subprocess.run(["bash", *map(str, args)], capture_output=True, text=True, env=env, timeout=60)
+
+
+@pytest.mark.parametrize(
+    "queue",
+    [
+        ["lever/ivf/2", "ant/random/0"],  # DSC has no random learner: the first run must not start either
+        ["lever/ivf/two"],
+        ["clipped/ivf/0"],
+        ["fourrooms/binary-competence/0"],
+        [],
+    ],
+)
+def test_campaign_rejects_a_bad_queue_in_one_line_before_running_it(queue: list[str], tmp_path: Path) -> None:
+    done = bash(SCRIPTS / "campaign.sh", *queue, env={"CAMPAIGNS": str(tmp_path), "PATH": "/usr/bin:/bin"})
+    assert done.returncode == 2
+    assert len(done.stderr.strip().splitlines()) == 1 and "usage: campaign.sh RUN..." in done.stderr
+    assert done.stdout == "" and list(tmp_path.iterdir()) == []  # nothing cloned, nothing started
+
+
+def write_run(run: Path, episodes: int, finished: bool) -> None:
+    run.mkdir(parents=True)
+    (run / "config.json").write_text("{}")
+    (run / "eval.csv").write_text("episode\n")
+    (run / "metrics.csv").write_text("episode\n" + "".join(f"{i}\n" for i in range(1, episodes + 1)))
+    (run / "checkpoints").mkdir()
+    (run / "checkpoints" / "ckpt_0000010.pt").write_bytes(b"weights")
+    if finished:
+        (run / "summary.json").write_text("{}")
+
+
+def test_collect_copies_small_files_marks_partial_runs_and_keeps_the_longer_copy(tmp_path: Path) -> None:
+    repo = tmp_path / "repo"
+    (repo / "scripts").mkdir(parents=True)
+    shutil.copy(SCRIPTS / "collect_campaigns.sh", repo / "scripts")
+    campaigns = tmp_path / "campaign"
+    runs = campaigns / "fig3" / "runs"
+    (runs / "candidates").mkdir(parents=True)
+    (runs / "candidates" / "lever_paper_s0.npz").write_bytes(b"set")
+    write_run(runs / "lever_binary_none_s0", 5000, finished=True)
+    write_run(runs / "lever_random_none_s1", 40, finished=False)  # started again on a fresh machine
+    write_run(runs / "slide_weighted_count_s0", 300, finished=False)
+    write_run(campaigns / "fig3" / "runs_clipped" / "lever_weighted_count_s0", 12, finished=False)
+    results = repo / "docs" / "results" / "manipulation"
+    committed = results / "fig3" / "lever_random_none_s1"
+    committed.mkdir(parents=True)
+    (committed / "metrics.csv").write_text("episode\n" + "".join(f"{i}\n" for i in range(1, 101)))
+
+    done = bash(repo / "scripts" / "collect_campaigns.sh", campaigns)
+
+    assert done.returncode == 0, done.stderr
+    assert "lever_random_none_s1 kept as committed (100 episodes, the run has 40)" in done.stdout
+    assert len((committed / "metrics.csv").read_text().splitlines()) == 101
+    finished = results / "fig3" / "lever_binary_none_s0"
+    small = ["config.json", "eval.csv", "metrics.csv", "summary.json"]
+    assert sorted(p.name for p in finished.iterdir()) == small
+    slide = results / "fig3_door_slide" / "slide_weighted_count_s0"
+    assert (slide / "PARTIAL").read_text().startswith("partial: 300 of 10000 episodes")
+    assert not (slide / "checkpoints").exists()
+    clipped = results / "fig3_clipped" / "lever_weighted_count_s0"
+    assert (clipped / "PARTIAL").read_text().startswith("partial: 12 of 5000 episodes")
+    assert (results / "fig3" / "candidates" / "lever_paper_s0.npz").read_bytes() == b"set"
