@@ -17,11 +17,14 @@ campaigns=${1:-$HOME/campaign}
 root=$(cd "$(dirname "$0")/.." && pwd)
 today=$(date -u +%F)
 
+committed_is_longer() {  # committed_is_longer RUN DEST: the committed copy has more rows than the run
+  [ -f "$1/metrics.csv" ] && [ -f "$2/metrics.csv" ] && [ "$(wc -l < "$1/metrics.csv")" -lt "$(wc -l < "$2/metrics.csv")" ]
+}
+
 copy_run() {  # copy_run RUN DEST TOTAL FILES...
   local run=$1 dest=$2 total=$3; shift 3
   # A run started again on a fresh machine repeats the committed one: keep the longer copy until it passes it.
-  if [ -f "$dest/metrics.csv" ] && [ -f "$run/metrics.csv" ] && \
-     [ "$(wc -l < "$run/metrics.csv")" -lt "$(wc -l < "$dest/metrics.csv")" ]; then
+  if committed_is_longer "$run" "$dest"; then
     echo "collect: $(basename "$run") kept as committed ($(($(wc -l < "$dest/metrics.csv") - 1)) episodes, the run has $(($(wc -l < "$run/metrics.csv") - 1)))"
     return
   fi
@@ -80,6 +83,7 @@ if [ -d "$campaigns/fig2/runs" ]; then
   for r in "$campaigns"/fig2/runs/fourrooms_*; do
     dest=$root/docs/results/fourrooms/$(basename "$r")
     copy_run "$r" "$dest" 300 config.json metrics.csv summary.json
+    committed_is_longer "$r" "$dest" && continue  # its snapshots stay those of the committed rows
     snapshots=$(ls "$r"/initiation/ep_*.npz 2>/dev/null | sed -n '1p;$p' | sort -u)
     if [ -n "$snapshots" ]; then
       rm -rf "$dest/initiation"; mkdir -p "$dest/initiation"; cp $snapshots "$dest/initiation/"

@@ -76,3 +76,34 @@ def test_collect_copies_small_files_marks_partial_runs_and_keeps_the_longer_copy
     clipped = results / "fig3_clipped" / "lever_weighted_count_s0"
     assert (clipped / "PARTIAL").read_text().startswith("partial: 12 of 5000 episodes")
     assert (results / "fig3" / "candidates" / "lever_paper_s0.npz").read_bytes() == b"set"
+
+
+def test_collect_keeps_a_longer_committed_fourrooms_run_with_its_snapshots(tmp_path: Path) -> None:
+    repo = tmp_path / "repo"
+    (repo / "scripts").mkdir(parents=True)
+    shutil.copy(SCRIPTS / "collect_campaigns.sh", repo / "scripts")
+    runs = tmp_path / "campaign" / "fig2" / "runs"
+    for name, episodes in [
+        ("fourrooms_symbolic_ivf_none_s1", 30),
+        ("fourrooms_symbolic_ivf_competence_s0", 2),
+    ]:
+        write_run(runs / name, episodes, finished=False)
+        (runs / name / "initiation").mkdir()
+        for episode in range(1, episodes + 1):
+            (runs / name / "initiation" / f"ep_{episode:07d}.npz").write_bytes(b"new")
+    committed = repo / "docs" / "results" / "fourrooms" / "fourrooms_symbolic_ivf_competence_s0"
+    (committed / "initiation").mkdir(parents=True)
+    (committed / "metrics.csv").write_text("episode\n" + "".join(f"{i}\n" for i in range(1, 172)))
+    for episode in (1, 171):
+        (committed / "initiation" / f"ep_{episode:07d}.npz").write_bytes(b"committed")
+
+    done = bash(repo / "scripts" / "collect_campaigns.sh", tmp_path / "campaign")
+
+    assert done.returncode == 0, done.stderr
+    assert sorted(p.name for p in (committed / "initiation").iterdir()) == [
+        "ep_0000001.npz",
+        "ep_0000171.npz",
+    ]
+    assert {p.read_bytes() for p in (committed / "initiation").iterdir()} == {b"committed"}
+    new = repo / "docs" / "results" / "fourrooms" / "fourrooms_symbolic_ivf_none_s1" / "initiation"
+    assert sorted(p.name for p in new.iterdir()) == ["ep_0000001.npz", "ep_0000030.npz"]
