@@ -12,7 +12,8 @@ grasps the last 500 episodes used most, the TD3 critic loss per 500 episodes (me
 episode, the calibration of the learner's probability at the chosen start against the training outcome, and the
 last evaluation. Per learner: the mean
 ± standard error over seeds of the success over episodes 1..E and over each run's last 500 (and, where some runs
-are partial, over the finished runs' last 500 alone).
+are partial, over the finished runs' last 500 alone). Per seed: the episode where each run first parts from the
+binary run of that seed, and how many successes came before it (until 5 successes every learner is in gestation).
 """
 
 from __future__ import annotations
@@ -43,6 +44,20 @@ def on_moving_part(folder: Path, config: dict) -> np.ndarray:
     name = Path(config["candidates"]).name
     with np.load(folder / "candidates" / name, allow_pickle=False) as data:
         return np.asarray(data["on_moving_part"], dtype=bool)
+
+
+def seed_of(run: Path) -> int:
+    return int(json.loads((run / "config.json").read_text())["config"]["seed"])
+
+
+def first_difference(a: list[dict[str, str]], b: list[dict[str, str]]) -> int:
+    """The first episode (1-based) where two runs' start, success or return differ; one past the shorter if
+    none does."""
+    keys = ("start", "success", "return")
+    for i, (x, y) in enumerate(zip(a, b, strict=False)):
+        if any(x[k] != y[k] for k in keys):
+            return i + 1
+    return min(len(a), len(b)) + 1
 
 
 def mean_se(values: list[float]) -> str:
@@ -147,6 +162,20 @@ def main(folder: Path) -> None:
         done = [b for _, b, finished in values if finished]
         if done and len(done) < len(values):
             print(f"  {key}: last 500 of each finished run {mean_se(done)}")
+    print(
+        "\nwhere each seed's runs part from its binary run (episodes equal in start, success and return before)"
+    )
+    for seed, group in itertools.groupby(sorted(runs, key=seed_of), key=seed_of):
+        members = list(group)
+        binary = next((r for r in members if r.name.startswith("lever_binary_")), None)
+        if binary is None:
+            continue
+        for run in members:
+            if run == binary:
+                continue
+            parted = first_difference(tables[binary], tables[run])
+            before = sum(int(r["success"]) for r in tables[run][: parted - 1])
+            print(f"  seed {seed}: {run.name} from episode {parted}, after {before} successes")
 
 
 if __name__ == "__main__":
