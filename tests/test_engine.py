@@ -11,6 +11,7 @@ from typing import Any
 
 import numpy as np
 import pytest
+import torch
 
 from grasp_affordance.errors import InputError
 from grasp_affordance.runs import (
@@ -109,9 +110,13 @@ def test_a_resumed_run_continues_exactly_and_records_its_new_budget(tmp_path: Pa
     a, b = (RunDir.open(tmp_path / p) for p in ("straight", "split"))
     assert a.metrics.read_rows() == b.metrics.read_rows() and a.read_summary() == b.read_summary()
     assert b.config()["episodes"] == 5 and [e for e, _ in list_checkpoints(b.checkpoints)] == [5]
-    # every runner's run records the code of each session, with the episode it started from
+    # every runner's run records the code and the numeric platform of each session, with the episode it
+    # started from (the CPU's kernel path sets the float rounding a run repeats only on its own kind of CPU)
     sessions = b.provenance()["code"]
     assert [s["from_episode"] for s in sessions] == [0, 3] and all("commit" in s for s in sessions)
+    capability = torch.backends.cpu.get_cpu_capability()
+    assert all(s["platform"]["cpu_capability"] == capability for s in sessions)
+    assert all(s["platform"]["torch"] == torch.__version__ for s in sessions)
 
 
 def test_resume_refuses_other_settings_fewer_episodes_and_a_missing_run(tmp_path: Path) -> None:

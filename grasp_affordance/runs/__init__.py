@@ -47,7 +47,7 @@ from grasp_affordance.runs.protocol import (
     protocol_config,
     with_paper_candidates,
 )
-from grasp_affordance.runs.provenance import code_version
+from grasp_affordance.runs.provenance import code_version, numeric_platform
 from grasp_affordance.runs.ranking import (
     RANKING_FILE,
     RankedStart,
@@ -141,6 +141,7 @@ __all__ = [
     "max_rss_gib",
     "migrate",
     "moving_precision",
+    "numeric_platform",
     "paper_candidates",
     "paper_candidates_path",
     "protocol_config",
