@@ -34,7 +34,7 @@ copy_run() {  # copy_run RUN DEST TOTAL FILES...
     rm -f "$dest/PARTIAL"
   else  # a finished run taken on to a larger budget drops its summary: so does its copy
     rm -f "$dest/summary.json"
-    echo "partial: $(($(wc -l < "$run/metrics.csv") - 1)) of $total episodes when collected in the session of $today; the campaign goes on from its checkpoints" > "$dest/PARTIAL"
+    echo "partial: $(($(wc -l < "$dest/metrics.csv") - 1)) of $total episodes when collected in the session of $today; the campaign goes on from its checkpoints" > "$dest/PARTIAL"
   fi
 }
 

@@ -73,7 +73,7 @@ def main(folder: Path) -> None:
     tables = {r: rows(r / "metrics.csv") for r in runs}
     common = min(len(t) for t in tables.values())
     print(f"runs: {len(runs)}; episodes compared for every run (1..E): E = {common}")
-    by_learner: dict[str, list[tuple[float, float]]] = {}
+    by_learner: dict[str, list[tuple[float, float, bool, float]]] = {}
     for run in runs:
         config = json.loads((run / "config.json").read_text())["config"]
         table = tables[run]
@@ -152,16 +152,21 @@ def main(folder: Path) -> None:
                 + ", ".join(f"{r['episode']}: {float(r['true_size']):.2f}" for r in evals)
             )
         key = f"{config['learner']}+{config['optimism']}" + (" clipped" if config["clip_targets"] else "")
-        by_learner.setdefault(key, []).append((success[:common].mean(), success[last].mean(), finished))
+        by_learner.setdefault(key, []).append(
+            (success[:common].mean(), success[last].mean(), finished, success.mean())
+        )
     print("\nper learner, mean ± standard error over seeds")
     for key, values in sorted(by_learner.items()):
-        print(f"  {key}: episodes 1-{common} {mean_se([a for a, _, _ in values])}")
-        partial = sum(not finished for _, _, finished in values)
+        print(f"  {key}: episodes 1-{common} {mean_se([a for a, _, _, _ in values])}")
+        partial = sum(not finished for _, _, finished, _ in values)
         so_far = f" ({partial} of {len(values)} partial: their last 500 so far)" if partial else ""
-        print(f"  {key}: last 500 of each run{so_far} {mean_se([b for _, b, _ in values])}")
-        done = [b for _, b, finished in values if finished]
+        print(f"  {key}: last 500 of each run{so_far} {mean_se([b for _, b, _, _ in values])}")
+        done = [b for _, b, finished, _ in values if finished]
         if done and len(done) < len(values):
             print(f"  {key}: last 500 of each finished run {mean_se(done)}")
+        whole = [w for _, _, finished, w in values if finished]
+        if whole:
+            print(f"  {key}: whole run of each finished run {mean_se(whole)}")
     print(
         "\nwhere each seed's runs part from its binary run (episodes equal in start, success and return before)"
     )
