@@ -81,7 +81,8 @@ for run in "$@"; do
       clone "$dir" 7922461
       # The committed FourRooms runs ran on AVX2 kernels: on an AVX-512 CPU torch's default kernels round the
       # first sweep's losses differently (3.1630 against 3.1641), and with avx2 pinned the sweep repeats them.
-      (cd "$dir" && ATEN_CPU_CAPABILITY=avx2 PYTHONPATH=$dir/src "$python" -m hrl sweep --env fourrooms --learners "${learner%-*}" \
-        --optimism "${learner#*-}" --seeds "$seed" --episodes 300 --out runs --workers 1) ;;
+      (cd "$dir" && ATEN_CPU_CAPABILITY=avx2 PYTHONPATH=$dir/src "$python" -m hrl sweep --env fourrooms \
+        --learners "${learner%-*}" --optimism "${learner#*-}" --seeds "$seed" --episodes 300 --out runs \
+        --workers 1) ;;
   esac
 done

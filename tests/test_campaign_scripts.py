@@ -45,10 +45,16 @@ def write_run(run: Path, episodes: int, finished: bool) -> None:
         (run / "summary.json").write_text("{}")
 
 
-def test_collect_copies_small_files_marks_partial_runs_and_keeps_the_longer_copy(tmp_path: Path) -> None:
+def repo_with_collect(tmp_path: Path) -> Path:
+    """A repository holding only the collect script, so that its docs/results starts empty."""
     repo = tmp_path / "repo"
     (repo / "scripts").mkdir(parents=True)
     shutil.copy(SCRIPTS / "collect_campaigns.sh", repo / "scripts")
+    return repo
+
+
+def test_collect_copies_small_files_marks_partial_runs_and_keeps_the_longer_copy(tmp_path: Path) -> None:
+    repo = repo_with_collect(tmp_path)
     campaigns = tmp_path / "campaign"
     runs = campaigns / "fig3" / "runs"
     (runs / "candidates").mkdir(parents=True)
@@ -79,9 +85,7 @@ def test_collect_copies_small_files_marks_partial_runs_and_keeps_the_longer_copy
 
 
 def test_collect_keeps_a_longer_committed_fourrooms_run_with_its_snapshots(tmp_path: Path) -> None:
-    repo = tmp_path / "repo"
-    (repo / "scripts").mkdir(parents=True)
-    shutil.copy(SCRIPTS / "collect_campaigns.sh", repo / "scripts")
+    repo = repo_with_collect(tmp_path)
     runs = tmp_path / "campaign" / "fig2" / "runs"
     for name, episodes in [
         ("fourrooms_symbolic_ivf_none_s1", 30),

@@ -2,9 +2,10 @@
 
 ``config.json`` holds the settings (``config``) and, beside them, a ``provenance`` block. Every runner's holds
 ``code``, the code version of each session that trained the run with the episode it started from, and the
-numeric platform it ran on (written by the run engine); a manipulation run's also holds the environment it was built with (every ``EnvConfig`` field:
-horizon, reward, fingertip-force transform, controller backend, torque rate limiter, ...) and the candidate file
-and its content hash. A resumed manipulation run must find the same environment.
+numeric platform it ran on (written by the run engine); a manipulation run's also holds the environment it was
+built with (every ``EnvConfig`` field: horizon, reward, fingertip-force transform, controller backend, torque
+rate limiter, ...) and the candidate file and its content hash. A resumed manipulation run must find the same
+environment.
 """
 
 from __future__ import annotations

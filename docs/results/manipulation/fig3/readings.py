@@ -170,7 +170,8 @@ def main(folder: Path) -> None:
     print(
         "\nwhere each seed's runs part from its binary run (episodes equal in start, success and return before)"
     )
-    for seed, group in itertools.groupby(sorted(runs, key=seed_of), key=seed_of):
+    seeds = {run: seed_of(run) for run in runs}
+    for seed, group in itertools.groupby(sorted(runs, key=seeds.__getitem__), key=seeds.__getitem__):
         members = list(group)
         binary = next((r for r in members if r.name.startswith("lever_binary_")), None)
         if binary is None:
