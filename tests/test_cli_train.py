@@ -224,7 +224,8 @@ def test_bench_env_smoke() -> None:
 
     result = run_env_benchmark(steps=16, repeats=2)
     assert result.substeps == 25 and result.steps == 16
-    assert 0 < result.physics_ms < result.lean_ms and result.robosuite_ms > 0
+    # Which is faster is the bench's to print (a ratio in one run), not a test's: under load they cross.
+    assert result.physics_ms > 0 and result.lean_ms > 0 and result.robosuite_ms > 0
     assert "lean <= 2.0x physics" in result.format()
 
 

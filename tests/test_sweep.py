@@ -56,8 +56,10 @@ def test_an_interrupted_sweep_starts_no_further_run(tmp_path: Path) -> None:
     jobs = _jobs(tmp_path, [0, 0, 0, 0])
     with pytest.raises(KeyboardInterrupt):
         run_sweep(interrupted_run, jobs, SweepConfig(workers=2))
-    # The two runs in flight were stopped; the two waiting were never handed to the pool.
-    assert sorted(p.name for p in tmp_path.iterdir()) == ["job0", "job1"]
+    # The two waiting runs were never handed to the pool. (The first run to stop stops the sweep, which stops
+    # the other in flight, perhaps before it made its directory.)
+    made = {p.name for p in tmp_path.iterdir()}
+    assert made and made <= {"job0", "job1"}
 
 
 def test_finished_runs_are_skipped(tmp_path: Path) -> None:
@@ -158,3 +160,75 @@ def test_training_sweep_on_a_local_ray(tmp_path: Path, local_ray: Any) -> None:
     assert [o.status for o in outcomes] == ["done", "done"], [o.error for o in outcomes]
     assert [(o.summary or {}).get("learner") for o in outcomes] == ["random", "ivf"]
     assert all(RunDir(j.out).finished for j in jobs)
+
+
+# A sweep in a process of its own, whose one run beats until it is told to stop, then records that it
+# checkpointed (as the engine's loop does under DeferredInterrupt) and stops.
+_STOPPABLE_SWEEP = """
+import os, sys, time
+from pathlib import Path
+from grasp_affordance.runs import SweepConfig, SweepJob, run_sweep
+from grasp_affordance.runs.checkpoint import DeferredInterrupt
+
+
+def beating_run(config, out):
+    out.mkdir(parents=True, exist_ok=True)
+    (out / "pid").write_text(str(os.getpid()))
+    with DeferredInterrupt("stopping") as interrupt:
+        while not interrupt.requested:
+            (out / "beat").write_text(str(time.time()))
+            time.sleep(0.05)
+    (out / "checkpointed").write_text("yes")
+    raise KeyboardInterrupt
+
+
+if __name__ == "__main__":
+    run_sweep(beating_run, [SweepJob("job", {}, Path(sys.argv[1]))], SweepConfig(workers=1))
+"""
+
+
+def _wait_for(condition: Any, what: str, seconds: float = 60.0) -> None:
+    import time
+
+    deadline = time.monotonic() + seconds
+    while not condition():
+        if time.monotonic() > deadline:
+            raise AssertionError(f"gave up waiting for {what}")
+        time.sleep(0.1)
+
+
+def _gone(pid: int) -> bool:
+    try:
+        state = Path(f"/proc/{pid}/stat").read_text().rsplit(")", 1)[1].split()[0]
+    except FileNotFoundError:
+        return True
+    return state in ("Z", "X")
+
+
+@pytest.mark.skipif(not Path("/proc/self/stat").exists(), reason="reads process states from /proc")
+@pytest.mark.parametrize("sig", ["SIGTERM", "SIGKILL"])
+def test_a_stopped_sweep_leaves_no_worker_behind(tmp_path: Path, sig: str) -> None:
+    """SIGTERM to the sweep passes on to its worker; SIGKILL leaves the worker to notice. Either way the run
+    checkpoints and its worker ends, and the worker was not stopped twice (which skips the checkpoint)."""
+    import os
+    import signal
+    import subprocess
+    import sys
+
+    script = tmp_path / "sweep_child.py"
+    script.write_text(_STOPPABLE_SWEEP)
+    out = tmp_path / "run"
+    sweep = subprocess.Popen([sys.executable, str(script), str(out)], stderr=subprocess.DEVNULL)
+    try:
+        _wait_for(lambda: (out / "beat").exists(), "the run to start", seconds=180.0)
+        worker = int((out / "pid").read_text())
+        sweep.send_signal(getattr(signal, sig))
+        sweep.wait(timeout=60)
+        _wait_for(lambda: _gone(worker), f"worker {worker} to end")
+    finally:
+        if sweep.poll() is None:
+            sweep.kill()
+        if (out / "pid").exists() and not _gone(pid := int((out / "pid").read_text())):
+            os.kill(pid, signal.SIGKILL)
+    assert (out / "checkpointed").read_text() == "yes"
+    assert sweep.returncode != 0

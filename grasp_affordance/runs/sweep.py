@@ -5,13 +5,18 @@ function is a module-level callable ``run_fn(config, out) -> summary`` that star
 resumes it from its last checkpoint; the sweep only relies on the run directory layout: a job whose
 ``summary.json`` exists is skipped, unless its config asks for more ``episodes`` than the finished run holds
 (then the run goes on from its last checkpoint to the new budget), and a job that raises is retried (it then
-resumes) up to ``retries`` times before being reported failed. The manipulation runner and the ``hrl`` runners
-share this code.
+resumes) up to ``retries`` times before being reported failed. Ctrl-C or SIGTERM stops a sweep: each run in flight
+finishes its episode and checkpoints, and none is started after it; a pool worker whose sweep died stops the same
+way. The manipulation runner and the ``hrl`` runners share this code.
 """
 
 from __future__ import annotations
 
 import multiprocessing
+import os
+import signal
+import sys
+import threading
 import time
 from collections.abc import Callable, Mapping, Sequence
 from concurrent.futures import FIRST_COMPLETED, Future, ProcessPoolExecutor, wait
@@ -21,6 +26,7 @@ from pathlib import Path
 from typing import Any, Literal, Protocol
 
 from grasp_affordance.errors import InputError
+from grasp_affordance.runs.checkpoint import terminate_as_interrupt
 from grasp_affordance.runs.rundir import RunDir
 
 RunFunction = Callable[[Any, Path], Mapping[str, Any]]
@@ -85,7 +91,15 @@ class SweepConfig:
 
 
 def _call(run_fn: RunFunction, job: SweepJob) -> dict[str, Any]:
-    return dict(run_fn(job.config, job.out))
+    try:
+        return dict(run_fn(job.config, job.out))
+    finally:
+        if _followed_sweep is not None and os.getppid() != _followed_sweep:
+            # The sweep died while this run stopped: no one will collect the result or hand over another run,
+            # and the pool's worker loop would wait for one for ever.
+            sys.stdout.flush()
+            sys.stderr.flush()
+            os._exit(1)
 
 
 def _one_line(exc: BaseException) -> str:
@@ -131,9 +145,11 @@ def run_sweep(
             if cfg.ray_address is not None
             else _PoolBackend(run_fn, min(cfg.workers, len(todo)))
         )
-        for outcome in _drive(backend, todo, cfg.retries):
-            outcomes[outcome.job.name] = outcome
-            report(outcome)
+        # A SIGTERM to the sweep (a scheduler's, or `kill`) stops it as Ctrl-C does: its runs checkpoint first.
+        with terminate_as_interrupt():
+            for outcome in _drive(backend, todo, cfg.retries):
+                outcomes[outcome.job.name] = outcome
+                report(outcome)
     return [outcomes[j.name] for j in jobs]
 
 
@@ -149,6 +165,9 @@ class _Backend(Protocol):
     def wait_any(self, handles: list[Any]) -> list[Any]: ...
 
     def result(self, handle: Any) -> Mapping[str, Any]: ...
+
+    def stop(self) -> None:
+        """Ask every attempt in flight to checkpoint and stop (the sweep was interrupted)."""
 
     def close(self) -> None: ...
 
@@ -183,9 +202,34 @@ def _drive(backend: _Backend, jobs: Sequence[SweepJob], retries: int) -> list[Sw
                     waiting.insert(0, job)
                 else:
                     done.append(SweepOutcome(job, "failed", tries, None, error, seconds[job.name]))
+    except KeyboardInterrupt:
+        backend.stop()
+        raise
     finally:
         backend.close()
     return done
+
+
+_followed_sweep: int | None = None
+"""In a pool worker, the sweep's process id (set by ``_follow_the_sweep``); elsewhere (a Ray worker) ``None``."""
+
+
+def _follow_the_sweep(sweep_pid: int) -> None:
+    """The first thing each pool worker runs. It leaves the sweep's process group, so that a Ctrl-C at the
+    terminal reaches the sweep alone, which passes one stop on to each worker (a second would stop the run before
+    its checkpoint). And it stops its run as SIGTERM does, checkpoint first, once the sweep is gone without having
+    said so (killed by SIGKILL, crashed): an orphaned worker would go on writing into its run directory."""
+    global _followed_sweep
+    _followed_sweep = sweep_pid
+    if hasattr(os, "setpgid"):
+        os.setpgid(0, 0)
+
+    def watch() -> None:
+        while os.getppid() == sweep_pid:
+            time.sleep(1.0)
+        os.kill(os.getpid(), signal.SIGTERM)
+
+    threading.Thread(target=watch, name="follow-the-sweep", daemon=True).start()
 
 
 class _PoolBackend:
@@ -197,7 +241,12 @@ class _PoolBackend:
 
     def _new_pool(self) -> ProcessPoolExecutor:
         # spawn, not fork: forked children inherit torch's thread pools and robosuite's GL state half-set-up.
-        return ProcessPoolExecutor(max_workers=self.workers, mp_context=multiprocessing.get_context("spawn"))
+        return ProcessPoolExecutor(
+            max_workers=self.workers,
+            mp_context=multiprocessing.get_context("spawn"),
+            initializer=_follow_the_sweep,
+            initargs=(os.getpid(),),
+        )
 
     def submit(self, job: SweepJob) -> Future[Mapping[str, Any]]:
         try:
@@ -214,6 +263,13 @@ class _PoolBackend:
 
     def result(self, handle: Any) -> Mapping[str, Any]:
         return handle.result()
+
+    def stop(self) -> None:
+        # The workers are in process groups of their own, so the sweep's stop reaches them only from here. The
+        # pool keeps no public list of its processes.
+        for process in list(getattr(self.pool, "_processes", {}).values()):
+            if process.is_alive():
+                process.terminate()
 
     def close(self) -> None:
         self.pool.shutdown(wait=True, cancel_futures=True)
@@ -251,6 +307,9 @@ class _RayBackend:
 
     def result(self, handle: Any) -> Mapping[str, Any]:
         return self.ray.get(handle)
+
+    def stop(self) -> None:
+        """Nothing to pass on: Ray ends the tasks of a driver that leaves (``ray.cancel`` would do no better)."""
 
     def close(self) -> None:
         """The Ray instance outlives the sweep: it may be a shared cluster or the caller's."""
