@@ -1,7 +1,7 @@
 """Figure 3 under the paper protocol: every number docs/results/README.md gives about these runs.
 
 Run from the repository root: ``.venv/bin/python docs/results/manipulation/fig3/readings.py [FOLDER]``
-(default: this script's folder; the sweep's own run folder works too). Reads each run's config.json,
+(default: this script's folder; the sweep's own run folder and ../fig3_clipped work too). Reads each run's config.json,
 metrics.csv, eval.csv and summary.json (a run without summary.json is partial and said so), and the candidate
 sets under ``FOLDER/candidates`` (each run's config names its file there).
 
@@ -40,9 +40,11 @@ def column(table: list[dict[str, str]], name: str) -> np.ndarray:
 
 
 def on_moving_part(folder: Path, config: dict) -> np.ndarray:
-    """The run's starts' on_moving_part flags, from its candidate file (found by name under folder/candidates)."""
+    """The run's starts' on_moving_part flags, from its candidate file (found by name under folder/candidates, or
+    under this script's, which holds the paper protocol's per-seed sets that the clipped ablation shares)."""
     name = Path(config["candidates"]).name
-    with np.load(folder / "candidates" / name, allow_pickle=False) as data:
+    found = folder / "candidates" / name
+    with np.load(found if found.is_file() else HERE / "candidates" / name, allow_pickle=False) as data:
         return np.asarray(data["on_moving_part"], dtype=bool)
 
 
