@@ -19,7 +19,7 @@ from grasp_affordance.plots.figures import (
     Table,
     draw_curve,
     figure_grid,
-    group_runs,
+    line_groups,
     mean_curve,
     save_figure,
 )
@@ -91,9 +91,8 @@ def figure_dsc(runs: Sequence[RunData], out: str | os.PathLike[str], window: int
         group = [r for r in runs if r.config.get("env") == env]
         for p, (column, smooth, ylabel, ylim) in enumerate(panels):
             ax = axes[p][c]
-            for values, lines in group_runs(group, ["initiation"]).items():
-                curve = mean_curve(lines, "metrics", column, window=smooth)
-                draw_curve(ax, curve, ", ".join(map(str, values)))
+            for label, lines in line_groups(group, ["initiation"]).items():
+                draw_curve(ax, mean_curve(lines, "metrics", column, window=smooth), label)
             ax.set_title(str(env), fontsize="medium")
             ax.set_xlabel("episode")
             ax.set_ylabel(ylabel)

@@ -12,6 +12,7 @@ from grasp_affordance.plots import (
     FIGURES_GROUP,
     figure_writer,
     group_runs,
+    line_groups,
     load_runs,
     mean_curve,
     write_figures,
@@ -70,6 +71,24 @@ def test_load_and_group(sweep_dir: Path) -> None:
     ]
     assert all(len(g) == 4 for g in groups.values())
     assert runs[0].config["td3.batch_size"] == 8
+
+
+def test_a_line_averages_seeds_and_splits_other_settings(tmp_path: Path) -> None:
+    # Seeds 0-2 of binary under the paper protocol (a candidate set and a budget each), and seed 0 with clipped
+    # targets: the clipped run must not go into the paper line's mean.
+    for seed in (0, 1, 2):
+        config = {"learner": "binary", "seed": seed, "candidates": f"lever_s{seed}.npz", "episodes": 100 + seed}
+        RunDir.create(tmp_path / f"paper_s{seed}", "manipulation", {**config, "clip_targets": False})
+    RunDir.create(tmp_path / "clipped_s0", "manipulation", {"learner": "binary", "seed": 0, "clip_targets": True})
+    RunDir.create(tmp_path / "weighted_s0", "manipulation", {"learner": "weighted", "seed": 0})
+    lines = line_groups(load_runs([tmp_path]), ["learner"])
+    assert {label: sorted(r.path.name for r in runs) for label, runs in lines.items()} == {
+        "binary, clip_targets=False": ["paper_s0", "paper_s1", "paper_s2"],
+        "binary, clip_targets=True": ["clipped_s0"],
+        "weighted": ["weighted_s0"],
+    }
+    paper = [p for p in load_runs([tmp_path]) if p.path.name.startswith("paper")]
+    assert list(line_groups(paper, ["learner"])) == ["binary"]
 
 
 def test_mean_curve_is_mean_and_standard_error(tmp_path: Path) -> None:

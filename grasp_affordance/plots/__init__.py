@@ -2,6 +2,7 @@
 runners' through the entry points :mod:`grasp_affordance.plots.registry` reads."""
 
 from grasp_affordance.plots.figures import (
+    REPLICATE_KEYS,
     Curve,
     RunData,
     draw_curve,
@@ -11,6 +12,7 @@ from grasp_affordance.plots.figures import (
     figure_run,
     figure_success,
     group_runs,
+    line_groups,
     load_runs,
     mean_curve,
     save_figure,
@@ -20,6 +22,7 @@ from grasp_affordance.plots.registry import FIGURES_GROUP, FigureWriter, figure_
 
 __all__ = [
     "FIGURES_GROUP",
+    "REPLICATE_KEYS",
     "Curve",
     "FigureWriter",
     "RunData",
@@ -31,6 +34,7 @@ __all__ = [
     "figure_success",
     "figure_writer",
     "group_runs",
+    "line_groups",
     "load_runs",
     "mean_curve",
     "save_figure",

@@ -86,6 +86,30 @@ def group_runs(runs: Sequence[RunData], keys: Sequence[str]) -> dict[tuple[Any, 
     return dict(sorted(groups.items(), key=lambda kv: tuple(str(v) for v in kv[0])))
 
 
+REPLICATE_KEYS = ("seed", "candidates", "episodes")
+"""Settings in which the runs one line averages may differ: the seed and what it draws (the paper protocol's
+per-seed candidate set), and the budget (the line ends where the shortest run does)."""
+
+
+def line_groups(runs: Sequence[RunData], keys: Sequence[str]) -> dict[str, list[RunData]]:
+    """Runs grouped by the values of ``keys``, one line each, labelled by those values. Runs that agree on
+    ``keys`` but differ in another setting (other than :data:`REPLICATE_KEYS`) are split into lines of their
+    own, labelled with the settings that differ (``binary, none, clip_targets=True``): a mean over runs of
+    different settings would be a curve of neither."""
+    lines: dict[str, list[RunData]] = {}
+    for values, group in group_runs(runs, keys).items():
+        fixed = set(keys) | set(REPLICATE_KEYS)
+        names = sorted({k for r in group for k in r.config} - fixed)
+        differ = [k for k in names if len({repr(r.config.get(k)) for r in group}) > 1]
+        label = ", ".join(map(str, values))
+        split: dict[str, list[RunData]] = {}
+        for run in group:
+            extra = ", ".join(f"{k}={run.config.get(k)}" for k in differ)
+            split.setdefault(f"{label}, {extra}" if extra else label, []).append(run)
+        lines.update(sorted(split.items()))
+    return lines
+
+
 def _trailing_mean(y: NDArray[np.float64], window: int) -> NDArray[np.float64]:
     # The mean over the last `window` values (fewer at the start), so early episodes are not dropped.
     csum = np.concatenate([[0.0], np.cumsum(y)])
@@ -142,7 +166,7 @@ def figure_grid(
 ) -> Path:
     """A grid of axes written as a PNG to ``out``: one column per value of ``col_key``; one row per
     ``(table, column, y label)`` of ``panels`` (for each value of ``row_key`` when given); one line, mean ±
-    standard error, per value of ``line_keys``. ``window`` smooths ``metrics`` columns (trailing mean); ``ylim``
+    standard error, per value of ``line_keys`` (and of any other setting its runs differ in: ``line_groups``). ``window`` smooths ``metrics`` columns (trailing mean); ``ylim``
     fixes the y range (rates by default; ``None`` lets matplotlib choose)."""
     rows = group_runs(runs, [row_key]) if row_key else {(): list(runs)}
     cols = sorted({r.config.get(col_key) for r in runs}, key=str)
@@ -154,9 +178,8 @@ def figure_grid(
                 ax = axes[r * len(panels) + p][c]
                 group = [run for run in row_runs if run.config.get(col_key) == col_value]
                 smooth = window if table == "metrics" else 1
-                for values, lines in group_runs(group, line_keys).items():
-                    curve = mean_curve(lines, table, column, window=smooth)
-                    draw_curve(ax, curve, ", ".join(map(str, values)))
+                for label, lines in line_groups(group, line_keys).items():
+                    draw_curve(ax, mean_curve(lines, table, column, window=smooth), label)
                 where = [f"{row_key} = {row_values[0]}"] if row_key else []
                 ax.set_title(", ".join([*where, f"{col_key} = {col_value}"]), fontsize="medium")
                 ax.set_ylabel(ylabel)
