@@ -77,9 +77,16 @@ def test_a_line_averages_seeds_and_splits_other_settings(tmp_path: Path) -> None
     # Seeds 0-2 of binary under the paper protocol (a candidate set and a budget each), and seed 0 with clipped
     # targets: the clipped run must not go into the paper line's mean.
     for seed in (0, 1, 2):
-        config = {"learner": "binary", "seed": seed, "candidates": f"lever_s{seed}.npz", "episodes": 100 + seed}
+        config = {
+            "learner": "binary",
+            "seed": seed,
+            "candidates": f"lever_s{seed}.npz",
+            "episodes": 100 + seed,
+        }
         RunDir.create(tmp_path / f"paper_s{seed}", "manipulation", {**config, "clip_targets": False})
-    RunDir.create(tmp_path / "clipped_s0", "manipulation", {"learner": "binary", "seed": 0, "clip_targets": True})
+    RunDir.create(
+        tmp_path / "clipped_s0", "manipulation", {"learner": "binary", "seed": 0, "clip_targets": True}
+    )
     RunDir.create(tmp_path / "weighted_s0", "manipulation", {"learner": "weighted", "seed": 0})
     lines = line_groups(load_runs([tmp_path]), ["learner"])
     assert {label: sorted(r.path.name for r in runs) for label, runs in lines.items()} == {
