@@ -17,8 +17,11 @@ from grasp_affordance.errors import InputError
 from grasp_affordance.plots.figures import (
     RunData,
     Table,
+    curve_label,
     draw_curve,
     figure_grid,
+    legend,
+    legend_room,
     line_groups,
     mean_curve,
     save_figure,
@@ -85,13 +88,14 @@ def figure_dsc(runs: Sequence[RunData], out: str | os.PathLike[str], window: int
         ("eval_success", window, f"evaluation success (mean of last {window})", (-0.02, 1.02)),
         ("options", 1, "options in the chain", None),
     ]
-    fig = Figure(figsize=(5.2 * len(envs), 3.4 * len(panels)))
+    lines_at = [line_groups([r for r in runs if r.config.get("env") == env], ["initiation"]) for env in envs]
+    room = max(legend_room([curve_label(k, len(v)) for k, v in lines.items()]) for lines in lines_at)
+    fig = Figure(figsize=(5.2 * len(envs), (3.4 + room) * len(panels)))
     axes = fig.subplots(len(panels), len(envs), squeeze=False)
     for c, env in enumerate(envs):
-        group = [r for r in runs if r.config.get("env") == env]
         for p, (column, smooth, ylabel, ylim) in enumerate(panels):
             ax = axes[p][c]
-            for label, lines in line_groups(group, ["initiation"]).items():
+            for label, lines in lines_at[c].items():
                 draw_curve(ax, mean_curve(lines, "metrics", column, window=smooth), label)
             ax.set_title(str(env), fontsize="medium")
             ax.set_xlabel("episode")
@@ -101,7 +105,7 @@ def figure_dsc(runs: Sequence[RunData], out: str | os.PathLike[str], window: int
             else:  # a count of options
                 ax.yaxis.set_major_locator(MaxNLocator(integer=True))
             ax.grid(alpha=0.3)
-            ax.legend(fontsize="small", title="initiation", title_fontsize="small")
+            legend(ax, title="initiation", title_fontsize="small")
     fig.suptitle("Robust deep skill chaining")
     return save_figure(fig, Path(out))
 

@@ -10,8 +10,10 @@ import pytest
 from grasp_affordance.errors import InputError
 from grasp_affordance.plots import (
     FIGURES_GROUP,
+    figure_success,
     figure_writer,
     group_runs,
+    legend_room,
     line_groups,
     load_runs,
     mean_curve,
@@ -96,6 +98,24 @@ def test_a_line_averages_seeds_and_splits_other_settings(tmp_path: Path) -> None
     }
     paper = [p for p in load_runs([tmp_path]) if p.path.name.startswith("paper")]
     assert list(line_groups(paper, ["learner"])) == ["binary"]
+    # Labels that name settings go below the axes, in a panel made taller for them.
+    assert legend_room(["binary, clip_targets=False (n=3)", "weighted (n=1)"]) == 0.0
+    assert legend_room(["binary, none, clip_targets=False (n=3)", "weighted (n=1)"]) > 0.0
+
+
+def _png_height(path: Path) -> int:
+    return int.from_bytes(path.read_bytes()[20:24], "big")  # IHDR: width, then height
+
+
+def test_a_legend_that_names_settings_gets_room_below_the_axes(tmp_path: Path) -> None:
+    for clip in (False, True):
+        run = _fake_run(tmp_path / "runs", "lever", "binary", "none", int(clip))
+        config = run.config()
+        run.write_config("manipulation", {**config, "clip_targets": clip})
+    runs = load_runs([tmp_path / "runs"])
+    split = figure_success(runs, tmp_path / "split.png")
+    one = figure_success(runs[:1], tmp_path / "one.png")
+    assert _png_height(split) > _png_height(one) + 50
 
 
 def test_mean_curve_is_mean_and_standard_error(tmp_path: Path) -> None:

@@ -100,7 +100,16 @@ def line_groups(runs: Sequence[RunData], keys: Sequence[str]) -> dict[str, list[
     for values, group in group_runs(runs, keys).items():
         fixed = set(keys) | set(REPLICATE_KEYS)
         names = sorted({k for r in group for k in r.config} - fixed)
-        differ = [k for k in names if len({repr(r.config.get(k)) for r in group}) > 1]
+        differ: list[str] = []
+        partitions: set[tuple[int, ...]] = set()
+        for k in names:
+            seen: dict[str, int] = {}
+            partition = tuple(seen.setdefault(repr(r.config.get(k)), len(seen)) for r in group)
+            # A setting that splits the runs as one named before it does (a value derived from it, as the
+            # target range is from clip_targets) adds nothing to the label.
+            if len(seen) > 1 and partition not in partitions:
+                differ.append(k)
+                partitions.add(partition)
         label = ", ".join(map(str, values))
         split: dict[str, list[RunData]] = {}
         for run in group:
@@ -139,10 +148,37 @@ def mean_curve(
     return Curve(shared.astype(np.float64), mean, se, n)
 
 
+def curve_label(label: str, n_runs: int) -> str:
+    """A curve's legend label: its line's label and how many runs it averages."""
+    return f"{label} (n={n_runs})"
+
+
 def draw_curve(ax: Axes, curve: Curve, label: str) -> None:
     """``curve`` on ``ax``: its mean as a line labelled ``label (n=…)`` and ± its standard error as a band."""
-    (line,) = ax.plot(curve.x, curve.mean, label=f"{label} (n={curve.n_runs})")
+    (line,) = ax.plot(curve.x, curve.mean, label=curve_label(label, curve.n_runs))
     ax.fill_between(curve.x, curve.mean - curve.se, curve.mean + curve.se, color=line.get_color(), alpha=0.2)
+
+
+_SHORT_LABELS = 34
+"""Legend labels up to this many characters sit inside the axes; longer ones (lines split by a setting) below."""
+
+
+def legend_room(labels: Sequence[str]) -> float:
+    """Height a legend of ``labels`` takes below its axes [in]; 0 when the labels are short enough to go inside."""
+    if max(map(len, labels), default=0) <= _SHORT_LABELS:
+        return 0.0
+    return 0.3 + 0.15 * len(labels)
+
+
+def legend(ax: Axes, **kwargs: Any) -> None:
+    """The axes' legend: inside them while its labels are short, below them (under the x label) once a label
+    names settings (the lines ``line_groups`` splits), where it covers no curve. A figure with legends below
+    makes each panel ``legend_room`` taller so that the axes keep their size."""
+    labels = ax.get_legend_handles_labels()[1]
+    if legend_room(labels) == 0.0:
+        ax.legend(fontsize="small", **kwargs)
+    else:
+        ax.legend(fontsize="x-small", loc="upper center", bbox_to_anchor=(0.5, -0.2), **kwargs)
 
 
 def save_figure(fig: Figure, path: Path) -> Path:
@@ -166,11 +202,18 @@ def figure_grid(
 ) -> Path:
     """A grid of axes written as a PNG to ``out``: one column per value of ``col_key``; one row per
     ``(table, column, y label)`` of ``panels`` (for each value of ``row_key`` when given); one line, mean ±
-    standard error, per value of ``line_keys`` (and of any other setting its runs differ in: ``line_groups``). ``window`` smooths ``metrics`` columns (trailing mean); ``ylim``
-    fixes the y range (rates by default; ``None`` lets matplotlib choose)."""
+    standard error, per value of ``line_keys`` (and of any other setting its runs differ in: ``line_groups``).
+    ``window`` smooths ``metrics`` columns (trailing mean); ``ylim`` fixes the y range (rates by default;
+    ``None`` lets matplotlib choose)."""
     rows = group_runs(runs, [row_key]) if row_key else {(): list(runs)}
     cols = sorted({r.config.get(col_key) for r in runs}, key=str)
-    fig = Figure(figsize=(4.2 * len(cols), 3.2 * len(panels) * len(rows)))
+    lines_at = {
+        (r, c): line_groups([run for run in row_runs if run.config.get(col_key) == col_value], line_keys)
+        for r, row_runs in enumerate(rows.values())
+        for c, col_value in enumerate(cols)
+    }
+    room = max(legend_room([curve_label(k, len(v)) for k, v in lines.items()]) for lines in lines_at.values())
+    fig = Figure(figsize=(4.2 * len(cols), (3.2 + room) * len(panels) * len(rows)))
     axes = fig.subplots(len(panels) * len(rows), len(cols), squeeze=False)
     for r, (row_values, row_runs) in enumerate(rows.items()):
         for p, (table, column, ylabel) in enumerate(panels):
@@ -178,7 +221,7 @@ def figure_grid(
                 ax = axes[r * len(panels) + p][c]
                 group = [run for run in row_runs if run.config.get(col_key) == col_value]
                 smooth = window if table == "metrics" else 1
-                for label, lines in line_groups(group, line_keys).items():
+                for label, lines in lines_at[r, c].items():
                     draw_curve(ax, mean_curve(lines, table, column, window=smooth), label)
                 where = [f"{row_key} = {row_values[0]}"] if row_key else []
                 ax.set_title(", ".join([*where, f"{col_key} = {col_value}"]), fontsize="medium")
@@ -188,7 +231,7 @@ def figure_grid(
                     ax.set_ylim(*ylim)
                 ax.grid(alpha=0.3)
                 if group:
-                    ax.legend(fontsize="small")
+                    legend(ax)
     if title:
         fig.suptitle(title)
     return save_figure(fig, Path(out))
