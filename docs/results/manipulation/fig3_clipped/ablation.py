@@ -4,8 +4,8 @@ seed in ../fig3 (the same candidate set, settings and code; only ``clip_targets`
 Run from the repository root: ``.venv/bin/python docs/results/manipulation/fig3_clipped/ablation.py``.
 Per pair: episodes compared (the fewer of the two), success over the last 500 of those and over all of them, the
 episode where the two first differ (start, success or return), and the critic loss's worst 500-episode mean.
-Per learner: the mean ± standard error over seeds of clipped minus unclipped, over the pairs' common episodes.
-A partial run (no summary.json) is compared over the episodes it has, and said so.
+Per learner: the mean ± standard error over seeds of clipped minus unclipped, over the finished pairs (both runs
+with summary.json). A partial run is compared over the episodes it has, said so, and left out of the means.
 """
 
 from __future__ import annotations
@@ -53,10 +53,12 @@ def main(clipped: Path, paper: Path) -> None:
             f"  first differ at episode {first_difference(a, b)}; worst critic loss per 500: unclipped "
             f"{worst_critic(a, n):.4f}, clipped {worst_critic(b, n):.4f}"
         )
+        if state == "partial" or not (twin / "summary.json").is_file():
+            continue
         gain = gains.setdefault(f"{config['learner']}+{config['optimism']}", {"last": [], "whole": []})
         gain["last"].append(float(s_clip[last].mean() - s_paper[last].mean()))
         gain["whole"].append(float(s_clip.mean() - s_paper.mean()))
-    print("\nclipped minus unclipped, mean ± standard error over seeds")
+    print("\nclipped minus unclipped, mean ± standard error over the finished pairs' seeds")
     for key, gain in sorted(gains.items()):
         print(f"  {key}: last 500 {mean_se(gain['last'])}")
         print(f"  {key}: all compared episodes {mean_se(gain['whole'])}")
