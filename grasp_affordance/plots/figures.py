@@ -265,7 +265,9 @@ def figure_run(run_dir: str | os.PathLike[str], out: str | os.PathLike[str], win
     success: tuple[Table, str, str] = ("metrics", "success", f"success rate (last {window} episodes)")
     panels = [success, *_INITIATION_PANELS]
     runs = load_runs([run_dir])
-    return figure_grid(runs, out, panels, "task", ["learner", "optimism"], window=window, title=str(run_dir))
+    return figure_grid(
+        runs, out, panels, "task", ["learner", "optimism"], window=window, title=Path(run_dir).name
+    )
 
 
 def write_manipulation_figures(runs: Sequence[RunData], out_dir: Path, window: int) -> list[Path]:
