@@ -17,12 +17,11 @@ from grasp_affordance.errors import InputError
 from grasp_affordance.plots.figures import (
     RunData,
     Table,
-    curve_label,
     draw_curve,
     figure_grid,
     legend,
-    legend_room,
     line_groups,
+    lines_room,
     mean_curve,
     save_figure,
 )
@@ -89,7 +88,7 @@ def figure_dsc(runs: Sequence[RunData], out: str | os.PathLike[str], window: int
         ("options", 1, "options in the chain", None),
     ]
     lines_at = [line_groups([r for r in runs if r.config.get("env") == env], ["initiation"]) for env in envs]
-    room = max(legend_room([curve_label(k, len(v)) for k, v in lines.items()]) for lines in lines_at)
+    room = lines_room(lines_at)
     fig = Figure(figsize=(5.2 * len(envs), (3.4 + room) * len(panels)))
     axes = fig.subplots(len(panels), len(envs), squeeze=False)
     for c, env in enumerate(envs):

@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import functools
 import os
-from collections.abc import Iterable, Sequence
+from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Literal
@@ -97,8 +97,8 @@ def line_groups(runs: Sequence[RunData], keys: Sequence[str]) -> dict[str, list[
     own, labelled with the settings that differ (``binary, none, clip_targets=True``): a mean over runs of
     different settings would be a curve of neither."""
     lines: dict[str, list[RunData]] = {}
+    fixed = set(keys) | set(REPLICATE_KEYS)
     for values, group in group_runs(runs, keys).items():
-        fixed = set(keys) | set(REPLICATE_KEYS)
         names = sorted({k for r in group for k in r.config} - fixed)
         differ: list[str] = []
         partitions: set[tuple[int, ...]] = set()
@@ -170,6 +170,11 @@ def legend_room(labels: Sequence[str]) -> float:
     return 0.3 + 0.15 * len(labels)
 
 
+def lines_room(panels: Iterable[Mapping[str, Sequence[RunData]]]) -> float:
+    """The most ``legend_room`` any of ``panels`` (each one's ``line_groups``) needs [in]."""
+    return max(legend_room([curve_label(k, len(v)) for k, v in lines.items()]) for lines in panels)
+
+
 def legend(ax: Axes, **kwargs: Any) -> None:
     """The axes' legend: inside them while its labels are short, below them (under the x label) once a label
     names settings (the lines ``line_groups`` splits), where it covers no curve. A figure with legends below
@@ -212,14 +217,13 @@ def figure_grid(
         for r, row_runs in enumerate(rows.values())
         for c, col_value in enumerate(cols)
     }
-    room = max(legend_room([curve_label(k, len(v)) for k, v in lines.items()]) for lines in lines_at.values())
+    room = lines_room(lines_at.values())
     fig = Figure(figsize=(4.2 * len(cols), (3.2 + room) * len(panels) * len(rows)))
     axes = fig.subplots(len(panels) * len(rows), len(cols), squeeze=False)
-    for r, (row_values, row_runs) in enumerate(rows.items()):
+    for r, row_values in enumerate(rows):
         for p, (table, column, ylabel) in enumerate(panels):
             for c, col_value in enumerate(cols):
                 ax = axes[r * len(panels) + p][c]
-                group = [run for run in row_runs if run.config.get(col_key) == col_value]
                 smooth = window if table == "metrics" else 1
                 for label, lines in lines_at[r, c].items():
                     draw_curve(ax, mean_curve(lines, table, column, window=smooth), label)
@@ -230,7 +234,7 @@ def figure_grid(
                 if ylim is not None:
                     ax.set_ylim(*ylim)
                 ax.grid(alpha=0.3)
-                if group:
+                if lines_at[r, c]:
                     legend(ax)
     if title:
         fig.suptitle(title)
