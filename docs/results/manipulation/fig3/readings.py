@@ -1,12 +1,13 @@
 """Figure 3 under the paper protocol: every number docs/results/README.md gives about these runs.
 
 Run from the repository root: ``.venv/bin/python docs/results/manipulation/fig3/readings.py [FOLDER]``
-(default: this script's folder; the sweep's own run folder and ../fig3_clipped work too). Reads each run's config.json,
+(default: this script's folder; the sweep's own run folder, ../fig3_clipped and ../fig3_door_slide work too, each
+task read apart). Reads each run's config.json,
 metrics.csv, eval.csv and summary.json (a run without summary.json is partial and said so), and the candidate
 sets under ``FOLDER/candidates`` (each run's config names its file there).
 
 Per run: episodes done, success over its last 500 episodes and over episodes 1..E (E the fewest episodes of any
-run in the folder, so that partial runs compare over the same episodes), the best 250-episode block (blocks
+run of the same task in the folder, so that partial runs compare over the same episodes), the best 250-episode block (blocks
 1-250, 251-500, ...), the share of episodes started from a grasp on the moving part and their success rate, the
 grasps the last 500 episodes used most, the TD3 critic loss per 500 episodes (mean) and its worst single
 episode, the calibration of the learner's probability at the chosen start against the training outcome, and the
@@ -73,12 +74,16 @@ def main(folder: Path) -> None:
     if not runs:
         raise SystemExit(f"no runs under {folder}")
     tables = {r: rows(r / "metrics.csv") for r in runs}
-    common = min(len(t) for t in tables.values())
-    print(f"runs: {len(runs)}; episodes compared for every run (1..E): E = {common}")
+    tasks = {r: json.loads((r / "config.json").read_text())["config"]["task"] for r in runs}
+    # Runs of different tasks (the Door and Slide folder) have different budgets: each task compares its own.
+    fewest = {t: min(len(tables[r]) for r in runs if tasks[r] == t) for t in sorted(set(tasks.values()))}
+    compared = "; ".join(f"{t}: E = {n}" for t, n in fewest.items())
+    print(f"runs: {len(runs)}; episodes compared for every run of a task (1..E): {compared}")
     by_learner: dict[str, list[tuple[float, float, bool, float]]] = {}
     for run in runs:
         config = json.loads((run / "config.json").read_text())["config"]
         table = tables[run]
+        common = fewest[tasks[run]]
         done = len(table)
         finished = (run / "summary.json").is_file()
         success = column(table, "success")
@@ -153,12 +158,15 @@ def main(folder: Path) -> None:
                 "  true size over time: "
                 + ", ".join(f"{r['episode']}: {float(r['true_size']):.2f}" for r in evals)
             )
-        key = f"{config['learner']}+{config['optimism']}" + (" clipped" if config["clip_targets"] else "")
+        key = f"{tasks[run]} {config['learner']}+{config['optimism']}" + (
+            " clipped" if config["clip_targets"] else ""
+        )
         by_learner.setdefault(key, []).append(
             (success[:common].mean(), success[last].mean(), finished, success.mean())
         )
-    print("\nper learner, mean ± standard error over seeds")
+    print("\nper task and learner, mean ± standard error over seeds")
     for key, values in sorted(by_learner.items()):
+        common = fewest[key.split()[0]]
         print(f"  {key}: episodes 1-{common} {mean_se([a for a, _, _, _ in values])}")
         partial = sum(not finished for _, _, finished, _ in values)
         so_far = f" ({partial} of {len(values)} partial: their last 500 so far)" if partial else ""
@@ -172,10 +180,10 @@ def main(folder: Path) -> None:
     print(
         "\nwhere each seed's runs part from its binary run (episodes equal in start, success and return before)"
     )
-    seeds = {run: seed_of(run) for run in runs}
-    for seed, group in itertools.groupby(sorted(runs, key=seeds.__getitem__), key=seeds.__getitem__):
+    seeds = {run: (tasks[run], seed_of(run)) for run in runs}
+    for (task, seed), group in itertools.groupby(sorted(runs, key=seeds.__getitem__), key=seeds.__getitem__):
         members = list(group)
-        binary = next((r for r in members if r.name.startswith("lever_binary_")), None)
+        binary = next((r for r in members if r.name.startswith(f"{task}_binary_")), None)
         if binary is None:
             continue
         for run in members:
@@ -183,7 +191,7 @@ def main(folder: Path) -> None:
                 continue
             parted = first_difference(tables[binary], tables[run])
             before = sum(int(r["success"]) for r in tables[run][: parted - 1])
-            print(f"  seed {seed}: {run.name} from episode {parted}, after {before} successes")
+            print(f"  {task} seed {seed}: {run.name} from episode {parted}, after {before} successes")
 
 
 if __name__ == "__main__":
