@@ -14,7 +14,10 @@ episode, the calibration of the learner's probability at the chosen start agains
 last evaluation. Per learner: the mean
 ± standard error over seeds of the success over episodes 1..E and over each run's last 500 (and, where some runs
 are partial, over the finished runs' last 500 alone). Per seed: the episode where each run first parts from the
-binary run of that seed, and how many successes came before it (until 5 successes every learner is in gestation).
+binary run of that seed, and how many successes came before it (until 5 successes every learner is in gestation);
+and how much of a learner's gap to its seed's binary run is where it starts rather than how well it does from there:
+its share of episodes from starts it rates below 0.25, and the success it would have had with the binary run's mix
+of chosen-start probabilities.
 """
 
 from __future__ import annotations
@@ -63,6 +66,32 @@ def first_difference(a: list[dict[str, str]], b: list[dict[str, str]]) -> int:
     return min(len(a), len(b)) + 1
 
 
+PROBABILITY_EDGES = (0.0, 0.25, 0.5, 0.75, 1.0001)
+"""Bins of the learner's probability at the chosen start (the last holds 1)."""
+
+
+def last_500(table: list[dict[str, str]]) -> slice:
+    return slice(max(0, len(table) - 500), len(table))
+
+
+def by_probability(table: list[dict[str, str]]) -> list[tuple[float, float, int, float]]:
+    """Over the last 500 episodes, per probability bin: (low, high, episodes, their training success)."""
+    last = last_500(table)
+    probability, success = column(table, "probability")[last], column(table, "success")[last]
+    cells = []
+    for lo, hi in itertools.pairwise(PROBABILITY_EDGES):
+        inside = (probability >= lo) & (probability < hi)
+        cells.append(
+            (lo, min(hi, 1.0), int(inside.sum()), success[inside].mean() if inside.any() else math.nan)
+        )
+    return cells
+
+
+def success_of(table: list[dict[str, str]]) -> float:
+    """Training success over the last 500 episodes."""
+    return float(column(table, "success")[last_500(table)].mean())
+
+
 def mean_se(values: list[float]) -> str:
     v = np.asarray(values, dtype=float)
     se = v.std(ddof=1) / math.sqrt(len(v)) if len(v) > 1 else math.nan
@@ -89,7 +118,7 @@ def main(folder: Path) -> None:
         success = column(table, "success")
         starts = column(table, "start").astype(int)
         moving = on_moving_part(folder, config)[starts]
-        last = slice(max(0, done - 500), done)
+        last = last_500(table)
         blocks = [success[i : i + 250].mean() for i in range(0, done, 250)]
         best = int(np.argmax(blocks))
         critic = column(table, "td3_critic_loss")
@@ -134,16 +163,8 @@ def main(folder: Path) -> None:
             + ", ".join(f"{x:.4f}" for x in critic500)
             + f"; worst episode {np.nanmax(critic):.4f} (episode {int(np.nanargmax(critic)) + 1})"
         )
-        probability = column(table, "probability")
         if config["learner"] != "random":
-            edges = [0.0, 0.25, 0.5, 0.75, 1.0001]
-            cells = []
-            for lo, hi in itertools.pairwise(edges):
-                inside = (probability[last] >= lo) & (probability[last] < hi)
-                if inside.any():
-                    cells.append(
-                        f"[{lo:.2f},{min(hi, 1):.2f}): {success[last][inside].mean():.2f} of {int(inside.sum())}"
-                    )
+            cells = [f"[{lo:.2f},{hi:.2f}): {y:.2f} of {n}" for lo, hi, n, y in by_probability(table) if n]
             print("  last 500, chosen start's probability -> training success: " + "; ".join(cells))
         evals = rows(run / "eval.csv") if (run / "eval.csv").is_file() else []
         if evals:
@@ -192,6 +213,50 @@ def main(folder: Path) -> None:
             parted = first_difference(tables[binary], tables[run])
             before = sum(int(r["success"]) for r in tables[run][: parted - 1])
             print(f"  {task} seed {seed}: {run.name} from episode {parted}, after {before} successes")
+    print(
+        "\nselection against calibration, last 500 of each run: the share of episodes from starts the learner rated "
+        "below 0.25, and the success a run would have had with its seed's binary run's mix of chosen-start "
+        "probabilities (its own success in each bin of PROBABILITY_EDGES, weighted by the binary run's episodes there)"
+    )
+    mixes: dict[str, list[float]] = {}
+    for (task, seed), group in itertools.groupby(sorted(runs, key=seeds.__getitem__), key=seeds.__getitem__):
+        members = list(group)
+        binary = next((r for r in members if r.name.startswith(f"{task}_binary_")), None)
+        if binary is None:
+            continue
+        reference = by_probability(tables[binary])
+        low = reference[0][2] / sum(n for _, _, n, _ in reference)
+        print(
+            f"  {task} seed {seed}: {binary.name} {low:.3f} below 0.25, success {success_of(tables[binary]):.3f}"
+        )
+        for run in members:
+            if run == binary or run.name.startswith(f"{task}_random_"):
+                continue
+            own = by_probability(tables[run])
+            low = own[0][2] / sum(n for _, _, n, _ in own)
+            # A bin the binary run used and this run never did has no success to weigh: the mix is then unknown.
+            unused = [
+                f"[{lo:.2f},{hi:.2f})"
+                for (lo, hi, n, _), (_, _, m, _) in zip(reference, own, strict=True)
+                if n and not m
+            ]
+            if unused:
+                mix = f"unknown (it chose no start rated in {', '.join(unused)}, where the binary run did)"
+            else:
+                mixed = sum(n * y for (_, _, n, _), (_, _, _, y) in zip(reference, own, strict=True) if n)
+                mix = f"{mixed / sum(n for _, _, n, _ in reference):.3f}"
+                if (run / "summary.json").is_file() and (binary / "summary.json").is_file():
+                    mixes.setdefault(run.name.rsplit("_s", 1)[0], []).append(
+                        mixed / sum(n for _, _, n, _ in reference)
+                    )
+            print(
+                f"  {task} seed {seed}: {run.name} {low:.3f} below 0.25, success {success_of(tables[run]):.3f}; "
+                f"with the binary run's mix {mix}"
+            )
+    for name, values in sorted(mixes.items()):
+        print(
+            f"  {name}, finished runs with their seed's binary run's mix, mean ± s.e. over seeds: {mean_se(values)}"
+        )
 
 
 if __name__ == "__main__":
