@@ -1,0 +1,69 @@
+"""Where a TD3 critic's values leave the returns the task can give, against the fingertip forces it reads.
+
+Run from the repository root with campaign run directories (checkpoints are not committed):
+``.venv/bin/python docs/results/manipulation/fig3/critic_forces.py ~/campaign/fig3/runs_clipped/lever_binary_none_s2
+...``. For each run: its trainer restored from the newest checkpoint, the critic's first member evaluated on every
+stored (observation, action) pair of the replay, and those values binned by the larger fingertip's |f| [N] in the
+observation (entries 32-37, raw under the paper protocol). Lever's returns lie in [0, 1.5] (the progress reward's
+bound, the clipped targets' range), so a value outside [-0.5, 2] is one no return can teach; the table gives, per
+force bin, how many stored steps fall there, their mean |Q| and the share of values outside that band.
+"""
+
+from __future__ import annotations
+
+import itertools
+import sys
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from grasp_affordance.runs import load_trainer
+
+FORCE_EDGES_N = (0.0, 10.0, 100.0, 1000.0, np.inf)
+"""Bins of the larger fingertip's |f| [N]."""
+BAND = (-0.5, 2.0)
+"""Values no Lever return can teach lie outside this band (returns lie in [0, 1.5])."""
+
+
+def main(run: Path) -> None:
+    trainer = load_trainer(run)
+    try:
+        state = torch.load(
+            sorted((run / "checkpoints").glob("ckpt_*.pt"))[-1], weights_only=False, map_location="cpu"
+        )
+        replay = state["replay"]
+        size = int(replay["size"])
+        obs = np.asarray(replay["observations"]["__ndarray__"])[:size]
+        actions = np.asarray(replay["actions"]["__ndarray__"])[:size]
+        with torch.no_grad():
+            q = np.concatenate(
+                [
+                    trainer.agent.critic(
+                        torch.as_tensor(obs[i : i + 8192]), torch.as_tensor(actions[i : i + 8192])
+                    )[0, :, 0].numpy()
+                    for i in range(0, size, 8192)
+                ]
+            )
+    finally:
+        trainer.close()
+    force = np.linalg.norm(obs[:, 32:38].reshape(-1, 2, 3), axis=2).max(axis=1)
+    other = np.abs(np.delete(obs, np.s_[32:38], axis=1)).max()
+    outside = (q < BAND[0]) | (q > BAND[1])
+    print(
+        f"{run.name}: episode {state['episode']}, {size} stored steps; critic value median {np.median(q):.3f}, "
+        f"max |Q| {np.abs(q).max():.1f}; outside [{BAND[0]}, {BAND[1]}]: {outside.mean():.4f} of the steps; "
+        f"largest |entry| outside the forces {other:.1f}"
+    )
+    for lo, hi in itertools.pairwise(FORCE_EDGES_N):
+        inside = (force >= lo) & (force < hi)
+        if inside.any():
+            print(
+                f"  |f| in [{lo:g}, {hi:g}) N: {int(inside.sum())} steps, mean |Q| {np.abs(q[inside]).mean():.3f}, "
+                f"outside the band {outside[inside].mean():.4f}"
+            )
+
+
+if __name__ == "__main__":
+    for path in sys.argv[1:]:
+        main(Path(path))
