@@ -3,7 +3,7 @@
 Run from the repository root with campaign run directories (checkpoints are not committed):
 ``.venv/bin/python docs/results/manipulation/fig3/critic_forces.py ~/campaign/fig3/runs_clipped/lever_binary_none_s2
 ...``. For each run: its trainer restored from the newest checkpoint, the critic's first member evaluated on every
-stored (observation, action) pair of the replay, and those values binned by the larger fingertip's |f| [N] in the
+stored (observation, action) pair of its replay, and those values binned by the larger fingertip's |f| [N] in the
 observation (entries 32-37, raw under the paper protocol). Lever's returns lie in [0, 1.5] (the progress reward's
 bound, the clipped targets' range), so a value outside [-0.5, 2] is one no return can teach; the table gives, per
 force bin, how many stored steps fall there, their mean |Q| and the share of values outside that band.
@@ -24,34 +24,29 @@ FORCE_EDGES_N = (0.0, 10.0, 100.0, 1000.0, np.inf)
 """Bins of the larger fingertip's |f| [N]."""
 BAND = (-0.5, 2.0)
 """Values no Lever return can teach lie outside this band (returns lie in [0, 1.5])."""
+CHUNK = 8192
+"""Replay rows through the critic at a time."""
 
 
 def main(run: Path) -> None:
     trainer = load_trainer(run)
     try:
-        state = torch.load(
-            sorted((run / "checkpoints").glob("ckpt_*.pt"))[-1], weights_only=False, map_location="cpu"
-        )
-        replay = state["replay"]
-        size = int(replay["size"])
-        obs = np.asarray(replay["observations"]["__ndarray__"])[:size]
-        actions = np.asarray(replay["actions"]["__ndarray__"])[:size]
+        replay, size = trainer.updates.replay, len(trainer.updates.replay)
+        obs_parts, q_parts = [], []
         with torch.no_grad():
-            q = np.concatenate(
-                [
-                    trainer.agent.critic(
-                        torch.as_tensor(obs[i : i + 8192]), torch.as_tensor(actions[i : i + 8192])
-                    )[0, :, 0].numpy()
-                    for i in range(0, size, 8192)
-                ]
-            )
+            for lo in range(0, size, CHUNK):
+                batch = replay.gather(np.arange(lo, min(lo + CHUNK, size)))
+                obs_parts.append(batch.observations.numpy())
+                q_parts.append(trainer.agent.critic(batch.observations, batch.actions)[0, :, 0].numpy())
+        episode = trainer.episode
     finally:
         trainer.close()
+    obs, q = np.concatenate(obs_parts), np.concatenate(q_parts)
     force = np.linalg.norm(obs[:, 32:38].reshape(-1, 2, 3), axis=2).max(axis=1)
     other = np.abs(np.delete(obs, np.s_[32:38], axis=1)).max()
     outside = (q < BAND[0]) | (q > BAND[1])
     print(
-        f"{run.name}: episode {state['episode']}, {size} stored steps; critic value median {np.median(q):.3f}, "
+        f"{run.name}: episode {episode}, {size} stored steps; critic value median {np.median(q):.3f}, "
         f"max |Q| {np.abs(q).max():.1f}; outside [{BAND[0]}, {BAND[1]}]: {outside.mean():.4f} of the steps; "
         f"largest |entry| outside the forces {other:.1f}"
     )
