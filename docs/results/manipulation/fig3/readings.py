@@ -52,10 +52,6 @@ def on_moving_part(folder: Path, config: dict) -> np.ndarray:
         return np.asarray(data["on_moving_part"], dtype=bool)
 
 
-def seed_of(run: Path) -> int:
-    return int(json.loads((run / "config.json").read_text())["config"]["seed"])
-
-
 def first_difference(a: list[dict[str, str]], b: list[dict[str, str]]) -> int:
     """The first episode (1-based) where two runs' start, success or return differ; one past the shorter if
     none does."""
@@ -87,6 +83,11 @@ def by_probability(table: list[dict[str, str]]) -> list[tuple[float, float, int,
     return cells
 
 
+def share_below_quarter(cells: list[tuple[float, float, int, float]]) -> float:
+    """The share of ``by_probability``'s episodes in its first bin (probability below 0.25)."""
+    return cells[0][2] / sum(n for _, _, n, _ in cells)
+
+
 def success_of(table: list[dict[str, str]]) -> float:
     """Training success over the last 500 episodes."""
     return float(column(table, "success")[last_500(table)].mean())
@@ -103,14 +104,15 @@ def main(folder: Path) -> None:
     if not runs:
         raise SystemExit(f"no runs under {folder}")
     tables = {r: rows(r / "metrics.csv") for r in runs}
-    tasks = {r: json.loads((r / "config.json").read_text())["config"]["task"] for r in runs}
+    configs = {r: json.loads((r / "config.json").read_text())["config"] for r in runs}
+    tasks = {r: configs[r]["task"] for r in runs}
     # Runs of different tasks (the Door and Slide folder) have different budgets: each task compares its own.
     fewest = {t: min(len(tables[r]) for r in runs if tasks[r] == t) for t in sorted(set(tasks.values()))}
     compared = "; ".join(f"{t}: E = {n}" for t, n in fewest.items())
     print(f"runs: {len(runs)}; episodes compared for every run of a task (1..E): {compared}")
-    by_learner: dict[str, list[tuple[float, float, bool, float]]] = {}
+    by_learner: dict[tuple[str, str], list[tuple[float, float, bool, float]]] = {}
     for run in runs:
-        config = json.loads((run / "config.json").read_text())["config"]
+        config = configs[run]
         table = tables[run]
         common = fewest[tasks[run]]
         done = len(table)
@@ -179,15 +181,16 @@ def main(folder: Path) -> None:
                 "  true size over time: "
                 + ", ".join(f"{r['episode']}: {float(r['true_size']):.2f}" for r in evals)
             )
-        key = f"{tasks[run]} {config['learner']}+{config['optimism']}" + (
-            " clipped" if config["clip_targets"] else ""
+        key = (
+            tasks[run],
+            f"{config['learner']}+{config['optimism']}" + (" clipped" if config["clip_targets"] else ""),
         )
         by_learner.setdefault(key, []).append(
             (success[:common].mean(), success[last].mean(), finished, success.mean())
         )
     print("\nper task and learner, mean ± standard error over seeds")
-    for key, values in sorted(by_learner.items()):
-        common = fewest[key.split()[0]]
+    for (task, name), values in sorted(by_learner.items()):
+        key, common = f"{task} {name}", fewest[task]
         print(f"  {key}: episodes 1-{common} {mean_se([a for a, _, _, _ in values])}")
         partial = sum(not finished for _, _, finished, _ in values)
         so_far = f" ({partial} of {len(values)} partial: their last 500 so far)" if partial else ""
@@ -198,18 +201,19 @@ def main(folder: Path) -> None:
         whole = [w for _, _, finished, w in values if finished]
         if whole:
             print(f"  {key}: whole run of each finished run {mean_se(whole)}")
-    print(
-        "\nwhere each seed's runs part from its binary run (episodes equal in start, success and return before)"
-    )
-    seeds = {run: (tasks[run], seed_of(run)) for run in runs}
+    # Each (task, seed) with a binary run, and that seed's other runs: both readings below compare with it.
+    seeds = {run: (tasks[run], int(configs[run]["seed"])) for run in runs}
+    by_seed = []
     for (task, seed), group in itertools.groupby(sorted(runs, key=seeds.__getitem__), key=seeds.__getitem__):
         members = list(group)
         binary = next((r for r in members if r.name.startswith(f"{task}_binary_")), None)
-        if binary is None:
-            continue
-        for run in members:
-            if run == binary:
-                continue
+        if binary is not None:
+            by_seed.append((task, seed, binary, [r for r in members if r != binary]))
+    print(
+        "\nwhere each seed's runs part from its binary run (episodes equal in start, success and return before)"
+    )
+    for task, seed, binary, others in by_seed:
+        for run in others:
             parted = first_difference(tables[binary], tables[run])
             before = sum(int(r["success"]) for r in tables[run][: parted - 1])
             print(f"  {task} seed {seed}: {run.name} from episode {parted}, after {before} successes")
@@ -219,21 +223,17 @@ def main(folder: Path) -> None:
         "probabilities (its own success in each bin of PROBABILITY_EDGES, weighted by the binary run's episodes there)"
     )
     mixes: dict[str, list[float]] = {}
-    for (task, seed), group in itertools.groupby(sorted(runs, key=seeds.__getitem__), key=seeds.__getitem__):
-        members = list(group)
-        binary = next((r for r in members if r.name.startswith(f"{task}_binary_")), None)
-        if binary is None:
-            continue
+    for task, seed, binary, others in by_seed:
         reference = by_probability(tables[binary])
-        low = reference[0][2] / sum(n for _, _, n, _ in reference)
+        episodes = sum(n for _, _, n, _ in reference)
         print(
-            f"  {task} seed {seed}: {binary.name} {low:.3f} below 0.25, success {success_of(tables[binary]):.3f}"
+            f"  {task} seed {seed}: {binary.name} {share_below_quarter(reference):.3f} below 0.25, "
+            f"success {success_of(tables[binary]):.3f}"
         )
-        for run in members:
-            if run == binary or run.name.startswith(f"{task}_random_"):
+        for run in others:
+            if run.name.startswith(f"{task}_random_"):
                 continue
             own = by_probability(tables[run])
-            low = own[0][2] / sum(n for _, _, n, _ in own)
             # A bin the binary run used and this run never did has no success to weigh: the mix is then unknown.
             unused = [
                 f"[{lo:.2f},{hi:.2f})"
@@ -243,15 +243,16 @@ def main(folder: Path) -> None:
             if unused:
                 mix = f"unknown (it chose no start rated in {', '.join(unused)}, where the binary run did)"
             else:
-                mixed = sum(n * y for (_, _, n, _), (_, _, _, y) in zip(reference, own, strict=True) if n)
-                mix = f"{mixed / sum(n for _, _, n, _ in reference):.3f}"
+                mixed = (
+                    sum(n * y for (_, _, n, _), (_, _, _, y) in zip(reference, own, strict=True) if n)
+                    / episodes
+                )
+                mix = f"{mixed:.3f}"
                 if (run / "summary.json").is_file() and (binary / "summary.json").is_file():
-                    mixes.setdefault(run.name.rsplit("_s", 1)[0], []).append(
-                        mixed / sum(n for _, _, n, _ in reference)
-                    )
+                    mixes.setdefault(run.name.rsplit("_s", 1)[0], []).append(mixed)
             print(
-                f"  {task} seed {seed}: {run.name} {low:.3f} below 0.25, success {success_of(tables[run]):.3f}; "
-                f"with the binary run's mix {mix}"
+                f"  {task} seed {seed}: {run.name} {share_below_quarter(own):.3f} below 0.25, "
+                f"success {success_of(tables[run]):.3f}; with the binary run's mix {mix}"
             )
     for name, values in sorted(mixes.items()):
         print(
