@@ -9,8 +9,10 @@
 #   slide/LEARNER/SEED      Slide under the paper protocol (10000 episodes)
 #   ant/LEARNER/SEED        Figure 5: DSC on the Ant Medium Maze (1000 episodes); binary|ivf|weighted
 #   fourrooms/LEARNER-OPTIMISM/SEED   Figures 2 and 9 (300 sweeps); e.g. ivf-competence, binary-none
+#   montezuma/LEARNER-OPTIMISM/SEED   Figures 2 and 9 on Montezuma's first screen, symbolic (50 sweeps)
 # Campaigns live in CAMPAIGNS (default ~/campaign) outside the work tree: fig3/ (lever, door, slide; clipped in
-# fig3/runs_clipped), fig5/, fig2/, each with its clone in src/. One queue per core, for example:
+# fig3/runs_clipped), fig5/, fig2/ (FourRooms in fig2/runs, Montezuma in fig2/runs_montezuma), each with its clone
+# in src/. One queue per core, for example:
 #   nohup setsid nice -n 5 bash scripts/campaign.sh lever/ivf/2 lever/random/2 >> ~/campaign/core0.log 2>&1 &
 # A finished run is skipped and one under way resumes from its last checkpoint (the sweeps do both); then
 # `bash scripts/collect_campaigns.sh` copies their small files into docs/results.
@@ -18,7 +20,7 @@ set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 campaigns=${CAMPAIGNS:-$HOME/campaign}
 python=${PYTHON:-$root/.venv/bin/python}
-usage="usage: campaign.sh RUN... with RUN lever|clipped|door|slide|ant|fourrooms/LEARNER/SEED (see the header)"
+usage="usage: campaign.sh RUN... with RUN lever|clipped|door|slide|ant|fourrooms|montezuma/LEARNER/SEED (see the header)"
 
 clone() {  # clone DIR COMMIT: the campaign's source at COMMIT in DIR/src, made once
   local dir=$1 commit=$2
@@ -43,7 +45,8 @@ for run in "$@"; do
       door/random | door/binary | door/weighted | slide/random | slide/binary | slide/weighted | \
       ant/binary | ant/ivf | ant/weighted | \
       fourrooms/binary-none | fourrooms/ivf-none | fourrooms/ivf-competence | fourrooms/weighted-none | \
-      fourrooms/weighted-competence) ;;
+      fourrooms/weighted-competence | montezuma/binary-none | montezuma/ivf-none | montezuma/ivf-competence | \
+      montezuma/weighted-none | montezuma/weighted-competence) ;;
     *) echo "campaign.sh: no run $run; $usage" >&2; exit 2 ;;
   esac
   [[ "$seed" =~ ^[0-9]+$ ]] || { echo "campaign.sh: seed of $run is not a whole number; $usage" >&2; exit 2; }
@@ -76,13 +79,16 @@ for run in "$@"; do
       clone "$dir" 6d3d031
       (cd "$dir" && PYTHONPATH=$dir/src MUJOCO_GL=osmesa "$python" -m hrl dsc-sweep --env antmaze-medium \
         --initiations "$learner" --seeds "$seed" --episodes 1000 --out runs --workers 1) ;;
-    fourrooms)
+    fourrooms | montezuma)
       dir=$campaigns/fig2
       clone "$dir" 7922461
       # The committed FourRooms runs ran on AVX2 kernels: on an AVX-512 CPU torch's default kernels round the
       # first sweep's losses differently (3.1630 against 3.1641), and with avx2 pinned the sweep repeats them.
-      (cd "$dir" && ATEN_CPU_CAPABILITY=avx2 PYTHONPATH=$dir/src "$python" -m hrl sweep --env fourrooms \
-        --learners "${learner%-*}" --optimism "${learner#*-}" --seeds "$seed" --episodes 300 --out runs \
-        --workers 1) ;;
+      # Montezuma's budget: its first sweep (all 485 pairs, under gestation) took 31,216 Rainbow updates, 2.5 TFLOP
+      # or about 100 s at 26 GFLOP/s; later sweeps admit fewer, so 50 sweeps are at most about 1.4 h at the floor.
+      env=(--env fourrooms --episodes 300 --out runs)
+      [ "$figure" = montezuma ] && env=(--env montezuma --obs symbolic --episodes 50 --out runs_montezuma)
+      (cd "$dir" && ATEN_CPU_CAPABILITY=avx2 PYTHONPATH=$dir/src "$python" -m hrl sweep "${env[@]}" \
+        --learners "${learner%-*}" --optimism "${learner#*-}" --seeds "$seed" --workers 1) ;;
   esac
 done

@@ -9,8 +9,9 @@
 # (its executions.csv: docs/results/dsc/gate_readings.py SOURCE DEST).
 # dsc (the gate taken on from 300 to 1000, then 2000 episodes): the same files, beside the 300-episode gate; the
 # 1000-episode folder from the copy kept when it finished 1000 (~/campaign/dsc/at1000), the 2000 one as it goes.
-# fig2 (FourRooms, paper schedule): config.json, metrics.csv, summary.json and the first and last initiation
-# snapshots (the early and late panels `python -m hrl fig11` draws).
+# fig2 (FourRooms at the paper's schedule in runs/, symbolic Montezuma in runs_montezuma/): config.json,
+# metrics.csv, summary.json and the first and last initiation snapshots (the early and late panels `python -m hrl
+# fig11` draws), into docs/results/fourrooms and docs/results/montezuma.
 # A run without summary.json gets a PARTIAL file saying how far it got on the day this ran.
 set -euo pipefail
 campaigns=${1:-$HOME/campaign}
@@ -79,14 +80,15 @@ if [ -d "$campaigns/dsc_step/runs/gate_binary_step_s0" ]; then
   copy_run "$campaigns/dsc_step/runs/gate_binary_step_s0" "$root/docs/results/dsc/antmaze_d4rl_binary_step_s0" 300 \
     config.json metrics.csv summary.json
 fi
-if [ -d "$campaigns/fig2/runs" ]; then
-  for r in "$campaigns"/fig2/runs/fourrooms_*; do
-    dest=$root/docs/results/fourrooms/$(basename "$r")
-    copy_run "$r" "$dest" 300 config.json metrics.csv summary.json
-    committed_is_longer "$r" "$dest" && continue  # its snapshots stay those of the committed rows
-    snapshots=$(ls "$r"/initiation/ep_*.npz 2>/dev/null | sed -n '1p;$p' | sort -u)
-    if [ -n "$snapshots" ]; then
-      rm -rf "$dest/initiation"; mkdir -p "$dest/initiation"; cp $snapshots "$dest/initiation/"
-    fi
-  done
-fi
+for r in "$campaigns"/fig2/runs/fourrooms_* "$campaigns"/fig2/runs_montezuma/montezuma_*; do
+  [ -d "$r" ] || continue
+  name=$(basename "$r")
+  dest=$root/docs/results/${name%%_*}/$name total=300
+  [[ "$name" == montezuma_* ]] && total=50
+  copy_run "$r" "$dest" "$total" config.json metrics.csv summary.json
+  committed_is_longer "$r" "$dest" && continue  # its snapshots stay those of the committed rows
+  snapshots=$(ls "$r"/initiation/ep_*.npz 2>/dev/null | sed -n '1p;$p' | sort -u)
+  if [ -n "$snapshots" ]; then
+    rm -rf "$dest/initiation"; mkdir -p "$dest/initiation"; cp $snapshots "$dest/initiation/"
+  fi
+done

@@ -24,6 +24,8 @@ def bash(*args: str | Path, env: dict[str, str] | None = None) -> subprocess.Com
         ["lever/ivf/two"],
         ["clipped/ivf/0"],
         ["fourrooms/binary-competence/0"],
+        ["montezuma/binary-competence/0"],
+        ["montezuma/ivf/0"],
         [],
     ],
 )
@@ -84,17 +86,19 @@ def test_collect_copies_small_files_marks_partial_runs_and_keeps_the_longer_copy
     assert (results / "fig3" / "candidates" / "lever_paper_s0.npz").read_bytes() == b"set"
 
 
-def test_collect_keeps_a_longer_committed_fourrooms_run_with_its_snapshots(tmp_path: Path) -> None:
+def test_collect_takes_fig2_snapshots_but_keeps_a_longer_committed_copy_s_own(tmp_path: Path) -> None:
     repo = repo_with_collect(tmp_path)
-    runs = tmp_path / "campaign" / "fig2" / "runs"
-    for name, episodes in [
-        ("fourrooms_symbolic_ivf_none_s1", 30),
-        ("fourrooms_symbolic_ivf_competence_s0", 2),
+    fig2 = tmp_path / "campaign" / "fig2"
+    for runs, name, episodes in [
+        ("runs", "fourrooms_symbolic_ivf_none_s1", 30),
+        ("runs", "fourrooms_symbolic_ivf_competence_s0", 2),
+        ("runs_montezuma", "montezuma_symbolic_binary_none_s2", 7),
     ]:
-        write_run(runs / name, episodes, finished=False)
-        (runs / name / "initiation").mkdir()
+        run = fig2 / runs / name
+        write_run(run, episodes, finished=False)
+        (run / "initiation").mkdir()
         for episode in range(1, episodes + 1):
-            (runs / name / "initiation" / f"ep_{episode:07d}.npz").write_bytes(b"new")
+            (run / "initiation" / f"ep_{episode:07d}.npz").write_bytes(b"new")
     committed = repo / "docs" / "results" / "fourrooms" / "fourrooms_symbolic_ivf_competence_s0"
     (committed / "initiation").mkdir(parents=True)
     (committed / "metrics.csv").write_text("episode\n" + "".join(f"{i}\n" for i in range(1, 172)))
@@ -111,3 +115,9 @@ def test_collect_keeps_a_longer_committed_fourrooms_run_with_its_snapshots(tmp_p
     assert {p.read_bytes() for p in (committed / "initiation").iterdir()} == {b"committed"}
     new = repo / "docs" / "results" / "fourrooms" / "fourrooms_symbolic_ivf_none_s1" / "initiation"
     assert sorted(p.name for p in new.iterdir()) == ["ep_0000001.npz", "ep_0000030.npz"]
+    montezuma = repo / "docs" / "results" / "montezuma" / "montezuma_symbolic_binary_none_s2"
+    assert sorted(p.name for p in (montezuma / "initiation").iterdir()) == [
+        "ep_0000001.npz",
+        "ep_0000007.npz",
+    ]
+    assert (montezuma / "PARTIAL").read_text().startswith("partial: 7 of 50 episodes")
