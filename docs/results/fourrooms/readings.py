@@ -1,11 +1,12 @@
-"""Figures 2 and 9 at the paper's schedule (FourRooms, issue 24): every number docs/results/README.md gives
-about these runs.
+"""Figures 2 and 9 at the paper's schedule (FourRooms and symbolic Montezuma, issue 24): every number
+docs/results/README.md gives about these runs.
 
 Run from the repository root: ``.venv/bin/python docs/results/fourrooms/readings.py [FOLDER]`` (default: this
 script's folder; the sweep's own run folder works too). Reads each run's config.json and metrics.csv (a run
 without summary.json is partial and said so).
 
-Per run: sweeps done; per block of 50 sweeps the mean accuracy, true and predicted set size, admitted
+Per run: sweeps done; per block of 50 sweeps (a fifth of the budget in runs under 300 sweeps, so Montezuma's 50
+in blocks of 10) the mean accuracy, true and predicted set size, admitted
 executions per sweep and the share of them that reached the subgoal (``executed_successes / executed``), and
 Rainbow updates per sweep; at the last sweep every run has done (S, so partial runs compare at the same sweep)
 and over the 10 sweeps up to it, the accuracy and the two sizes, and the same at the run's own last sweep. Per learner (method and optimism): the mean ±
@@ -25,7 +26,7 @@ import numpy as np
 
 HERE = Path(__file__).resolve().parent
 BLOCK = 50
-"""Sweeps per block of the per-run table."""
+"""Sweeps per block of the per-run table (runs of at least 6 blocks; shorter ones take a fifth of their budget)."""
 WINDOW = 10
 """Sweeps averaged up to the compared sweep."""
 
@@ -67,8 +68,9 @@ def main(folder: Path) -> None:
         print(
             "  sweeps     accuracy  true size  predicted  executed/sweep  admitted success  rainbow updates/sweep"
         )
-        for lo in range(0, done, BLOCK):
-            s = slice(lo, min(done, lo + BLOCK))
+        block = BLOCK if config["episodes"] >= 6 * BLOCK else max(1, config["episodes"] // 5)
+        for lo in range(0, done, block):
+            s = slice(lo, min(done, lo + block))
             executed = c["executed"][s].sum()
             # Runs from before the column (docs/results/fourrooms_sweep50) print nan.
             successes = c.get("executed_successes", np.full(done, math.nan))[s].sum()
