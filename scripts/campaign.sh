@@ -84,8 +84,8 @@ for run in "$@"; do
       clone "$dir" 7922461
       # The committed FourRooms runs ran on AVX2 kernels: on an AVX-512 CPU torch's default kernels round the
       # first sweep's losses differently (3.1630 against 3.1641), and with avx2 pinned the sweep repeats them.
-      # Montezuma's budget: its first sweep (all 485 pairs, under gestation) took 31,216 Rainbow updates, 2.5 TFLOP
-      # or about 100 s at 26 GFLOP/s; later sweeps admit fewer, so 50 sweeps are at most about 1.4 h at the floor.
+      # Montezuma's budget: its first sweep (485 pairs executed, all under gestation) took 31,216 Rainbow updates,
+      # 3.8 TFLOP or about 150 s at 26 GFLOP/s; later sweeps admit fewer, so 50 sweeps are at most 2 h at the floor.
       env=(--env fourrooms --episodes 300 --out runs)
       [ "$figure" = montezuma ] && env=(--env montezuma --obs symbolic --episodes 50 --out runs_montezuma)
       (cd "$dir" && ATEN_CPU_CAPABILITY=avx2 PYTHONPATH=$dir/src "$python" -m hrl sweep "${env[@]}" \
