@@ -86,7 +86,7 @@ def test_collect_copies_small_files_marks_partial_runs_and_keeps_the_longer_copy
     assert (results / "fig3" / "candidates" / "lever_paper_s0.npz").read_bytes() == b"set"
 
 
-def test_collect_takes_fig2_snapshots_but_keeps_a_longer_committed_copy_s_own(tmp_path: Path) -> None:
+def test_collect_takes_fig2_snapshots_unless_the_committed_copy_is_longer(tmp_path: Path) -> None:
     repo = repo_with_collect(tmp_path)
     fig2 = tmp_path / "campaign" / "fig2"
     for runs, name, episodes in [
