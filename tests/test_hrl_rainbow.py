@@ -50,6 +50,46 @@ def test_projection_of_terminal_is_a_point_mass_at_the_reward_and_clips_outside(
         project_distribution(probs, torch.zeros(2), torch.zeros(3), support)
 
 
+def test_compiled_step_head_matches_the_head_in_torch_where_shifted_atoms_land_on_atoms() -> None:
+    # Rewards on atoms with discounts 0 or 1 put every shifted atom exactly on an atom (lower == upper), the
+    # projection's edge; rewards past the support's ends clip.
+    from hrl.rainbow.head_kernels import greedy_actions, step_head
+
+    rng = np.random.default_rng(3)
+    b, n_actions, k = 6, 3, 5
+    support = torch.linspace(-2.0, 2.0, k)
+    value, adv = torch.randn(2 * b, k), torch.randn(2 * b, n_actions * k)
+    target_value, target_adv = torch.randn(b, k), torch.randn(b, n_actions * k)
+    actions = torch.from_numpy(rng.integers(0, n_actions, b))
+    rewards = torch.tensor([0.0, 1.0, -1.0, 3.0, -5.0, 0.5])
+    discounts = torch.tensor([1.0, 0.0, 1.0, 0.0, 1.0, 0.9])
+    weights = torch.from_numpy(rng.random(b).astype(np.float32))
+
+    def logits(v: torch.Tensor, a: torch.Tensor) -> torch.Tensor:
+        a3 = a.view(-1, n_actions, k)
+        return (a3 - a3.mean(dim=1, keepdim=True)) + v.unsqueeze(1)
+
+    online = logits(value, adv).requires_grad_()
+    log_all = torch.log_softmax(online, dim=2)
+    best = (log_all[b:].exp() * support).sum(dim=2).argmax(dim=1)
+    next_probs = torch.log_softmax(logits(target_value, target_adv), dim=2).exp()[torch.arange(b), best]
+    target = project_distribution(next_probs, rewards, discounts, support)
+    reference = -(target * log_all[:b][torch.arange(b), actions]).sum(dim=1)
+    (weights * reference).mean().backward()
+    assert online.grad is not None
+    d_logits = online.grad[:b]
+
+    losses, d_value, d_adv = torch.empty(b), torch.empty(b, k), torch.empty(b, n_actions * k)
+    arrays = (value, adv, target_value, target_adv, actions, rewards, discounts, weights, support)
+    step_head(*(x.numpy() for x in (*arrays, losses, d_value, d_adv)))
+    torch.testing.assert_close(losses, reference.detach())
+    torch.testing.assert_close(d_value, d_logits.sum(dim=1))
+    torch.testing.assert_close(d_adv, (d_logits - d_logits.mean(dim=1, keepdim=True)).reshape(b, -1))
+    greedy = torch.empty(2 * b, dtype=torch.int64)
+    greedy_actions(value.numpy(), adv.numpy(), support.numpy(), greedy.numpy())
+    assert torch.equal(greedy[b:], best)
+
+
 def test_noisy_layer_is_deterministic_in_eval_mode_and_noisy_in_training() -> None:
     torch.manual_seed(0)
     layer = NoisyLinear(5, 3)
@@ -264,16 +304,14 @@ def test_step_flops_counts_every_product_the_step_runs(encoder: EncoderConfig | 
         obs, rng.integers(0, 3, 50), rng.random(50).astype(np.float32), obs, np.zeros(50, np.float32)
     )
     agent._step()
-    with profile(activities=[ProfilerActivity.CPU], record_shapes=True, with_flops=True) as prof:
+    with profile(activities=[ProfilerActivity.CPU], record_shapes=True) as prof:
         agent._step()
     counted = 0
     for event in prof.events():
-        if event.name == "aten::mm":
-            counted += event.flops
-        elif (
-            event.name == "aten::addmm_"
-        ):  # the profiler gives in-place addmm no FLOPs: (m, n) += (m, k)(k, n)
-            (m, n), (_, k) = event.input_shapes[0], event.input_shapes[1]
+        # From the shapes: addmm (a layer's product with its bias) takes the bias first.
+        shapes = {"aten::mm": event.input_shapes[:2], "aten::addmm": event.input_shapes[1:3]}.get(event.name)
+        if shapes:
+            (m, k), (_, n) = shapes
             counted += 2 * m * k * n
     assert counted > 0 and rainbow_step_flops(agent) == counted
 

@@ -6,9 +6,11 @@ per-call weight composition and per-tensor optimiser work, not to the products. 
 noise of every layer of both networks into one flat tensor and scales it in one pass, composes each network's
 noisy weights once per step (:class:`NoisyWeights`, compiled loops of :mod:`hrl.rainbow.noisy_kernels`), runs
 each batch size through a :class:`DistributionalPass` (activations allocated once, the two streams' first
-layers as one product, every gradient written into its ``.grad``), and keeps the online network's parameters and gradients as views of one flat tensor, so that Adam is
-one fused kernel. The autograd step (``RainbowConfig.implementation = "autograd"``) is the reference it is
-tested against.
+layers as one product, every gradient written into its ``.grad``), hands the streams' outputs to the compiled
+head of :mod:`hrl.rainbow.head_kernels` (the dueling logits, the double-Q action, the projected target, the loss
+and its gradient in one call), and keeps the online network's parameters and gradients as views of one flat
+tensor, so that Adam is one fused kernel. The autograd step (``RainbowConfig.implementation = "autograd"``) is
+the reference it is tested against.
 
 Only the encoders of vector inputs (``flatten`` and ``mlp``) are written out, on the CPU; image inputs and
 networks on an accelerator keep autograd.
@@ -25,10 +27,10 @@ from grasp_affordance.learning.flat_params import flatten_parameters
 from grasp_affordance.learning.mlp_pass import grad_buffer, relu_backward_
 from grasp_affordance.learning.networks import FlattenEncoder, MLPEncoder
 from grasp_affordance.learning.replay import Batch
+from hrl.rainbow.head_kernels import greedy_actions, step_head
 from hrl.rainbow.network import DuelingDistributionalQ
 from hrl.rainbow.noisy import NoisyLinear, noisy_layers
 from hrl.rainbow.noisy_kernels import compose_noisy, scale_by_noise
-from hrl.rainbow.projection import project_distribution
 
 
 def supports_passes(net: DuelingDistributionalQ) -> bool:
@@ -118,10 +120,11 @@ class NoisyWeights:
 
 
 class DistributionalPass:
-    """Hand-written forward (and backward) of ``weights``' network on batches of ``rows`` rows.
+    """Hand-written forward (and backward) of ``weights``' network on batches of ``rows`` rows, up to the
+    outputs of its two streams (the head after them is :mod:`hrl.rainbow.head_kernels`).
 
-    Use: write the inputs into :attr:`inputs`, :meth:`forward` for the log-probabilities, then :meth:`backward`
-    with ∂L/∂logits of the first ``n`` rows (after a noisy forward). A noisy forward reads the weights last
+    Use: write the inputs into :attr:`inputs`, :meth:`forward` for the streams' outputs, then :meth:`backward`
+    with ∂L/∂outputs of the first ``n`` rows (after a noisy forward). A noisy forward reads the weights last
     composed by ``weights.compose()``; ``forward(noisy=False)`` is the network in evaluation mode (mean weights,
     read in place), for greedy actions. Optimiser steps and ``load_state_dict`` are seen at once. Buffers are
     reused: a returned tensor is valid until the next call.
@@ -147,57 +150,50 @@ class DistributionalPass:
         self._features = [self.inputs, *(empty(rows, m.out_features) for m in self._encoder)]
         self._hidden = empty(rows, 2 * hidden)
         self._value, self._adv = empty(rows, net.n_atoms), empty(rows, net.n_actions * net.n_atoms)
-        self._logits = empty(rows, net.n_actions, net.n_atoms)
         self._d_hidden = empty(rows, 2 * hidden)
-        self._d_adv = empty(rows, net.n_actions, net.n_atoms)
 
-    def forward(self, noisy: bool = True) -> Tensor:
-        """``log p(z | s, a)`` ``(rows, n_actions, n_atoms)`` of :attr:`inputs` under the weights last composed
-        (``noisy``) or the mean weights."""
+    def forward(self, noisy: bool = True) -> tuple[Tensor, Tensor]:
+        """The value stream's outputs ``(rows, n_atoms)`` and the advantage stream's ``(rows, n_actions ·
+        n_atoms)`` on :attr:`inputs`, under the weights last composed (``noisy``) or the mean weights."""
         w = self.weights
         hidden = w.value_1.weight.shape[0]
         h = self._hidden
         with torch.no_grad():
+            # addmm adds the bias inside the product's accumulation: one call, not a product and an add.
             for i, m in enumerate(self._encoder):
-                torch.mm(self._features[i], m.weight.T, out=self._features[i + 1]).add_(m.bias).clamp_min_(
-                    0.0
-                )
+                torch.addmm(m.bias, self._features[i], m.weight.T, out=self._features[i + 1]).clamp_min_(0.0)
             features = self._features[-1]
             if noisy:
-                torch.mm(features, w.first_weight.T, out=h).add_(w.first_bias)
+                torch.addmm(w.first_bias, features, w.first_weight.T, out=h)
                 value_weight, value_bias = w.value_2.weight, w.value_2.bias
                 adv_weight, adv_bias = w.adv_2.weight, w.adv_2.bias
             else:
                 for layer, half in ((w.value_1.layer, h[:, :hidden]), (w.adv_1.layer, h[:, hidden:])):
-                    torch.mm(features, layer.weight_mu.T, out=half).add_(layer.bias_mu)
+                    torch.addmm(layer.bias_mu, features, layer.weight_mu.T, out=half)
                 value_weight, value_bias = w.value_2.layer.weight_mu, w.value_2.layer.bias_mu
                 adv_weight, adv_bias = w.adv_2.layer.weight_mu, w.adv_2.layer.bias_mu
             h.clamp_min_(0.0)
-            v = torch.mm(h[:, :hidden], value_weight.T, out=self._value).add_(value_bias)
-            a = torch.mm(h[:, hidden:], adv_weight.T, out=self._adv).add_(adv_bias)
-            a3 = a.view(self.rows, self.net.n_actions, self.net.n_atoms)
-            logits = torch.sub(a3, a3.mean(dim=1, keepdim=True), out=self._logits).add_(v.unsqueeze(1))
-            return torch.log_softmax(logits, dim=2)
+            torch.addmm(value_bias, h[:, :hidden], value_weight.T, out=self._value)
+            torch.addmm(adv_bias, h[:, hidden:], adv_weight.T, out=self._adv)
+            return self._value, self._adv
 
-    def backward(self, d_logits: Tensor) -> None:
-        """Write ∂L/∂θ into every parameter's ``.grad`` given ``d_logits`` = ∂L/∂logits ``(n, A, K)`` of the first
-        ``n`` rows of the last (noisy) :meth:`forward` (the logits before the log-softmax)."""
-        n = d_logits.shape[0]
-        if n > self.rows or d_logits.shape[1:] != self._logits.shape[1:]:
+    def backward(self, d_value: Tensor, d_adv: Tensor) -> None:
+        """Write ∂L/∂θ into every parameter's ``.grad`` given ∂L/∂outputs of the streams, ``d_value`` ``(n, K)``
+        and ``d_adv`` ``(n, A·K)``, of the first ``n`` rows of the last (noisy) :meth:`forward`."""
+        n = d_value.shape[0]
+        if (
+            n > self.rows
+            or d_value.shape[1:] != self._value.shape[1:]
+            or d_adv.shape != (n, self._adv.shape[1])
+        ):
             raise InputError(
-                f"d_logits must be (n <= {self.rows}, {self.net.n_actions}, {self.net.n_atoms}), "
-                f"got {tuple(d_logits.shape)}"
+                f"d_value and d_adv must be (n <= {self.rows}, {self._value.shape[1]}) and "
+                f"(n, {self._adv.shape[1]}), got {tuple(d_value.shape)} and {tuple(d_adv.shape)}"
             )
         w = self.weights
         hidden = w.value_1.weight.shape[0]
         features, h, d_h = self._features[-1][:n], self._hidden[:n], self._d_hidden[:n]
         with torch.no_grad():
-            # logits = v + a − mean_a(a): v collects every action's gradient, a its own less their mean.
-            d_value = d_logits.sum(dim=1)
-            d_adv = torch.sub(
-                d_logits, d_value.unsqueeze(1), alpha=1.0 / self.net.n_actions, out=self._d_adv[:n]
-            )
-            d_adv = d_adv.view(n, -1)
             w.value_2.backward(d_value, h[:, :hidden])
             w.adv_2.backward(d_adv, h[:, hidden:])
             torch.mm(d_value, w.value_2.weight, out=d_h[:, :hidden])
@@ -244,26 +240,34 @@ class RainbowPasses:
         # The online pass runs s and s' together (2B rows); the target's runs s' alone.
         self._online = DistributionalPass(self._online_weights, online, 2 * batch_size)
         self._target = DistributionalPass(self._target_weights, target, batch_size)
-        self._greedy: dict[int, DistributionalPass] = {}
-        """Mean-weight passes by batch size, for :meth:`greedy` (the IVF's policy)."""
-        self._rows = torch.arange(batch_size, device=support.device)
-        self._d_logits = support.new_zeros(batch_size, online.n_actions, online.n_atoms)
-        """∂L/∂logits of the step; only the taken actions' rows are written, the rest stay 0."""
+        self._greedy: dict[int, tuple[DistributionalPass, Tensor]] = {}
+        """Mean-weight passes and their action buffers by batch size, for :meth:`greedy` (the IVF's policy)."""
+        n_outputs = online.n_actions * online.n_atoms
+        self._losses = support.new_empty(batch_size)
+        self._d_value = support.new_empty(batch_size, online.n_atoms)
+        self._d_adv = support.new_empty(batch_size, n_outputs)
+        self._support = support.numpy()
 
     def greedy(self, states: Tensor) -> Tensor:
         """Noise-free greedy actions ``(B,)`` of the online network on ``states``."""
         n = len(states)
-        p = self._greedy.get(n)
-        if p is None:
-            p = self._greedy[n] = DistributionalPass(self._online_weights, self.online, n)
+        entry = self._greedy.get(n)
+        if entry is None:
+            entry = self._greedy[n] = (
+                DistributionalPass(self._online_weights, self.online, n),
+                torch.empty(n, dtype=torch.int64),
+            )
+        p, actions = entry
         p.inputs.copy_(states.reshape(n, -1))
-        return (p.forward(noisy=False).exp_() * self.support).sum(dim=2).argmax(dim=1)
+        value, adv = p.forward(noisy=False)
+        greedy_actions(value.numpy(), adv.numpy(), self._support, actions.numpy())
+        return actions.clone()
 
     def step(self, batch: Batch, discounts: Tensor, weights: Tensor, generator: torch.Generator) -> Tensor:
         """New noise from ``generator``, then one gradient step and Adam step on ``batch`` with importance
         ``weights``; returns the per-transition losses ``(B,)``."""
         online, target_net = self._online, self._target
-        b, rows = target_net.rows, self._rows
+        b = target_net.rows
         self.noise.draw(generator)
         self._online_weights.compose()
         self._target_weights.compose()
@@ -271,21 +275,26 @@ class RainbowPasses:
             [batch.observations.reshape(b, -1), batch.next_observations.reshape(b, -1)],
             out=online.inputs,
         )
-        log_all = online.forward()
-        best = (log_all[b:].exp() * self.support).sum(dim=2).argmax(dim=1)
         target_net.inputs.copy_(batch.next_observations.reshape(b, -1))
-        next_probs = target_net.forward().exp_()
-        target = project_distribution(next_probs[rows, best], batch.rewards, discounts, self.support)
-        actions = batch.actions.long()
-        log_p = log_all[:b][rows, actions]
-        losses = -(target * log_p).sum(dim=1)
-        # ∂/∂logits of −Σ_z t_z log softmax(logits)_z is p Σ_z t_z − t, on the taken action's logits only.
-        d_logits, scale = self._d_logits, (weights / b).unsqueeze(1)
-        d_logits[rows, actions] = scale * (log_p.exp() * target.sum(dim=1, keepdim=True) - target)
-        online.backward(d_logits)
-        d_logits[rows, actions] = 0.0
+        value, adv = online.forward()
+        target_value, target_adv = target_net.forward()
+        step_head(
+            value.numpy(),
+            adv.numpy(),
+            target_value.numpy(),
+            target_adv.numpy(),
+            batch.actions.long().numpy(),
+            batch.rewards.numpy(),
+            discounts.numpy(),
+            weights.numpy(),
+            self._support,
+            self._losses.numpy(),
+            self._d_value.numpy(),
+            self._d_adv.numpy(),
+        )
+        online.backward(self._d_value, self._d_adv)
         adam_step(self.optimizer)
-        return losses
+        return self._losses.clone()
 
 
 __all__ = ["DistributionalPass", "FlatNoise", "NoisyWeights", "RainbowPasses", "supports_passes"]
