@@ -25,6 +25,7 @@ from torch import Tensor
 from grasp_affordance.errors import InputError
 from grasp_affordance.initiation.base import ThresholdedLearner
 from grasp_affordance.initiation.bonus import Bonus
+from grasp_affordance.initiation.td_head import td_head
 from grasp_affordance.learning.adam import adam_step, load_adam_state, make_adam
 from grasp_affordance.learning.fast.dense import DensePass, dense_layers
 from grasp_affordance.learning.flat_params import flatten_parameters
@@ -175,8 +176,9 @@ class InitiationValueFunction(ThresholdedLearner):
         implementation: Literal["passes", "autograd"] = "passes",
     ) -> None:
         """``implementation``: ``passes`` takes the gradient steps through hand-written passes
-        (:mod:`grasp_affordance.learning.fast.dense`) where they apply (discrete actions, one critic, vector
-        inputs), ``autograd`` as usually written (the reference); both compute the same step to float rounding."""
+        (:mod:`grasp_affordance.learning.fast.dense`, with :mod:`~grasp_affordance.initiation.td_head` between
+        them) where they apply (discrete actions, one critic, vector inputs, the CPU), ``autograd`` as usually
+        written (the reference); both compute the same step to float rounding."""
         self.cfg = cfg or IVFConfig()
         self.obs_shape = tuple(obs_shape)
         self.action = action
@@ -199,12 +201,22 @@ class InitiationValueFunction(ThresholdedLearner):
         self.q_target.requires_grad_(False)
         online, target = (dense_layers(net.encoder, net.heads) for net in (self.q, self.q_target))
         self._passes: tuple[DensePass, DensePass] | None = None
-        if implementation == "passes" and action.discrete and online is not None and target is not None:
+        cpu = self.device.type == "cpu"  # the TD head is a compiled loop over CPU memory
+        if (
+            implementation == "passes"
+            and action.discrete
+            and cpu
+            and online is not None
+            and target is not None
+        ):
             # One flat tensor per network: Adam and the Polyak update are one kernel each.
             self._online: list[Tensor] = [flatten_parameters(self.q)]
             self._targets: list[Tensor] = [flatten_parameters(self.q_target, with_grad=False)]
             b = self.cfg.batch_size
             self._passes = (DensePass(online, b), DensePass(target, b))
+            self._head_buffers = (torch.empty(b), torch.empty(b), torch.empty(b, action.dim))
+            """Errors ``(B,)``, TD errors ``(B,)`` and ∂L/∂logits ``(B, A)`` of :func:`td_head`."""
+            self._unit_weights, self._no_actions = torch.ones(b), torch.empty(0, dtype=torch.int64)
         else:
             self._online, self._targets = list(self.q.parameters()), list(self.q_target.parameters())
         self.optimizer = make_adam(self._online, self.cfg.lr)
@@ -298,34 +310,38 @@ class InitiationValueFunction(ThresholdedLearner):
         """The same step through the hand-written passes (discrete actions, one critic)."""
         assert self._passes is not None
         cfg, (online, target_net) = self.cfg, self._passes
-        b, rows = cfg.batch_size, self._rows
+        b = cfg.batch_size
+        errors, td, d_logits = self._head_buffers
         with torch.no_grad():
             target_net.inputs.copy_(batch.next_observations.reshape(b, -1))
-            next_q = torch.sigmoid(target_net.forward())
-            if cfg.discrete_readout == "max":
-                next_v = next_q.amax(dim=1)
-            else:
-                next_v = next_q[rows, self.policy(batch.next_observations).long()]
-            target = batch.rewards + cfg.gamma * (1.0 - batch.terminals) * next_v
+            next_logits = target_net.forward()
+            next_actions = (
+                self._no_actions
+                if cfg.discrete_readout == "max"
+                else self.policy(batch.next_observations).long()
+            )
             online.inputs.copy_(batch.observations.reshape(b, -1))
             logits = online.forward()
-            actions = batch.actions.long()
-            q = torch.sigmoid(logits[rows, actions])
-            error = q - target
             weights = (
-                batch.weights
-                if cfg.importance_weights and batch.weights is not None
-                else torch.ones_like(error)
+                batch.weights if cfg.importance_weights and batch.weights is not None else self._unit_weights
             )
-            errors = error.square() * weights
-            scale = weights * (2.0 / b)
-            # ∂/∂logit of mean (σ(logit) − y)² · w is 2 (q − y) w σ' / B, σ' = q (1 − q), on the taken action.
-            d_logits = torch.zeros_like(logits)
-            d_logits[rows, actions] = error * scale * q * (1.0 - q)
+            td_head(
+                next_logits.numpy(),
+                next_actions.numpy(),
+                batch.rewards.numpy(),
+                batch.terminals.numpy(),
+                np.float32(cfg.gamma),
+                logits.numpy(),
+                batch.actions.long().numpy(),
+                weights.numpy(),
+                errors.numpy(),
+                td.numpy(),
+                d_logits.numpy(),
+            )
             online.backward(d_logits)
             adam_step(self.optimizer)
             torch._foreach_lerp_(self._targets, self._online, cfg.tau)
-        return errors.mean(), error.abs()
+        return errors.mean(), td.clone()
 
     def _evaluate(self, net: CriticEnsemble, states: NDArray[Any]) -> NDArray[np.float64]:
         states = self._checked(states)
