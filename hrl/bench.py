@@ -10,7 +10,9 @@ steps/s over whole refits, of one classifier alone and of the domain's options t
 them), each through its hand-written passes where they apply (vector inputs) with its autograd step, the
 reference, measured beside them in the same run. Then the DSC's goal-conditioned TD3 on the ant's sizes
 (batch 256). Each figure is measured for about ``seconds`` of wall time on one torch thread, after
-one untimed warm-up call. Wall time: on a shared machine the figures fall with the load.
+one untimed warm-up call. Wall time: on a shared machine the figures fall with the load. So each update's
+ratio to its floor is also given by CPU time, the process's CPU seconds per step against one thread's product
+rate per CPU second (:func:`matmul_cpu_rate`), which other processes on the machine change far less.
 
 Each learner's line gives its FLOPs per update, the matrix products and convolutions alone counted from the
 networks' shapes (:mod:`hrl.flops`, TD3's by :func:`grasp_affordance.bench.td3.td3_update_flops`; a trained
@@ -50,7 +52,7 @@ import torch
 from numpy.typing import NDArray
 
 from grasp_affordance.bench.products import products_rate
-from grasp_affordance.bench.td3 import matmul_rate, td3_update_flops, work_rate
+from grasp_affordance.bench.td3 import matmul_cpu_rate, matmul_rate, td3_update_flops, work_rate, work_rates
 from grasp_affordance.errors import InputError
 from grasp_affordance.initiation import ActionSpec, BinaryClassifier, InitiationValueFunction, refit_together
 from grasp_affordance.learning.networks import EncoderConfig, set_torch_threads
@@ -83,46 +85,67 @@ def _fill(
 
 
 @dataclass(frozen=True)
+class ProductRate:
+    """The floor's rate: this machine's large float32 matrix products, measured in the same run."""
+
+    flops_per_s: float
+    """The best rate per wall second, on one thread or on every core (:func:`matmul_rate`)."""
+    threads: int
+    """The torch threads that gave :attr:`flops_per_s`."""
+    flops_per_cpu_s: float
+    """One thread's rate per second of its CPU time (:func:`matmul_cpu_rate`): the floor of a one-thread step
+    timed by CPU time, which holds on a machine other processes share."""
+
+
+@dataclass(frozen=True)
 class UpdateRate:
     """Gradient steps of one learner on one input shape."""
 
     updates_per_s: float
     """Steps per wall second, replay sampling and the learner's bookkeeping included."""
+    updates_per_cpu_s: float
+    """Steps per second of this process's CPU time."""
     flops_per_update: float
     """FLOPs of one step's matrix products and convolutions, counted from the networks' shapes."""
     products_per_s: float
     """Steps per second if a step ran only its products (:func:`~grasp_affordance.bench.products.products_rate`:
     one step's products replayed at their shapes and layouts)."""
 
-    def floor_ratio(self, peak: float) -> float:
-        """Time per step over its floor, ``flops_per_update / peak``, at the product rate ``peak`` [FLOP/s]."""
-        return peak / (self.updates_per_s * self.flops_per_update)
+    def floor_ratio(self, peak: ProductRate) -> float:
+        """Time per step over its floor, ``flops_per_update`` at the wall-clock product rate."""
+        return peak.flops_per_s / (self.updates_per_s * self.flops_per_update)
 
-    def products_ratio(self, peak: float) -> float:
+    def cpu_floor_ratio(self, peak: ProductRate) -> float:
+        """CPU time per step over its floor at one thread's product rate per CPU second."""
+        return peak.flops_per_cpu_s / (self.updates_per_cpu_s * self.flops_per_update)
+
+    def products_ratio(self, peak: ProductRate) -> float:
         """Time of a step's products alone over the floor: above 1 by what its small products lose."""
-        return peak / (self.products_per_s * self.flops_per_update)
+        return peak.flops_per_s / (self.products_per_s * self.flops_per_update)
 
-    def as_dict(self, peak: float) -> dict[str, float]:
-        """The figures and both ratios at ``peak`` (for JSON)."""
+    def as_dict(self, peak: ProductRate) -> dict[str, float]:
+        """The figures and the three ratios at ``peak`` (for JSON)."""
         return {
             **asdict(self),
             "floor_ratio": self.floor_ratio(peak),
+            "cpu_floor_ratio": self.cpu_floor_ratio(peak),
             "products_floor_ratio": self.products_ratio(peak),
         }
 
-    def text(self, peak: float) -> str:
-        """``updates/s, MFLOP per update, ratio to the floor, and the products' own`` on one line."""
+    def text(self, peak: ProductRate) -> str:
+        """``updates/s, MFLOP per update, ratio to the floor, the products' own and by CPU time`` on one line."""
         return (
             f"{self.updates_per_s:8.1f} updates/s {self.flops_per_update / 1e6:8.2f} MFLOP/update "
-            f"{self.floor_ratio(peak):6.1f}x floor (products alone {self.products_ratio(peak):.1f}x)"
+            f"{self.floor_ratio(peak):6.1f}x floor (products alone {self.products_ratio(peak):.1f}x; "
+            f"by CPU time {self.cpu_floor_ratio(peak):.1f}x)"
         )
 
 
 def _measured(work: Callable[[], int], seconds: float, flops: Callable[[], float]) -> UpdateRate:
     """``work``'s steps/s, then its products' replayed alone; ``flops()`` is read after the first (a classifier
     has its network only once it has refit)."""
-    steps = work_rate(work, seconds)
-    return UpdateRate(steps, flops(), products_rate(work, seconds))
+    steps = work_rates(work, seconds)
+    return UpdateRate(steps.per_s, steps.per_cpu_s, flops(), products_rate(work, seconds))
 
 
 CLASSIFIER_EXAMPLES = (10, 48)
@@ -457,9 +480,10 @@ def run_benchmarks(
     """Measure and yield the product-rate line, then per domain and observation mode one env line and one per
     learner, the TD3 line, one per FourRooms sweep and width, and the ant maze's rows last.
 
-    ``record``, when given, is filled as the figures come (the ``--json`` object): ``matmul_peak_flops`` and
-    ``matmul_threads``; ``domains``: per domain its env steps/s and each learner's ``updates_per_s``,
-    ``flops_per_update`` and ``floor_ratio``; the :data:`NAMED_ENTRIES` and ``td3`` (the same three figures,
+    ``record``, when given, is filled as the figures come (the ``--json`` object): ``matmul_peak_flops``,
+    ``matmul_threads`` and ``matmul_peak_cpu_flops``; ``domains``: per domain its env steps/s and each learner's
+    ``updates_per_s``, ``flops_per_update`` and ``floor_ratio`` (and their CPU-time forms, ``updates_per_cpu_s``
+    and ``cpu_floor_ratio``); the :data:`NAMED_ENTRIES` and ``td3`` (the same three figures,
     with the ``input`` they were measured on); ``sweeps``: each timed sweep's seconds and floor. The ant maze's
     rows are printed only."""
     if not seconds > 0 or sweeps < 0 or replay_rollouts < 1 or min(sweep_widths, default=1) < 1:
@@ -468,11 +492,17 @@ def run_benchmarks(
     from hrl.fourrooms.domain import FourRoomsConfig, FourRoomsDomain
 
     record = {} if record is None else record
-    peak, threads = matmul_rate(seconds)
-    record.update(matmul_peak_flops=peak, matmul_threads=threads, domains={})
+    peak = ProductRate(*matmul_rate(seconds), matmul_cpu_rate(seconds))
+    record.update(
+        matmul_peak_flops=peak.flops_per_s,
+        matmul_threads=peak.threads,
+        matmul_peak_cpu_flops=peak.flops_per_cpu_s,
+        domains={},
+    )
     yield (
-        f"{'matmul peak':20s} {peak / 1e9:6.1f} GFLOP/s (float32 1024 x 1024 products, torch, {threads} "
-        f"thread{'s' if threads > 1 else ''}): the rate every floor below assumes"
+        f"{'matmul peak':20s} {peak.flops_per_s / 1e9:6.1f} GFLOP/s (float32 1024 x 1024 products, torch, "
+        f"{peak.threads} thread{'s' if peak.threads > 1 else ''}); one thread per CPU second "
+        f"{peak.flops_per_cpu_s / 1e9:.1f} GFLOP/s: the rates every floor below assumes"
     )
     domains: list[tuple[str, Callable[[], OptionDomain], int]] = [
         ("fourrooms symbolic", lambda: FourRoomsDomain(FourRoomsConfig(obs="symbolic")), 1024),
@@ -527,9 +557,9 @@ def run_benchmarks(
     record["td3"] = {**td3.as_dict(peak), "input": "dsc ant s+g"}
     yield f"{'td3':20s} {td3.text(peak)} (the DSC's goal-conditioned TD3 on the ant, batch 256)"
     record["sweeps"] = []
-    yield from _sweep_rows(sweeps, sweep_widths, peak, record["sweeps"])
+    yield from _sweep_rows(sweeps, sweep_widths, peak.flops_per_s, record["sweeps"])
     if antmaze:
         yield from _antmaze_rows(seconds)
 
 
-__all__ = ["NAMED_ENTRIES", "UpdateRate", "run_benchmarks"]
+__all__ = ["NAMED_ENTRIES", "ProductRate", "UpdateRate", "run_benchmarks"]

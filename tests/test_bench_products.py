@@ -8,6 +8,10 @@ from torch import nn
 
 from grasp_affordance.bench.products import TensorSpec, products_rate, record_products, replay_rate
 
+# One thread: a small product split over two threads on a loaded 2-core machine waits for whichever thread was
+# descheduled, and its rate swings 100-fold from one timing to the next.
+torch.set_num_threads(1)
+
 
 def test_a_linear_steps_products_are_recorded_with_their_shapes_and_layouts() -> None:
     torch.manual_seed(0)
@@ -41,3 +45,16 @@ def test_replaying_no_products_is_fast_and_replaying_products_counts_units() -> 
     # Two units per recorded call: the units' rate is twice the replays' (to the timing's noise).
     assert 0.5 * once < products_rate(two_products, 0.05) / 2 < 2.0 * once
     assert replay_rate([], 0.01) > once
+
+
+def test_work_that_waits_is_slow_by_the_wall_and_fast_by_cpu_time() -> None:
+    import time
+
+    from grasp_affordance.bench.td3 import work_rates
+
+    def wait() -> int:
+        time.sleep(0.005)  # 5 ms of wall time, next to no CPU time
+        return 1
+
+    rate = work_rates(wait, 0.05)
+    assert rate.per_s < 250 and rate.per_cpu_s > 5 * rate.per_s

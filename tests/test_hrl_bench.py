@@ -162,6 +162,8 @@ def test_bench_json_is_the_last_line_with_every_update_kind(capsys: pytest.Captu
         assert entry["updates_per_s"] > 0 and entry["flops_per_update"] > 0, key
         ratio = record["matmul_peak_flops"] / (entry["updates_per_s"] * entry["flops_per_update"])
         assert entry["floor_ratio"] == pytest.approx(ratio), key
+        cpu = record["matmul_peak_cpu_flops"] / (entry["updates_per_cpu_s"] * entry["flops_per_update"])
+        assert entry["cpu_floor_ratio"] == pytest.approx(cpu), key
         # How close the products come to the large-product rate is the bench's to print: under load it moves.
         assert entry["products_per_s"] > 0 and entry["products_floor_ratio"] > 0, key
     assert record["rainbow_pixels"]["flops_per_update"] > 10 * record["rainbow_symbolic"]["flops_per_update"]

@@ -145,23 +145,39 @@ def run_td3_update_benchmark(
         torch.set_num_threads(before)
 
 
-def work_rate(work: Callable[[], int], seconds: float) -> float:
-    """Units of ``work`` per second: ``work()`` returns how many it did; called once to warm up (kernels,
-    allocations, emulators are made once, outside the timing), then until ``seconds`` have passed."""
+@dataclass(frozen=True)
+class WorkRate:
+    """Units of work per second by two clocks."""
+
+    per_s: float
+    """Per wall second: what a user waits for; on a shared machine it falls with the load."""
+    per_cpu_s: float
+    """Per second of this process's CPU time (all its threads): on a shared machine it stays near what the
+    process would do with its cores to itself, up to what the others' use of the caches costs it."""
+
+
+def work_rates(work: Callable[[], int], seconds: float) -> WorkRate:
+    """Units of ``work`` per wall second and per CPU second: ``work()`` returns how many it did; called once
+    to warm up (kernels, allocations, emulators are made once, outside the timing), then until ``seconds`` of
+    wall time have passed."""
     work()
-    done, start = 0, time.perf_counter()
+    done, start, cpu = 0, time.perf_counter(), time.process_time()
     while True:
         done += work()
         elapsed = time.perf_counter() - start
         if elapsed >= seconds:
-            return done / elapsed
+            # A CPU clock ticks in steps (1-10 ms on some systems): at least one tick, never a division by 0.
+            used = max(time.process_time() - cpu, 1e-9)
+            return WorkRate(done / elapsed, done / used)
 
 
-def matmul_rate(seconds: float, size: int = 1024) -> tuple[float, int]:
-    """The best float32 matrix-product rate of this machine [FLOP/s] and the torch thread count that gave it:
-    ``(size × size)(size × size)`` products timed for ``seconds`` on one thread and on every core. The small
-    products of the learners run slower, so this rate makes a floor, not an estimate. Leaves torch's thread
-    count as it found it."""
+def work_rate(work: Callable[[], int], seconds: float) -> float:
+    """Units of ``work`` per wall second (:func:`work_rates`)."""
+    return work_rates(work, seconds).per_s
+
+
+def _product(size: int) -> Callable[[], int]:
+    """One float32 ``(size × size)(size × size)`` product per call."""
     a, b = torch.randn(size, size), torch.randn(size, size)
     out = torch.empty(size, size)
 
@@ -169,6 +185,15 @@ def matmul_rate(seconds: float, size: int = 1024) -> tuple[float, int]:
         torch.mm(a, b, out=out)
         return 1
 
+    return product
+
+
+def matmul_rate(seconds: float, size: int = 1024) -> tuple[float, int]:
+    """The best float32 matrix-product rate of this machine [FLOP/s] and the torch thread count that gave it:
+    ``(size × size)(size × size)`` products timed for ``seconds`` on one thread and on every core. The small
+    products of the learners run slower, so this rate makes a floor, not an estimate. Leaves torch's thread
+    count as it found it."""
+    product = _product(size)
     before = torch.get_num_threads()
     best = (0.0, 1)
     try:
@@ -178,6 +203,19 @@ def matmul_rate(seconds: float, size: int = 1024) -> tuple[float, int]:
     finally:
         torch.set_num_threads(before)
     return best
+
+
+def matmul_cpu_rate(seconds: float, size: int = 1024) -> float:
+    """The float32 product rate of one thread per second of its CPU time [FLOP/s]: the floor's rate for
+    one-thread work timed by CPU time, which a shared machine lowers far less than the wall-clock rate. Leaves
+    torch's thread count as it found it."""
+    product = _product(size)
+    before = torch.get_num_threads()
+    try:
+        torch.set_num_threads(1)
+        return 2 * size**3 * work_rates(product, seconds).per_cpu_s
+    finally:
+        torch.set_num_threads(before)
 
 
 def _layer_flops(net: StackedMLP) -> list[int]:
@@ -273,8 +311,11 @@ __all__ = [
     "TARGET_RATIO",
     "TD3BenchmarkResult",
     "UpdateTimer",
+    "WorkRate",
+    "matmul_cpu_rate",
     "matmul_rate",
     "run_td3_update_benchmark",
     "td3_update_flops",
     "work_rate",
+    "work_rates",
 ]
