@@ -11,8 +11,8 @@
 #   fourrooms/LEARNER-OPTIMISM/SEED   Figures 2 and 9 (300 sweeps); e.g. ivf-competence, binary-none
 #   montezuma/LEARNER-OPTIMISM/SEED   Figures 2 and 9 on Montezuma's first screen, symbolic (50 sweeps)
 # Campaigns live in CAMPAIGNS (default ~/campaign) outside the work tree: fig3/ (lever, door, slide; clipped in
-# fig3/runs_clipped), fig5/, fig2/ (FourRooms in fig2/runs, Montezuma in fig2/runs_montezuma), each with its clone
-# in src/. One queue per core, for example:
+# fig3/runs_clipped), fig5/, fig2/ and fig2b/ (FourRooms in runs/, Montezuma in runs_montezuma/; fig2 holds the
+# two runs begun before the faster heads), each with its clone in src/. One queue per core, for example:
 #   nohup setsid nice -n 5 bash scripts/campaign.sh lever/ivf/2 lever/random/2 >> ~/campaign/core0.log 2>&1 &
 # A finished run is skipped and one under way resumes from its last checkpoint (the sweeps do both); then
 # `bash scripts/collect_campaigns.sh` copies their small files into docs/results.
@@ -80,8 +80,14 @@ for run in "$@"; do
       (cd "$dir" && PYTHONPATH=$dir/src MUJOCO_GL=osmesa "$python" -m hrl dsc-sweep --env antmaze-medium \
         --initiations "$learner" --seeds "$seed" --episodes 1000 --out runs --workers 1) ;;
     fourrooms | montezuma)
-      dir=$campaigns/fig2
-      clone "$dir" 7922461
+      # The two runs committed from 7922461 go on from it. The others run from 5445d0c in fig2b: its compiled
+      # heads between Rainbow's and the IVF's products (same updates to float rounding) take 1.1-1.2x less time
+      # a step and a sweep (docs/bench.md, 2026-12-25).
+      dir=$campaigns/fig2b commit=5445d0c
+      case "$figure/$learner/$seed" in
+        fourrooms/ivf-none/0 | fourrooms/ivf-competence/0) dir=$campaigns/fig2 commit=7922461 ;;
+      esac
+      clone "$dir" "$commit"
       # The committed FourRooms runs ran on AVX2 kernels: on an AVX-512 CPU torch's default kernels round the
       # first sweep's losses differently (3.1630 against 3.1641), and with avx2 pinned the sweep repeats them.
       # Montezuma's budget: its first sweep (485 pairs executed, all under gestation) took 31,216 Rainbow updates,

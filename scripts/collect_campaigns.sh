@@ -1,6 +1,6 @@
 #!/usr/bin/env bash
 # Copy the campaigns' small files into docs/results, never checkpoints or replay, and mark unfinished runs.
-#   bash scripts/collect_campaigns.sh [CAMPAIGNS]     (default: ~/campaign: fig3/, fig5/, dsc/, dsc_step/, fig2/)
+#   bash scripts/collect_campaigns.sh [CAMPAIGNS]     (default: ~/campaign: fig3/, fig5/, dsc/, dsc_step/, fig2/, fig2b/)
 # fig3 (Lever, paper protocol): config.json, metrics.csv, eval.csv, summary.json and the per-seed candidate sets;
 # its Door and Slide runs into manipulation/fig3_door_slide, its clipped ablation (runs_clipped) into fig3_clipped.
 # fig5 (DSC on the ant, 1000 episodes): config.json, metrics.csv, summary.json (its binary s0 is the gate run taken on
@@ -9,7 +9,7 @@
 # (its executions.csv: docs/results/dsc/gate_readings.py SOURCE DEST).
 # dsc (the gate taken on from 300 to 1000, then 2000 episodes): the same files, beside the 300-episode gate; the
 # 1000-episode folder from the copy kept when it finished 1000 (~/campaign/dsc/at1000), the 2000 one as it goes.
-# fig2 (FourRooms at the paper's schedule in runs/, symbolic Montezuma in runs_montezuma/): config.json,
+# fig2 and fig2b (FourRooms at the paper's schedule in runs/, symbolic Montezuma in runs_montezuma/): config.json,
 # metrics.csv, summary.json and the first and last initiation snapshots (the early and late panels `python -m hrl
 # fig11` draws), into docs/results/fourrooms and docs/results/montezuma.
 # A run without summary.json gets a PARTIAL file saying how far it got on the day this ran.
@@ -80,7 +80,7 @@ if [ -d "$campaigns/dsc_step/runs/gate_binary_step_s0" ]; then
   copy_run "$campaigns/dsc_step/runs/gate_binary_step_s0" "$root/docs/results/dsc/antmaze_d4rl_binary_step_s0" 300 \
     config.json metrics.csv summary.json
 fi
-for r in "$campaigns"/fig2/runs/fourrooms_* "$campaigns"/fig2/runs_montezuma/montezuma_*; do
+for r in "$campaigns"/fig2{,b}/runs/fourrooms_* "$campaigns"/fig2{,b}/runs_montezuma/montezuma_*; do
   [ -d "$r" ] || continue
   name=$(basename "$r")
   dest=$root/docs/results/${name%%_*}/$name total=300

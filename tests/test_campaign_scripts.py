@@ -88,13 +88,13 @@ def test_collect_copies_small_files_marks_partial_runs_and_keeps_the_longer_copy
 
 def test_collect_takes_fig2_snapshots_unless_the_committed_copy_is_longer(tmp_path: Path) -> None:
     repo = repo_with_collect(tmp_path)
-    fig2 = tmp_path / "campaign" / "fig2"
+    campaign = tmp_path / "campaign"
     for runs, name, episodes in [
-        ("runs", "fourrooms_symbolic_ivf_none_s1", 30),
-        ("runs", "fourrooms_symbolic_ivf_competence_s0", 2),
-        ("runs_montezuma", "montezuma_symbolic_binary_none_s2", 7),
+        ("fig2b/runs", "fourrooms_symbolic_ivf_none_s1", 30),
+        ("fig2/runs", "fourrooms_symbolic_ivf_competence_s0", 2),
+        ("fig2b/runs_montezuma", "montezuma_symbolic_binary_none_s2", 7),
     ]:
-        run = fig2 / runs / name
+        run = campaign / runs / name
         write_run(run, episodes, finished=False)
         (run / "initiation").mkdir()
         for episode in range(1, episodes + 1):
