@@ -16,6 +16,9 @@
 #   nohup setsid nice -n 5 bash scripts/campaign.sh lever/ivf/2 lever/random/2 >> ~/campaign/core0.log 2>&1 &
 # A finished run is skipped and one under way resumes from its last checkpoint (the sweeps do both); then
 # `bash scripts/collect_campaigns.sh` copies their small files into docs/results.
+# Bash reads a script as it runs it, so an edit to this file would reach a queue under way (hours long) at a
+# shifted offset; the braces make bash parse all of it first, and the exit stops it reading on.
+{
 set -euo pipefail
 root=$(cd "$(dirname "$0")/.." && pwd)
 campaigns=${CAMPAIGNS:-$HOME/campaign}
@@ -98,3 +101,5 @@ for run in "$@"; do
         --learners "${learner%-*}" --optimism "${learner#*-}" --seeds "$seed" --workers 1) ;;
   esac
 done
+exit
+}
