@@ -220,7 +220,6 @@ class InitiationValueFunction(ThresholdedLearner):
         else:
             self._online, self._targets = list(self.q.parameters()), list(self.q_target.parameters())
         self.optimizer = make_adam(self._online, self.cfg.lr)
-        self._rows = torch.arange(self.cfg.batch_size, device=self.device)
         self.replay = PrioritizedReplayBuffer(
             self.cfg.buffer_size,
             self.obs_shape,

@@ -118,6 +118,7 @@ def step_head(
     logits = np.empty((n_actions + 1, n_atoms), dtype=np.float32)
     log_p = np.empty(n_atoms, dtype=np.float32)
     target = np.empty(n_atoms, dtype=np.float32)
+    share = np.float32(1.0) / np.float32(n_actions)
     for i in range(b):
         _logits(value, adv, b + i, n_actions, logits)
         best = _best_action(logits, n_actions, support)
@@ -146,7 +147,6 @@ def step_head(
         # ∂/∂logits of −Σ_z t_z log softmax(logits)_z is p Σ_z t_z − t, on the taken action's logits only; the
         # value stream collects it whole, every advantage row less its mean over the actions.
         scale = weights[i] / np.float32(b)
-        share = np.float32(1.0) / np.float32(n_actions)
         for k in range(n_atoms):
             d = scale * (np.float32(math.exp(log_p[k])) * mass - target[k])
             d_value[i, k] = d

@@ -231,7 +231,7 @@ class RainbowPasses:
         lr: float,
         adam_eps: float,
     ) -> None:
-        self.online, self.support = online, support
+        self.online = online
         self.noise = FlatNoise(noisy_layers(online) + noisy_layers(target))
         """Noise of the online network's layers, then of the target's (the order the reference draws them)."""
         self.optimizer = make_adam([flatten_parameters(online)], lr, adam_eps)
